@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The whole test suite: native unit tests (ctest), the WASM build, then Vitest in Node
+# (unit + WASM core) and the browser end-to-end tests in headless Chromium.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/test-native.sh
+bash scripts/build-wasm.sh
+npx tsc --noEmit -p tsconfig.json
+npx vitest run --config tests/vitest.config.ts
+if [ -d tests/e2e ] && ls tests/e2e/*.test.ts >/dev/null 2>&1; then
+  npx vite build --config web/vite.config.ts
+  npx vitest run --config tests/e2e/vitest.config.ts
+fi

@@ -1,0 +1,249 @@
+// The one boundary between the core and JavaScript: plain extern "C" functions over typed
+// arrays, opaque integer handles for sessions, and status codes (0 = ok) with the message of
+// the last failure in gf_last_error(). No exception crosses it. The TypeScript side of this
+// contract is web/src/core/core.ts; keep the two in step.
+#include <cstdint>
+#include <memory>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "fit.h"
+
+#ifdef __EMSCRIPTEN__
+#include <emscripten/emscripten.h>
+#define GF_EXPORT extern "C" EMSCRIPTEN_KEEPALIVE
+#else
+#define GF_EXPORT extern "C"
+#endif
+
+namespace {
+
+std::vector<std::unique_ptr<gf::Fitter>> g_sessions;  // handle h is g_sessions[h - 1]
+std::string g_last_error;
+std::string g_report;
+
+gf::Fitter& session(int h) {
+  if (h <= 0 || h > int(g_sessions.size()) || !g_sessions[h - 1])
+    throw gf::Error(gf::Status::invalid_argument, "invalid session handle " + std::to_string(h));
+  return *g_sessions[h - 1];
+}
+
+// Runs f, turning any exception into a status code and a message.
+template <class F>
+int guarded(F&& f) {
+  try {
+    f();
+    g_last_error.clear();
+    return 0;
+  } catch (const gf::Error& e) {
+    g_last_error = e.what();
+    return int(e.status);
+  } catch (const std::bad_alloc&) {
+    g_last_error = "out of memory";
+    return int(gf::Status::out_of_memory);
+  } catch (const std::exception& e) {
+    g_last_error = std::string("internal error: ") + e.what();
+    return int(gf::Status::internal);
+  } catch (...) {
+    g_last_error = "internal error";
+    return int(gf::Status::internal);
+  }
+}
+
+gf::MatX3 positions(const double* xyz, int n) {
+  if (n < 0 || (n > 0 && !xyz)) throw gf::Error(gf::Status::invalid_argument, "missing positions");
+  return Eigen::Map<const gf::MatX3>(xyz, n, 3);
+}
+
+gf::TriMesh mesh(const double* V, int nv, const uint32_t* F, int nf) {
+  if (nf < 0 || (nf > 0 && !F)) throw gf::Error(gf::Status::invalid_argument, "missing faces");
+  gf::TriMesh m;
+  m.V = positions(V, nv);
+  m.F.resize(nf, 3);
+  for (int i = 0; i < 3 * nf; ++i) {
+    if (F[i] >= uint32_t(nv))
+      throw gf::Error(gf::Status::invalid_argument,
+                      "face " + std::to_string(i / 3) + " refers to vertex " +
+                          std::to_string(F[i]) + " of " + std::to_string(nv));
+    m.F.data()[i] = int(F[i]);
+  }
+  return m;
+}
+
+std::vector<std::string> split_lines(const char* s) {
+  std::vector<std::string> out;
+  if (!s || !*s) return out;
+  std::string cur;
+  for (; *s; ++s) {
+    if (*s == '\n') out.push_back(cur), cur.clear();
+    else cur += *s;
+  }
+  out.push_back(cur);
+  return out;
+}
+
+}  // namespace
+
+GF_EXPORT const char* gf_last_error() { return g_last_error.c_str(); }
+
+GF_EXPORT int gf_session_create() {
+  int h = 0;
+  guarded([&] {
+    g_sessions.push_back(std::make_unique<gf::Fitter>());
+    h = int(g_sessions.size());
+  });
+  return h;
+}
+
+GF_EXPORT void gf_session_destroy(int h) {
+  if (h > 0 && h <= int(g_sessions.size())) g_sessions[h - 1].reset();
+}
+
+GF_EXPORT int gf_set_body(int h, const double* V, int nv, const uint32_t* F, int nf) {
+  return guarded([&] { session(h).set_body(mesh(V, nv, F, nf)); });
+}
+
+GF_EXPORT int gf_set_body_skeleton(int h, const int32_t* parent, const double* head,
+                                   const double* tail, int nj, const char* names) {
+  return guarded([&] {
+    gf::Skeleton s;
+    if (nj > 0 && !parent) throw gf::Error(gf::Status::invalid_argument, "missing parents");
+    s.parent.assign(parent, parent + std::max(nj, 0));
+    s.head = positions(head, nj);
+    s.tail = positions(tail, nj);
+    s.names = split_lines(names);
+    if (!s.names.empty() && int(s.names.size()) != nj)
+      throw gf::Error(gf::Status::invalid_argument, "skeleton names do not match the joint count");
+    session(h).set_body_skeleton(std::move(s));
+  });
+}
+
+GF_EXPORT int gf_add_under_layer(int h, const double* V, int nv, const uint32_t* F, int nf) {
+  return guarded([&] { session(h).add_under_layer(mesh(V, nv, F, nf)); });
+}
+
+GF_EXPORT int gf_clear_under_layers(int h) {
+  return guarded([&] { session(h).clear_under_layers(); });
+}
+
+GF_EXPORT int gf_set_garment(int h, const double* V, int nv, const uint32_t* F, int nf) {
+  return guarded([&] { session(h).set_garment(mesh(V, nv, F, nf)); });
+}
+
+GF_EXPORT int gf_set_garment_skeleton(int h, const double* head, const double* tail, int nj) {
+  return guarded([&] { session(h).set_garment_skeleton(positions(head, nj), positions(tail, nj)); });
+}
+
+GF_EXPORT int gf_auto_garment_skeleton(int h) {
+  return guarded([&] { session(h).auto_garment_skeleton(); });
+}
+
+GF_EXPORT int gf_embed_garment_skeleton(int h, const double* head, const double* tail, int nj,
+                                        const double* view) {
+  return guarded([&] {
+    if (!view) throw gf::Error(gf::Status::invalid_argument, "missing view direction");
+    session(h).embed_garment_skeleton(positions(head, nj), positions(tail, nj),
+                                      gf::Vec3(view[0], view[1], view[2]));
+  });
+}
+
+// Writes the current garment skeleton; constrained[i] = 1 where joint i's line hit the garment.
+GF_EXPORT int gf_get_garment_skeleton(int h, double* head, double* tail, uint8_t* constrained,
+                                      int nj) {
+  return guarded([&] {
+    gf::Fitter& f = session(h);
+    const gf::Skeleton& s = f.garment_skeleton();
+    if (nj != s.size()) throw gf::Error(gf::Status::invalid_argument, "joint count mismatch");
+    Eigen::Map<gf::MatX3>(head, nj, 3) = s.head;
+    Eigen::Map<gf::MatX3>(tail, nj, 3) = s.tail;
+    const auto& c = f.constrained_joints();
+    for (int i = 0; i < nj; ++i) constrained[i] = i < int(c.size()) && c[i] ? 1 : 0;
+  });
+}
+
+GF_EXPORT int gf_set_regions(int h, const double* t, int nv) {
+  return guarded([&] {
+    if (nv > 0 && !t) throw gf::Error(gf::Status::invalid_argument, "missing region values");
+    session(h).set_regions(nv > 0 ? gf::VecX(Eigen::Map<const gf::VecX>(t, nv)) : gf::VecX());
+  });
+}
+
+GF_EXPORT int gf_get_regions(int h, double* t, int nv) {
+  return guarded([&] {
+    const gf::VecX& r = session(h).region_t();
+    if (nv != r.size()) throw gf::Error(gf::Status::invalid_argument, "vertex count mismatch");
+    Eigen::Map<gf::VecX>(t, nv) = r;
+  });
+}
+
+GF_EXPORT int gf_set_option(int h, const char* name, double value) {
+  return guarded([&] { session(h).set_option(name ? name : "", value); });
+}
+
+// count girths; planes: 6 per girth (point, normal); kinds: 0 none, 1 length, 2 ease,
+// 3 control points; values in metres; controls: 3 * ncontrol per girth (kind 3 only).
+GF_EXPORT int gf_set_girths(int h, const double* planes, const int32_t* kinds,
+                            const double* values, const double* controls, int ncontrol,
+                            int count) {
+  return guarded([&] {
+    std::vector<gf::GirthTarget> girths(std::max(count, 0));
+    for (int i = 0; i < count; ++i) {
+      gf::GirthTarget& g = girths[i];
+      g.plane.point = gf::Vec3(planes[6 * i], planes[6 * i + 1], planes[6 * i + 2]);
+      g.plane.normal = gf::Vec3(planes[6 * i + 3], planes[6 * i + 4], planes[6 * i + 5]);
+      if (kinds[i] < 0 || kinds[i] > 3)
+        throw gf::Error(gf::Status::invalid_argument, "unknown girth target kind");
+      g.kind = gf::GirthTarget::Kind(kinds[i]);
+      g.value_m = values[i];
+      if (g.kind == gf::GirthTarget::control_points) {
+        if (!controls || ncontrol < 4)
+          throw gf::Error(gf::Status::invalid_argument, "girth control points missing");
+        g.control = positions(controls + size_t(3) * ncontrol * i, ncontrol);
+      }
+    }
+    session(h).set_girths(std::move(girths));
+  });
+}
+
+// The girth curve of the current result in a plane: control points (3 * ncontrol) and
+// lengths[0] = garment girth (m), lengths[1] = body girth in the same plane (m).
+GF_EXPORT int gf_girth_curve(int h, const double* plane, int ncontrol, double* control,
+                             double* lengths) {
+  return guarded([&] {
+    gf::Plane p{gf::Vec3(plane[0], plane[1], plane[2]), gf::Vec3(plane[3], plane[4], plane[5])};
+    const gf::GirthCurve c = session(h).girth_curve(p, ncontrol, &lengths[0], &lengths[1]);
+    if (c.control.rows() != ncontrol)
+      throw gf::Error(gf::Status::internal, "girth curve has an unexpected size");
+    Eigen::Map<gf::MatX3>(control, ncontrol, 3) = c.control;
+  });
+}
+
+// stage: 0 prepare, 1 align, 2 adjust (penetrations, ease), 3 metrics.
+GF_EXPORT int gf_run(int h, int stage) {
+  return guarded([&] {
+    if (stage < 0 || stage > 3) throw gf::Error(gf::Status::invalid_argument, "unknown stage");
+    session(h).run(gf::Stage(stage));
+  });
+}
+
+GF_EXPORT int gf_garment_vertex_count(int h) {
+  int n = -1;
+  guarded([&] { n = session(h).garment_vertex_count(); });
+  return n;
+}
+
+GF_EXPORT int gf_get_result(int h, double* V, int nv) {
+  return guarded([&] {
+    const gf::MatX3& r = session(h).result();
+    if (r.rows() != nv)
+      throw gf::Error(gf::Status::not_ready, "no fitted result yet (run a stage first)");
+    Eigen::Map<gf::MatX3>(V, nv, 3) = r;
+  });
+}
+
+// JSON report of the session (timings_ms, counts, metrics); valid until the next call.
+GF_EXPORT const char* gf_report_json(int h) {
+  if (guarded([&] { g_report = session(h).report_json(); }) != 0) g_report = "{}";
+  return g_report.c_str();
+}

@@ -1,0 +1,699 @@
+#include "bvh.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gf {
+
+namespace {
+
+constexpr int kLeafSize = 4;
+constexpr int kBins = 16;
+constexpr int kMaxSahDepth = 40;   // deeper than this, split at the median (bounds the depth)
+constexpr int kStackSize = 256;    // > kMaxSahDepth + log2(INT_MAX) + 2
+constexpr double kPi = 3.14159265358979323846;
+
+using Map3 = Eigen::Map<const Vec3>;
+
+double box_distance2(const Eigen::AlignedBox3d& b, const Vec3& p) {
+  double d2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double lo = b.min()[k] - p[k], hi = p[k] - b.max()[k];
+    const double e = std::max(0.0, std::max(lo, hi));
+    d2 += e * e;
+  }
+  return d2;
+}
+
+// Slab test of the line origin + t dir (inv_dir = 1/dir) against a box, clipped to [t0, t1].
+bool box_line(const Eigen::AlignedBox3d& b, const Vec3& o, const Vec3& inv_dir, double t0,
+              double t1, double& t_enter) {
+  for (int k = 0; k < 3; ++k) {
+    double a = (b.min()[k] - o[k]) * inv_dir[k], c = (b.max()[k] - o[k]) * inv_dir[k];
+    if (a > c) std::swap(a, c);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, c);
+    if (t0 > t1) return false;
+  }
+  t_enter = t0;
+  return true;
+}
+
+double surface_area(const double* lo, const double* hi) {
+  const double x = hi[0] - lo[0], y = hi[1] - lo[1], z = hi[2] - lo[2];
+  return x * y + y * z + z * x;
+}
+
+// Closest point on the segment a-b; t is the parameter from a (0 for a zero-length segment).
+double closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b, Vec3& q, double& t) {
+  const Vec3 ab = b - a;
+  const double l2 = ab.squaredNorm();
+  t = l2 > 0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  q = a + t * ab;
+  return (p - q).squaredNorm();
+}
+
+// Möller–Trumbore with a small tolerance on the barycentrics, so that a line through a shared
+// edge cannot slip between its two triangles (duplicates are merged by the caller).
+bool intersect_triangle(const Vec3& o, const Vec3& d, const double* c, double& t, Vec3& bary) {
+  const Map3 a(c), b(c + 3), cc(c + 6);
+  const Vec3 e1 = b - a, e2 = cc - a;
+  const Vec3 pv = d.cross(e2);
+  const double det = e1.dot(pv);
+  // Parallel line or zero-area triangle: no transversal intersection.
+  if (!(std::abs(det) > 1e-14 * e1.norm() * e2.norm())) return false;
+  const double inv = 1.0 / det;
+  const Vec3 tv = o - a;
+  const double u = tv.dot(pv) * inv;
+  constexpr double eps = 1e-10;
+  if (u < -eps || u > 1 + eps) return false;
+  const Vec3 qv = tv.cross(e1);
+  const double v = d.dot(qv) * inv;
+  if (v < -eps || u + v > 1 + eps) return false;
+  t = e2.dot(qv) * inv;
+  bary = Vec3(1 - u - v, u, v).cwiseMax(0.0);
+  bary /= bary.sum();
+  return true;
+}
+
+Vec3 unit_direction(const Vec3& dir) {
+  const double n = dir.norm();
+  if (!(n > 0) || !std::isfinite(n))
+    throw Error(Status::invalid_argument, "Ray direction must be finite and non-zero.");
+  return dir / n;
+}
+
+Vec3 inverse_direction(const Vec3& d) {
+  Vec3 inv;
+  for (int k = 0; k < 3; ++k) inv[k] = 1.0 / (d[k] == 0 ? 1e-300 : d[k]);
+  return inv;
+}
+
+// Signed solid angle of triangle (a, b, c) seen from q, positive from behind (Van Oosterom &
+// Strackee 1983); the winding number is the sum over triangles divided by 4 pi.
+double solid_angle(const Vec3& q, const double* c) {
+  const Vec3 a = Map3(c) - q, b = Map3(c + 3) - q, d = Map3(c + 6) - q;
+  const double la = a.norm(), lb = b.norm(), ld = d.norm();
+  const double num = a.dot(b.cross(d));
+  const double den = la * lb * ld + a.dot(b) * ld + b.dot(d) * la + d.dot(a) * lb;
+  if (num == 0 && den <= 0) return 0;   // q on the triangle's plane, outside or on it
+  return 2 * std::atan2(num, den);
+}
+
+}  // namespace
+
+double closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
+                                 Vec3& point, Vec3& bary) {
+  // Voronoi regions of the triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) {
+    point = a;
+    bary = Vec3(1, 0, 0);
+    return ap.squaredNorm();
+  }
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) {
+    point = b;
+    bary = Vec3(0, 1, 0);
+    return bp.squaredNorm();
+  }
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double den = d1 - d3;
+    const double v = den > 0 ? d1 / den : 0.0;
+    point = a + v * ab;
+    bary = Vec3(1 - v, v, 0);
+    return (p - point).squaredNorm();
+  }
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) {
+    point = c;
+    bary = Vec3(0, 0, 1);
+    return cp.squaredNorm();
+  }
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double den = d2 - d6;
+    const double w = den > 0 ? d2 / den : 0.0;
+    point = a + w * ac;
+    bary = Vec3(1 - w, 0, w);
+    return (p - point).squaredNorm();
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double den = (d4 - d3) + (d5 - d6);
+    const double w = den > 0 ? (d4 - d3) / den : 0.0;
+    point = b + w * (c - b);
+    bary = Vec3(0, 1 - w, w);
+    return (p - point).squaredNorm();
+  }
+  const double den = va + vb + vc;
+  if (den > 1e-30 * ab.squaredNorm() * ac.squaredNorm() && den > 0) {
+    const double v = vb / den, w = vc / den;
+    point = a + v * ab + w * ac;
+    bary = Vec3(1 - v - w, v, w);
+    return (p - point).squaredNorm();
+  }
+  // Zero-area triangle (rounding put p in no region): the nearest of its three edges.
+  Vec3 q;
+  double t;
+  double best = closest_on_segment(p, a, b, q, t);
+  point = q;
+  bary = Vec3(1 - t, t, 0);
+  double d = closest_on_segment(p, b, c, q, t);
+  if (d < best) {
+    best = d;
+    point = q;
+    bary = Vec3(0, 1 - t, t);
+  }
+  d = closest_on_segment(p, c, a, q, t);
+  if (d < best) {
+    best = d;
+    point = q;
+    bary = Vec3(t, 0, 1 - t);
+  }
+  return best;
+}
+
+// ---------------------------------------------------------------------------------------------
+// TriangleBvh
+
+TriangleBvh::TriangleBvh(const TriMesh& mesh) : V_(mesh.V), F_(mesh.F) {
+  const int nv = int(V_.rows()), n = int(F_.rows());
+  if (!V_.allFinite())
+    throw Error(Status::invalid_argument, "Mesh positions contain NaN or infinite values.");
+  for (int f = 0; f < n; ++f)
+    for (int k = 0; k < 3; ++k)
+      if (F_(f, k) < 0 || F_(f, k) >= nv)
+        throw Error(Status::invalid_argument, "Mesh face refers to a vertex index out of range.");
+  if (n == 0) return;
+
+  std::vector<double> centroid(3 * size_t(n));
+  for (int f = 0; f < n; ++f) {
+    const Vec3 c = (V_.row(F_(f, 0)) + V_.row(F_(f, 1)) + V_.row(F_(f, 2))) / 3.0;
+    for (int k = 0; k < 3; ++k) centroid[3 * f + k] = c[k];
+  }
+  // Per-triangle bounds, for the SAH cost of the bins.
+  std::vector<double> tlo(3 * size_t(n)), thi(3 * size_t(n));
+  for (int f = 0; f < n; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const double a = V_(F_(f, 0), k), b = V_(F_(f, 1), k), c = V_(F_(f, 2), k);
+      tlo[3 * f + k] = std::min(a, std::min(b, c));
+      thi[3 * f + k] = std::max(a, std::max(b, c));
+    }
+
+  order_.resize(n);
+  for (int f = 0; f < n; ++f) order_[f] = f;
+  nodes_.reserve(2 * size_t(n / kLeafSize + 1));
+  nodes_.emplace_back();
+  nodes_[0].first = 0;
+  nodes_[0].count = n;
+
+  struct Task {
+    int node, depth;
+  };
+  std::vector<Task> tasks{{0, 0}};
+  std::vector<int> bin_of;
+  while (!tasks.empty()) {
+    const Task task = tasks.back();
+    tasks.pop_back();
+    const int first = nodes_[task.node].first, count = nodes_[task.node].count;
+    if (count <= kLeafSize) continue;
+
+    double clo[3] = {1e300, 1e300, 1e300}, chi[3] = {-1e300, -1e300, -1e300};
+    for (int i = first; i < first + count; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const double c = centroid[3 * order_[i] + k];
+        clo[k] = std::min(clo[k], c);
+        chi[k] = std::max(chi[k], c);
+      }
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (chi[k] - clo[k] > chi[axis] - clo[axis]) axis = k;
+    const double extent = chi[axis] - clo[axis];
+
+    int mid = first + count / 2;
+    auto* begin = order_.data() + first;
+    auto* end = begin + count;
+    if (!(extent > 0) || task.depth >= kMaxSahDepth) {
+      // Coincident centroids, or too deep: an even split keeps the depth logarithmic.
+      std::nth_element(begin, order_.data() + mid, end, [&](int a, int b) {
+        return centroid[3 * a + axis] < centroid[3 * b + axis];
+      });
+    } else {
+      // Binned surface area heuristic along the widest centroid axis.
+      int bin_count[kBins] = {0};
+      double blo[kBins][3], bhi[kBins][3];
+      for (int b = 0; b < kBins; ++b)
+        for (int k = 0; k < 3; ++k) {
+          blo[b][k] = 1e300;
+          bhi[b][k] = -1e300;
+        }
+      const double scale = kBins / extent;
+      for (int i = first; i < first + count; ++i) {
+        const int f = order_[i];
+        const int b = std::min(kBins - 1, int((centroid[3 * f + axis] - clo[axis]) * scale));
+        ++bin_count[b];
+        for (int k = 0; k < 3; ++k) {
+          blo[b][k] = std::min(blo[b][k], tlo[3 * f + k]);
+          bhi[b][k] = std::max(bhi[b][k], thi[3 * f + k]);
+        }
+      }
+      double right_cost[kBins];
+      {
+        double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+        int cnt = 0;
+        for (int b = kBins - 1; b > 0; --b) {
+          cnt += bin_count[b];
+          for (int k = 0; k < 3; ++k) {
+            lo[k] = std::min(lo[k], blo[b][k]);
+            hi[k] = std::max(hi[k], bhi[b][k]);
+          }
+          right_cost[b] = cnt ? cnt * surface_area(lo, hi) : 0.0;
+        }
+      }
+      double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+      int cnt = 0, best_split = -1;
+      double best_cost = std::numeric_limits<double>::infinity();
+      for (int b = 0; b < kBins - 1; ++b) {
+        cnt += bin_count[b];
+        for (int k = 0; k < 3; ++k) {
+          lo[k] = std::min(lo[k], blo[b][k]);
+          hi[k] = std::max(hi[k], bhi[b][k]);
+        }
+        if (cnt == 0 || cnt == count) continue;
+        const double cost = cnt * surface_area(lo, hi) + right_cost[b + 1];
+        if (cost < best_cost) {
+          best_cost = cost;
+          best_split = b;
+        }
+      }
+      if (best_split < 0) {
+        std::nth_element(begin, order_.data() + mid, end, [&](int a, int b) {
+          return centroid[3 * a + axis] < centroid[3 * b + axis];
+        });
+      } else {
+        auto* split = std::partition(begin, end, [&](int f) {
+          return std::min(kBins - 1, int((centroid[3 * f + axis] - clo[axis]) * scale)) <=
+                 best_split;
+        });
+        mid = int(split - order_.data());
+        if (mid == first || mid == first + count) mid = first + count / 2;   // cannot happen
+      }
+    }
+    const int left = int(nodes_.size());
+    nodes_.emplace_back();
+    nodes_.emplace_back();
+    nodes_[left].first = first;
+    nodes_[left].count = mid - first;
+    nodes_[left + 1].first = mid;
+    nodes_[left + 1].count = first + count - mid;
+    nodes_[task.node].left = left;
+    nodes_[task.node].right = left + 1;
+    tasks.push_back({left, task.depth + 1});
+    tasks.push_back({left + 1, task.depth + 1});
+  }
+  for (auto& node : nodes_)
+    if (node.left >= 0) node.count = 0;
+  update_boxes();
+}
+
+void TriangleBvh::update_boxes() {
+  const int n = int(F_.rows());
+  corners_.resize(9 * size_t(n));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) corners_[9 * size_t(i) + 3 * j + k] = V_(F_(order_[i], j), k);
+  // Children are stored after their parent: one backward sweep merges bottom-up.
+  for (int i = int(nodes_.size()) - 1; i >= 0; --i) {
+    Node& node = nodes_[i];
+    node.box.setEmpty();
+    if (node.left < 0) {
+      for (int t = node.first; t < node.first + node.count; ++t)
+        for (int j = 0; j < 3; ++j) node.box.extend(Map3(&corners_[9 * size_t(t) + 3 * j]));
+    } else {
+      node.box = nodes_[node.left].box.merged(nodes_[node.right].box);
+    }
+  }
+  scale_ = nodes_.empty() ? 1.0 : std::max(nodes_[0].box.diagonal().norm(), 1e-300);
+}
+
+void TriangleBvh::refit(const MatX3& V) {
+  if (V.rows() != V_.rows())
+    throw Error(Status::invalid_argument, "refit() needs the same number of vertices as the BVH.");
+  if (!V.allFinite())
+    throw Error(Status::invalid_argument, "Mesh positions contain NaN or infinite values.");
+  V_ = V;
+  update_boxes();
+}
+
+bool TriangleBvh::empty() const { return nodes_.empty(); }
+
+ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance) const {
+  ClosestPoint result;
+  if (nodes_.empty() || !p.allFinite() || !(max_distance >= 0)) return result;
+  double best = max_distance * max_distance;
+  int best_index = -1;
+  Vec3 best_point, best_bary, q, bary;
+
+  struct Entry {
+    double d2;
+    int node;
+  };
+  Entry stack[kStackSize];
+  int sp = 0;
+  const double root_d2 = box_distance2(nodes_[0].box, p);
+  if (root_d2 > best) return result;
+  stack[sp++] = {root_d2, 0};
+  while (sp > 0) {
+    const Entry e = stack[--sp];
+    if (e.d2 > best || (e.d2 == best && best_index >= 0)) continue;
+    const Node& node = nodes_[e.node];
+    if (node.left < 0) {
+      for (int t = node.first; t < node.first + node.count; ++t) {
+        const double* c = &corners_[9 * size_t(t)];
+        const double d2 = closest_point_on_triangle(p, Map3(c), Map3(c + 3), Map3(c + 6), q, bary);
+        if (d2 < best || (best_index < 0 && d2 <= best)) {
+          best = d2;
+          best_index = t;
+          best_point = q;
+          best_bary = bary;
+        }
+      }
+      continue;
+    }
+    const double dl = box_distance2(nodes_[node.left].box, p);
+    const double dr = box_distance2(nodes_[node.right].box, p);
+    // Nearer child on top of the stack, so it is searched first and tightens the bound.
+    const Entry near = dl <= dr ? Entry{dl, node.left} : Entry{dr, node.right};
+    const Entry far = dl <= dr ? Entry{dr, node.right} : Entry{dl, node.left};
+    if (far.d2 <= best) stack[sp++] = far;
+    if (near.d2 <= best) stack[sp++] = near;
+  }
+  if (best_index < 0) return result;
+  result.triangle = order_[best_index];
+  result.point = best_point;
+  result.bary = best_bary;
+  result.distance = std::sqrt(best);
+  return result;
+}
+
+RayHit TriangleBvh::raycast(const Vec3& origin, const Vec3& dir, double t_max) const {
+  RayHit hit;
+  if (nodes_.empty() || !origin.allFinite()) return hit;
+  const Vec3 d = unit_direction(dir), inv = inverse_direction(d);
+  double best = t_max;
+  int best_index = -1;
+  Vec3 best_bary;
+  struct Entry {
+    double t;
+    int node;
+  };
+  Entry stack[kStackSize];
+  int sp = 0;
+  double t_enter;
+  if (!box_line(nodes_[0].box, origin, inv, 0, best, t_enter)) return hit;
+  stack[sp++] = {t_enter, 0};
+  while (sp > 0) {
+    const Entry e = stack[--sp];
+    if (e.t > best) continue;
+    const Node& node = nodes_[e.node];
+    if (node.left < 0) {
+      for (int i = node.first; i < node.first + node.count; ++i) {
+        double t;
+        Vec3 bary;
+        if (intersect_triangle(origin, d, &corners_[9 * size_t(i)], t, bary) && t >= 0 &&
+            t <= best && (best_index < 0 || t < best)) {
+          best = t;
+          best_index = i;
+          best_bary = bary;
+        }
+      }
+      continue;
+    }
+    double tl, tr;
+    const bool hl = box_line(nodes_[node.left].box, origin, inv, 0, best, tl);
+    const bool hr = box_line(nodes_[node.right].box, origin, inv, 0, best, tr);
+    if (hl && hr) {
+      const Entry near = tl <= tr ? Entry{tl, node.left} : Entry{tr, node.right};
+      const Entry far = tl <= tr ? Entry{tr, node.right} : Entry{tl, node.left};
+      stack[sp++] = far;
+      stack[sp++] = near;
+    } else if (hl) {
+      stack[sp++] = {tl, node.left};
+    } else if (hr) {
+      stack[sp++] = {tr, node.right};
+    }
+  }
+  if (best_index < 0) return hit;
+  hit.triangle = order_[best_index];
+  hit.t = best;
+  hit.bary = best_bary;
+  return hit;
+}
+
+void TriangleBvh::line_hits(const Vec3& origin, const Vec3& dir, std::vector<RayHit>& hits) const {
+  hits.clear();
+  if (nodes_.empty() || !origin.allFinite()) return;
+  const Vec3 d = unit_direction(dir), inv = inverse_direction(d);
+  const double inf = std::numeric_limits<double>::infinity();
+  int stack[kStackSize];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    const Node& node = nodes_[stack[--sp]];
+    double t_enter;
+    if (!box_line(node.box, origin, inv, -inf, inf, t_enter)) continue;
+    if (node.left >= 0) {
+      stack[sp++] = node.right;
+      stack[sp++] = node.left;
+      continue;
+    }
+    for (int i = node.first; i < node.first + node.count; ++i) {
+      RayHit h;
+      if (intersect_triangle(origin, d, &corners_[9 * size_t(i)], h.t, h.bary)) {
+        h.triangle = order_[i];
+        hits.push_back(h);
+      }
+    }
+  }
+  std::sort(hits.begin(), hits.end(), [](const RayHit& a, const RayHit& b) {
+    return a.t != b.t ? a.t < b.t : a.triangle < b.triangle;
+  });
+  // A crossing through a shared edge or vertex is found in each triangle around it.
+  const double tol = 1e-9 * scale_;
+  size_t kept = 0;
+  for (size_t i = 0; i < hits.size(); ++i)
+    if (kept == 0 || hits[i].t - hits[kept - 1].t > tol) hits[kept++] = hits[i];
+  hits.resize(kept);
+}
+
+void TriangleBvh::triangles_near(const Vec3& p, double radius, std::vector<int>& out) const {
+  out.clear();
+  if (nodes_.empty() || !p.allFinite() || !(radius >= 0)) return;
+  const double r2 = radius * radius;
+  int stack[kStackSize];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    const Node& node = nodes_[stack[--sp]];
+    if (box_distance2(node.box, p) > r2) continue;
+    if (node.left >= 0) {
+      stack[sp++] = node.right;
+      stack[sp++] = node.left;
+      continue;
+    }
+    for (int i = node.first; i < node.first + node.count; ++i) {
+      const double* c = &corners_[9 * size_t(i)];
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double lo = std::min(c[k], std::min(c[3 + k], c[6 + k]));
+        const double hi = std::max(c[k], std::max(c[3 + k], c[6 + k]));
+        const double e = std::max(0.0, std::max(lo - p[k], p[k] - hi));
+        d2 += e * e;
+      }
+      if (d2 <= r2) out.push_back(order_[i]);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// InsideTest
+
+InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
+  const MatX3& V = bvh_.positions();
+  const MatX3i& F = bvh_.triangles();
+  const int nf = int(F.rows()), nv = int(V.rows());
+
+  // Face normals and angle-weighted vertex pseudo-normals (Baerentzen & Aanaes 2005).
+  face_normal_.setZero(nf, 3);
+  vertex_pseudo_normal_.setZero(nv, 3);
+  for (int f = 0; f < nf; ++f) {
+    const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    const Vec3 n = (b - a).cross(c - a);
+    const double len = n.norm();
+    if (!(len > 0)) continue;   // zero-area face: contributes nothing
+    const Vec3 u = n / len;
+    face_normal_.row(f) = u;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 p = V.row(F(f, k));
+      const Vec3 e1 = Vec3(V.row(F(f, (k + 1) % 3))) - p, e2 = Vec3(V.row(F(f, (k + 2) % 3))) - p;
+      const double angle = std::atan2(e1.cross(e2).norm(), e1.dot(e2));
+      vertex_pseudo_normal_.row(F(f, k)) += angle * u;
+    }
+  }
+
+  // Edges: watertight when every undirected edge has one half-edge each way, and no more.
+  struct HalfEdge {
+    int lo, hi, face, k;
+    bool forward;
+  };
+  std::vector<HalfEdge> he;
+  he.reserve(3 * size_t(nf));
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int i = F(f, k), j = F(f, (k + 1) % 3);
+      he.push_back({std::min(i, j), std::max(i, j), f, k, i < j});
+    }
+  std::sort(he.begin(), he.end(), [](const HalfEdge& a, const HalfEdge& b) {
+    return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi;
+  });
+  edge_pseudo_normal_.setZero(3 * nf, 3);
+  watertight_ = nf > 0;
+  for (size_t s = 0; s < he.size();) {
+    size_t e = s;
+    Vec3 sum = Vec3::Zero();
+    while (e < he.size() && he[e].lo == he[s].lo && he[e].hi == he[s].hi) {
+      sum += face_normal_.row(he[e].face).transpose();
+      ++e;
+    }
+    if (e - s != 2 || he[s].forward == he[s + 1].forward || he[s].lo == he[s].hi)
+      watertight_ = false;
+    for (size_t i = s; i < e; ++i) edge_pseudo_normal_.row(3 * he[i].face + he[i].k) = sum;
+    s = e;
+  }
+
+  // Far-field data of each BVH node for the hierarchical winding number (Barill et al. 2018).
+  const auto& nodes = bvh_.nodes_;
+  const auto& corners = bvh_.corners_;
+  winding_nodes_.resize(nodes.size());
+  std::vector<double> area(nodes.size(), 0.0);
+  for (int i = int(nodes.size()) - 1; i >= 0; --i) {
+    const auto& node = nodes[i];
+    WindingNode& w = winding_nodes_[i];
+    w.normal.setZero();
+    w.moment.setZero();
+    if (node.left < 0) {
+      Vec3 weighted = Vec3::Zero();
+      for (int t = node.first; t < node.first + node.count; ++t) {
+        const double* c = &corners[9 * size_t(t)];
+        const Vec3 an = 0.5 * (Map3(c + 3) - Map3(c)).cross(Map3(c + 6) - Map3(c));
+        const double a = an.norm();
+        w.normal += an;
+        weighted += a * (Map3(c) + Map3(c + 3) + Map3(c + 6)) / 3.0;
+        area[i] += a;
+      }
+      w.centre = area[i] > 0 ? Vec3(weighted / area[i]) : node.box.center();
+      for (int t = node.first; t < node.first + node.count; ++t) {
+        const double* c = &corners[9 * size_t(t)];
+        const Vec3 an = 0.5 * (Map3(c + 3) - Map3(c)).cross(Map3(c + 6) - Map3(c));
+        const Vec3 centroid = (Map3(c) + Map3(c + 3) + Map3(c + 6)) / 3.0;
+        w.moment += (centroid - w.centre) * an.transpose();
+        for (int j = 0; j < 3; ++j) w.radius = std::max(w.radius, (Map3(c + 3 * j) - w.centre).norm());
+      }
+    } else {
+      const WindingNode& l = winding_nodes_[node.left];
+      const WindingNode& r = winding_nodes_[node.right];
+      area[i] = area[node.left] + area[node.right];
+      w.normal = l.normal + r.normal;
+      w.centre = area[i] > 0 ? Vec3((area[node.left] * l.centre + area[node.right] * r.centre) / area[i])
+                             : node.box.center();
+      w.moment = l.moment + (l.centre - w.centre) * l.normal.transpose() + r.moment +
+                 (r.centre - w.centre) * r.normal.transpose();
+      w.radius = std::max((l.centre - w.centre).norm() + l.radius,
+                          (r.centre - w.centre).norm() + r.radius);
+    }
+  }
+}
+
+double InsideTest::winding_number_exact(const Vec3& p) const {
+  const auto& corners = bvh_.corners_;
+  double sum = 0;
+  for (size_t t = 0; t < corners.size() / 9; ++t) sum += solid_angle(p, &corners[9 * t]);
+  return sum / (4 * kPi);
+}
+
+double InsideTest::winding_number(const Vec3& p) const {
+  const auto& nodes = bvh_.nodes_;
+  const auto& corners = bvh_.corners_;
+  if (nodes.empty() || !p.allFinite()) return 0;
+  // Nodes farther than beta radii are expanded to second order about their centre; beta = 2
+  // keeps the error near 1e-3 (Barill et al. 2018, §3.3).
+  constexpr double beta = 2.0;
+  double sum = 0;   // times 4 pi
+  int stack[kStackSize];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    const int i = stack[--sp];
+    const WindingNode& w = winding_nodes_[i];
+    const Vec3 r = w.centre - p;
+    const double d2 = r.squaredNorm();
+    if (d2 > beta * beta * w.radius * w.radius) {
+      // Gradient and Hessian of the Green's function 1/|x - p| at the centre, applied to the
+      // area-weighted normal and to the first moment of the normals.
+      const double d = std::sqrt(d2), inv3 = 1.0 / (d2 * d), inv5 = inv3 / d2;
+      sum += w.normal.dot(r) * inv3 + w.moment.trace() * inv3 - 3 * r.dot(w.moment * r) * inv5;
+      continue;
+    }
+    const auto& node = nodes[i];
+    if (node.left < 0) {
+      for (int t = node.first; t < node.first + node.count; ++t)
+        sum += solid_angle(p, &corners[9 * size_t(t)]);
+      continue;
+    }
+    stack[sp++] = node.right;
+    stack[sp++] = node.left;
+  }
+  return sum / (4 * kPi);
+}
+
+double InsideTest::signed_distance(const Vec3& p, ClosestPoint* closest,
+                                   double max_distance) const {
+  const ClosestPoint c = bvh_.closest(p, max_distance);
+  if (closest) *closest = c;
+  if (c.triangle < 0) {
+    if (bvh_.empty() || !p.allFinite()) return std::numeric_limits<double>::infinity();
+    return winding_number(p) > 0.5 ? -max_distance : max_distance;
+  }
+  if (c.distance == 0) return 0;
+  bool is_inside;
+  if (!watertight_) {
+    is_inside = winding_number(p) > 0.5;
+  } else {
+    // Pseudo-normal of the closest feature: barycentrics are exactly 0 off a feature.
+    const int f = c.triangle;
+    const int zeros = (c.bary[0] == 0) + (c.bary[1] == 0) + (c.bary[2] == 0);
+    Vec3 n;
+    if (zeros >= 2) {
+      const int k = c.bary[0] != 0 ? 0 : (c.bary[1] != 0 ? 1 : 2);
+      n = vertex_pseudo_normal_.row(bvh_.F_(f, k));
+    } else if (zeros == 1) {
+      const int k = c.bary[0] == 0 ? 0 : (c.bary[1] == 0 ? 1 : 2);
+      n = edge_pseudo_normal_.row(3 * f + (k + 1) % 3);   // the edge opposite corner k
+    } else {
+      n = face_normal_.row(f);
+    }
+    const double s = (p - c.point).dot(n);
+    if (std::abs(s) > 1e-12 * c.distance * n.norm())
+      is_inside = s < 0;
+    else
+      is_inside = winding_number(p) > 0.5;   // zero-area feature: no usable normal
+  }
+  return is_inside ? -c.distance : c.distance;
+}
+
+}  // namespace gf

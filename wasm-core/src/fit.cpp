@@ -1,0 +1,438 @@
+#include "fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "laplacian.h"
+#include "loading_regions.h"
+
+namespace gf {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+void check_mesh(const TriMesh& m, const char* what) {
+  if (m.V.rows() == 0) throw Error(Status::invalid_argument, std::string(what) + " has no vertices");
+  if (m.F.rows() == 0) throw Error(Status::invalid_argument, std::string(what) + " has no faces");
+  if (!m.V.allFinite())
+    throw Error(Status::invalid_argument, std::string(what) + " has NaN or infinite coordinates");
+  if (m.F.minCoeff() < 0 || m.F.maxCoeff() >= m.V.rows())
+    throw Error(Status::invalid_argument, std::string(what) + " has face indices out of range");
+  for (int f = 0; f < m.F.rows(); ++f) {
+    const Vec3 a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
+    if ((b - a).cross(c - a).squaredNorm() > 1e-24) return;
+  }
+  throw Error(Status::degenerate_input, std::string(what) + " has only zero-area faces");
+}
+
+void check_skeleton_shape(const MatX3& head, const MatX3& tail, int joints, const char* what) {
+  if (head.rows() != joints || tail.rows() != joints)
+    throw Error(Status::invalid_argument,
+                std::string(what) + " has " + std::to_string(head.rows()) +
+                    " joints, the body skeleton has " + std::to_string(joints));
+  if (!head.allFinite() || !tail.allFinite())
+    throw Error(Status::invalid_argument, std::string(what) + " has NaN or infinite joints");
+}
+
+double mean_edge_length(const TriMesh& m) {
+  const auto edges = mesh_edges(m.F);
+  double sum = 0;
+  for (const auto& e : edges) sum += (m.V.row(e[0]) - m.V.row(e[1])).norm();
+  return edges.empty() ? 0.0 : sum / double(edges.size());
+}
+
+Eigen::AlignedBox3d bounds(const MatX3& V) {
+  Eigen::AlignedBox3d box;
+  for (int i = 0; i < V.rows(); ++i) box.extend(Vec3(V.row(i)));
+  return box;
+}
+
+void append_json_number(std::ostringstream& out, double v) {
+  if (std::isfinite(v)) out << v; else out << "null";
+}
+
+}  // namespace
+
+void Fitter::set_body(TriMesh body) {
+  check_mesh(body, "body");
+  body_ = std::move(body);
+  support_ready_ = false;
+  if (!regions_given_) region_t_.resize(0);
+  invalidate(Stage::prepare);
+}
+
+void Fitter::set_body_skeleton(Skeleton skeleton) {
+  const int n = skeleton.size();
+  if (n == 0) throw Error(Status::invalid_argument, "body skeleton has no joints");
+  check_skeleton_shape(skeleton.head, skeleton.tail, n, "body skeleton");
+  for (int i = 0; i < n; ++i)
+    if (skeleton.parent[i] >= i || skeleton.parent[i] < -1)
+      throw Error(Status::invalid_argument, "body skeleton joint " + std::to_string(i) +
+                                                " has parent " + std::to_string(skeleton.parent[i]) +
+                                                ": parents must come before their children");
+  body_skeleton_ = std::move(skeleton);
+  if (!garment_skeleton_set_) garment_skeleton_ = body_skeleton_;
+  if (garment_skeleton_.size() != n) {
+    garment_skeleton_ = body_skeleton_;
+    garment_skeleton_set_ = false;
+  }
+  if (!regions_given_) region_t_.resize(0);
+  invalidate(Stage::prepare);
+}
+
+void Fitter::add_under_layer(TriMesh layer) {
+  check_mesh(layer, "under layer");
+  under_.push_back(std::move(layer));
+  support_ready_ = false;
+  invalidate(Stage::adjust);
+}
+
+void Fitter::clear_under_layers() {
+  under_.clear();
+  support_ready_ = false;
+  invalidate(Stage::adjust);
+}
+
+void Fitter::set_garment(TriMesh garment) {
+  check_mesh(garment, "garment");
+  garment_ = std::move(garment);
+  invalidate(Stage::prepare);
+}
+
+void Fitter::set_garment_skeleton(const MatX3& head, const MatX3& tail) {
+  if (body_skeleton_.size() == 0)
+    throw Error(Status::not_ready, "set the body skeleton before the garment skeleton");
+  check_skeleton_shape(head, tail, body_skeleton_.size(), "garment skeleton");
+  garment_skeleton_ = body_skeleton_;
+  garment_skeleton_.head = head;
+  garment_skeleton_.tail = tail;
+  garment_skeleton_set_ = true;
+  embedding_ = Embedding{garment_skeleton_, std::vector<bool>(head.rows(), true)};
+  deformer_ready_ = false;
+  invalidate(Stage::align);
+}
+
+const Embedding& Fitter::auto_garment_skeleton() {
+  require_inputs();
+  if (done_ < 1) prepare();
+  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, body_skeleton_);
+  garment_skeleton_ = embedding_.skeleton;
+  garment_skeleton_set_ = true;
+  deformer_ready_ = false;
+  invalidate(Stage::align);
+  return embedding_;
+}
+
+const Embedding& Fitter::embed_garment_skeleton(const MatX3& head, const MatX3& tail,
+                                                const Vec3& view) {
+  require_inputs();
+  check_skeleton_shape(head, tail, body_skeleton_.size(), "garment skeleton");
+  if (!view.allFinite() || view.norm() < 1e-12)
+    throw Error(Status::invalid_argument, "view direction must be a non-zero vector");
+  if (done_ < 1) prepare();
+  Skeleton guess = body_skeleton_;
+  guess.head = head;
+  guess.tail = tail;
+  embedding_ = embed_skeleton(garment_bvh_, guess, body_skeleton_, view.normalized());
+  garment_skeleton_ = embedding_.skeleton;
+  garment_skeleton_set_ = true;
+  deformer_ready_ = false;
+  invalidate(Stage::align);
+  return embedding_;
+}
+
+void Fitter::set_regions(VecX t) {
+  if (t.size() == 0) {
+    regions_given_ = false;
+    region_t_.resize(0);
+  } else {
+    if (t.size() != body_.V.rows())
+      throw Error(Status::invalid_argument,
+                  "regions give " + std::to_string(t.size()) + " values, the body has " +
+                      std::to_string(body_.V.rows()) + " vertices");
+    if (!t.allFinite() || t.minCoeff() < 0 || t.maxCoeff() > 1)
+      throw Error(Status::invalid_argument, "region coefficients must lie in [0, 1]");
+    region_t_ = std::move(t);
+    regions_given_ = true;
+  }
+  support_ready_ = false;
+  invalidate(Stage::adjust);
+}
+
+void Fitter::set_girths(std::vector<GirthTarget> girths) {
+  for (const auto& g : girths)
+    if (!g.plane.point.allFinite() || !g.plane.normal.allFinite() || g.plane.normal.norm() < 1e-12)
+      throw Error(Status::invalid_argument, "girth plane needs a finite point and a non-zero normal");
+  girths_ = std::move(girths);
+  invalidate(Stage::adjust);
+}
+
+void Fitter::set_option(const std::string& name, double value) {
+  if (!std::isfinite(value)) throw Error(Status::invalid_argument, "option " + name + " is not finite");
+  if (name == "voxel_size_m") {
+    if (value != 0 && (value < 1e-3 || value > 1.0))
+      throw Error(Status::invalid_argument, "voxel_size_m must be between 0.001 and 1 (or 0: automatic)");
+    options_.voxel_size_m = value;
+    invalidate(Stage::prepare);
+  } else if (name == "max_penetration_iterations") {
+    options_.max_penetration_iterations = std::clamp(int(value), 0, 100);
+    invalidate(Stage::adjust);
+  } else if (name == "penetration_offset_m") {
+    options_.penetration_offset_m = std::clamp(value, 0.0, 0.05);
+    invalidate(Stage::adjust);
+  } else if (name == "weld_tolerance_m") {
+    options_.weld_tolerance_m = std::clamp(value, 0.0, 0.01);
+    invalidate(Stage::prepare);
+  } else {
+    throw Error(Status::invalid_argument, "unknown option '" + name + "'");
+  }
+}
+
+void Fitter::require_inputs() const {
+  if (body_.V.rows() == 0) throw Error(Status::not_ready, "no body was set");
+  if (garment_.V.rows() == 0) throw Error(Status::not_ready, "no garment was set");
+  if (body_skeleton_.size() == 0) throw Error(Status::not_ready, "no body skeleton was set");
+}
+
+void Fitter::invalidate(Stage from) {
+  done_ = std::min(done_, int(from));
+  if (from <= Stage::prepare) deformer_ready_ = adjuster_ready_ = false;
+}
+
+const VecX& Fitter::region_t() {
+  if (region_t_.size() != body_.V.rows()) {
+    const auto t0 = Clock::now();
+    region_t_ = combine_regions(default_loading_regions(body_, body_skeleton_), int(body_.V.rows()));
+    timings_ms_["regions"] = ms_since(t0);
+  }
+  return region_t_;
+}
+
+const TriMesh& Fitter::support() {
+  if (support_ready_) return support_;
+  const VecX& t = region_t();
+  // The body plus the under layers (§6): one surface the garment must stay outside of.
+  int nv = int(body_.V.rows()), nf = int(body_.F.rows());
+  for (const auto& u : under_) nv += int(u.V.rows()), nf += int(u.F.rows());
+  support_.V.resize(nv, 3);
+  support_.F.resize(nf, 3);
+  support_t_.resize(nv);
+  support_.V.topRows(body_.V.rows()) = body_.V;
+  support_.F.topRows(body_.F.rows()) = body_.F;
+  support_t_.head(body_.V.rows()) = t;
+  int v0 = int(body_.V.rows()), f0 = int(body_.F.rows());
+  TriangleBvh body_bvh;
+  if (!under_.empty()) body_bvh = TriangleBvh(body_);
+  for (const auto& u : under_) {
+    support_.V.middleRows(v0, u.V.rows()) = u.V;
+    support_.F.middleRows(f0, u.F.rows()) = u.F.array() + v0;
+    // A layer carries the loading coefficient of the body under it.
+    for (int i = 0; i < u.V.rows(); ++i) {
+      const ClosestPoint c = body_bvh.closest(u.V.row(i));
+      double ti = 0;
+      if (c.triangle >= 0)
+        for (int k = 0; k < 3; ++k) ti += c.bary[k] * t[body_.F(c.triangle, k)];
+      support_t_[v0 + i] = ti;
+    }
+    v0 += int(u.V.rows());
+    f0 += int(u.F.rows());
+  }
+  support_inside_ = std::make_unique<InsideTest>(support_);
+  support_normals_ = vertex_normals(support_.V, support_.F);
+  support_ready_ = true;
+  return support_;
+}
+
+void Fitter::prepare() {
+  require_inputs();
+  auto t0 = Clock::now();
+  welded_ = weld_boundaries(garment_, options_.weld_tolerance_m);
+  timings_ms_["weld"] = ms_since(t0);
+
+  // Refuse a garment that is nowhere near the body before spending time on it.
+  const Eigen::AlignedBox3d gb = bounds(garment_.V), bb = bounds(body_.V);
+  const double gap = gb.exteriorDistance(bb);
+  if (gap > options_.max_body_distance_m || gb.intersection(bb).isEmpty()) {
+    std::ostringstream msg;
+    msg << "garment does not overlap the body (their bounding boxes are " << gap
+        << " m apart): check units and placement";
+    throw Error(Status::no_overlap, msg.str());
+  }
+
+  t0 = Clock::now();
+  const double voxel = options_.voxel_size_m > 0 ? options_.voxel_size_m
+                                                 : default_voxel_size(welded_.mesh);
+  volume_ = build_tet_volume(welded_.mesh, voxel);
+  timings_ms_["tet_volume"] = ms_since(t0);
+
+  t0 = Clock::now();
+  garment_bvh_ = TriangleBvh(welded_.mesh);
+  timings_ms_["garment_bvh"] = ms_since(t0);
+
+  counts_["garment_vertices"] = double(garment_.V.rows());
+  counts_["garment_faces"] = double(garment_.F.rows());
+  counts_["body_vertices"] = double(body_.V.rows());
+  counts_["body_faces"] = double(body_.F.rows());
+  counts_["seams_welded"] = welded_.seams;
+  counts_["voxel_size_mm"] = volume_.voxel_size_m * 1000.0;
+  counts_["voxels"] = volume_.valid_voxels;
+  counts_["tets"] = double(volume_.T.rows());
+  counts_["tet_vertices"] = double(volume_.V.rows());
+  deformer_ready_ = adjuster_ready_ = false;
+  done_ = 1;
+}
+
+void Fitter::align() {
+  if (!deformer_ready_) {
+    const auto t0 = Clock::now();
+    deformer_ = std::make_unique<SkeletonDeformer>();
+    deformer_->precompute(volume_, garment_skeleton_, mean_edge_length(welded_.mesh));
+    deformer_ready_ = true;
+    timings_ms_["align_precompute"] = ms_since(t0);
+    counts_["active_bones"] = double(deformer_->active_bones().size());
+    counts_["skeleton_constraints"] = deformer_->constraint_count();
+  }
+  const auto t0 = Clock::now();
+  const MatX3 tet_positions = deformer_->deform(body_skeleton_);
+  aligned_ = decode_garment(volume_, tet_positions);
+  timings_ms_["align_solve"] = ms_since(t0);
+  result_ = unweld(welded_, aligned_);
+  done_ = 2;
+}
+
+void Fitter::adjust() {
+  const TriMesh& support_mesh = support();
+  auto t0 = Clock::now();
+  if (!adjuster_ready_) {
+    adjuster_ = std::make_unique<LocalAdjuster>();
+    adjuster_->precompute(welded_.mesh);
+    adjuster_ready_ = true;
+    timings_ms_["adjust_precompute"] = ms_since(t0);
+    t0 = Clock::now();
+  }
+  AdjustOptions opts;
+  opts.max_iterations = options_.max_penetration_iterations;
+  opts.offset_m = options_.penetration_offset_m;
+  MatX3 adjusted = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
+                                     support_t_, opts, {}, &adjust_report_);
+  timings_ms_["adjust"] = ms_since(t0);
+
+  girth_reports_.clear();
+  if (!girths_.empty()) {
+    // §5.4: girth targets are set on the penetration-free result; the solve then honours
+    // them (lambda 5) together with the contact constraints.
+    t0 = Clock::now();
+    const TriMesh current{adjusted, welded_.mesh.F};
+    std::vector<SurfaceConstraint> extra;
+    for (const auto& g : girths_) {
+      GirthReport r;
+      r.body_m = body_girth_m(body_, g.plane);
+      r.before_m = fit_girth_curve(garment_section(current, g.plane)).length_m;
+      r.target_m = g.kind == GirthTarget::length ? g.value_m
+                   : g.kind == GirthTarget::ease ? r.body_m + g.value_m
+                                                 : 0.0;
+      const auto c = girth_constraints(current, body_, g);
+      extra.insert(extra.end(), c.begin(), c.end());
+      girth_reports_.push_back(r);
+    }
+    adjusted = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
+                                 support_t_, opts, extra, &adjust_report_);
+    const TriMesh after{adjusted, welded_.mesh.F};
+    for (size_t i = 0; i < girths_.size(); ++i) {
+      const auto section = garment_section(after, girths_[i].plane);
+      girth_reports_[i].after_m = section.empty() ? 0.0 : fit_girth_curve(section).length_m;
+    }
+    timings_ms_["ease"] = ms_since(t0);
+  }
+  counts_["penetration_iterations"] = adjust_report_.iterations;
+  counts_["penetration_converged"] = adjust_report_.converged ? 1 : 0;
+  counts_["loading_constraints"] = adjust_report_.loading_constraints;
+  result_ = unweld(welded_, adjusted);
+  done_ = 3;
+}
+
+void Fitter::measure() {
+  support();
+  const auto t0 = Clock::now();
+  // Metrics are measured against the body itself (layers are the next garment's concern).
+  const InsideTest& inside = *support_inside_;
+  metrics_ = measure_fit(garment_, result_, support_, inside, support_t_);
+  timings_ms_["metrics"] = ms_since(t0);
+  done_ = 4;
+}
+
+void Fitter::run(Stage last) {
+  require_inputs();
+  const auto t0 = Clock::now();
+  for (const auto key : {"weld", "tet_volume", "garment_bvh", "align_precompute", "align_solve",
+                         "regions", "adjust_precompute", "adjust", "ease", "metrics"})
+    timings_ms_.erase(key);
+  if (done_ < 1) prepare();
+  if (last >= Stage::align && done_ < 2) align();
+  if (last >= Stage::adjust && done_ < 3) adjust();
+  if (last >= Stage::metrics && done_ < 4) measure();
+  timings_ms_["total"] = ms_since(t0);
+}
+
+GirthCurve Fitter::girth_curve(const Plane& plane, int control_points, double* garment_m,
+                               double* body_m) {
+  if (result_.rows() != garment_.V.rows()) run(Stage::adjust);
+  const TriMesh current{result_, garment_.F};
+  const auto section = garment_section(current, plane);
+  if (section.empty()) throw Error(Status::no_overlap, "the girth plane misses the garment");
+  GirthCurve curve = fit_girth_curve(section, control_points);
+  if (garment_m) *garment_m = curve.length_m;
+  if (body_m) *body_m = body_girth_m(body_, plane);
+  return curve;
+}
+
+std::string Fitter::report_json() const {
+  std::ostringstream out;
+  out.precision(6);
+  out << "{\"timings_ms\":{";
+  bool first = true;
+  for (const auto& [k, v] : timings_ms_) {
+    out << (first ? "" : ",") << '"' << k << "\":";
+    append_json_number(out, v);
+    first = false;
+  }
+  out << "},\"counts\":{";
+  first = true;
+  for (const auto& [k, v] : counts_) {
+    out << (first ? "" : ",") << '"' << k << "\":";
+    append_json_number(out, v);
+    first = false;
+  }
+  out << "}";
+  if (done_ >= 4) {
+    const FitMetrics& m = metrics_;
+    out << ",\"metrics\":{\"garment_inside_body\":" << m.garment_inside_body
+        << ",\"body_outside_garment\":" << m.body_outside_garment
+        << ",\"body_covered_vertices\":" << m.body_covered_vertices
+        << ",\"edge_strain_mean\":" << m.edge_strain_mean
+        << ",\"edge_strain_p95\":" << m.edge_strain_p95
+        << ",\"flipped_faces\":" << m.flipped_faces << ",\"gap_median_mm\":" << m.gap_median_mm
+        << ",\"loading_contact_mm\":" << m.loading_contact_mm
+        << ",\"loading_vertices\":" << m.loading_vertices << "}";
+  }
+  if (!girth_reports_.empty()) {
+    out << ",\"girths\":[";
+    for (size_t i = 0; i < girth_reports_.size(); ++i) {
+      const auto& g = girth_reports_[i];
+      out << (i ? "," : "") << "{\"body_cm\":" << g.body_m * 100 << ",\"before_cm\":"
+          << g.before_m * 100 << ",\"after_cm\":" << g.after_m * 100 << ",\"target_cm\":"
+          << g.target_m * 100 << "}";
+    }
+    out << "]";
+  }
+  out << ",\"stages_done\":" << done_ << "}";
+  return out.str();
+}
+
+}  // namespace gf

@@ -1,0 +1,107 @@
+// The whole fit as a stateful session: inputs are set once, stages run in order and are
+// cached, and an edit (a garment skeleton, regions, girths) re-runs only what depends on it.
+// Stages: prepare (weld, tet volume, BVHs) -> align (§4) -> adjust (§5) -> metrics.
+#pragma once
+#include <chrono>
+#include <map>
+#include <memory>
+#include "bvh.h"
+#include "girth.h"
+#include "local_adjust.h"
+#include "metrics.h"
+#include "skeleton_deform.h"
+#include "skeleton_embed.h"
+#include "tet_volume.h"
+#include "weld.h"
+
+namespace gf {
+
+enum class Stage : int { prepare = 0, align = 1, adjust = 2, metrics = 3 };
+
+struct FitOptions {
+  double voxel_size_m = 0;          // 0: default_voxel_size(garment)
+  int max_penetration_iterations = 8;
+  double penetration_offset_m = 0.002;
+  double weld_tolerance_m = 1e-5;
+  double max_body_distance_m = 1.0;  // a garment farther than this from the body is refused
+};
+
+struct GirthReport {
+  double body_m = 0, before_m = 0, after_m = 0, target_m = 0;
+};
+
+class Fitter {
+ public:
+  void set_body(TriMesh body);
+  void set_body_skeleton(Skeleton skeleton);
+  void add_under_layer(TriMesh layer);   // a fitted garment that is part of the body (§6)
+  void clear_under_layers();
+  void set_garment(TriMesh garment);
+  // Garment skeleton S_G: same joints and parents as the body's. Unset: a copy of S_H.
+  void set_garment_skeleton(const MatX3& head, const MatX3& tail);
+  // Automatic S_G (skeleton_embed.h); returns the embedding.
+  const Embedding& auto_garment_skeleton();
+  // Embeds a dragged skeleton along view_dir (§4.1) and makes it S_G.
+  const Embedding& embed_garment_skeleton(const MatX3& head, const MatX3& tail, const Vec3& view);
+  // Per body vertex loading coefficient; empty: default regions from the skeleton.
+  void set_regions(VecX t);
+  void set_girths(std::vector<GirthTarget> girths);
+  FitOptions& options() { return options_; }
+  void set_option(const std::string& name, double value);
+
+  // Runs every stage up to and including `last` that is not already up to date.
+  void run(Stage last);
+
+  const MatX3& result() const { return result_; }   // garment positions, input vertex order
+  const Skeleton& garment_skeleton() const { return garment_skeleton_; }
+  const std::vector<bool>& constrained_joints() const { return embedding_.constrained; }
+  const VecX& region_t();
+  int garment_vertex_count() const { return int(garment_.V.rows()); }
+  int body_vertex_count() const { return int(body_.V.rows()); }
+  // Girth curve of the current result in a plane (for the editor): the fitted curve plus
+  // the garment and body girth lengths.
+  GirthCurve girth_curve(const Plane& plane, int control_points, double* garment_m, double* body_m);
+  std::string report_json() const;
+
+ private:
+  void require_inputs() const;
+  void invalidate(Stage from);
+  void prepare();
+  void align();
+  void adjust();
+  void measure();
+  const TriMesh& support() ;   // the body plus under layers: what the garment must not enter
+
+  TriMesh body_, garment_;
+  Skeleton body_skeleton_, garment_skeleton_;
+  bool garment_skeleton_set_ = false;
+  std::vector<TriMesh> under_;
+  VecX region_t_;
+  bool regions_given_ = false;
+  std::vector<GirthTarget> girths_;
+  std::vector<GirthReport> girth_reports_;
+  FitOptions options_;
+
+  // Cached stage results; done_ = number of stages up to date.
+  int done_ = 0;
+  Welded welded_;
+  TetVolume volume_;
+  TriangleBvh garment_bvh_;
+  std::unique_ptr<SkeletonDeformer> deformer_;
+  bool deformer_ready_ = false;
+  std::unique_ptr<LocalAdjuster> adjuster_;
+  bool adjuster_ready_ = false;
+  TriMesh support_;
+  bool support_ready_ = false;
+  std::unique_ptr<InsideTest> support_inside_;
+  MatX3 support_normals_;
+  VecX support_t_;
+  Embedding embedding_;
+  MatX3 aligned_, result_;
+  AdjustReport adjust_report_;
+  FitMetrics metrics_;
+  std::map<std::string, double> timings_ms_;
+  std::map<std::string, double> counts_;
+};
+
+}  // namespace gf

@@ -1,0 +1,26 @@
+// Fit-quality metrics of DESIGN.md, computed on the final garment.
+#pragma once
+#include "bvh.h"
+#include "types.h"
+
+namespace gf {
+
+struct FitMetrics {
+  double garment_inside_body = 0;    // fraction of garment vertices > 1 mm inside the body
+  double body_outside_garment = 0;   // fraction of covered body vertices > 1 mm outside G
+  int body_covered_vertices = 0;
+  double edge_strain_mean = 0;       // |l/l0 - 1| over garment edges
+  double edge_strain_p95 = 0;
+  int flipped_faces = 0;             // faces whose normal turned by 90 degrees or more
+  double gap_median_mm = 0;          // median |signed distance| of garment vertices
+  double loading_contact_mm = 0;     // mean |distance| of vertices matched into loading regions
+  int loading_vertices = 0;
+};
+
+// @param[in] rest      garment as given (edge rest lengths, normals)
+// @param[in] fitted    same topology, fitted positions
+// @param[in] region_t  per body vertex loading coefficient (may be empty)
+FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& body,
+                       const InsideTest& body_inside, const VecX& region_t);
+
+}  // namespace gf

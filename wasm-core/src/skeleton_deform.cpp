@@ -1,0 +1,416 @@
+#include "skeleton_deform.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace gf {
+
+namespace {
+
+constexpr double kMinBoneLength_m = 1e-6;  // shorter bones are skipped (zero-length bones)
+constexpr double kJointTolerance_m = 1e-3;  // bone ends closer than this are one joint
+constexpr int kMaxSamplesPerBone = 1000;    // caps the work for a tiny sample spacing
+constexpr double kMaxStretch = 2.0;         // axial stretch of T_i is clamped to [1/2, 2]
+// Constraint weight lambda relative to the mean diagonal of the smoothness matrix: large enough
+// that joints land within a few mm of their targets, small enough that the rotated edges, not
+// the sparse samples, shape the volume between them.
+constexpr double kConstraintWeight = 10.0;
+// Components of the volume that hold no constraint (a detached pocket) follow their bones
+// rigidly through a weak pull of every vertex; it only fixes their translation.
+constexpr double kFreeWeight = 1e-2;
+
+void check_skeleton(const Skeleton& s, const std::string& what) {
+  const int n = s.size();
+  if (n == 0) throw Error(Status::invalid_argument, what + " has no bones");
+  if (s.head.rows() != n || s.tail.rows() != n)
+    throw Error(Status::invalid_argument, what + " has " + std::to_string(n) + " parents but " +
+                                              std::to_string(s.head.rows()) + " heads and " +
+                                              std::to_string(s.tail.rows()) + " tails");
+  if (!s.head.allFinite() || !s.tail.allFinite())
+    throw Error(Status::invalid_argument, what + " has a non-finite joint position");
+  for (int i = 0; i < n; ++i)
+    if (s.parent[i] < -1 || s.parent[i] >= i)
+      throw Error(Status::invalid_argument, what + " bone " + std::to_string(i) + " has parent " +
+                                                std::to_string(s.parent[i]) +
+                                                " (parents must come first)");
+}
+
+struct UnionFind {
+  std::vector<int> up;
+  explicit UnionFind(int n) : up(n) { std::iota(up.begin(), up.end(), 0); }
+  int find(int x) {
+    while (up[x] != x) x = up[x] = up[up[x]];
+    return x;
+  }
+  void unite(int a, int b) { up[find(a)] = find(b); }
+};
+
+// Parameter in [0,1] of the point of segment ab nearest to p.
+double segment_param(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 d = b - a;
+  const double dd = d.squaredNorm();
+  return dd > 0 ? std::clamp((p - a).dot(d) / dd, 0.0, 1.0) : 0.0;
+}
+
+// Normalised, sign-aligned weighted quaternion mean (q and -q are the same rotation).
+Quat quaternion_mean(const std::vector<Quat>& q, const std::vector<double>& w) {
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (size_t k = 0; k < q.size(); ++k) {
+    const double sign = q[k].coeffs().dot(q[0].coeffs()) < 0 ? -1.0 : 1.0;
+    sum += sign * w[k] * q[k].coeffs();
+  }
+  if (sum.norm() < 1e-12) return q.empty() ? Quat::Identity() : q[0];
+  Quat m;
+  m.coeffs() = sum.normalized();
+  return m;
+}
+
+}  // namespace
+
+Quat BoneRotations::rotation(int bone, double s) const {
+  s = std::clamp(s, 0.0, 1.0);
+  return s <= 0.5 ? head[bone].slerp(2 * s, mid[bone]) : mid[bone].slerp(2 * s - 1, tail[bone]);
+}
+
+double BoneRotations::scale(int bone, double s) const {
+  s = std::clamp(s, 0.0, 1.0);
+  return s <= 0.5 ? head_scale[bone] + 2 * s * (mid_scale[bone] - head_scale[bone])
+                  : mid_scale[bone] + (2 * s - 1) * (tail_scale[bone] - mid_scale[bone]);
+}
+
+void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garment_skeleton,
+                                  double sample_spacing_m) {
+  check_skeleton(garment_skeleton, "garment skeleton");
+  const int n = int(volume.V.rows());
+  if (n == 0 || volume.T.rows() == 0)
+    throw Error(Status::degenerate_input, "the garment volume has no tetrahedra");
+  if (!volume.V.allFinite() || volume.T.minCoeff() < 0 || volume.T.maxCoeff() >= n)
+    throw Error(Status::invalid_argument, "the garment volume has bad vertices or tet indices");
+  if (!(sample_spacing_m > 0) || !std::isfinite(sample_spacing_m))
+    throw Error(Status::invalid_argument, "the bone sample spacing must be a positive length");
+
+  solver_.reset();
+  const int nb = garment_skeleton.size();
+  bone_count_ = nb;
+  garment_head_ = garment_skeleton.head;
+  garment_tail_ = garment_skeleton.tail;
+  rest_ = volume.V;
+
+  // Active bones: those the volume surrounds. A bone counts when enough of its length lies
+  // inside (half of it, or two sample spacings), measured at the midpoints of equal pieces, so
+  // that a hand bone whose wrist end pokes into a cuff stays out of the fit.
+  active_.assign(nb, 0);
+  inside_length_m_.assign(nb, 0.0);
+  active_bones_.clear();
+  for (int b = 0; b < nb; ++b) {
+    const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
+    const double len = (t - h).norm();
+    if (len < kMinBoneLength_m) continue;
+    const int pieces = std::clamp(int(std::ceil(len / sample_spacing_m)), 2, kMaxSamplesPerBone);
+    int inside = 0;
+    for (int k = 0; k < pieces; ++k) {
+      int tet;
+      Vec4 bary;
+      if (volume.locate(h + (k + 0.5) / pieces * (t - h), tet, bary)) ++inside;
+    }
+    inside_length_m_[b] = len * inside / pieces;
+    if (inside_length_m_[b] >= std::min(0.5 * len, 2 * sample_spacing_m) - 1e-12) {
+      active_[b] = 1;
+      active_bones_.push_back(b);
+    }
+  }
+  if (active_bones_.empty())
+    throw Error(Status::no_overlap, "no bone of the garment skeleton lies inside the garment volume");
+
+  // Joints: bone ends that coincide along the hierarchy (a child's head at its parent's tail,
+  // siblings at one head); zero-length bones pass their joint through.
+  {
+    UnionFind uf(2 * nb);
+    for (int b = 0; b < nb; ++b) {
+      const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
+      if ((t - h).norm() < kMinBoneLength_m) uf.unite(2 * b, 2 * b + 1);
+      const int p = garment_skeleton.parent[b];
+      if (p >= 0) {
+        if ((h - garment_tail_.row(p).transpose()).norm() < kJointTolerance_m)
+          uf.unite(2 * b, 2 * p + 1);
+        else if ((h - garment_head_.row(p).transpose()).norm() < kJointTolerance_m)
+          uf.unite(2 * b, 2 * p);
+      }
+    }
+    std::vector<int> roots;
+    for (int b = 0; b < nb; ++b)
+      if (garment_skeleton.parent[b] < 0) roots.push_back(b);
+    for (size_t i = 0; i < roots.size() && roots.size() < 64; ++i)
+      for (size_t j = i + 1; j < roots.size(); ++j)
+        if ((garment_head_.row(roots[i]) - garment_head_.row(roots[j])).norm() < kJointTolerance_m)
+          uf.unite(2 * roots[i], 2 * roots[j]);
+    std::vector<int> id(2 * nb, -1);
+    end_joint_.assign(2 * nb, -1);
+    joint_ends_.clear();
+    for (int e = 0; e < 2 * nb; ++e) {
+      const int r = uf.find(e);
+      if (id[r] < 0) {
+        id[r] = int(joint_ends_.size());
+        joint_ends_.emplace_back();
+      }
+      end_joint_[e] = id[r];
+      if (active_[e / 2]) joint_ends_[id[r]].push_back(e);
+    }
+  }
+  auto end_position = [&](int e) -> Vec3 {
+    return e % 2 == 0 ? Vec3(garment_head_.row(e / 2)) : Vec3(garment_tail_.row(e / 2));
+  };
+  auto bone_dir = [&](int b) -> Vec3 {
+    return (garment_tail_.row(b) - garment_head_.row(b)).normalized().transpose();
+  };
+
+  // Segmentation: at each end of an active bone, the plane through the joint that bisects the
+  // angle to the bone continuing it there (the most opposite one). A vertex goes to the nearest
+  // bone whose slab between its two planes holds it, else to the nearest bone.
+  struct Slab {
+    Vec3 point[2];
+    Vec3 normal[2];  // zero: open end
+  };
+  std::vector<Slab> slab(nb);
+  for (int b : active_bones_) {
+    for (int side = 0; side < 2; ++side) {
+      const int e = 2 * b + side;
+      const Vec3 out = side == 0 ? bone_dir(b) : Vec3(-bone_dir(b));
+      double best = 2;
+      Vec3 partner = Vec3::Zero();
+      for (int f : joint_ends_[end_joint_[e]]) {
+        if (f / 2 == b) continue;
+        const Vec3 o = f % 2 == 0 ? bone_dir(f / 2) : Vec3(-bone_dir(f / 2));
+        if (o.dot(out) < best) best = o.dot(out), partner = o;
+      }
+      slab[b].point[side] = end_position(e);
+      const Vec3 nrm = out - partner;
+      slab[b].normal[side] = best < 2 && nrm.norm() > 1e-6 ? Vec3(nrm.normalized()) : Vec3::Zero();
+    }
+  }
+  vertex_bone_.assign(n, -1);
+  vertex_s_.assign(n, 0.0);
+  for (int i = 0; i < n; ++i) {
+    const Vec3 x = rest_.row(i);
+    double best_in = 1e300, best_any = 1e300;
+    int bone_in = -1, bone_any = -1;
+    for (int b : active_bones_) {
+      const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
+      const double dist = (x - (h + segment_param(x, h, t) * (t - h))).squaredNorm();
+      if (dist < best_any) best_any = dist, bone_any = b;
+      bool in_slab = true;
+      for (int side = 0; side < 2; ++side)
+        if ((x - slab[b].point[side]).dot(slab[b].normal[side]) < 0) in_slab = false;
+      if (in_slab && dist < best_in) best_in = dist, bone_in = b;
+    }
+    const int b = bone_in >= 0 ? bone_in : bone_any;
+    vertex_bone_[i] = b;
+    vertex_s_[i] = segment_param(x, garment_head_.row(b), garment_tail_.row(b));
+  }
+
+  // Constraints (Eq. 2 encodings): every joint of active bones, then samples along each active
+  // bone, kept where they lie inside the volume. Targets come by length mapping: the same
+  // fraction s along the S_H bone (a joint: the mean over the bone ends meeting there).
+  std::vector<Eigen::Triplet<double>> at_trip;
+  std::vector<Vec3> rest_points;
+  target_begin_.assign(1, 0);
+  target_terms_.clear();
+  auto add_constraint = [&](const Vec3& p, const std::vector<TargetTerm>& terms) {
+    int tet;
+    Vec4 bary;
+    if (!volume.locate(p, tet, bary)) return;
+    const int c = int(rest_points.size());
+    for (int k = 0; k < 4; ++k)
+      if (bary[k] != 0) at_trip.emplace_back(volume.T(tet, k), c, bary[k]);
+    rest_points.push_back(p);
+    target_terms_.insert(target_terms_.end(), terms.begin(), terms.end());
+    target_begin_.push_back(int(target_terms_.size()));
+  };
+  for (const auto& ends : joint_ends_) {
+    if (ends.empty()) continue;
+    Vec3 p = Vec3::Zero();
+    std::vector<TargetTerm> terms;
+    for (int e : ends) {
+      p += end_position(e) / double(ends.size());
+      terms.push_back({e / 2, double(e % 2), 1.0 / ends.size()});
+    }
+    add_constraint(p, terms);
+  }
+  for (int b : active_bones_) {
+    const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
+    const int pieces =
+        std::clamp(int(std::ceil((t - h).norm() / sample_spacing_m)), 1, kMaxSamplesPerBone);
+    for (int k = 1; k < pieces; ++k) {
+      const double s = double(k) / pieces;
+      add_constraint(h + s * (t - h), {{b, s, 1.0}});
+    }
+  }
+  constraint_count_ = int(rest_points.size());
+  constraint_rest_.resize(constraint_count_, 3);
+  for (int c = 0; c < constraint_count_; ++c) constraint_rest_.row(c) = rest_points[c];
+  if (constraint_count_ == 0)
+    throw Error(Status::no_overlap, "no joint or bone sample of the garment skeleton lies inside "
+                                    "the garment volume");
+  constraint_matrix_t_.resize(n, constraint_count_);
+  constraint_matrix_t_.setFromTriplets(at_trip.begin(), at_trip.end());
+
+  // Smoothness term. Both forms are Eq. 4 with fixed rotations (Eq. 5); their costs differ:
+  //  - laplacian_coordinates: |L v' - T d|^2 -> L^T L, a two-ring stencil (~4x the non-zeros
+  //    of L) whose factorization fills far more;
+  //  - rotated_edges: sum over tet edges |(v'_i - v'_j) - T_ij e_ij|^2 -> the graph Laplacian
+  //    K = D - Adj itself, the same stencil as L.
+  // Measured natively (g++ -O2, SimplicialLDLT/AMD) on solid voxel volumes:
+  // see the numbers in the report of this file's tests; rotated_edges is the default.
+  edges_ = tet_edges(volume.T);
+  SparseMat smooth;
+  if (energy_ == AlignEnergy::laplacian_coordinates) {
+    laplacian_ = uniform_laplacian(n, edges_);
+    laplacian_coords_ = laplacian_ * rest_;
+    smooth = SparseMat(laplacian_.transpose()) * laplacian_;
+  } else {
+    laplacian_.resize(0, 0);
+    laplacian_coords_.resize(0, 3);
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(4 * edges_.size());
+    for (const auto& e : edges_) {
+      trip.emplace_back(e[0], e[0], 1.0);
+      trip.emplace_back(e[1], e[1], 1.0);
+      trip.emplace_back(e[0], e[1], -1.0);
+      trip.emplace_back(e[1], e[0], -1.0);
+    }
+    smooth.resize(n, n);
+    smooth.setFromTriplets(trip.begin(), trip.end());
+  }
+  const double mean_diag = smooth.diagonal().mean();
+  lambda_ = kConstraintWeight * mean_diag;
+  free_lambda_ = kFreeWeight * mean_diag;
+
+  // Components of the tet graph that no constraint touches get the weak rigid pull.
+  free_vertices_.clear();
+  {
+    UnionFind uf(n);
+    for (const auto& e : edges_) uf.unite(e[0], e[1]);
+    std::vector<char> held(n, 0);
+    for (int k = 0; k < constraint_matrix_t_.outerSize(); ++k)
+      for (SparseMat::InnerIterator it(constraint_matrix_t_, k); it; ++it) held[uf.find(it.row())] = 1;
+    for (int i = 0; i < n; ++i)
+      if (!held[uf.find(i)]) free_vertices_.push_back(i);
+  }
+
+  SparseMat system = smooth + lambda_ * SparseMat(constraint_matrix_t_ *
+                                                  SparseMat(constraint_matrix_t_.transpose()));
+  if (!free_vertices_.empty()) {
+    std::vector<Eigen::Triplet<double>> trip;
+    for (int i : free_vertices_) trip.emplace_back(i, i, free_lambda_);
+    SparseMat pull(n, n);
+    pull.setFromTriplets(trip.begin(), trip.end());
+    system += pull;
+  }
+  solver_ = std::make_unique<Eigen::SimplicialLDLT<SparseMat>>();
+  solver_->compute(system);
+  if (solver_->info() != Eigen::Success) {
+    solver_.reset();
+    throw Error(Status::solver_failed, "the skeleton deformation system could not be factorized");
+  }
+}
+
+BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) const {
+  if (!solver_) throw Error(Status::not_ready, "precompute the skeleton deformation first");
+  check_skeleton(body_skeleton, "body skeleton");
+  if (body_skeleton.size() != bone_count_)
+    throw Error(Status::invalid_argument,
+                "the body skeleton has " + std::to_string(body_skeleton.size()) +
+                    " bones, the garment skeleton " + std::to_string(bone_count_));
+  const int nb = bone_count_;
+  BoneRotations r;
+  r.head.assign(nb, Quat::Identity());
+  r.mid = r.tail = r.head;
+  r.head_scale.assign(nb, 1.0);
+  r.mid_scale = r.tail_scale = r.head_scale;
+  for (int b : active_bones_) {
+    const Vec3 dg = garment_tail_.row(b) - garment_head_.row(b);
+    const Vec3 dh = body_skeleton.tail.row(b) - body_skeleton.head.row(b);
+    if (dh.norm() > kMinBoneLength_m) r.mid[b] = Quat::FromTwoVectors(dg, dh).normalized();
+    r.mid_scale[b] = std::clamp(dh.norm() / dg.norm(), 1 / kMaxStretch, kMaxStretch);
+  }
+  // A joint gets the mean of its adjacent active bones, weighted by how much of each the volume
+  // holds: a bone that barely enters does not turn the joint.
+  for (const auto& ends : joint_ends_) {
+    if (ends.empty()) continue;
+    std::vector<Quat> q;
+    std::vector<double> w;
+    double scale = 0, wsum = 0;
+    for (int e : ends) {
+      q.push_back(r.mid[e / 2]);
+      w.push_back(inside_length_m_[e / 2]);
+      scale += w.back() * r.mid_scale[e / 2];
+      wsum += w.back();
+    }
+    const Quat mean = quaternion_mean(q, w);
+    scale /= wsum;
+    for (int e : ends) {
+      (e % 2 == 0 ? r.head : r.tail)[e / 2] = mean;
+      (e % 2 == 0 ? r.head_scale : r.tail_scale)[e / 2] = scale;
+    }
+  }
+  return r;
+}
+
+MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
+  const BoneRotations rot = bone_rotations(body_skeleton);
+  const int n = int(rest_.rows());
+
+  // T_i (Eq. 5): the rotation at the vertex's nearest point on its bone, times the bone's axial
+  // stretch |B^H|/|B^G| (the length mapping of the constraints, applied to the local frames so
+  // that rotated edges and mapped samples agree on a longer or shorter bone).
+  std::vector<Eigen::Matrix3d> T(n);
+  for (int i = 0; i < n; ++i) {
+    const int b = vertex_bone_[i];
+    const double s = vertex_s_[i];
+    const Vec3 a = (garment_tail_.row(b) - garment_head_.row(b)).normalized().transpose();
+    const Eigen::Matrix3d stretch =
+        Eigen::Matrix3d::Identity() + (rot.scale(b, s) - 1) * a * a.transpose();
+    T[i] = rot.rotation(b, s).toRotationMatrix() * stretch;
+  }
+
+  // Targets p' of the constraints by length mapping.
+  auto body_point = [&](int b, double s) -> Vec3 {
+    return body_skeleton.head.row(b) + s * (body_skeleton.tail.row(b) - body_skeleton.head.row(b));
+  };
+  Eigen::MatrixXd targets(constraint_count_, 3);
+  for (int c = 0; c < constraint_count_; ++c) {
+    Vec3 p = Vec3::Zero();
+    for (int k = target_begin_[c]; k < target_begin_[c + 1]; ++k)
+      p += target_terms_[k].weight * body_point(target_terms_[k].bone, target_terms_[k].s);
+    targets.row(c) = p;
+  }
+
+  Eigen::MatrixXd rhs = lambda_ * (constraint_matrix_t_ * targets);
+  if (energy_ == AlignEnergy::laplacian_coordinates) {
+    Eigen::MatrixXd delta(n, 3);
+    for (int i = 0; i < n; ++i) delta.row(i) = (T[i] * laplacian_coords_.row(i).transpose()).transpose();
+    rhs += laplacian_.transpose() * delta;
+  } else {
+    for (const auto& e : edges_) {
+      const Vec3 rest_edge = rest_.row(e[0]) - rest_.row(e[1]);
+      const Vec3 r = 0.5 * (T[e[0]] + T[e[1]]) * rest_edge;
+      rhs.row(e[0]) += r.transpose();
+      rhs.row(e[1]) -= r.transpose();
+    }
+  }
+  for (int i : free_vertices_) {
+    const int b = vertex_bone_[i];
+    const double s = vertex_s_[i];
+    const Vec3 on_bone = garment_head_.row(b) + s * (garment_tail_.row(b) - garment_head_.row(b));
+    const Vec3 rigid = body_point(b, s) + T[i] * (Vec3(rest_.row(i)) - on_bone);
+    rhs.row(i) += free_lambda_ * rigid.transpose();
+  }
+
+  const Eigen::MatrixXd x = solver_->solve(rhs);
+  if (solver_->info() != Eigen::Success || !x.allFinite())
+    throw Error(Status::solver_failed, "the skeleton deformation solve failed");
+  return MatX3(x);
+}
+
+}  // namespace gf

@@ -1,0 +1,387 @@
+#include "tet_volume.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace gf {
+
+namespace {
+
+// One of the 6 tets of the Kuhn (Freudenthal) split of the unit cube: the path from corner 0
+// to corner 7 along axes a, b, c. Corner code: bit 0 = +x, bit 1 = +y, bit 2 = +z. Every cube
+// uses the same split, so the triangles on a shared face match (§4.2 step 4).
+struct LocalTet {
+  std::array<int, 3> axes;      // a, b, c: the tet holds the points with u_a >= u_b >= u_c
+  std::array<int, 4> corner;    // corners in T's column order (positively oriented)
+  std::array<int, 4> path_pos;  // for each column, its position 0..3 along the path
+};
+
+Vec3 corner_offset(int code) { return Vec3(code & 1, (code >> 1) & 1, (code >> 2) & 1); }
+
+std::array<LocalTet, 6> make_kuhn_tets() {
+  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  std::array<LocalTet, 6> tets;
+  for (int t = 0; t < 6; ++t) {
+    LocalTet& lt = tets[t];
+    lt.axes = {perms[t][0], perms[t][1], perms[t][2]};
+    const int c1 = 1 << lt.axes[0], c2 = c1 | (1 << lt.axes[1]);
+    lt.corner = {0, c1, c2, 7};
+    lt.path_pos = {0, 1, 2, 3};
+    const Vec3 e1 = corner_offset(c1), e2 = corner_offset(c2), e3 = corner_offset(7);
+    if (e1.dot(e2.cross(e3)) < 0) {  // odd permutation: swap the last two corners
+      std::swap(lt.corner[2], lt.corner[3]);
+      std::swap(lt.path_pos[2], lt.path_pos[3]);
+    }
+  }
+  return tets;
+}
+
+const std::array<LocalTet, 6>& kuhn_tets() {
+  static const std::array<LocalTet, 6> tets = make_kuhn_tets();
+  return tets;
+}
+
+// Local tet and barycentric coordinates (in T's column order) of the point with cube
+// coordinates u in [0,1]^3. Closed form for Kuhn tets: along the path the weights are
+// 1 - u_a, u_a - u_b, u_b - u_c, u_c, all >= 0 for the tet whose axis order sorts u.
+int kuhn_locate(const Vec3& u, Vec4& bary) {
+  const auto& tets = kuhn_tets();
+  int t = 0;
+  for (; t < 5; ++t) {
+    const auto& a = tets[t].axes;
+    if (u[a[0]] >= u[a[1]] && u[a[1]] >= u[a[2]]) break;
+  }
+  const auto& a = tets[t].axes;
+  const double path[4] = {1.0 - u[a[0]], u[a[0]] - u[a[1]], u[a[1]] - u[a[2]], u[a[2]]};
+  for (int k = 0; k < 4; ++k) bary[k] = std::max(0.0, path[tets[t].path_pos[k]]);
+  bary /= bary.sum();
+  return t;
+}
+
+// Conservative triangle / axis-aligned cube overlap by the separating axis theorem
+// (13 axes: 3 box normals, the triangle normal, 9 edge cross products).
+bool triangle_box_overlap(const Vec3& centre, double half, const Vec3& a, const Vec3& b,
+                          const Vec3& c) {
+  const Vec3 v[3] = {a - centre, b - centre, c - centre};
+  for (int k = 0; k < 3; ++k) {
+    const double lo = std::min({v[0][k], v[1][k], v[2][k]});
+    const double hi = std::max({v[0][k], v[1][k], v[2][k]});
+    if (lo > half || hi < -half) return false;
+  }
+  const Vec3 e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
+  const Vec3 n = e[0].cross(e[1]);
+  if (std::abs(n.dot(v[0])) > half * n.cwiseAbs().sum()) return false;
+  for (const Vec3& ei : e) {
+    const Vec3 axes[3] = {Vec3(0, -ei.z(), ei.y()), Vec3(ei.z(), 0, -ei.x()),
+                          Vec3(-ei.y(), ei.x(), 0)};
+    for (const Vec3& ax : axes) {
+      const double p0 = ax.dot(v[0]), p1 = ax.dot(v[1]), p2 = ax.dot(v[2]);
+      const double r = half * ax.cwiseAbs().sum();
+      if (std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r) return false;
+    }
+  }
+  return true;
+}
+
+enum : uint8_t { kUnknown = 0, kTouched = 1, kOutside = 2 };
+
+struct Grid {
+  Vec3 origin;
+  double h;
+  Eigen::Vector3i dims;
+  int index(int i, int j, int k) const { return i + dims[0] * (j + dims[1] * k); }
+  int cell(double x, int axis) const {
+    return std::clamp(int(std::floor(x)), 0, dims[axis] - 1);
+  }
+};
+
+// Flags every voxel that the triangle (a, b, c) touches.
+void rasterize_triangle(const Grid& g, const Vec3& a, const Vec3& b, const Vec3& c,
+                        std::vector<uint8_t>& state) {
+  const double slack = 1e-6;
+  const Vec3 lo = (a.cwiseMin(b).cwiseMin(c) - g.origin) / g.h;
+  const Vec3 hi = (a.cwiseMax(b).cwiseMax(c) - g.origin) / g.h;
+  int l[3], u[3];
+  for (int k = 0; k < 3; ++k) {
+    l[k] = g.cell(lo[k] - slack, k);
+    u[k] = g.cell(hi[k] + slack, k);
+  }
+  // Slightly enlarged half size: a vertex on a voxel face touches both voxels.
+  const double half = 0.5 * g.h * (1.0 + 1e-6);
+  for (int k = l[2]; k <= u[2]; ++k)
+    for (int j = l[1]; j <= u[1]; ++j)
+      for (int i = l[0]; i <= u[0]; ++i) {
+        uint8_t& s = state[g.index(i, j, k)];
+        if (s == kTouched) continue;
+        const Vec3 centre = g.origin + g.h * Vec3(i + 0.5, j + 0.5, k + 0.5);
+        if (triangle_box_overlap(centre, half, a, b, c)) s = kTouched;
+      }
+}
+
+// §4.2 step 3: everything reachable from the grid boundary without crossing a touched voxel
+// is outside. 6-connected, iterative.
+void flood_fill_outside(const Grid& g, std::vector<uint8_t>& state) {
+  const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
+  std::vector<int> stack;
+  auto push = [&](int i, int j, int k) {
+    uint8_t& s = state[g.index(i, j, k)];
+    if (s != kUnknown) return;
+    s = kOutside;
+    stack.push_back(g.index(i, j, k));
+  };
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        if (i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1)
+          push(i, j, k);
+  while (!stack.empty()) {
+    const int v = stack.back();
+    stack.pop_back();
+    const int i = v % nx, j = (v / nx) % ny, k = v / (nx * ny);
+    if (i > 0) push(i - 1, j, k);
+    if (i + 1 < nx) push(i + 1, j, k);
+    if (j > 0) push(i, j - 1, k);
+    if (j + 1 < ny) push(i, j + 1, k);
+    if (k > 0) push(i, j, k - 1);
+    if (k + 1 < nz) push(i, j, k + 1);
+  }
+}
+
+void check_garment(const TriMesh& g, double h) {
+  if (g.V.rows() == 0 || g.F.rows() == 0)
+    throw Error(Status::degenerate_input, "the garment has no vertices or no faces");
+  if (!g.V.allFinite())
+    throw Error(Status::invalid_argument, "the garment has non-finite vertex positions");
+  if (g.F.minCoeff() < 0 || g.F.maxCoeff() >= g.V.rows())
+    throw Error(Status::invalid_argument, "a garment face refers to a vertex out of range");
+  if (!(h > 0) || !std::isfinite(h))
+    throw Error(Status::invalid_argument, "the voxel size must be a positive number of metres");
+}
+
+double mean_edge(const TriMesh& g) {
+  double sum = 0;
+  for (int f = 0; f < g.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) sum += (g.V.row(g.F(f, k)) - g.V.row(g.F(f, (k + 1) % 3))).norm();
+  return sum / (3.0 * g.F.rows());
+}
+
+}  // namespace
+
+std::vector<std::vector<int>> boundary_loops(const MatX3i& F) {
+  // A boundary edge is an undirected edge used by one face; it keeps that face's direction.
+  struct HalfEdge {
+    int64_t key;
+    int from, to;
+  };
+  std::vector<HalfEdge> he;
+  he.reserve(size_t(F.rows()) * 3);
+  for (int f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      if (a == b) continue;
+      he.push_back({int64_t(std::min(a, b)) << 32 | int64_t(std::max(a, b)), a, b});
+    }
+  std::sort(he.begin(), he.end(),
+            [](const HalfEdge& x, const HalfEdge& y) { return x.key < y.key; });
+  std::vector<std::pair<int, int>> edges;  // boundary edges (from, to)
+  for (size_t i = 0; i < he.size();) {
+    size_t j = i;
+    while (j < he.size() && he[j].key == he[i].key) ++j;
+    if (j - i == 1) edges.emplace_back(he[i].from, he[i].to);
+    i = j;
+  }
+  std::sort(edges.begin(), edges.end());
+  std::vector<bool> used(edges.size(), false);
+  // First unused outgoing boundary edge of v (edges are sorted by their start vertex).
+  auto next_edge = [&](int v) -> int {
+    auto it = std::lower_bound(edges.begin(), edges.end(), std::make_pair(v, -1));
+    for (; it != edges.end() && it->first == v; ++it)
+      if (!used[size_t(it - edges.begin())]) return int(it - edges.begin());
+    return -1;
+  };
+  std::vector<std::vector<int>> loops;
+  for (size_t e = 0; e < edges.size(); ++e) {
+    if (used[e]) continue;
+    std::vector<int> loop{edges[e].first};
+    used[e] = true;
+    const int start = edges[e].first;
+    int cur = edges[e].second;
+    for (size_t steps = 0; cur != start && steps < edges.size(); ++steps) {
+      loop.push_back(cur);
+      const int n = next_edge(cur);
+      if (n < 0) break;  // open chain at a non-manifold vertex
+      used[size_t(n)] = true;
+      cur = edges[size_t(n)].second;
+    }
+    loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+TetVolume build_tet_volume(const TriMesh& garment, double voxel_size_m, int max_voxels) {
+  check_garment(garment, voxel_size_m);
+  const double h = voxel_size_m;
+  TetVolume vol;
+  vol.voxel_size_m = h;
+
+  // §4.2 step 1: cap every boundary loop (a fan from its centroid).
+  std::vector<Vec3> cap_centroid;
+  std::vector<std::vector<int>> loops = boundary_loops(garment.F);
+  for (auto& loop : loops) {
+    if (loop.size() < 3) continue;
+    Vec3 c = Vec3::Zero();
+    for (int v : loop) c += garment.V.row(v).transpose();
+    cap_centroid.push_back(c / double(loop.size()));
+    vol.cap_triangles += int(loop.size());
+    ++vol.boundary_loop_count;
+  }
+
+  // §4.2 step 2: the grid over G's bounding box (caps lie inside it), padded by one voxel so
+  // that the flood fill starts from a layer outside everything.
+  const Eigen::Array3d lo = garment.V.colwise().minCoeff().transpose().array();
+  const Eigen::Array3d hi = garment.V.colwise().maxCoeff().transpose().array();
+  const Eigen::Array3d n_real = (hi - lo) / h + 2.0;
+  if (double(n_real.ceil().prod()) > double(max_voxels))
+    throw Error(Status::degenerate_input,
+                "the voxel size is too small for this garment: its bounding box would need " +
+                    std::to_string(int64_t(n_real.ceil().prod())) + " voxels (at most " +
+                    std::to_string(max_voxels) + ")");
+  Grid g;
+  g.h = h;
+  g.origin = (lo - h).matrix();
+  for (int k = 0; k < 3; ++k) g.dims[k] = std::max(1, int(std::ceil((hi[k] - lo[k]) / h))) + 2;
+  vol.origin = g.origin;
+  vol.dims = g.dims;
+  const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
+  const int n_voxels = nx * ny * nz;
+
+  std::vector<uint8_t> state(size_t(n_voxels), kUnknown);
+  for (int f = 0; f < garment.F.rows(); ++f)
+    rasterize_triangle(g, garment.V.row(garment.F(f, 0)), garment.V.row(garment.F(f, 1)),
+                       garment.V.row(garment.F(f, 2)), state);
+  for (size_t l = 0, c = 0; l < loops.size(); ++l) {
+    const auto& loop = loops[l];
+    if (loop.size() < 3) continue;
+    const Vec3 centre = cap_centroid[c++];
+    for (size_t i = 0; i < loop.size(); ++i)
+      rasterize_triangle(g, centre, garment.V.row(loop[i]),
+                         garment.V.row(loop[(i + 1) % loop.size()]), state);
+  }
+  // Every garment vertex (isolated ones too) must lie in a valid voxel.
+  for (int v = 0; v < garment.V.rows(); ++v) {
+    const Vec3 q = (garment.V.row(v).transpose() - g.origin) / h;
+    state[g.index(g.cell(q.x(), 0), g.cell(q.y(), 1), g.cell(q.z(), 2))] = kTouched;
+  }
+
+  flood_fill_outside(g, state);
+
+  // §4.2 step 4: 6 Kuhn tets per valid voxel; corners shared by neighbouring voxels are one node.
+  std::vector<int> corner_node(size_t(nx + 1) * (ny + 1) * (nz + 1), -1);
+  auto corner_index = [&](int i, int j, int k) { return i + (nx + 1) * (j + (ny + 1) * k); };
+  int n_valid = 0;
+  for (uint8_t s : state) {
+    n_valid += s != kOutside;
+    vol.surface_voxels += s == kTouched;
+  }
+  vol.valid_voxels = n_valid;
+  vol.T.resize(6 * n_valid, 4);
+  vol.voxel_first_tet.assign(size_t(n_voxels), -1);
+  std::vector<Eigen::Vector3i> node_cell;
+  node_cell.reserve(size_t(n_valid) * 2);
+  const auto& tets = kuhn_tets();
+  int t = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const int v = g.index(i, j, k);
+        if (state[v] == kOutside) continue;
+        int node[8];
+        for (int c = 0; c < 8; ++c) {
+          const int ci = i + (c & 1), cj = j + ((c >> 1) & 1), ck = k + ((c >> 2) & 1);
+          int& id = corner_node[corner_index(ci, cj, ck)];
+          if (id < 0) {
+            id = int(node_cell.size());
+            node_cell.emplace_back(ci, cj, ck);
+          }
+          node[c] = id;
+        }
+        vol.voxel_first_tet[v] = t;
+        for (const LocalTet& lt : tets) {
+          for (int c = 0; c < 4; ++c) vol.T(t, c) = node[lt.corner[c]];
+          ++t;
+        }
+      }
+  vol.V.resize(int(node_cell.size()), 3);
+  for (int n = 0; n < int(node_cell.size()); ++n)
+    vol.V.row(n) = (g.origin + h * node_cell[n].cast<double>()).transpose();
+
+  // §4.2 step 5: encode every garment vertex in its tet (Eq. 2).
+  vol.garment_tet.resize(garment.V.rows());
+  vol.garment_bary.resize(garment.V.rows(), 4);
+  for (int v = 0; v < garment.V.rows(); ++v) {
+    int tet;
+    Vec4 bary;
+    if (!vol.locate(garment.V.row(v).transpose(), tet, bary))
+      throw Error(Status::internal, "a garment vertex fell outside its own volume");
+    vol.garment_tet[v] = tet;
+    vol.garment_bary.row(v) = bary.transpose();
+  }
+  return vol;
+}
+
+bool TetVolume::locate(const Vec3& p, int& tet, Vec4& bary) const {
+  if (voxel_first_tet.empty() || !p.allFinite()) return false;
+  const Vec3 q = (p - origin) / voxel_size_m;
+  const double eps = 1e-9;
+  int base[3], alt[3];
+  for (int k = 0; k < 3; ++k) {
+    base[k] = int(std::floor(q[k]));
+    const double frac = q[k] - base[k];
+    alt[k] = frac < eps ? base[k] - 1 : (frac > 1 - eps ? base[k] + 1 : base[k]);
+  }
+  // The voxel holding p, then (for p on a voxel face) its neighbours across that face.
+  for (int m = 0; m < 8; ++m) {
+    int c[3];
+    bool distinct = true;
+    for (int k = 0; k < 3; ++k) {
+      c[k] = (m >> k) & 1 ? alt[k] : base[k];
+      if (((m >> k) & 1) && alt[k] == base[k]) distinct = false;
+    }
+    if (!distinct) continue;
+    if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= dims[0] || c[1] >= dims[1] ||
+        c[2] >= dims[2])
+      continue;
+    const int first = voxel_first_tet[size_t(voxel_index(c[0], c[1], c[2]))];
+    if (first < 0) continue;
+    const Vec3 u = (q - Vec3(c[0], c[1], c[2])).cwiseMax(0.0).cwiseMin(1.0);
+    tet = first + kuhn_locate(u, bary);
+    return true;
+  }
+  return false;
+}
+
+double default_voxel_size(const TriMesh& garment) {
+  check_garment(garment, 1.0);
+  return mean_edge(garment);
+}
+
+MatX3 decode_garment(const TetVolume& vol, const MatX3& tet_vertices) {
+  if (tet_vertices.rows() != vol.V.rows())
+    throw Error(Status::invalid_argument,
+                "decode_garment needs one position per tet vertex (" +
+                    std::to_string(vol.V.rows()) + "), got " +
+                    std::to_string(tet_vertices.rows()));
+  MatX3 out(vol.garment_tet.size(), 3);
+  for (int v = 0; v < vol.garment_tet.size(); ++v) {
+    const int t = vol.garment_tet[v];
+    Vec3 p = Vec3::Zero();
+    for (int k = 0; k < 4; ++k)
+      p += vol.garment_bary(v, k) * tet_vertices.row(vol.T(t, k)).transpose();
+    out.row(v) = p.transpose();
+  }
+  return out;
+}
+
+}  // namespace gf

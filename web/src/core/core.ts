@@ -1,0 +1,302 @@
+// The typed wrapper over the WASM boundary (wasm-core/src/boundary.cpp): the only code that
+// touches the Emscripten module. Inputs are copied into the heap, outputs copied out into fresh
+// typed arrays, and heap views are re-created after every call (the heap may grow).
+import type { GarmentFitModule } from './wasm/garment_fit_core.mjs';
+import type { MeshData, SkeletonData } from '../io/types';
+
+export const STATUS_NAMES = [
+  'ok', 'invalid_argument', 'degenerate_input', 'no_overlap', 'not_ready', 'solver_failed',
+  'out_of_memory', 'internal',
+] as const;
+export type StatusName = (typeof STATUS_NAMES)[number];
+
+/** A failure reported by the core: a status code and a one-line message. */
+export class CoreError extends Error {
+  readonly code: number;
+  readonly status: StatusName;
+  constructor(code: number, message: string) {
+    super(message);
+    this.name = 'CoreError';
+    this.code = code;
+    this.status = STATUS_NAMES[code] ?? 'internal';
+  }
+}
+
+export const STAGES = ['prepare', 'align', 'adjust', 'metrics'] as const;
+export type Stage = (typeof STAGES)[number];
+
+export interface FitReport {
+  timings_ms: Record<string, number>;
+  counts: Record<string, number>;
+  metrics?: {
+    garment_inside_body: number;
+    body_outside_garment: number;
+    body_covered_vertices: number;
+    edge_strain_mean: number;
+    edge_strain_p95: number;
+    flipped_faces: number;
+    gap_median_mm: number;
+    loading_contact_mm: number;
+    loading_vertices: number;
+  };
+  girths?: { body_cm: number; before_cm: number; after_cm: number; target_cm: number }[];
+  stages_done: number;
+}
+
+export interface EmbeddedSkeleton {
+  heads: Float64Array;
+  tails: Float64Array;
+  /** 1 where the joint's embedding line hit the garment (§4.1), 0 for a free joint. */
+  constrained: Uint8Array;
+}
+
+export interface Plane {
+  point: [number, number, number];
+  normal: [number, number, number];
+}
+
+export type GirthTarget =
+  | { plane: Plane; kind: 'none' }
+  | { plane: Plane; kind: 'length'; value_m: number }
+  | { plane: Plane; kind: 'ease'; value_m: number }
+  | { plane: Plane; kind: 'control_points'; control: Float64Array };
+
+export interface GirthCurve {
+  control: Float64Array;
+  garment_m: number;
+  body_m: number;
+}
+
+const GIRTH_KINDS = { none: 0, length: 1, ease: 2, control_points: 3 } as const;
+export const GIRTH_CONTROL_POINTS = 16;
+
+type Input = Float64Array | Float32Array | Uint32Array | Int32Array | Uint8Array;
+
+/** One fitting session: a body, a garment and everything cached between edits. */
+export class FitSession {
+  private handle: number;
+  private bodyVertices = 0;
+  private joints = 0;
+
+  constructor(private readonly m: GarmentFitModule) {
+    this.handle = m._gf_session_create();
+    if (!this.handle) this.fail(7);
+  }
+
+  setBody(mesh: MeshData): void {
+    this.callMesh('_gf_set_body', mesh);
+    this.bodyVertices = mesh.positions.length / 3;
+  }
+
+  setBodySkeleton(s: SkeletonData): void {
+    const n = s.parents.length;
+    checkLength(s.heads, 3 * n, 'skeleton heads');
+    checkLength(s.tails, 3 * n, 'skeleton tails');
+    this.call((a) =>
+      this.m._gf_set_body_skeleton(this.handle, a.put(Int32Array.from(s.parents)), a.put(f64(s.heads)),
+        a.put(f64(s.tails)), n, a.putString(s.names.join('\n'))),
+    );
+    this.joints = n;
+  }
+
+  addUnderLayer(mesh: MeshData): void {
+    this.callMesh('_gf_add_under_layer', mesh);
+  }
+
+  clearUnderLayers(): void {
+    this.call(() => this.m._gf_clear_under_layers(this.handle));
+  }
+
+  setGarment(mesh: MeshData): void {
+    this.callMesh('_gf_set_garment', mesh);
+  }
+
+  setGarmentSkeleton(heads: ArrayLike<number>, tails: ArrayLike<number>): void {
+    const n = heads.length / 3;
+    checkLength(tails, heads.length, 'garment skeleton tails');
+    this.call((a) => this.m._gf_set_garment_skeleton(this.handle, a.put(f64(heads)), a.put(f64(tails)), n));
+  }
+
+  /** The automatic garment skeleton (a scaled, placed and embedded copy of the body's). */
+  autoGarmentSkeleton(): EmbeddedSkeleton {
+    this.call(() => this.m._gf_auto_garment_skeleton(this.handle));
+    return this.garmentSkeleton();
+  }
+
+  /** Embeds dragged joints along the view direction (§4.1) and makes them the garment skeleton. */
+  embedGarmentSkeleton(heads: ArrayLike<number>, tails: ArrayLike<number>, view: [number, number, number]): EmbeddedSkeleton {
+    const n = heads.length / 3;
+    this.call((a) =>
+      this.m._gf_embed_garment_skeleton(this.handle, a.put(f64(heads)), a.put(f64(tails)), n, a.put(Float64Array.from(view))),
+    );
+    return this.garmentSkeleton();
+  }
+
+  garmentSkeleton(): EmbeddedSkeleton {
+    const n = this.joints;
+    let out!: EmbeddedSkeleton;
+    this.call((a) => {
+      const h = a.alloc(24 * n), t = a.alloc(24 * n), c = a.alloc(n);
+      const status = this.m._gf_get_garment_skeleton(this.handle, h, t, c, n);
+      out = { heads: a.getF64(h, 3 * n), tails: a.getF64(t, 3 * n), constrained: a.getU8(c, n) };
+      return status;
+    });
+    return out;
+  }
+
+  /** Per-body-vertex loading coefficients in [0, 1]; null restores the default regions. */
+  setRegions(t: ArrayLike<number> | null): void {
+    if (t) checkLength(t, this.bodyVertices, 'region values');
+    this.call((a) => this.m._gf_set_regions(this.handle, t ? a.put(f64(t)) : 0, t ? t.length : 0));
+  }
+
+  regions(): Float64Array {
+    const n = this.bodyVertices;
+    let out!: Float64Array;
+    this.call((a) => {
+      const p = a.alloc(8 * n);
+      const status = this.m._gf_get_regions(this.handle, p, n);
+      out = a.getF64(p, n);
+      return status;
+    });
+    return out;
+  }
+
+  setOption(name: string, value: number): void {
+    this.call((a) => this.m._gf_set_option(this.handle, a.putString(name), value));
+  }
+
+  setGirths(girths: GirthTarget[]): void {
+    const n = girths.length, k = GIRTH_CONTROL_POINTS;
+    const planes = new Float64Array(6 * n), kinds = new Int32Array(n), values = new Float64Array(n);
+    const controls = new Float64Array(3 * k * n);
+    girths.forEach((g, i) => {
+      planes.set([...g.plane.point, ...g.plane.normal], 6 * i);
+      kinds[i] = GIRTH_KINDS[g.kind];
+      if (g.kind === 'length' || g.kind === 'ease') values[i] = g.value_m;
+      if (g.kind === 'control_points') {
+        checkLength(g.control, 3 * k, 'girth control points');
+        controls.set(g.control, 3 * k * i);
+      }
+    });
+    this.call((a) =>
+      this.m._gf_set_girths(this.handle, a.put(planes), a.put(kinds), a.put(values), a.put(controls), k, n),
+    );
+  }
+
+  /** The girth curve of the current result in a plane, with garment and body girths (m). */
+  girthCurve(plane: Plane): GirthCurve {
+    const k = GIRTH_CONTROL_POINTS;
+    let out!: GirthCurve;
+    this.call((a) => {
+      const c = a.alloc(24 * k), l = a.alloc(16);
+      const status = this.m._gf_girth_curve(this.handle, a.put(Float64Array.from([...plane.point, ...plane.normal])), k, c, l);
+      const lengths = a.getF64(l, 2);
+      out = { control: a.getF64(c, 3 * k), garment_m: lengths[0], body_m: lengths[1] };
+      return status;
+    });
+    return out;
+  }
+
+  /** Runs every stage up to `stage` that is not up to date (edits re-run only what they affect). */
+  run(stage: Stage = 'metrics'): void {
+    this.call(() => this.m._gf_run(this.handle, STAGES.indexOf(stage)));
+  }
+
+  /** Garment positions after the last stage run, in the input's vertex order. */
+  result(): Float64Array {
+    const n = this.m._gf_garment_vertex_count(this.handle);
+    let out!: Float64Array;
+    this.call((a) => {
+      const p = a.alloc(24 * Math.max(n, 0));
+      const status = this.m._gf_get_result(this.handle, p, n);
+      out = a.getF64(p, 3 * n);
+      return status;
+    });
+    return out;
+  }
+
+  report(): FitReport {
+    return JSON.parse(this.m.UTF8ToString(this.m._gf_report_json(this.handle))) as FitReport;
+  }
+
+  dispose(): void {
+    if (this.handle) this.m._gf_session_destroy(this.handle);
+    this.handle = 0;
+  }
+
+  private callMesh(fn: '_gf_set_body' | '_gf_set_garment' | '_gf_add_under_layer', mesh: MeshData): void {
+    if (mesh.positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');
+    if (mesh.indices.length % 3 !== 0) throw new CoreError(1, 'indices length is not a multiple of 3');
+    this.call((a) =>
+      this.m[fn](this.handle, a.put(f64(mesh.positions)), mesh.positions.length / 3,
+        a.put(Uint32Array.from(mesh.indices)), mesh.indices.length / 3),
+    );
+  }
+
+  // Runs one boundary call with a scratch allocator whose blocks are freed afterwards.
+  private call(f: (a: HeapScratch) => number): void {
+    if (!this.handle) throw new CoreError(1, 'the session was disposed');
+    const a = new HeapScratch(this.m);
+    let status: number;
+    try {
+      status = f(a);
+    } finally {
+      a.free();
+    }
+    if (status !== 0) this.fail(status);
+  }
+
+  private fail(status: number): never {
+    throw new CoreError(status, this.m.UTF8ToString(this.m._gf_last_error()) || STATUS_NAMES[status] || 'error');
+  }
+}
+
+/** The loaded core: creates sessions. */
+export class GarmentFitCore {
+  constructor(private readonly m: GarmentFitModule) {}
+  createSession(): FitSession {
+    return new FitSession(this.m);
+  }
+}
+
+class HeapScratch {
+  private blocks: number[] = [];
+  constructor(private readonly m: GarmentFitModule) {}
+  alloc(bytes: number): number {
+    const p = this.m._malloc(Math.max(bytes, 8)) >>> 0;
+    if (!p) throw new CoreError(6, `out of memory allocating ${bytes} bytes`);
+    this.blocks.push(p);
+    return p;
+  }
+  put(data: Input): number {
+    const p = this.alloc(data.byteLength);
+    new Uint8Array(this.m.HEAPU8.buffer, p, data.byteLength).set(new Uint8Array(data.buffer, data.byteOffset, data.byteLength));
+    return p;
+  }
+  putString(s: string): number {
+    const n = this.m.lengthBytesUTF8(s) + 1;
+    const p = this.alloc(n);
+    this.m.stringToUTF8(s, p, n);
+    return p;
+  }
+  getF64(p: number, n: number): Float64Array {
+    return new Float64Array(this.m.HEAPU8.buffer.slice(p, p + 8 * n));
+  }
+  getU8(p: number, n: number): Uint8Array {
+    return new Uint8Array(this.m.HEAPU8.buffer.slice(p, p + n));
+  }
+  free(): void {
+    for (const p of this.blocks) this.m._free(p);
+    this.blocks = [];
+  }
+}
+
+function f64(a: ArrayLike<number>): Float64Array {
+  return a instanceof Float64Array ? a : Float64Array.from(a);
+}
+
+
+function checkLength(a: ArrayLike<number>, n: number, what: string): void {
+  if (a.length !== n) throw new CoreError(1, `${what}: expected ${n} values, got ${a.length}`);
+}

@@ -1,0 +1,37 @@
+// Types of the Emscripten glue (3.1.6 cannot generate them). Copied next to the generated
+// garment_fit_core.mjs by scripts/build-wasm.sh. Only core.ts uses these.
+export interface GarmentFitModule {
+  HEAPU8: Uint8Array;
+  _malloc(bytes: number): number;
+  _free(ptr: number): void;
+  UTF8ToString(ptr: number): string;
+  stringToUTF8(s: string, ptr: number, maxBytes: number): void;
+  lengthBytesUTF8(s: string): number;
+  _gf_last_error(): number;
+  _gf_session_create(): number;
+  _gf_session_destroy(h: number): void;
+  _gf_set_body(h: number, V: number, nv: number, F: number, nf: number): number;
+  _gf_set_body_skeleton(h: number, parent: number, head: number, tail: number, nj: number, names: number): number;
+  _gf_add_under_layer(h: number, V: number, nv: number, F: number, nf: number): number;
+  _gf_clear_under_layers(h: number): number;
+  _gf_set_garment(h: number, V: number, nv: number, F: number, nf: number): number;
+  _gf_set_garment_skeleton(h: number, head: number, tail: number, nj: number): number;
+  _gf_auto_garment_skeleton(h: number): number;
+  _gf_embed_garment_skeleton(h: number, head: number, tail: number, nj: number, view: number): number;
+  _gf_get_garment_skeleton(h: number, head: number, tail: number, constrained: number, nj: number): number;
+  _gf_set_regions(h: number, t: number, nv: number): number;
+  _gf_get_regions(h: number, t: number, nv: number): number;
+  _gf_set_option(h: number, name: number, value: number): number;
+  _gf_set_girths(h: number, planes: number, kinds: number, values: number, controls: number, ncontrol: number, count: number): number;
+  _gf_girth_curve(h: number, plane: number, ncontrol: number, control: number, lengths: number): number;
+  _gf_run(h: number, stage: number): number;
+  _gf_garment_vertex_count(h: number): number;
+  _gf_get_result(h: number, V: number, nv: number): number;
+  _gf_report_json(h: number): number;
+}
+export interface ModuleOptions {
+  wasmBinary?: ArrayBuffer | Uint8Array;
+  locateFile?: (path: string, prefix: string) => string;
+}
+declare function createGarmentFitCore(options?: ModuleOptions): Promise<GarmentFitModule>;
+export default createGarmentFitCore;
