@@ -8,6 +8,7 @@ namespace gf {
 struct LoadingRegion {
   std::string name;        // "shoulders", "upper_back", "waist", "hips"
   VecX t;                  // per body vertex
+  std::vector<int> vertices;   // body vertices of the region, border (t = 0) included
 };
 
 // Default regions computed from the skeleton (joint names where recognisable, MakeHuman,

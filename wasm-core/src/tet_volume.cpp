@@ -192,28 +192,52 @@ std::vector<std::vector<int>> boundary_loops(const MatX3i& F) {
     if (j - i == 1) edges.emplace_back(he[i].from, he[i].to);
     i = j;
   }
-  std::sort(edges.begin(), edges.end());
+  // Incident boundary edges per vertex (either direction: flipped faces must not cut a loop).
+  std::vector<std::pair<int, int>> incident;  // (vertex, edge)
+  incident.reserve(edges.size() * 2);
+  for (size_t e = 0; e < edges.size(); ++e) {
+    incident.emplace_back(edges[e].first, int(e));
+    incident.emplace_back(edges[e].second, int(e));
+  }
+  std::sort(incident.begin(), incident.end());
   std::vector<bool> used(edges.size(), false);
-  // First unused outgoing boundary edge of v (edges are sorted by their start vertex).
-  auto next_edge = [&](int v) -> int {
-    auto it = std::lower_bound(edges.begin(), edges.end(), std::make_pair(v, -1));
-    for (; it != edges.end() && it->first == v; ++it)
-      if (!used[size_t(it - edges.begin())]) return int(it - edges.begin());
-    return -1;
+  // An unused boundary edge at v, preferring one that leaves v in the faces' direction;
+  // returns the vertex at its other end, or -1.
+  auto step = [&](int v) -> int {
+    auto it = std::lower_bound(incident.begin(), incident.end(), std::make_pair(v, -1));
+    int pick = -1;
+    for (; it != incident.end() && it->first == v; ++it) {
+      const int e = it->second;
+      if (used[size_t(e)]) continue;
+      if (pick < 0 || edges[size_t(e)].first == v) pick = e;
+      if (edges[size_t(e)].first == v) break;
+    }
+    if (pick < 0) return -1;
+    used[size_t(pick)] = true;
+    return edges[size_t(pick)].first == v ? edges[size_t(pick)].second : edges[size_t(pick)].first;
   };
   std::vector<std::vector<int>> loops;
   for (size_t e = 0; e < edges.size(); ++e) {
     if (used[e]) continue;
-    std::vector<int> loop{edges[e].first};
     used[e] = true;
     const int start = edges[e].first;
+    std::vector<int> loop{start};
     int cur = edges[e].second;
-    for (size_t steps = 0; cur != start && steps < edges.size(); ++steps) {
+    bool closed = false;
+    for (size_t steps = 0; steps <= edges.size(); ++steps) {
+      if (cur == start) {
+        closed = true;
+        break;
+      }
       loop.push_back(cur);
-      const int n = next_edge(cur);
-      if (n < 0) break;  // open chain at a non-manifold vertex
-      used[size_t(n)] = true;
-      cur = edges[size_t(n)].second;
+      cur = step(cur);
+      if (cur < 0) break;
+    }
+    if (!closed) {  // open chain: extend it backwards from its start as well
+      std::vector<int> back;
+      for (int v = step(start); v >= 0 && back.size() <= edges.size(); v = step(v))
+        back.push_back(v);
+      loop.insert(loop.begin(), back.rbegin(), back.rend());
     }
     loops.push_back(std::move(loop));
   }

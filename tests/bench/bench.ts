@@ -1,0 +1,121 @@
+// npm run bench: times each stage of the fit in WASM under Node, median of several runs, on
+// procedural cases the size of the paper's Table 1 (garments of 2.0k-4.4k vertices on bodies of
+// 7k-26k), plus the named real cases of ../shared/data when it is present, and the re-solve
+// after an edit (a region, a girth target). The native numbers come from build/native/bench_native.
+import { existsSync, readFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { loadCoreNode } from '../../web/src/core/node';
+import type { FitSession, GarmentFitCore } from '../../web/src/core/core';
+import { parseObj } from '../../web/src/io/obj';
+import { parseSkeletonJson } from '../../web/src/io/skeleton';
+import type { MeshData, SkeletonData } from '../../web/src/io/types';
+import { cylinderGarment, line, tube } from '../wasm/fixtures';
+
+const RUNS = Number(process.env.BENCH_RUNS ?? 5);
+const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
+
+interface Case {
+  name: string;
+  body: MeshData;
+  skeleton: SkeletonData;
+  garment: MeshData;
+  garmentSkeleton?: SkeletonData;
+}
+
+// A torso of about `vertices` vertices, bent forward at the middle joint by the body skeleton.
+function proceduralCase(garmentVertices: number, bodyVertices: number): Case {
+  const segB = Math.round(Math.sqrt(bodyVertices / 2)), ringsB = Math.round(bodyVertices / segB);
+  const body = tube({ points: line([0, 0, 0], [0, 1.2, 0], ringsB), radius: (i) => 0.15 + 0.02 * Math.sin(i / 7) }, segB, true);
+  const segG = Math.round(Math.sqrt(garmentVertices / 1.2)), ringsG = Math.round(garmentVertices / segG);
+  const garment = cylinderGarment((y, a) => 0.17 + 0.01 * Math.sin(6 * a) * Math.max(0, 0.5 - y), 0.2, 1.0, ringsG, segG);
+  const sk = (bend: number): SkeletonData => {
+    const mid = [0, 0.6, 0], top = [0, 0.6 + 0.55 * Math.cos(bend), 0.55 * Math.sin(bend)];
+    return { names: ['spine01', 'spine02'], parents: Int32Array.from([-1, 0]), heads: Float64Array.from([0, 0.05, 0, ...mid]), tails: Float64Array.from([...mid, ...top]) };
+  };
+  return { name: `procedural G${(garmentVertices / 1000).toFixed(1)}k / H${Math.round(bodyVertices / 1000)}k`, body, skeleton: sk(0), garment, garmentSkeleton: sk(0.05) };
+}
+
+function dataCase(garment: string, body: string): Case | undefined {
+  if (!existsSync(join(DATA, `bodies/${body}.obj`))) return undefined;
+  const skeleton = parseSkeletonJson(readFileSync(join(DATA, `bodies/${body}.skeleton.json`), 'utf8'), body);
+  return {
+    name: `${garment} on ${body}`,
+    body: parseObj(readFileSync(join(DATA, `bodies/${body}.obj`)), body),
+    skeleton,
+    garment: parseObj(readFileSync(join(DATA, `garments/${garment}.obj`)), garment),
+    garmentSkeleton: parseSkeletonJson(readFileSync(join(DATA, 'bodies/base.skeleton.json'), 'utf8'), 'base'),
+  };
+}
+
+const median = (xs: number[]) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
+
+function fresh(core: GarmentFitCore, c: Case): FitSession {
+  const s = core.createSession();
+  s.setBody(c.body);
+  s.setBodySkeleton(c.skeleton);
+  s.setGarment(c.garment);
+  if (c.garmentSkeleton) s.setGarmentSkeleton(c.garmentSkeleton.heads, c.garmentSkeleton.tails);
+  return s;
+}
+
+async function main() {
+  const core = await loadCoreNode();
+  const cases: Case[] = [
+    proceduralCase(2000, 7000), proceduralCase(3000, 13000), proceduralCase(4400, 26000),
+    ...[dataCase('tshirt', 'base'), dataCase('suit_jacket', 'base_25k'), dataCase('outfit_shirt_jeans_onepiece', 'base_walk')].filter((c): c is Case => !!c),
+  ];
+  const stageKeys = ['tet_volume', 'align_precompute', 'align_solve', 'regions', 'adjust_precompute', 'adjust', 'metrics', 'total'];
+  console.log(`WASM under Node ${process.version}, median of ${RUNS} runs (ms)\n`);
+  console.log(`| case | garment v | body v | tet v | ${stageKeys.join(' | ')} | align total | re-solve region | re-solve girth |`);
+  console.log(`|---|---|---|---|${stageKeys.map(() => '---').join('|')}|---|---|---|`);
+  // Warm up the engine once (the first call is slower).
+  fresh(core, cases[0]).run('metrics');
+  for (const c of cases) {
+    const t: Record<string, number[]> = {};
+    const alignTotals: number[] = [], regionEdits: number[] = [], girthEdits: number[] = [];
+    let counts: Record<string, number> = {};
+    for (let r = 0; r < RUNS; r++) {
+      const sa = fresh(core, c);
+      sa.run('align');
+      alignTotals.push(sa.report().timings_ms.total);
+      sa.dispose();
+      const s = fresh(core, c);
+      s.run('metrics');
+      const rep = s.report();
+      counts = rep.counts;
+      for (const k of stageKeys) (t[k] ??= []).push(rep.timings_ms[k] ?? 0);
+      // Edits: a painted region (new t values), then a girth target, each re-solved.
+      const regions = s.regions();
+      for (let i = 0; i < regions.length; i += 7) regions[i] = Math.min(1, regions[i] + 0.2);
+      let t0 = performance.now();
+      s.setRegions(regions);
+      s.run('adjust');
+      regionEdits.push(performance.now() - t0);
+      const box = bbox(c.garment.positions);
+      t0 = performance.now();
+      s.setGirths([{ plane: { point: [box.cx, box.y0 + 0.6 * (box.y1 - box.y0), box.cz], normal: [0, 1, 0] }, kind: 'ease', value_m: 0.04 }]);
+      try {
+        s.run('adjust');
+        girthEdits.push(performance.now() - t0);
+      } catch {
+        girthEdits.push(NaN);
+      }
+      s.dispose();
+    }
+    const f = (x: number) => (Number.isFinite(x) ? x.toFixed(1) : '—');
+    console.log(`| ${c.name} | ${c.garment.positions.length / 3} | ${c.body.positions.length / 3} | ${counts.tet_vertices} | ${stageKeys.map((k) => f(median(t[k]))).join(' | ')} | ${f(median(alignTotals))} | ${f(median(regionEdits))} | ${f(median(girthEdits))} |`);
+  }
+}
+
+function bbox(p: Float64Array) {
+  let y0 = Infinity, y1 = -Infinity, cx = 0, cz = 0;
+  for (let i = 0; i < p.length; i += 3) {
+    y0 = Math.min(y0, p[i + 1]);
+    y1 = Math.max(y1, p[i + 1]);
+    cx += p[i];
+    cz += p[i + 2];
+  }
+  return { y0, y1, cx: cx / (p.length / 3), cz: cz / (p.length / 3) };
+}
+
+await main();

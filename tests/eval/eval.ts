@@ -1,0 +1,154 @@
+// Fit quality on ../shared/data (DESIGN.md metrics), one command: `npm run eval [-- options]`.
+//   --mode align   every garment aligned to every posed body, distance to MakeHuman's posed fit
+//   --mode fit     every garment fitted onto every body (default), against the bounds of issue 3
+//   --garments a,b --bodies x,y   restrict;   --out DIR   also write the fitted OBJs there
+// Skips cleanly (exit 0) when ../shared/data is absent.
+import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { loadCoreNode } from '../../web/src/core/node';
+import type { FitReport } from '../../web/src/core/core';
+import { parseObj, writeObj } from '../../web/src/io/obj';
+import { parseSkeletonJson } from '../../web/src/io/skeleton';
+
+const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
+const POSED = ['base_arms_up40', 'base_arms_down35', 'base_walk', 'base_sit', 'female_heavy_walk'];
+
+function option(name: string): string | undefined {
+  const i = process.argv.indexOf(`--${name}`);
+  return i >= 0 ? process.argv[i + 1] : undefined;
+}
+
+function edgeStrainP95(rest: Float64Array, fitted: Float64Array, indices: Uint32Array): number {
+  const seen = new Set<number>();
+  const strains: number[] = [];
+  const n = rest.length / 3;
+  for (let t = 0; t < indices.length; t += 3)
+    for (let k = 0; k < 3; k++) {
+      const a = Math.min(indices[t + k], indices[t + ((k + 1) % 3)]), b = Math.max(indices[t + k], indices[t + ((k + 1) % 3)]);
+      if (seen.has(a * n + b)) continue;
+      seen.add(a * n + b);
+      const l0 = Math.hypot(rest[3 * a] - rest[3 * b], rest[3 * a + 1] - rest[3 * b + 1], rest[3 * a + 2] - rest[3 * b + 2]);
+      const l1 = Math.hypot(fitted[3 * a] - fitted[3 * b], fitted[3 * a + 1] - fitted[3 * b + 1], fitted[3 * a + 2] - fitted[3 * b + 2]);
+      if (l0 > 1e-9) strains.push(Math.abs(l1 / l0 - 1));
+    }
+  strains.sort((x, y) => x - y);
+  const pos = 0.95 * (strains.length - 1), lo = Math.floor(pos);
+  return strains[lo] + (strains[Math.min(lo + 1, strains.length - 1)] - strains[lo]) * (pos - lo);
+}
+
+function meanDistance(a: Float64Array, b: Float64Array): number {
+  let sum = 0;
+  for (let i = 0; i < a.length; i += 3) sum += Math.hypot(a[i] - b[i], a[i + 1] - b[i + 1], a[i + 2] - b[i + 2]);
+  return sum / (a.length / 3);
+}
+
+const median = (xs: number[]) => {
+  const s = [...xs].sort((x, y) => x - y);
+  return s.length ? (s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2) : NaN;
+};
+
+async function main() {
+  if (!existsSync(join(DATA, 'bodies'))) {
+    console.log(`eval: ${DATA} is absent — skipped`);
+    return;
+  }
+  const mode = option('mode') ?? 'fit';
+  const outDir = option('out');
+  if (outDir) mkdirSync(outDir, { recursive: true });
+  const allGarments = readdirSync(join(DATA, 'garments')).filter((f) => f.endsWith('.obj')).map((f) => f.slice(0, -4)).sort();
+  const allBodies = readdirSync(join(DATA, 'bodies')).filter((f) => f.endsWith('.skeleton.json')).map((f) => f.replace('.skeleton.json', '')).sort();
+  const garments = option('garments')?.split(',') ?? allGarments;
+  const bodies = option('bodies')?.split(',') ?? (mode === 'align' ? POSED : allBodies);
+  const core = await loadCoreNode();
+  const gsText = readFileSync(join(DATA, 'bodies/base.skeleton.json'), 'utf8');
+  const garmentSkeleton = parseSkeletonJson(gsText, 'base.skeleton.json');
+  const rows: Record<string, string | number>[] = [];
+  const results: Record<string, unknown>[] = [];
+
+  for (const b of bodies) {
+    const body = parseObj(readFileSync(join(DATA, `bodies/${b}.obj`)), `${b}.obj`);
+    const skeleton = parseSkeletonJson(readFileSync(join(DATA, `bodies/${b}.skeleton.json`), 'utf8'), `${b}.skeleton.json`);
+    const session = core.createSession();
+    session.setBody(body);
+    session.setBodySkeleton(skeleton);
+    for (const g of garments) {
+      const garment = parseObj(readFileSync(join(DATA, `garments/${g}.obj`)), `${g}.obj`);
+      let report: FitReport, fitted: Float64Array;
+      try {
+        session.setGarment(garment);
+        session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
+        session.run(mode === 'align' ? 'align' : 'metrics');
+        report = session.report();
+        fitted = session.result();
+      } catch (e) {
+        rows.push({ garment: g, body: b, error: (e as Error).message });
+        console.error(`${g} on ${b}: ${(e as Error).message}`);
+        continue;
+      }
+      if (outDir) writeFileSync(join(outDir, `${g}__${b}.obj`), writeObj({ ...garment, positions: fitted }, `${g} on ${b}`));
+      const refPath = join(DATA, POSED.includes(b) ? `reference/posed/${g}__${b}.obj` : `reference/${g}__${b}.obj`);
+      const ref = existsSync(refPath) ? parseObj(readFileSync(refPath), refPath) : undefined;
+      const row: Record<string, string | number> = { garment: g, body: b, ms: Math.round(report.timings_ms.total) };
+      if (ref) {
+        row.to_ref_mm = +(meanDistance(fitted, ref.positions) * 1000).toFixed(1);
+        row.unfitted_to_ref_mm = +(meanDistance(garment.positions, ref.positions) * 1000).toFixed(1);
+        row.ref_strain_p95 = +edgeStrainP95(garment.positions, ref.positions, garment.indices).toFixed(4);
+      }
+      row.strain_p95 = +edgeStrainP95(garment.positions, fitted, garment.indices).toFixed(4);
+      row.inverted_tets = report.counts.inverted_tets ?? -1;
+      const flips = flippedFaces(garment.positions, fitted, garment.indices);
+      row.flipped = flips;
+      if (report.metrics) {
+        row.inside = +report.metrics.garment_inside_body.toFixed(4);
+        row.outside = +report.metrics.body_outside_garment.toFixed(4);
+        row.contact_mm = +report.metrics.loading_contact_mm.toFixed(1);
+        row.iters = report.counts.penetration_iterations;
+      }
+      rows.push(row);
+      results.push({ ...row, report });
+      console.error(JSON.stringify(row));
+    }
+    session.dispose();
+  }
+  summarize(mode, rows);
+  mkdirSync('.eval', { recursive: true });
+  writeFileSync(`.eval/${mode}.json`, JSON.stringify(results, null, 1));
+}
+
+function flippedFaces(a: Float64Array, b: Float64Array, f: Uint32Array): number {
+  let count = 0;
+  const n = (p: Float64Array, t: number) => {
+    const i = 3 * f[t], j = 3 * f[t + 1], k = 3 * f[t + 2];
+    const ux = p[j] - p[i], uy = p[j + 1] - p[i + 1], uz = p[j + 2] - p[i + 2];
+    const vx = p[k] - p[i], vy = p[k + 1] - p[i + 1], vz = p[k + 2] - p[i + 2];
+    return [uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx];
+  };
+  for (let t = 0; t < f.length; t += 3) {
+    const n0 = n(a, t), n1 = n(b, t);
+    if (n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] <= 0) count++;
+  }
+  return count;
+}
+
+function summarize(mode: string, rows: Record<string, string | number>[]) {
+  const ok = rows.filter((r) => !('error' in r));
+  const cols = Object.keys(ok[0] ?? {});
+  console.log(`| ${cols.join(' | ')} |\n|${cols.map(() => '---').join('|')}|`);
+  for (const r of rows) console.log(`| ${cols.map((c) => r[c] ?? (c === 'garment' || c === 'body' ? '' : r.error ?? '')).join(' | ')} |`);
+  console.log(`\n${rows.length - ok.length} errors of ${rows.length}`);
+  if (mode === 'align') {
+    const pass = ok.filter((r) => (r.to_ref_mm as number) <= 30 && (r.flipped as number) <= 20);
+    console.log(`align: ${pass.length}/${rows.length} pairs within 30 mm of MakeHuman's posed fit with <= 20 flipped faces ` +
+      `(${((100 * pass.length) / rows.length).toFixed(1)}%); median to_ref ${median(ok.map((r) => r.to_ref_mm as number))} mm, ` +
+      `unfitted ${median(ok.map((r) => r.unfitted_to_ref_mm as number))} mm`);
+  } else {
+    const pass = ok.filter((r) => (r.inside as number) <= 0.005 && (r.outside as number) <= 0.005 && (r.flipped as number) <= 5);
+    const withRef = ok.filter((r) => r.ref_strain_p95 !== undefined);
+    console.log(`fit: ${pass.length}/${rows.length} cases meet inside <= 0.5%, outside <= 0.5%, <= 5 flips ` +
+      `(${((100 * pass.length) / rows.length).toFixed(1)}%); median strain p95 ${median(ok.map((r) => r.strain_p95 as number))} ` +
+      `vs MakeHuman's ${median(withRef.map((r) => r.ref_strain_p95 as number))} (same cases with a reference: ours ${median(withRef.map((r) => r.strain_p95 as number))}); ` +
+      `median time ${median(ok.map((r) => r.ms as number))} ms`);
+  }
+}
+
+await main();

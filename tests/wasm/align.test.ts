@@ -1,0 +1,103 @@
+// Global alignment (paper §4) through the real WASM core: a sleeve follows an arm bent at the
+// elbow; a torso garment follows a moved skeleton.
+import { beforeAll, describe, expect, it } from 'vitest';
+import type { GarmentFitCore } from '../../web/src/core/core';
+import { loadCoreNode } from '../../web/src/core/node';
+import { armBody, armPoint, armSkeleton, dot, edges, len, sleeve, sub, vertex, type Vec3 } from './fixtures';
+
+let core: GarmentFitCore;
+beforeAll(async () => {
+  core = await loadCoreNode();
+});
+
+// Distance from p to the bent arm's axis, and the arm-length coordinate of its nearest point.
+function toArmAxis(p: Vec3, elbowDeg: number): { distance: number; s: number } {
+  let best = { distance: Infinity, s: 0 };
+  for (let s = 0; s <= 0.7; s += 0.0005) {
+    const d = len(sub(p, armPoint(elbowDeg, s)));
+    if (d < best.distance) best = { distance: d, s };
+  }
+  return best;
+}
+
+describe('global alignment', () => {
+  it('makes a sleeve follow an arm bent 90 degrees at the elbow', () => {
+    const garment = sleeve();
+    const session = core.createSession();
+    session.setBody(armBody(90));
+    session.setBodySkeleton(armSkeleton(90));
+    session.setGarment(garment);
+    session.setGarmentSkeleton(armSkeleton(0).heads, armSkeleton(0).tails);
+    session.run('align');
+    const fitted = session.result();
+    const report = session.report();
+    expect(report.counts.inverted_tets).toBe(0);
+    expect(report.counts.tets).toBeGreaterThan(0);
+
+    // Every sleeve vertex stays about one sleeve radius from the bent axis.
+    const n = fitted.length / 3;
+    let farEnd = 0;
+    for (let i = 0; i < n; i++) {
+      const rest = vertex(garment, i);
+      const { distance, s } = toArmAxis(vertex(fitted, i), 90);
+      expect(distance).toBeGreaterThan(0.035);
+      expect(distance).toBeLessThan(0.075);
+      // Vertices of the forearm part (rest x > 0.4) end up along the forearm.
+      if (rest[0] > 0.4) {
+        expect(s).toBeGreaterThan(0.33);
+        farEnd++;
+      }
+    }
+    expect(farEnd).toBeGreaterThan(50);
+
+    // Little strain away from the elbow.
+    const strains: number[] = [];
+    for (const [a, b] of edges(garment.indices)) {
+      const ra = vertex(garment, a), rb = vertex(garment, b);
+      if (Math.abs(ra[0] - 0.3) < 0.1 || Math.abs(rb[0] - 0.3) < 0.1) continue;
+      const l0 = len(sub(ra, rb)), l1 = len(sub(vertex(fitted, a), vertex(fitted, b)));
+      strains.push(Math.abs(l1 / l0 - 1));
+    }
+    strains.sort((x, y) => x - y);
+    expect(strains[Math.floor(0.95 * strains.length)]).toBeLessThan(0.08);
+    session.dispose();
+  });
+
+  it('leaves a garment in place when the skeletons agree', () => {
+    const garment = sleeve();
+    const session = core.createSession();
+    session.setBody(armBody(0));
+    session.setBodySkeleton(armSkeleton(0));
+    session.setGarment(garment);
+    session.run('align');
+    const fitted = session.result();
+    let maxMove = 0;
+    for (let i = 0; i < fitted.length; i++) maxMove = Math.max(maxMove, Math.abs(fitted[i] - garment.positions[i]));
+    expect(maxMove).toBeLessThan(0.002);
+    session.dispose();
+  });
+
+  it('centres the cuff of a sleeve on the wrist of an arm bent 45 degrees', () => {
+    const garment = sleeve();
+    const session = core.createSession();
+    session.setBody(armBody(45));
+    session.setBodySkeleton(armSkeleton(45));
+    session.setGarment(garment);
+    session.setGarmentSkeleton(armSkeleton(0).heads, armSkeleton(0).tails);
+    session.run('align');
+    const at45 = session.result();
+    const wrist45 = armPoint(45, 0.55);
+    // The sleeve's end ring is centred on the bent wrist.
+    const end: Vec3 = [0, 0, 0];
+    let count = 0;
+    for (let i = 0; i < at45.length / 3; i++)
+      if (vertex(garment, i)[0] > 0.549) {
+        const p = vertex(at45, i);
+        end[0] += p[0], end[1] += p[1], end[2] += p[2], count++;
+      }
+    const centre: Vec3 = [end[0] / count, end[1] / count, end[2] / count];
+    expect(len(sub(centre, wrist45))).toBeLessThan(0.02);
+    expect(dot(sub(centre, armPoint(45, 0.3)), [Math.cos(Math.PI / 4), Math.sin(Math.PI / 4), 0])).toBeGreaterThan(0.2);
+    session.dispose();
+  });
+});

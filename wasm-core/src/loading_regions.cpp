@@ -1,0 +1,510 @@
+#include "loading_regions.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <limits>
+#include <queue>
+
+#include "laplacian.h"
+
+namespace gf {
+
+namespace {
+
+// Torso length (hip-joint midpoint to neck base, along the spine) of the MakeHuman base body,
+// on which the band widths below were measured; other bodies scale them by their own length.
+constexpr double kBaseTorsoLength = 0.548;
+
+enum class Side { none, left, right };
+enum class Part { torso, arm, leg, head };
+
+struct BoneName {
+  std::string base;   // lowercase, side markers and namespace ("mixamorig:") removed
+  Side side = Side::none;
+};
+
+// Splits "mixamorig:LeftUpLeg", "upperarm01.L", "Bip01 L Thigh", "upper_arm.R" into tokens
+// (separators and lower-to-upper case changes), takes side tokens out, joins the rest.
+BoneName parse_bone_name(const std::string& raw) {
+  std::string s = raw;
+  const size_t ns = s.find_last_of(":|");
+  if (ns != std::string::npos) s = s.substr(ns + 1);
+  std::vector<std::string> tokens;
+  std::string cur;
+  for (size_t i = 0; i < s.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (!std::isalnum(c)) {
+      if (!cur.empty()) tokens.push_back(cur);
+      cur.clear();
+      continue;
+    }
+    if (std::isupper(c) && i > 0 && std::islower(static_cast<unsigned char>(s[i - 1])) &&
+        !cur.empty()) {
+      tokens.push_back(cur);
+      cur.clear();
+    }
+    cur += char(std::tolower(c));
+  }
+  if (!cur.empty()) tokens.push_back(cur);
+  BoneName out;
+  for (std::string t : tokens) {
+    if (t == "l" || t == "left") { out.side = Side::left; continue; }
+    if (t == "r" || t == "right") { out.side = Side::right; continue; }
+    if (t.rfind("left", 0) == 0) { out.side = Side::left; t = t.substr(4); }
+    else if (t.rfind("right", 0) == 0) { out.side = Side::right; t = t.substr(5); }
+    out.base += t;
+  }
+  return out;
+}
+
+bool contains(const std::string& s, const char* sub) { return s.find(sub) != std::string::npos; }
+
+// "arm", "arm1", "arm01": Mixamo's upper arm ("LeftArm"), not "forearm" or "lowerarm".
+bool is_plain(const std::string& s, const char* word) {
+  const size_t n = std::char_traits<char>::length(word);
+  if (s.compare(0, n, word) != 0) return false;
+  for (size_t i = n; i < s.size(); ++i)
+    if (!std::isdigit(static_cast<unsigned char>(s[i]))) return false;
+  return true;
+}
+
+bool is_upper_arm(const std::string& b) {
+  return contains(b, "upperarm") || contains(b, "uparm") || is_plain(b, "arm");
+}
+bool is_upper_leg(const std::string& b) {
+  return contains(b, "upperleg") || contains(b, "upleg") || contains(b, "thigh");
+}
+
+// The joints that place the regions: hip joints, shoulder joints (upper-arm heads), neck base,
+// and the spine chain between them.
+struct Landmarks {
+  int hip[2] = {-1, -1};        // bone whose head is the hip joint (0 left = +X, 1 right)
+  int shoulder[2] = {-1, -1};   // bone whose head is the shoulder joint
+  int neck = -1;                // bone whose head is the neck base
+  std::vector<int> spine;       // bones strictly between the legs' common ancestor and neck,
+                                // bottom to top
+  bool ok() const {
+    return hip[0] >= 0 && hip[1] >= 0 && shoulder[0] >= 0 && shoulder[1] >= 0 && neck >= 0;
+  }
+};
+
+std::vector<int> ancestors_inclusive(const Skeleton& s, int b) {
+  std::vector<int> out;
+  for (int guard = 0; b >= 0 && guard <= s.size(); ++guard, b = s.parent[b]) out.push_back(b);
+  return out;
+}
+
+int common_ancestor(const Skeleton& s, int a, int b) {
+  const std::vector<int> pa = ancestors_inclusive(s, a);
+  for (int x : ancestors_inclusive(s, b))
+    if (std::find(pa.begin(), pa.end(), x) != pa.end()) return x;
+  return -1;
+}
+
+// Fills spine from neck and the hips; false when they are not in one tree.
+bool fill_spine(const Skeleton& s, Landmarks& lm) {
+  const int base = common_ancestor(s, lm.hip[0], lm.neck);
+  if (base < 0 || base == lm.neck || common_ancestor(s, lm.hip[1], lm.neck) < 0) return false;
+  lm.spine.clear();
+  for (int b = s.parent[lm.neck]; b >= 0 && b != base; b = s.parent[b]) lm.spine.push_back(b);
+  std::reverse(lm.spine.begin(), lm.spine.end());
+  return true;
+}
+
+Landmarks landmarks_from_names(const Skeleton& s) {
+  Landmarks lm;
+  if (s.names.size() != size_t(s.size())) return lm;
+  for (int b = 0; b < s.size(); ++b) {
+    const BoneName n = parse_bone_name(s.names[b]);
+    Side side = n.side;
+    if (side == Side::none) side = s.head(b, 0) >= 0 ? Side::left : Side::right;
+    const int k = side == Side::left ? 0 : 1;
+    if (is_upper_arm(n.base) && lm.shoulder[k] < 0) lm.shoulder[k] = b;
+    else if (is_upper_leg(n.base) && lm.hip[k] < 0) lm.hip[k] = b;
+    else if (n.side == Side::none && contains(n.base, "neck") && lm.neck < 0) lm.neck = b;
+  }
+  if (!lm.ok() || !fill_spine(s, lm)) return Landmarks{};
+  return lm;
+}
+
+// Without recognisable names: the legs end in the two lowest joints, one per side; the head is
+// the highest joint; the arms end in the most lateral joints on each side (+X is the body's
+// left). Hip joints, shoulders and neck base are found along those chains.
+Landmarks landmarks_from_geometry(const Skeleton& s) {
+  Landmarks lm;
+  const int n = s.size();
+  int foot[2] = {-1, -1}, hand[2] = {-1, -1}, top = -1;
+  for (int b = 0; b < n; ++b) {
+    const int k = s.head(b, 0) >= 0 ? 0 : 1;
+    if (foot[k] < 0 || s.head(b, 1) < s.head(foot[k], 1)) foot[k] = b;
+    if (top < 0 || s.head(b, 1) > s.head(top, 1)) top = b;
+  }
+  if (foot[0] < 0 || foot[1] < 0) return lm;
+  const int pelvis = common_ancestor(s, foot[0], foot[1]);
+  if (pelvis < 0) return lm;
+  const Vec3 mid = s.head.row(pelvis);
+  // Hip joint: first joint below the pelvis that is a good part of the way out to the foot.
+  std::vector<char> in_leg(n, 0);
+  for (int k = 0; k < 2; ++k) {
+    std::vector<int> path = ancestors_inclusive(s, foot[k]);   // foot first
+    const auto stop = std::find(path.begin(), path.end(), pelvis);
+    std::reverse(path.begin(), stop);                              // pelvis' child first
+    const double foot_lat = std::abs(s.head(foot[k], 0) - mid.x());
+    for (auto it = path.begin(); it != stop; ++it)
+      if (std::abs(s.head(*it, 0) - mid.x()) > 0.4 * foot_lat) {
+        lm.hip[k] = *it;
+        break;
+      }
+    if (path.begin() != stop) in_leg[path.front()] = 1;
+  }
+  // Hands: the most lateral joints outside the legs.
+  for (int b = 0; b < n; ++b) {
+    if (s.parent[b] >= 0 && in_leg[s.parent[b]]) in_leg[b] = 1;
+    if (in_leg[b]) continue;
+    const int k = s.head(b, 0) >= 0 ? 0 : 1;
+    if (hand[k] < 0 || std::abs(s.head(b, 0)) > std::abs(s.head(hand[k], 0))) hand[k] = b;
+  }
+  if (hand[0] < 0 || hand[1] < 0) return Landmarks{};
+  // The arms branch off the head's chain; the neck base is the next joint up that chain.
+  const std::vector<int> head_chain = ancestors_inclusive(s, top);   // top first
+  int branch[2] = {-1, -1};
+  for (int k = 0; k < 2; ++k) branch[k] = common_ancestor(s, hand[k], top);
+  if (branch[0] < 0 || branch[1] < 0) return lm;
+  const int chest = std::max(branch[0], branch[1]);   // parents come first: the higher joint
+  for (size_t i = 0; i + 1 < head_chain.size(); ++i)
+    if (head_chain[i + 1] == chest) lm.neck = head_chain[i];
+  if (lm.neck < 0) return Landmarks{};
+  // Shoulder joint: first joint of the arm chain clearly outside the torso, lateral by a
+  // quarter of the torso's length (the clavicle's head is close to the midline).
+  const double torso = (s.head.row(lm.neck) - mid.transpose()).norm();
+  for (int k = 0; k < 2; ++k) {
+    std::vector<int> path = ancestors_inclusive(s, hand[k]);
+    std::reverse(path.begin(), path.end());
+    bool after = false;
+    for (int b : path) {
+      if (b == branch[k]) { after = true; continue; }
+      if (after && std::abs(s.head(b, 0) - s.head(lm.neck, 0)) > 0.25 * torso) {
+        lm.shoulder[k] = b;
+        break;
+      }
+    }
+  }
+  if (!lm.ok() || !fill_spine(s, lm)) return Landmarks{};
+  return lm;
+}
+
+// Spine as a polyline from the hip-joint midpoint up to the neck base, extended beyond both
+// ends. project() gives arclength s (0 at the hips, negative below) and the local direction.
+struct SpineCurve {
+  std::vector<Vec3> p;
+  std::vector<double> s0;   // arclength at p[i]
+
+  double length() const { return s0.back(); }
+
+  // Closest point parameters for q: arclength, segment index, foot point.
+  void project(const Vec3& q, double& s, int& seg, Vec3& foot) const {
+    double best = std::numeric_limits<double>::infinity();
+    const int m = int(p.size()) - 1;
+    for (int i = 0; i < m; ++i) {
+      const Vec3 d = p[i + 1] - p[i];
+      const double len2 = d.squaredNorm();
+      double t = len2 > 0 ? (q - p[i]).dot(d) / len2 : 0.0;
+      if (i > 0) t = std::max(t, 0.0);
+      if (i < m - 1) t = std::min(t, 1.0);
+      const Vec3 f = p[i] + t * d;
+      const double dist = (q - f).squaredNorm();
+      if (dist < best) {
+        best = dist;
+        s = s0[i] + t * std::sqrt(len2);
+        seg = i;
+        foot = f;
+      }
+    }
+  }
+  Vec3 direction(int seg) const { return (p[seg + 1] - p[seg]).normalized(); }
+};
+
+double squared_distance_to_segment(const Vec3& q, const Vec3& a, const Vec3& b) {
+  const Vec3 d = b - a;
+  const double len2 = d.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((q - a).dot(d) / len2, 0.0, 1.0) : 0.0;
+  return (q - a - t * d).squaredNorm();
+}
+
+// Perimeter of the 2D convex hull (monotone chain) of pts.
+double hull_perimeter(std::vector<Eigen::Vector2d> pts) {
+  if (pts.size() < 3) return 0;
+  std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
+  });
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<Eigen::Vector2d> h(2 * pts.size());
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  double per = 0;
+  for (size_t i = 1; i < k; ++i) per += (h[i] - h[i - 1]).norm();
+  return per;
+}
+
+// §5.1: t = 1 at the centre, 0 on the border: graph distance (along edges, inside the region)
+// to the region's border, normalised per connected piece, then smoothstep.
+VecX region_coefficient(const std::vector<char>& mask, const std::vector<int>& adj_start,
+                        const std::vector<int>& adj, const MatX3& V) {
+  const int n = int(mask.size());
+  VecX dist = VecX::Constant(n, std::numeric_limits<double>::infinity());
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  for (int i = 0; i < n; ++i) {
+    if (!mask[i]) continue;
+    bool border = false;
+    for (int k = adj_start[i]; k < adj_start[i + 1] && !border; ++k) border = !mask[adj[k]];
+    if (border) {
+      dist[i] = 0;
+      queue.emplace(0.0, i);
+    }
+  }
+  while (!queue.empty()) {
+    const auto [d, i] = queue.top();
+    queue.pop();
+    if (d > dist[i]) continue;
+    for (int k = adj_start[i]; k < adj_start[i + 1]; ++k) {
+      const int j = adj[k];
+      if (!mask[j]) continue;
+      const double dj = d + (V.row(i) - V.row(j)).norm();
+      if (dj < dist[j]) {
+        dist[j] = dj;
+        queue.emplace(dj, j);
+      }
+    }
+  }
+  // Connected pieces of the region, each normalised by its own maximum.
+  VecX t = VecX::Zero(n);
+  std::vector<int> piece(n, -1), members;
+  for (int seed = 0; seed < n; ++seed) {
+    if (!mask[seed] || piece[seed] >= 0) continue;
+    members.clear();
+    members.push_back(seed);
+    piece[seed] = seed;
+    double dmax = 0;
+    for (size_t m = 0; m < members.size(); ++m) {
+      const int i = members[m];
+      if (std::isfinite(dist[i])) dmax = std::max(dmax, dist[i]);
+      for (int k = adj_start[i]; k < adj_start[i + 1]; ++k) {
+        const int j = adj[k];
+        if (mask[j] && piece[j] < 0) {
+          piece[j] = seed;
+          members.push_back(j);
+        }
+      }
+    }
+    if (dmax <= 0) continue;
+    for (int i : members) {
+      const double x = std::isfinite(dist[i]) ? std::clamp(dist[i] / dmax, 0.0, 1.0) : 1.0;
+      t[i] = x * x * (3 - 2 * x);
+    }
+  }
+  return t;
+}
+
+}  // namespace
+
+std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Skeleton& skeleton) {
+  const int nv = int(body.V.rows()), nb = skeleton.size();
+  if (nv == 0 || body.F.rows() == 0)
+    throw Error(Status::invalid_argument, "loading regions need a body mesh with triangles");
+  if (skeleton.head.rows() != nb || skeleton.tail.rows() != nb)
+    throw Error(Status::invalid_argument, "skeleton head/tail rows do not match its bone count");
+  for (int b = 0; b < nb; ++b)
+    if (skeleton.parent[b] >= b || skeleton.parent[b] < -1)
+      throw Error(Status::invalid_argument, "skeleton parents must come before their children");
+  if (body.F.minCoeff() < 0 || body.F.maxCoeff() >= nv)
+    throw Error(Status::invalid_argument, "body face indices are out of range");
+  if (!body.V.allFinite() || !skeleton.head.allFinite() || !skeleton.tail.allFinite())
+    throw Error(Status::invalid_argument, "body or skeleton positions are not finite");
+
+  Landmarks lm = landmarks_from_names(skeleton);
+  if (!lm.ok()) lm = landmarks_from_geometry(skeleton);
+  if (!lm.ok())
+    throw Error(Status::degenerate_input,
+                "cannot find hips, spine, neck and shoulders in the body skeleton for the default "
+                "loading regions");
+
+  // Part of each bone: the subtrees of the shoulders are arms, of the hips legs, above the
+  // neck base the head; everything else (spine, pelvis, clavicles, breasts) is torso.
+  std::vector<Part> part(nb, Part::torso);
+  std::vector<int> limb_side(nb, -1);   // 0 left, 1 right for arm and leg bones
+  for (int b = 0; b < nb; ++b) {
+    if (skeleton.parent[b] >= 0) {
+      part[b] = part[skeleton.parent[b]];
+      limb_side[b] = limb_side[skeleton.parent[b]];
+    }
+    if (skeleton.parent[b] == lm.neck) part[b] = Part::head;
+    for (int side = 0; side < 2; ++side) {
+      if (b == lm.shoulder[side]) part[b] = Part::arm, limb_side[b] = side;
+      if (b == lm.hip[side]) part[b] = Part::leg, limb_side[b] = side;
+    }
+  }
+
+  const Vec3 hip_l = skeleton.head.row(lm.hip[0]), hip_r = skeleton.head.row(lm.hip[1]);
+  const Vec3 sh_l = skeleton.head.row(lm.shoulder[0]), sh_r = skeleton.head.row(lm.shoulder[1]);
+  const Vec3 neck = skeleton.head.row(lm.neck);
+  SpineCurve spine;
+  spine.p.push_back(0.5 * (hip_l + hip_r));
+  const double min_step = 0.03 * (neck - spine.p[0]).norm();
+  for (int b : lm.spine) {
+    const Vec3 h = skeleton.head.row(b);
+    if ((h - spine.p.back()).norm() >= min_step && (neck - h).norm() >= min_step) spine.p.push_back(h);
+  }
+  spine.p.push_back(neck);
+  spine.s0.assign(spine.p.size(), 0.0);
+  for (size_t i = 1; i < spine.p.size(); ++i)
+    spine.s0[i] = spine.s0[i - 1] + (spine.p[i] - spine.p[i - 1]).norm();
+  const double torso_len = spine.length();
+  if (!(torso_len > 1e-6))
+    throw Error(Status::degenerate_input, "the body skeleton's neck base coincides with its hips");
+  const double k = torso_len / kBaseTorsoLength;   // metres on the base body -> this body
+
+  // Lateral axis: the body's left, from the shoulder joints (across the chest).
+  auto lateral_axis = [&](const Vec3& u) {
+    Vec3 a = (sh_l - sh_r) - (sh_l - sh_r).dot(u) * u;
+    if (a.norm() < 1e-9) a = Vec3::UnitX() - u.x() * u;
+    return Vec3(a.normalized());
+  };
+  double s_sh = 0, x_sh = 0;
+  {
+    int seg;
+    Vec3 foot;
+    spine.project(0.5 * (sh_l + sh_r), s_sh, seg, foot);
+    const Vec3 a = lateral_axis(spine.direction(seg));
+    double sl, sr;
+    Vec3 fl, fr;
+    spine.project(sh_l, sl, seg, fl);
+    spine.project(sh_r, sr, seg, fr);
+    x_sh = 0.5 * (std::abs((sh_l - fl).dot(a)) + std::abs((sh_r - fr).dot(a)));
+  }
+
+  // Thigh directions (hip joint towards the knee), for leg vertices near the hips.
+  Vec3 thigh_dir[2];
+  for (int side = 0; side < 2; ++side) {
+    const Vec3 hip = skeleton.head.row(lm.hip[side]);
+    Vec3 far = skeleton.tail.row(lm.hip[side]);
+    // Short first thigh bones (MakeHuman's upperleg01): follow the chain down a little.
+    for (int b = lm.hip[side] + 1; b < nb && (far - hip).norm() < 0.1 * torso_len; ++b)
+      if (part[b] == Part::leg && limb_side[b] == side &&
+          (Vec3(skeleton.head.row(b)) - far).norm() < 1e-6)
+        far = skeleton.tail.row(b);
+    thigh_dir[side] = (far - hip).norm() > 1e-9 ? Vec3((far - hip).normalized()) : Vec3(-Vec3::UnitY());
+  }
+
+  // Per vertex: nearest bone, spine arclength, local frame coordinates.
+  const MatX3 N = vertex_normals(body.V, body.F);
+  std::vector<int> nearest(nv, 0);
+  VecX s(nv), lat(nv), up_dot(nv), fwd(nv);
+  std::vector<int> seg_of(nv);
+  for (int i = 0; i < nv; ++i) {
+    const Vec3 q = body.V.row(i);
+    double best = std::numeric_limits<double>::infinity();
+    for (int b = 0; b < nb; ++b) {
+      const double d = squared_distance_to_segment(q, skeleton.head.row(b), skeleton.tail.row(b));
+      if (d < best) {
+        best = d;
+        nearest[i] = b;
+      }
+    }
+    Vec3 foot;
+    spine.project(q, s[i], seg_of[i], foot);
+    const Vec3 u = spine.direction(seg_of[i]);
+    const Vec3 a = lateral_axis(u);
+    lat[i] = (q - foot).dot(a);
+    fwd[i] = (q - foot).dot(a.cross(u));
+    up_dot[i] = N.row(i).dot(u);
+    const Part p = part[nearest[i]];
+    if (p == Part::leg) {
+      // On the thighs, height below the hip joint along the thigh (pose independent).
+      const int side = limb_side[nearest[i]];
+      s[i] = -(q - Vec3(skeleton.head.row(lm.hip[side]))).dot(thigh_dir[side]);
+    }
+  }
+  auto is = [&](int i, Part p) { return part[nearest[i]] == p; };
+
+  // Waist: the narrowest torso section between the hips and the chest (§5.1's waist band).
+  double s_waist = 0.3 * torso_len, best_girth = std::numeric_limits<double>::infinity();
+  {
+    const double slab = 0.005 * k;
+    std::vector<Eigen::Vector2d> pts;
+    for (double level = 0.15 * torso_len; level <= 0.43 * torso_len; level += 0.005 * k) {
+      pts.clear();
+      for (int i = 0; i < nv; ++i)
+        if (is(i, Part::torso) && std::abs(s[i] - level) < slab) pts.emplace_back(lat[i], fwd[i]);
+      if (pts.size() < 8) continue;
+      const double g = hull_perimeter(pts);
+      if (g < best_girth) {
+        best_girth = g;
+        s_waist = level;
+      }
+    }
+  }
+  const double s_hips = -0.05 * k;   // widest part of the pelvis, 5 cm below the hip joints
+
+  std::vector<char> shoulders(nv, 0), upper(nv, 0), waist(nv, 0), hips(nv, 0);
+  for (int i = 0; i < nv; ++i) {
+    const bool torso = is(i, Part::torso);
+    const bool shoulder_bone = nearest[i] == lm.shoulder[0] || nearest[i] == lm.shoulder[1];
+    shoulders[i] = (torso || shoulder_bone) && up_dot[i] > 0.3 && s[i] > s_sh - 0.02 * k &&
+                   s[i] < torso_len + 0.03 * k && std::abs(lat[i]) > 0.04 * k &&
+                   std::abs(lat[i]) < x_sh + 0.04 * k;
+    upper[i] = torso && s[i] >= s_sh - 0.10 * k && s[i] < s_sh - 0.02 * k;
+    waist[i] = torso && std::abs(s[i] - s_waist) < 0.03 * k;
+    hips[i] = (torso || is(i, Part::leg)) && std::abs(s[i] - s_hips) < 0.04 * k;
+  }
+
+  // Vertex adjacency (CSR) for the graph distances.
+  std::vector<int> adj_start(nv + 1, 0), adj;
+  {
+    const auto edges = mesh_edges(body.F);
+    for (const auto& e : edges) ++adj_start[e[0] + 1], ++adj_start[e[1] + 1];
+    for (int i = 0; i < nv; ++i) adj_start[i + 1] += adj_start[i];
+    adj.resize(adj_start[nv]);
+    std::vector<int> fill(adj_start.begin(), adj_start.end() - 1);
+    for (const auto& e : edges) adj[fill[e[0]]++] = e[1], adj[fill[e[1]]++] = e[0];
+  }
+  std::vector<LoadingRegion> out;
+  auto add = [&](const char* name, const std::vector<char>& mask) {
+    LoadingRegion r;
+    r.name = name;
+    r.t = region_coefficient(mask, adj_start, adj, body.V);
+    for (int i = 0; i < nv; ++i)
+      if (mask[i]) r.vertices.push_back(i);
+    out.push_back(std::move(r));
+  };
+  add("shoulders", shoulders);
+  add("upper_back", upper);
+  add("waist", waist);
+  add("hips", hips);
+  return out;
+}
+
+VecX combine_regions(const std::vector<LoadingRegion>& regions, int body_vertex_count) {
+  if (body_vertex_count < 0)
+    throw Error(Status::invalid_argument, "body vertex count must not be negative");
+  VecX t = VecX::Zero(body_vertex_count);
+  for (const auto& r : regions) {
+    if (r.t.size() != body_vertex_count)
+      throw Error(Status::invalid_argument,
+                  "loading region '" + r.name + "' does not have one coefficient per body vertex");
+    t = t.cwiseMax(r.t.cwiseMax(0.0).cwiseMin(1.0));
+  }
+  return t;
+}
+
+}  // namespace gf

@@ -1,0 +1,102 @@
+// The fit worker: one FitSession for the page's lifetime (so that the core keeps its cached
+// factorizations between edits), driven by the messages of protocol.ts. Requests run one at a
+// time in arrival order; a fit reports each stage as it starts and ends.
+import { loadCoreBrowser } from '../core/browser';
+import { CoreError, STAGES, type FitSession, type Stage } from '../core/core';
+import { InputError } from '../io/types';
+import { BodyDistanceField } from './body_distance';
+import type { FitOutput, FitRequest, FitResponse } from './protocol';
+
+class FitWorkerHost {
+  private session: Promise<FitSession>;
+  private body: { positions: Float64Array; indices: Uint32Array } | null = null;
+  private field: BodyDistanceField | null = null;
+  private queue: Promise<void> = Promise.resolve();
+
+  constructor(private readonly post: (r: FitResponse, transfer?: Transferable[]) => void) {
+    this.session = loadCoreBrowser().then((core) => core.createSession());
+  }
+
+  receive(req: FitRequest): void {
+    // Chained so that the first requests wait for the core to load, and order is kept.
+    this.queue = this.queue.then(() => this.handle(req));
+  }
+
+  private async handle(req: FitRequest): Promise<void> {
+    try {
+      const s = await this.session;
+      const transfer: Transferable[] = [];
+      const value = this.execute(s, req, transfer);
+      this.post({ id: req.id, kind: 'ok', value }, transfer);
+    } catch (e) {
+      const status = e instanceof CoreError ? e.status : e instanceof InputError ? 'invalid_argument' : 'internal';
+      const message = e instanceof Error ? e.message : String(e);
+      this.post({ id: req.id, kind: 'error', message, status });
+    }
+  }
+
+  private execute(s: FitSession, req: FitRequest, transfer: Transferable[]): unknown {
+    switch (req.op) {
+      case 'setBody':
+        s.setBody(req.mesh);
+        s.setBodySkeleton(req.skeleton);
+        this.body = { positions: req.mesh.positions, indices: req.mesh.indices };
+        this.field = null;
+        return null;
+      case 'setGarment':
+        s.setGarment(req.mesh);
+        return null;
+      case 'setGarmentSkeleton':
+        s.setGarmentSkeleton(req.heads, req.tails);
+        return null;
+      case 'autoSkeleton':
+        return withTransfer(s.autoGarmentSkeleton(), transfer);
+      case 'embedSkeleton':
+        return withTransfer(s.embedGarmentSkeleton(req.heads, req.tails, req.view), transfer);
+      case 'garmentSkeleton':
+        return withTransfer(s.garmentSkeleton(), transfer);
+      case 'setRegions':
+        s.setRegions(req.t);
+        return null;
+      case 'regions': {
+        const t = s.regions();
+        transfer.push(t.buffer);
+        return t;
+      }
+      case 'setGirths':
+        s.setGirths(req.girths);
+        return null;
+      case 'girthCurve': {
+        const c = s.girthCurve(req.plane);
+        transfer.push(c.control.buffer);
+        return c;
+      }
+      case 'fit':
+        return this.fit(s, req.id, req.stage, transfer);
+    }
+  }
+
+  private fit(s: FitSession, id: number, last: Stage, transfer: Transferable[]): FitOutput {
+    const t0 = performance.now();
+    for (const stage of STAGES.slice(0, STAGES.indexOf(last) + 1)) {
+      const ts = performance.now();
+      this.post({ id, kind: 'progress', stage, phase: 'start', ms: ts - t0 });
+      s.run(stage);
+      this.post({ id, kind: 'progress', stage, phase: 'end', ms: performance.now() - t0 });
+    }
+    const positions = s.result();
+    if (!this.field && this.body) this.field = new BodyDistanceField(this.body.positions, this.body.indices);
+    const distance = this.field ? this.field.signedDistances(positions) : new Float32Array(positions.length / 3);
+    transfer.push(positions.buffer, distance.buffer);
+    return { positions, distance, distanceCap_m: this.field?.cap_m ?? 0.05, report: s.report(), worker_ms: performance.now() - t0 };
+  }
+}
+
+function withTransfer<T extends { heads: Float64Array; tails: Float64Array; constrained: Uint8Array }>(v: T, transfer: Transferable[]): T {
+  transfer.push(v.heads.buffer, v.tails.buffer, v.constrained.buffer);
+  return v;
+}
+
+const scope = self as unknown as DedicatedWorkerGlobalScope;
+const host = new FitWorkerHost((r, transfer) => scope.postMessage(r, transfer ?? []));
+scope.onmessage = (e: MessageEvent<FitRequest>) => host.receive(e.data);

@@ -1,0 +1,151 @@
+// The page's side of the fit worker: promise-per-request, progress callbacks for fits, and
+// cancel = terminate + restart with the latest inputs re-sent (the only way to stop a WASM
+// call mid-way). Inputs are mirrored here for that restart, so callers must treat the arrays
+// they send as immutable; outputs arrive as transferred buffers.
+import type { EmbeddedSkeleton, GirthTarget, Plane, Stage } from '../core/core';
+import type { MeshData, SkeletonData } from '../io/types';
+import type { FitOutput, FitReplies, FitRequestBody, FitResponse } from './protocol';
+
+export type ProgressListener = (stage: Stage, phase: 'start' | 'end', ms: number) => void;
+
+/** A request that was dropped by cancel(). */
+export class CancelledError extends Error {
+  constructor() {
+    super('cancelled');
+    this.name = 'CancelledError';
+  }
+}
+
+/** An error the worker reported (from the core, or a broken input). */
+export class WorkerError extends Error {
+  constructor(message: string, readonly status: string) {
+    super(message);
+    this.name = 'WorkerError';
+  }
+}
+
+interface Pending {
+  resolve: (v: unknown) => void;
+  reject: (e: Error) => void;
+  progress?: ProgressListener;
+}
+
+// The inputs that define the session, replayed in this order after a restart.
+const MIRRORED = ['setBody', 'setGarment', 'setGarmentSkeleton', 'setRegions', 'setGirths'] as const;
+type MirroredOp = (typeof MIRRORED)[number];
+
+export class FitClient {
+  private worker!: Worker;
+  private nextId = 1;
+  private pending = new Map<number, Pending>();
+  private mirror = new Map<MirroredOp, FitRequestBody>();
+  /** Number of worker (re)starts, for the test hook. */
+  starts = 0;
+
+  constructor(private readonly createWorker: () => Worker = defaultWorker) {
+    this.start();
+  }
+
+  get busy(): boolean {
+    return this.pending.size > 0;
+  }
+
+  setBody(mesh: MeshData, skeleton: SkeletonData): Promise<null> {
+    return this.send({ op: 'setBody', mesh, skeleton });
+  }
+  setGarment(mesh: MeshData): Promise<null> {
+    return this.send({ op: 'setGarment', mesh });
+  }
+  setGarmentSkeleton(heads: Float64Array, tails: Float64Array): Promise<null> {
+    return this.send({ op: 'setGarmentSkeleton', heads, tails });
+  }
+  async autoSkeleton(): Promise<EmbeddedSkeleton> {
+    const s = await this.send({ op: 'autoSkeleton' });
+    this.mirror.set('setGarmentSkeleton', { op: 'setGarmentSkeleton', heads: s.heads, tails: s.tails });
+    return s;
+  }
+  async embedSkeleton(heads: Float64Array, tails: Float64Array, view: [number, number, number]): Promise<EmbeddedSkeleton> {
+    const s = await this.send({ op: 'embedSkeleton', heads, tails, view });
+    this.mirror.set('setGarmentSkeleton', { op: 'setGarmentSkeleton', heads: s.heads, tails: s.tails });
+    return s;
+  }
+  garmentSkeleton(): Promise<EmbeddedSkeleton> {
+    return this.send({ op: 'garmentSkeleton' });
+  }
+  setRegions(t: Float64Array | null): Promise<null> {
+    return this.send({ op: 'setRegions', t });
+  }
+  regions(): Promise<Float64Array> {
+    return this.send({ op: 'regions' });
+  }
+  setGirths(girths: GirthTarget[]): Promise<null> {
+    return this.send({ op: 'setGirths', girths });
+  }
+  girthCurve(plane: Plane) {
+    return this.send({ op: 'girthCurve', plane });
+  }
+  fit(stage: Stage = 'metrics', progress?: ProgressListener): Promise<FitOutput> {
+    return this.send({ op: 'fit', stage }, progress);
+  }
+
+  /** Drops every request in flight (they reject with CancelledError) and restarts the worker. */
+  cancel(): void {
+    this.worker.terminate();
+    const dropped = [...this.pending.values()];
+    this.pending.clear();
+    for (const p of dropped) p.reject(new CancelledError());
+    this.start();
+    for (const op of MIRRORED) {
+      const body = this.mirror.get(op);
+      if (body) this.post(body).catch(() => undefined);
+    }
+  }
+
+  dispose(): void {
+    this.worker.terminate();
+    for (const p of this.pending.values()) p.reject(new CancelledError());
+    this.pending.clear();
+  }
+
+  private send<B extends FitRequestBody>(body: B, progress?: ProgressListener): Promise<FitReplies[B['op']]> {
+    if ((MIRRORED as readonly string[]).includes(body.op)) this.mirror.set(body.op as MirroredOp, body);
+    return this.post(body, progress) as Promise<FitReplies[B['op']]>;
+  }
+
+  private post(body: FitRequestBody, progress?: ProgressListener): Promise<unknown> {
+    const id = this.nextId++;
+    return new Promise((resolve, reject) => {
+      this.pending.set(id, { resolve, reject, progress });
+      // Inputs are cloned, not transferred: the mirror keeps them for a restart.
+      this.worker.postMessage({ ...body, id });
+    });
+  }
+
+  private start(): void {
+    this.worker = this.createWorker();
+    this.starts++;
+    this.worker.onmessage = (e: MessageEvent<FitResponse>) => this.receive(e.data);
+    this.worker.onerror = (e: ErrorEvent) => {
+      e.preventDefault();
+      const dropped = [...this.pending.values()];
+      this.pending.clear();
+      for (const p of dropped) p.reject(new WorkerError(`the fit worker failed: ${e.message || 'it could not start'}`, 'internal'));
+    };
+  }
+
+  private receive(r: FitResponse): void {
+    const p = this.pending.get(r.id);
+    if (!p) return;
+    if (r.kind === 'progress') {
+      p.progress?.(r.stage, r.phase, r.ms);
+      return;
+    }
+    this.pending.delete(r.id);
+    if (r.kind === 'ok') p.resolve(r.value);
+    else p.reject(new WorkerError(r.message, r.status));
+  }
+}
+
+function defaultWorker(): Worker {
+  return new Worker(new URL('./fit.worker.ts', import.meta.url), { type: 'module' });
+}

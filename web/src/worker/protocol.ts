@@ -1,0 +1,50 @@
+// Messages between the page and the fit worker. One request, one reply (same id); a fit also
+// sends progress messages per stage before its reply. Typed arrays travel as transfers.
+import type { EmbeddedSkeleton, FitReport, GirthCurve, GirthTarget, Plane, Stage } from '../core/core';
+import type { MeshData, SkeletonData } from '../io/types';
+
+export type FitRequestBody =
+  | { op: 'setBody'; mesh: MeshData; skeleton: SkeletonData }
+  | { op: 'setGarment'; mesh: MeshData }
+  | { op: 'setGarmentSkeleton'; heads: Float64Array; tails: Float64Array }
+  | { op: 'autoSkeleton' }
+  | { op: 'embedSkeleton'; heads: Float64Array; tails: Float64Array; view: [number, number, number] }
+  | { op: 'garmentSkeleton' }
+  | { op: 'setRegions'; t: Float64Array | null }
+  | { op: 'regions' }
+  | { op: 'setGirths'; girths: GirthTarget[] }
+  | { op: 'girthCurve'; plane: Plane }
+  | { op: 'fit'; stage: Stage };
+
+export type FitRequest = FitRequestBody & { id: number };
+
+/** What a fit returns: garment positions, per-vertex signed distance to the body, the report. */
+export interface FitOutput {
+  positions: Float64Array;
+  /** Signed distance (m) of each garment vertex to the body: < 0 inside, clamped to ±distanceCap_m. */
+  distance: Float32Array;
+  distanceCap_m: number;
+  report: FitReport;
+  /** Wall time of this request inside the worker (ms). */
+  worker_ms: number;
+}
+
+/** The value each request resolves to. */
+export interface FitReplies {
+  setBody: null;
+  setGarment: null;
+  setGarmentSkeleton: null;
+  autoSkeleton: EmbeddedSkeleton;
+  embedSkeleton: EmbeddedSkeleton;
+  garmentSkeleton: EmbeddedSkeleton;
+  setRegions: null;
+  regions: Float64Array;
+  setGirths: null;
+  girthCurve: GirthCurve;
+  fit: FitOutput;
+}
+
+export type FitResponse =
+  | { id: number; kind: 'ok'; value: unknown }
+  | { id: number; kind: 'error'; message: string; status: string }
+  | { id: number; kind: 'progress'; stage: Stage; phase: 'start' | 'end'; ms: number };
