@@ -515,7 +515,11 @@ def main():
     index = {"license": "CC0-1.0",
              "source": "MakeHuman/MPFB2 data in PyPI anny 0.6.2 (anny/data/mpfb2), "
                        "built by scripts/demo/make_demo_bodies.py",
-             "units": "m", "up": "+Y", "front": "+Z", "default": BODIES[0][0], "bodies": []}
+             "units": "m", "up": "+Y", "front": "+Z", "default": BODIES[0][0],
+             # The demo garment is not a file: the app drafts it on the default body.
+             "garment": {"generator": "web/src/demo/dress.ts makeDemoDress",
+                         "designed_on": BODIES[0][0]},
+             "bodies": []}
     for stem, shape_name, pose_name in BODIES:
         shape, pose = SHAPES[shape_name], POSES[pose_name]
         verts = base.copy()

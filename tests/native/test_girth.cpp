@@ -226,6 +226,26 @@ TEST(Girth, EditedControlPointsMoveTheTargets) {
   EXPECT_THROW(gf::girth_constraints(g, body, t), gf::Error);
 }
 
+TEST(Girth, EaseMeasuresEverythingTheGarmentWraps) {
+  // A skirt around two legs: the tape goes around both thighs, not one.
+  const double r = 0.08;
+  const TriMesh legs = concat(tube(r, 64, 5, 0, 1, -0.1), tube(r, 64, 5, 0, 1, 0.1));
+  const TriMesh skirt = tube(0.25, 64, 5, 0, 1);
+  const Plane plane = horizontal(0.6);
+  const double both = 2 * kPi * r + 2 * 0.2;
+  EXPECT_NEAR(gf::body_girth_m(legs, plane), 2 * kPi * r, 0.005 * 2 * kPi * r);
+  EXPECT_NEAR(gf::body_girth_inside_m(legs, plane, gf::garment_section(skirt, plane)), both,
+              0.005 * both);
+  gf::GirthTarget t;
+  t.plane = plane;
+  t.kind = gf::GirthTarget::ease;
+  t.value_m = 0.1;
+  std::vector<Vec3> targets;
+  for (const auto& c : gf::girth_constraints(skirt, legs, t)) targets.push_back(c.target);
+  EXPECT_NEAR(polygon_length(targets), both + 0.1, 1e-3);
+  EXPECT_NEAR(gf::girth_target_length_m(skirt, legs, t), both + 0.1, 0.005 * both);
+}
+
 TEST(Girth, TapeMeasureBridgesConcavities) {
   // A square loop with a deep notch: the hull is the square.
   std::vector<SectionPoint> sec;

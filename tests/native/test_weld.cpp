@@ -69,7 +69,9 @@ TEST(Weld, SplitTubeClosesIntoATube) {
     if (count == 1) {
       ++boundary;   // only the two end rings stay open
       const double y0 = w.mesh.V(e.first, 1), y1 = w.mesh.V(e.second, 1);
-      EXPECT_TRUE((y0 == 0 && y1 == 0) || (std::abs(y0 - 0.5) < 1e-12 && std::abs(y1 - 0.5) < 1e-12));
+      const bool bottom = y0 == 0 && y1 == 0;
+      const bool top = std::abs(y0 - 0.5) < 1e-12 && std::abs(y1 - 0.5) < 1e-12;
+      EXPECT_TRUE(bottom || top);
     }
   }
   EXPECT_EQ(boundary, 2 * n);

@@ -15,30 +15,6 @@ constexpr double kPi = 3.14159265358979323846;
 
 using Map3 = Eigen::Map<const Vec3>;
 
-double box_distance2(const Eigen::AlignedBox3d& b, const Vec3& p) {
-  double d2 = 0;
-  for (int k = 0; k < 3; ++k) {
-    const double lo = b.min()[k] - p[k], hi = p[k] - b.max()[k];
-    const double e = std::max(0.0, std::max(lo, hi));
-    d2 += e * e;
-  }
-  return d2;
-}
-
-// Slab test of the line origin + t dir (inv_dir = 1/dir) against a box, clipped to [t0, t1].
-bool box_line(const Eigen::AlignedBox3d& b, const Vec3& o, const Vec3& inv_dir, double t0,
-              double t1, double& t_enter) {
-  for (int k = 0; k < 3; ++k) {
-    double a = (b.min()[k] - o[k]) * inv_dir[k], c = (b.max()[k] - o[k]) * inv_dir[k];
-    if (a > c) std::swap(a, c);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, c);
-    if (t0 > t1) return false;
-  }
-  t_enter = t0;
-  return true;
-}
-
 double surface_area(const double* lo, const double* hi) {
   const double x = hi[0] - lo[0], y = hi[1] - lo[1], z = hi[2] - lo[2];
   return x * y + y * z + z * x;
@@ -98,6 +74,11 @@ double solid_angle(const Vec3& q, const double* c) {
   const double den = la * lb * ld + a.dot(b) * ld + b.dot(d) * la + d.dot(a) * lb;
   if (num == 0 && den <= 0) return 0;   // q on the triangle's plane, outside or on it
   return 2 * std::atan2(num, den);
+}
+
+template <class N>
+Vec3 box_centre(const N& n) {
+  return 0.5 * Vec3(double(n.lo[0]) + n.hi[0], double(n.lo[1]) + n.hi[1], double(n.lo[2]) + n.hi[2]);
 }
 
 }  // namespace
@@ -181,6 +162,50 @@ double closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, co
 // ---------------------------------------------------------------------------------------------
 // TriangleBvh
 
+namespace {
+
+float round_down(double x) {
+  float f = float(x);
+  return double(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+float round_up(double x) {
+  float f = float(x);
+  return double(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+
+// What the builder moves around: a triangle's centroid and bounds (float is enough to split).
+struct BuildRef {
+  float c[3], lo[3], hi[3];
+  int id, bin;
+};
+
+template <class N>
+double node_distance2(const N& n, const Vec3& p) {
+  double d2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double e = std::max(0.0, std::max(double(n.lo[k]) - p[k], p[k] - double(n.hi[k])));
+    d2 += e * e;
+  }
+  return d2;
+}
+
+// Slab test of origin + t dir (inv_dir = 1/dir) against a node box, clipped to [t0, t1].
+template <class N>
+bool node_line(const N& n, const Vec3& o, const Vec3& inv_dir, double t0, double t1,
+               double& t_enter) {
+  for (int k = 0; k < 3; ++k) {
+    double a = (double(n.lo[k]) - o[k]) * inv_dir[k], c = (double(n.hi[k]) - o[k]) * inv_dir[k];
+    if (a > c) std::swap(a, c);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, c);
+    if (t0 > t1) return false;
+  }
+  t_enter = t0;
+  return true;
+}
+
+}  // namespace
+
 TriangleBvh::TriangleBvh(const TriMesh& mesh) : V_(mesh.V), F_(mesh.F) {
   const int nv = int(V_.rows()), n = int(F_.rows());
   if (!V_.allFinite())
@@ -191,98 +216,90 @@ TriangleBvh::TriangleBvh(const TriMesh& mesh) : V_(mesh.V), F_(mesh.F) {
         throw Error(Status::invalid_argument, "Mesh face refers to a vertex index out of range.");
   if (n == 0) return;
 
-  std::vector<double> centroid(3 * size_t(n));
+  std::vector<BuildRef> refs(n);
   for (int f = 0; f < n; ++f) {
-    const Vec3 c = (V_.row(F_(f, 0)) + V_.row(F_(f, 1)) + V_.row(F_(f, 2))) / 3.0;
-    for (int k = 0; k < 3; ++k) centroid[3 * f + k] = c[k];
-  }
-  // Per-triangle bounds, for the SAH cost of the bins.
-  std::vector<double> tlo(3 * size_t(n)), thi(3 * size_t(n));
-  for (int f = 0; f < n; ++f)
+    BuildRef& r = refs[f];
+    r.id = f;
     for (int k = 0; k < 3; ++k) {
       const double a = V_(F_(f, 0), k), b = V_(F_(f, 1), k), c = V_(F_(f, 2), k);
-      tlo[3 * f + k] = std::min(a, std::min(b, c));
-      thi[3 * f + k] = std::max(a, std::max(b, c));
+      r.c[k] = float((a + b + c) / 3.0);
+      r.lo[k] = float(std::min(a, std::min(b, c)));
+      r.hi[k] = float(std::max(a, std::max(b, c)));
     }
-
-  order_.resize(n);
-  for (int f = 0; f < n; ++f) order_[f] = f;
-  nodes_.reserve(2 * size_t(n / kLeafSize + 1));
-  nodes_.emplace_back();
-  nodes_[0].first = 0;
-  nodes_[0].count = n;
+  }
+  nodes_.reserve(2 * size_t(n / 2 + 1));
+  nodes_.push_back(Node{{0, 0, 0}, 0, {0, 0, 0}, n});
 
   struct Task {
     int node, depth;
   };
   std::vector<Task> tasks{{0, 0}};
-  std::vector<int> bin_of;
   while (!tasks.empty()) {
     const Task task = tasks.back();
     tasks.pop_back();
-    const int first = nodes_[task.node].first, count = nodes_[task.node].count;
+    const int first = nodes_[task.node].index, count = nodes_[task.node].count;
     if (count <= kLeafSize) continue;
+    BuildRef* begin = refs.data() + first;
+    BuildRef* end = begin + count;
 
-    double clo[3] = {1e300, 1e300, 1e300}, chi[3] = {-1e300, -1e300, -1e300};
-    for (int i = first; i < first + count; ++i)
+    float clo[3] = {1e30f, 1e30f, 1e30f}, chi[3] = {-1e30f, -1e30f, -1e30f};
+    for (const BuildRef* r = begin; r != end; ++r)
       for (int k = 0; k < 3; ++k) {
-        const double c = centroid[3 * order_[i] + k];
-        clo[k] = std::min(clo[k], c);
-        chi[k] = std::max(chi[k], c);
+        clo[k] = std::min(clo[k], r->c[k]);
+        chi[k] = std::max(chi[k], r->c[k]);
       }
     int axis = 0;
     for (int k = 1; k < 3; ++k)
       if (chi[k] - clo[k] > chi[axis] - clo[axis]) axis = k;
-    const double extent = chi[axis] - clo[axis];
+    const float extent = chi[axis] - clo[axis];
 
-    int mid = first + count / 2;
-    auto* begin = order_.data() + first;
-    auto* end = begin + count;
-    if (!(extent > 0) || task.depth >= kMaxSahDepth) {
-      // Coincident centroids, or too deep: an even split keeps the depth logarithmic.
-      std::nth_element(begin, order_.data() + mid, end, [&](int a, int b) {
-        return centroid[3 * a + axis] < centroid[3 * b + axis];
-      });
-    } else {
+    BuildRef* split = nullptr;
+    if (extent > 0 && task.depth < kMaxSahDepth && count > 3 * kLeafSize) {
       // Binned surface area heuristic along the widest centroid axis.
       int bin_count[kBins] = {0};
-      double blo[kBins][3], bhi[kBins][3];
+      float blo[kBins][3], bhi[kBins][3];
       for (int b = 0; b < kBins; ++b)
         for (int k = 0; k < 3; ++k) {
-          blo[b][k] = 1e300;
-          bhi[b][k] = -1e300;
+          blo[b][k] = 1e30f;
+          bhi[b][k] = -1e30f;
         }
-      const double scale = kBins / extent;
-      for (int i = first; i < first + count; ++i) {
-        const int f = order_[i];
-        const int b = std::min(kBins - 1, int((centroid[3 * f + axis] - clo[axis]) * scale));
+      // Fewer bins for small nodes: most nodes are small, and their sweeps would dominate.
+      const int bins = count < 64 ? kBins / 2 : kBins;
+      const float scale = bins / extent, origin = clo[axis];
+      auto bin_of = [&](const BuildRef& r) {
+        return std::min(bins - 1, std::max(0, int((r.c[axis] - origin) * scale)));
+      };
+      for (BuildRef* r = begin; r != end; ++r) {
+        const int b = r->bin = bin_of(*r);
         ++bin_count[b];
         for (int k = 0; k < 3; ++k) {
-          blo[b][k] = std::min(blo[b][k], tlo[3 * f + k]);
-          bhi[b][k] = std::max(bhi[b][k], thi[3 * f + k]);
+          blo[b][k] = std::min(blo[b][k], r->lo[k]);
+          bhi[b][k] = std::max(bhi[b][k], r->hi[k]);
         }
       }
-      double right_cost[kBins];
-      {
-        double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-        int cnt = 0;
-        for (int b = kBins - 1; b > 0; --b) {
-          cnt += bin_count[b];
-          for (int k = 0; k < 3; ++k) {
-            lo[k] = std::min(lo[k], blo[b][k]);
-            hi[k] = std::max(hi[k], bhi[b][k]);
-          }
-          right_cost[b] = cnt ? cnt * surface_area(lo, hi) : 0.0;
-        }
-      }
-      double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-      int cnt = 0, best_split = -1;
-      double best_cost = std::numeric_limits<double>::infinity();
-      for (int b = 0; b < kBins - 1; ++b) {
+      double right_cost[kBins] = {0};
+      double lo[3] = {1e30, 1e30, 1e30}, hi[3] = {-1e30, -1e30, -1e30};
+      int cnt = 0;
+      for (int b = bins - 1; b > 0; --b) {
         cnt += bin_count[b];
         for (int k = 0; k < 3; ++k) {
-          lo[k] = std::min(lo[k], blo[b][k]);
-          hi[k] = std::max(hi[k], bhi[b][k]);
+          lo[k] = std::min(lo[k], double(blo[b][k]));
+          hi[k] = std::max(hi[k], double(bhi[b][k]));
+        }
+        right_cost[b] = cnt ? cnt * surface_area(lo, hi) : 0.0;
+      }
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = 1e30;
+        hi[k] = -1e30;
+      }
+      cnt = 0;
+      int best_split = -1;
+      double best_cost = std::numeric_limits<double>::infinity();
+      for (int b = 0; b < bins - 1; ++b) {
+        cnt += bin_count[b];
+        for (int k = 0; k < 3; ++k) {
+          lo[k] = std::min(lo[k], double(blo[b][k]));
+          hi[k] = std::max(hi[k], double(bhi[b][k]));
         }
         if (cnt == 0 || cnt == count) continue;
         const double cost = cnt * surface_area(lo, hi) + right_cost[b + 1];
@@ -291,33 +308,29 @@ TriangleBvh::TriangleBvh(const TriMesh& mesh) : V_(mesh.V), F_(mesh.F) {
           best_split = b;
         }
       }
-      if (best_split < 0) {
-        std::nth_element(begin, order_.data() + mid, end, [&](int a, int b) {
-          return centroid[3 * a + axis] < centroid[3 * b + axis];
-        });
-      } else {
-        auto* split = std::partition(begin, end, [&](int f) {
-          return std::min(kBins - 1, int((centroid[3 * f + axis] - clo[axis]) * scale)) <=
-                 best_split;
-        });
-        mid = int(split - order_.data());
-        if (mid == first || mid == first + count) mid = first + count / 2;   // cannot happen
-      }
+      if (best_split >= 0)
+        split = std::partition(begin, end, [&](const BuildRef& r) { return r.bin <= best_split; });
+      if (split == begin || split == end) split = nullptr;
     }
+    if (!split) {
+      // Small node, coincident centroids, or too deep: an even split (keeps the depth
+      // logarithmic; SAH gains little this close to the leaves).
+      split = begin + count / 2;
+      std::nth_element(begin, split, end, [axis](const BuildRef& a, const BuildRef& b) {
+        return a.c[axis] < b.c[axis];
+      });
+    }
+    const int mid = int(split - refs.data());
     const int left = int(nodes_.size());
-    nodes_.emplace_back();
-    nodes_.emplace_back();
-    nodes_[left].first = first;
-    nodes_[left].count = mid - first;
-    nodes_[left + 1].first = mid;
-    nodes_[left + 1].count = first + count - mid;
-    nodes_[task.node].left = left;
-    nodes_[task.node].right = left + 1;
+    nodes_.push_back(Node{{0, 0, 0}, first, {0, 0, 0}, mid - first});
+    nodes_.push_back(Node{{0, 0, 0}, mid, {0, 0, 0}, first + count - mid});
+    nodes_[task.node].index = left;
+    nodes_[task.node].count = 0;
     tasks.push_back({left, task.depth + 1});
     tasks.push_back({left + 1, task.depth + 1});
   }
-  for (auto& node : nodes_)
-    if (node.left >= 0) node.count = 0;
+  order_.resize(n);
+  for (int i = 0; i < n; ++i) order_[i] = refs[i].id;
   update_boxes();
 }
 
@@ -330,15 +343,34 @@ void TriangleBvh::update_boxes() {
   // Children are stored after their parent: one backward sweep merges bottom-up.
   for (int i = int(nodes_.size()) - 1; i >= 0; --i) {
     Node& node = nodes_[i];
-    node.box.setEmpty();
-    if (node.left < 0) {
-      for (int t = node.first; t < node.first + node.count; ++t)
-        for (int j = 0; j < 3; ++j) node.box.extend(Map3(&corners_[9 * size_t(t) + 3 * j]));
+    if (node.leaf()) {
+      double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+      for (int t = node.index; t < node.index + node.count; ++t)
+        for (int j = 0; j < 3; ++j)
+          for (int k = 0; k < 3; ++k) {
+            const double x = corners_[9 * size_t(t) + 3 * j + k];
+            lo[k] = std::min(lo[k], x);
+            hi[k] = std::max(hi[k], x);
+          }
+      for (int k = 0; k < 3; ++k) {
+        node.lo[k] = round_down(lo[k]);
+        node.hi[k] = round_up(hi[k]);
+      }
     } else {
-      node.box = nodes_[node.left].box.merged(nodes_[node.right].box);
+      const Node& l = nodes_[node.index];
+      const Node& r = nodes_[node.index + 1];
+      for (int k = 0; k < 3; ++k) {
+        node.lo[k] = std::min(l.lo[k], r.lo[k]);
+        node.hi[k] = std::max(l.hi[k], r.hi[k]);
+      }
     }
   }
-  scale_ = nodes_.empty() ? 1.0 : std::max(nodes_[0].box.diagonal().norm(), 1e-300);
+  scale_ = 1;
+  if (!nodes_.empty()) {
+    const Vec3 diag(double(nodes_[0].hi[0]) - nodes_[0].lo[0], double(nodes_[0].hi[1]) - nodes_[0].lo[1],
+                    double(nodes_[0].hi[2]) - nodes_[0].lo[2]);
+    scale_ = std::max(diag.norm(), 1e-300);
+  }
 }
 
 void TriangleBvh::refit(const MatX3& V) {
@@ -357,7 +389,7 @@ ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance) const {
   if (nodes_.empty() || !p.allFinite() || !(max_distance >= 0)) return result;
   double best = max_distance * max_distance;
   int best_index = -1;
-  Vec3 best_point, best_bary, q, bary;
+  Vec3 best_point = Vec3::Zero(), best_bary = Vec3::Zero(), q, bary;
 
   struct Entry {
     double d2;
@@ -365,15 +397,15 @@ ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance) const {
   };
   Entry stack[kStackSize];
   int sp = 0;
-  const double root_d2 = box_distance2(nodes_[0].box, p);
+  const double root_d2 = node_distance2(nodes_[0], p);
   if (root_d2 > best) return result;
   stack[sp++] = {root_d2, 0};
   while (sp > 0) {
     const Entry e = stack[--sp];
     if (e.d2 > best || (e.d2 == best && best_index >= 0)) continue;
     const Node& node = nodes_[e.node];
-    if (node.left < 0) {
-      for (int t = node.first; t < node.first + node.count; ++t) {
+    if (node.leaf()) {
+      for (int t = node.index; t < node.index + node.count; ++t) {
         const double* c = &corners_[9 * size_t(t)];
         const double d2 = closest_point_on_triangle(p, Map3(c), Map3(c + 3), Map3(c + 6), q, bary);
         if (d2 < best || (best_index < 0 && d2 <= best)) {
@@ -385,11 +417,12 @@ ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance) const {
       }
       continue;
     }
-    const double dl = box_distance2(nodes_[node.left].box, p);
-    const double dr = box_distance2(nodes_[node.right].box, p);
+    const double dl = node_distance2(nodes_[node.index], p);
+    const double dr = node_distance2(nodes_[node.index + 1], p);
     // Nearer child on top of the stack, so it is searched first and tightens the bound.
-    const Entry near = dl <= dr ? Entry{dl, node.left} : Entry{dr, node.right};
-    const Entry far = dl <= dr ? Entry{dr, node.right} : Entry{dl, node.left};
+    const bool left_first = dl <= dr;
+    const Entry near{left_first ? dl : dr, node.index + (left_first ? 0 : 1)};
+    const Entry far{left_first ? dr : dl, node.index + (left_first ? 1 : 0)};
     if (far.d2 <= best) stack[sp++] = far;
     if (near.d2 <= best) stack[sp++] = near;
   }
@@ -407,7 +440,7 @@ RayHit TriangleBvh::raycast(const Vec3& origin, const Vec3& dir, double t_max) c
   const Vec3 d = unit_direction(dir), inv = inverse_direction(d);
   double best = t_max;
   int best_index = -1;
-  Vec3 best_bary;
+  Vec3 best_bary = Vec3::Zero();
   struct Entry {
     double t;
     int node;
@@ -415,14 +448,14 @@ RayHit TriangleBvh::raycast(const Vec3& origin, const Vec3& dir, double t_max) c
   Entry stack[kStackSize];
   int sp = 0;
   double t_enter;
-  if (!box_line(nodes_[0].box, origin, inv, 0, best, t_enter)) return hit;
+  if (!node_line(nodes_[0], origin, inv, 0, best, t_enter)) return hit;
   stack[sp++] = {t_enter, 0};
   while (sp > 0) {
     const Entry e = stack[--sp];
     if (e.t > best) continue;
     const Node& node = nodes_[e.node];
-    if (node.left < 0) {
-      for (int i = node.first; i < node.first + node.count; ++i) {
+    if (node.leaf()) {
+      for (int i = node.index; i < node.index + node.count; ++i) {
         double t;
         Vec3 bary;
         if (intersect_triangle(origin, d, &corners_[9 * size_t(i)], t, bary) && t >= 0 &&
@@ -435,17 +468,17 @@ RayHit TriangleBvh::raycast(const Vec3& origin, const Vec3& dir, double t_max) c
       continue;
     }
     double tl, tr;
-    const bool hl = box_line(nodes_[node.left].box, origin, inv, 0, best, tl);
-    const bool hr = box_line(nodes_[node.right].box, origin, inv, 0, best, tr);
+    const int l = node.index, r = node.index + 1;
+    const bool hl = node_line(nodes_[l], origin, inv, 0, best, tl);
+    const bool hr = node_line(nodes_[r], origin, inv, 0, best, tr);
     if (hl && hr) {
-      const Entry near = tl <= tr ? Entry{tl, node.left} : Entry{tr, node.right};
-      const Entry far = tl <= tr ? Entry{tr, node.right} : Entry{tl, node.left};
-      stack[sp++] = far;
-      stack[sp++] = near;
+      const bool left_first = tl <= tr;
+      stack[sp++] = left_first ? Entry{tr, r} : Entry{tl, l};
+      stack[sp++] = left_first ? Entry{tl, l} : Entry{tr, r};
     } else if (hl) {
-      stack[sp++] = {tl, node.left};
+      stack[sp++] = {tl, l};
     } else if (hr) {
-      stack[sp++] = {tr, node.right};
+      stack[sp++] = {tr, r};
     }
   }
   if (best_index < 0) return hit;
@@ -466,13 +499,13 @@ void TriangleBvh::line_hits(const Vec3& origin, const Vec3& dir, std::vector<Ray
   while (sp > 0) {
     const Node& node = nodes_[stack[--sp]];
     double t_enter;
-    if (!box_line(node.box, origin, inv, -inf, inf, t_enter)) continue;
-    if (node.left >= 0) {
-      stack[sp++] = node.right;
-      stack[sp++] = node.left;
+    if (!node_line(node, origin, inv, -inf, inf, t_enter)) continue;
+    if (!node.leaf()) {
+      stack[sp++] = node.index + 1;
+      stack[sp++] = node.index;
       continue;
     }
-    for (int i = node.first; i < node.first + node.count; ++i) {
+    for (int i = node.index; i < node.index + node.count; ++i) {
       RayHit h;
       if (intersect_triangle(origin, d, &corners_[9 * size_t(i)], h.t, h.bary)) {
         h.triangle = order_[i];
@@ -500,13 +533,13 @@ void TriangleBvh::triangles_near(const Vec3& p, double radius, std::vector<int>&
   stack[sp++] = 0;
   while (sp > 0) {
     const Node& node = nodes_[stack[--sp]];
-    if (box_distance2(node.box, p) > r2) continue;
-    if (node.left >= 0) {
-      stack[sp++] = node.right;
-      stack[sp++] = node.left;
+    if (node_distance2(node, p) > r2) continue;
+    if (!node.leaf()) {
+      stack[sp++] = node.index + 1;
+      stack[sp++] = node.index;
       continue;
     }
-    for (int i = node.first; i < node.first + node.count; ++i) {
+    for (int i = node.index; i < node.index + node.count; ++i) {
       const double* c = &corners_[9 * size_t(i)];
       double d2 = 0;
       for (int k = 0; k < 3; ++k) {
@@ -547,33 +580,47 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
   }
 
   // Edges: watertight when every undirected edge has one half-edge each way, and no more.
-  struct HalfEdge {
-    int lo, hi, face, k;
-    bool forward;
-  };
-  std::vector<HalfEdge> he;
-  he.reserve(3 * size_t(nf));
+  // Half-edges are bucketed by their smaller vertex (counting sort), then matched in-bucket.
+  std::vector<int> bucket_start(nv + 1, 0);
   for (int f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int i = F(f, k), j = F(f, (k + 1) % 3);
-      he.push_back({std::min(i, j), std::max(i, j), f, k, i < j});
-    }
-  std::sort(he.begin(), he.end(), [](const HalfEdge& a, const HalfEdge& b) {
-    return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi;
-  });
+    for (int k = 0; k < 3; ++k) ++bucket_start[std::min(F(f, k), F(f, (k + 1) % 3)) + 1];
+  for (int v = 0; v < nv; ++v) bucket_start[v + 1] += bucket_start[v];
+  std::vector<int> half_edges(3 * size_t(nf));   // 3 f + k
+  {
+    std::vector<int> fill(bucket_start.begin(), bucket_start.end() - 1);
+    for (int f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k)
+        half_edges[fill[std::min(F(f, k), F(f, (k + 1) % 3))]++] = 3 * f + k;
+  }
   edge_pseudo_normal_.setZero(3 * nf, 3);
   watertight_ = nf > 0;
-  for (size_t s = 0; s < he.size();) {
-    size_t e = s;
-    Vec3 sum = Vec3::Zero();
-    while (e < he.size() && he[e].lo == he[s].lo && he[e].hi == he[s].hi) {
-      sum += face_normal_.row(he[e].face).transpose();
-      ++e;
+  std::vector<int> group;
+  for (int v = 0; v < nv; ++v) {
+    const int b0 = bucket_start[v], b1 = bucket_start[v + 1];
+    for (int i = b0; i < b1; ++i) {
+      const int hi = half_edges[i];
+      const int other = std::max(F(hi / 3, hi % 3), F(hi / 3, (hi % 3 + 1) % 3));
+      bool seen = false;   // handled with an earlier half-edge of the same edge
+      for (int j = b0; j < i && !seen; ++j) {
+        const int hj = half_edges[j];
+        seen = std::max(F(hj / 3, hj % 3), F(hj / 3, (hj % 3 + 1) % 3)) == other;
+      }
+      if (seen) continue;
+      group.clear();
+      Vec3 sum = Vec3::Zero();
+      int forward = 0;
+      for (int j = i; j < b1; ++j) {
+        const int hj = half_edges[j], fj = hj / 3, kj = hj % 3;
+        const int a = F(fj, kj), c = F(fj, (kj + 1) % 3);
+        if (std::max(a, c) != other) continue;
+        group.push_back(hj);
+        sum += face_normal_.row(fj).transpose();
+        forward += a < c;
+      }
+      // Two faces using the edge in opposite directions; a repeated vertex is never closed.
+      if (group.size() != 2 || forward != 1 || other == v) watertight_ = false;
+      for (int h : group) edge_pseudo_normal_.row(h) = sum;
     }
-    if (e - s != 2 || he[s].forward == he[s + 1].forward || he[s].lo == he[s].hi)
-      watertight_ = false;
-    for (size_t i = s; i < e; ++i) edge_pseudo_normal_.row(3 * he[i].face + he[i].k) = sum;
-    s = e;
   }
 
   // Far-field data of each BVH node for the hierarchical winding number (Barill et al. 2018).
@@ -586,9 +633,9 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
     WindingNode& w = winding_nodes_[i];
     w.normal.setZero();
     w.moment.setZero();
-    if (node.left < 0) {
+    if (node.leaf()) {
       Vec3 weighted = Vec3::Zero();
-      for (int t = node.first; t < node.first + node.count; ++t) {
+      for (int t = node.index; t < node.index + node.count; ++t) {
         const double* c = &corners[9 * size_t(t)];
         const Vec3 an = 0.5 * (Map3(c + 3) - Map3(c)).cross(Map3(c + 6) - Map3(c));
         const double a = an.norm();
@@ -596,8 +643,8 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
         weighted += a * (Map3(c) + Map3(c + 3) + Map3(c + 6)) / 3.0;
         area[i] += a;
       }
-      w.centre = area[i] > 0 ? Vec3(weighted / area[i]) : node.box.center();
-      for (int t = node.first; t < node.first + node.count; ++t) {
+      w.centre = area[i] > 0 ? Vec3(weighted / area[i]) : box_centre(node);
+      for (int t = node.index; t < node.index + node.count; ++t) {
         const double* c = &corners[9 * size_t(t)];
         const Vec3 an = 0.5 * (Map3(c + 3) - Map3(c)).cross(Map3(c + 6) - Map3(c));
         const Vec3 centroid = (Map3(c) + Map3(c + 3) + Map3(c + 6)) / 3.0;
@@ -605,12 +652,13 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
         for (int j = 0; j < 3; ++j) w.radius = std::max(w.radius, (Map3(c + 3 * j) - w.centre).norm());
       }
     } else {
-      const WindingNode& l = winding_nodes_[node.left];
-      const WindingNode& r = winding_nodes_[node.right];
-      area[i] = area[node.left] + area[node.right];
+      const int li = node.index, ri = node.index + 1;
+      const WindingNode& l = winding_nodes_[li];
+      const WindingNode& r = winding_nodes_[ri];
+      area[i] = area[li] + area[ri];
       w.normal = l.normal + r.normal;
-      w.centre = area[i] > 0 ? Vec3((area[node.left] * l.centre + area[node.right] * r.centre) / area[i])
-                             : node.box.center();
+      w.centre = area[i] > 0 ? Vec3((area[li] * l.centre + area[ri] * r.centre) / area[i])
+                             : box_centre(node);
       w.moment = l.moment + (l.centre - w.centre) * l.normal.transpose() + r.moment +
                  (r.centre - w.centre) * r.normal.transpose();
       w.radius = std::max((l.centre - w.centre).norm() + l.radius,
@@ -650,13 +698,13 @@ double InsideTest::winding_number(const Vec3& p) const {
       continue;
     }
     const auto& node = nodes[i];
-    if (node.left < 0) {
-      for (int t = node.first; t < node.first + node.count; ++t)
+    if (node.leaf()) {
+      for (int t = node.index; t < node.index + node.count; ++t)
         sum += solid_angle(p, &corners[9 * size_t(t)]);
       continue;
     }
-    stack[sp++] = node.right;
-    stack[sp++] = node.left;
+    stack[sp++] = node.index + 1;
+    stack[sp++] = node.index;
   }
   return sum / (4 * kPi);
 }

@@ -56,10 +56,14 @@ class TriangleBvh {
 
  private:
   friend class InsideTest;   // walks the hierarchy for the winding number
+  // 32 bytes, so that the two children (always adjacent) share one cache line. Boxes are in
+  // float, rounded outwards, so they stay conservative.
   struct Node {
-    Eigen::AlignedBox3d box;
-    int left = -1, right = -1;   // children, or -1 for a leaf
-    int first = 0, count = 0;    // leaf range in order_
+    float lo[3];
+    int index;    // leaf: first triangle in order_; inner node: left child (right = index + 1)
+    float hi[3];
+    int count;    // leaf: triangle count (> 0); inner node: 0
+    bool leaf() const { return count > 0; }
   };
   void update_boxes();
   MatX3 V_;

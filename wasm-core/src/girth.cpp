@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <unordered_map>
 
 #include <Eigen/Dense>
@@ -123,6 +124,18 @@ Vec3 length_weighted_centroid(const MatX3& polygon) {
   return total > 0 ? Vec3(c / total) : Vec3(polygon.colwise().mean().transpose());
 }
 
+// Crossing-number test of q against the closed polygon poly.
+bool inside_polygon(const Eigen::Vector2d& q, const std::vector<Eigen::Vector2d>& poly) {
+  bool inside = false;
+  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2d &a = poly[i], &b = poly[j];
+    if ((a.y() > q.y()) != (b.y() > q.y()) &&
+        q.x() < a.x() + (q.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y()))
+      inside = !inside;
+  }
+  return inside;
+}
+
 std::string plane_text(const Plane& plane) {
   char buf[96];
   std::snprintf(buf, sizeof buf, "(%.3f, %.3f, %.3f)", plane.point.x(), plane.point.y(),
@@ -234,7 +247,8 @@ std::vector<SectionPoint> garment_section(const TriMesh& garment, const Plane& p
       const Eigen::Vector2d& a = q[i];
       const Eigen::Vector2d& b = q[(i + 1) % m];
       winding += std::atan2(cross2(a - o, b - o), (a - o).dot(b - o));
-      if (loops[l].closed || i + 1 < m) distance = std::min(distance, point_segment_distance(o, a, b));
+      if (loops[l].closed || i + 1 < m)
+        distance = std::min(distance, point_segment_distance(o, a, b));
     }
     const bool encloses = std::abs(winding) > kPi;   // |winding number| > 1/2
     if ((encloses && !best_encloses) ||
@@ -282,6 +296,22 @@ double convex_hull_length_m(const std::vector<SectionPoint>& section, const Plan
 double body_girth_m(const TriMesh& body, const Plane& plane) {
   const std::vector<SectionPoint> loop = garment_section(body, plane);
   return loop.empty() ? 0.0 : convex_hull_length_m(loop, plane);
+}
+
+double body_girth_inside_m(const TriMesh& body, const Plane& plane,
+                           const std::vector<SectionPoint>& garment_loop) {
+  if (garment_loop.size() < 3) return body_girth_m(body, plane);
+  const PlaneFrame frame = make_frame(plane);
+  std::vector<Eigen::Vector2d> poly(garment_loop.size());
+  for (size_t i = 0; i < poly.size(); ++i) poly[i] = frame.to2d(garment_loop[i].p);
+  std::vector<SectionPoint> wrapped;
+  for (const SectionLoop& loop : plane_sections(body, plane)) {
+    size_t inside = 0;
+    for (const SectionPoint& sp : loop.points) inside += inside_polygon(frame.to2d(sp.p), poly);
+    if (2 * inside >= loop.points.size())
+      wrapped.insert(wrapped.end(), loop.points.begin(), loop.points.end());
+  }
+  return wrapped.size() >= 3 ? convex_hull_length_m(wrapped, plane) : body_girth_m(body, plane);
 }
 
 Vec3 GirthCurve::point_at(double u) const {
@@ -375,36 +405,67 @@ GirthCurve fit_girth_curve(const std::vector<SectionPoint>& section, int control
   return curve;
 }
 
+namespace {
+
+std::vector<SectionPoint> section_or_throw(const TriMesh& garment, const Plane& plane) {
+  std::vector<SectionPoint> section = garment_section(garment, plane);
+  if (section.empty())
+    throw Error(Status::no_overlap, "girth plane at " + plane_text(plane) + " misses the garment");
+  return section;
+}
+
+// Target length for `length` and `ease` (§5.4: ease over the body's girth in the same plane).
+double scaled_target_length(const std::vector<SectionPoint>& section, const TriMesh& body,
+                            const GirthTarget& target) {
+  double length = target.value_m;
+  if (target.kind == GirthTarget::ease) {
+    const double body_girth = body_girth_inside_m(body, target.plane, section);
+    if (!(body_girth > 0))
+      throw Error(Status::no_overlap,
+                  "girth plane at " + plane_text(target.plane) + " misses the body");
+    length = body_girth + target.value_m;
+  }
+  if (!(length > 0) || !std::isfinite(length))
+    throw Error(Status::invalid_argument, "the target girth length must be positive");
+  return length;
+}
+
+void check_edited_control(const GirthTarget& target) {
+  if (target.control.rows() < 4 || !target.control.allFinite())
+    throw Error(Status::invalid_argument,
+                "an edited girth curve needs at least 4 finite control points");
+}
+
+}  // namespace
+
+double girth_target_length_m(const TriMesh& garment, const TriMesh& body,
+                             const GirthTarget& target) {
+  const std::vector<SectionPoint> section = section_or_throw(garment, target.plane);
+  switch (target.kind) {
+    case GirthTarget::none: return 0;
+    case GirthTarget::control_points:
+      check_edited_control(target);
+      return girth_curve_length_m(target.control);
+    default: return scaled_target_length(section, body, target);
+  }
+}
+
 std::vector<SurfaceConstraint> girth_constraints(const TriMesh& garment, const TriMesh& body,
                                                  const GirthTarget& target, double lambda) {
-  const std::vector<SectionPoint> section = garment_section(garment, target.plane);
-  if (section.empty())
-    throw Error(Status::no_overlap,
-                "girth plane at " + plane_text(target.plane) + " misses the garment");
+  const std::vector<SectionPoint> section = section_or_throw(garment, target.plane);
   if (target.kind == GirthTarget::none) return {};
   if (!(lambda > 0) || !std::isfinite(lambda))
     throw Error(Status::invalid_argument, "girth constraint weight lambda must be positive");
 
   GirthCurve fitted, goal;
   if (target.kind == GirthTarget::control_points) {
-    if (target.control.rows() < 4 || !target.control.allFinite())
-      throw Error(Status::invalid_argument,
-                  "an edited girth curve needs at least 4 finite control points");
+    check_edited_control(target);
     // Fit with as many control points as were edited, so that parameters correspond.
     fitted = fit_girth_curve(section, int(target.control.rows()));
     goal.control = target.control;
   } else {
     fitted = fit_girth_curve(section);
-    double length = target.value_m;
-    if (target.kind == GirthTarget::ease) {
-      const double body_girth = body_girth_m(body, target.plane);
-      if (!(body_girth > 0))
-        throw Error(Status::no_overlap,
-                    "girth plane at " + plane_text(target.plane) + " misses the body");
-      length = body_girth + target.value_m;
-    }
-    if (!(length > 0) || !std::isfinite(length))
-      throw Error(Status::invalid_argument, "the target girth length must be positive");
+    const double length = scaled_target_length(section, body, target);
     if (!(fitted.length_m > 0))
       throw Error(Status::degenerate_input, "the garment's girth curve has zero length");
     // Uniform scaling about a point of the plane keeps the curve in the plane and scales its

@@ -48,6 +48,11 @@ double convex_hull_length_m(const std::vector<SectionPoint>& section, const Plan
 // plane.point (0 when the plane misses). The loop's own polyline length, which follows every
 // concavity, is section_length_m(garment_section(body, plane)).
 double body_girth_m(const TriMesh& body, const Plane& plane);
+// Tape-measure girth of what a garment loop wraps: the convex hull of every body loop in the
+// plane that lies (mostly) inside `garment_loop` (both thighs inside a skirt, the torso but not
+// the arms inside a shirt's body). Falls back to body_girth_m when none does.
+double body_girth_inside_m(const TriMesh& body, const Plane& plane,
+                           const std::vector<SectionPoint>& garment_loop);
 
 // A closed uniform cubic B-spline. Control point k sits over parameter u = k / n:
 // C(k / n) = (P[k-1] + 4 P[k] + P[k+1]) / 6.
@@ -73,14 +78,20 @@ struct GirthTarget {
 };
 
 // Constraints that move the section points onto the target curve: for `length` and `ease` the
-// fitted girth curve scaled about its centroid (in the plane) to the target length (the body's
-// tape-measure girth plus value_m for `ease`); for `control_points` the curve of the edited
-// control points (fitted with as many control points as were given, so that parameters
-// match). Section point j is pulled to the target curve at its own parameter, as a
-// SurfaceConstraint on its edge with weights (1 - s, s).
+// fitted girth curve scaled about its centroid (in the plane) to the target length (for `ease`
+// body_girth_inside_m of the garment's loop plus value_m); for `control_points` the curve of
+// the edited control points (G's section is fitted with as many control points as were given,
+// so that parameters match). Section point j is pulled to the target curve at its own
+// parameter, as a SurfaceConstraint on its edge with weights (1 - s, s) (one vertex, weight 1,
+// where the plane passes through a vertex).
 // \note Throws no_overlap when the plane misses the garment (or, for `ease`, the body).
 std::vector<SurfaceConstraint> girth_constraints(const TriMesh& garment, const TriMesh& body,
                                                  const GirthTarget& target,
                                                  double lambda = 5.0);
+// The length girth_constraints aims at (for reports and the editor): value_m for `length`,
+// body_girth_inside_m + value_m for `ease`, the edited curve's length for `control_points`,
+// 0 for `none`. Throws as girth_constraints does.
+double girth_target_length_m(const TriMesh& garment, const TriMesh& body,
+                             const GirthTarget& target);
 
 }  // namespace gf

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <limits>
 #include <queue>
+#include <cstdio>
+#include <cstdlib>
 
+#include "bvh.h"
 #include "laplacian.h"
 
 namespace gf {
@@ -15,6 +18,9 @@ namespace {
 // Torso length (hip-joint midpoint to neck base, along the spine) of the MakeHuman base body,
 // on which the band widths below were measured; other bodies scale them by their own length.
 constexpr double kBaseTorsoLength = 0.548;
+constexpr int kLimbs = 6;
+// Shoulder joints below the neck base, as a fraction of the torso length (base: 9.4 cm).
+constexpr double kShoulderBelowNeck = 0.172;
 
 enum class Side { none, left, right };
 enum class Part { torso, arm, leg, head };
@@ -225,11 +231,22 @@ struct SpineCurve {
   Vec3 direction(int seg) const { return (p[seg + 1] - p[seg]).normalized(); }
 };
 
-double squared_distance_to_segment(const Vec3& q, const Vec3& a, const Vec3& b) {
+Vec3 closest_on_segment(const Vec3& q, const Vec3& a, const Vec3& b) {
   const Vec3 d = b - a;
   const double len2 = d.squaredNorm();
   const double t = len2 > 0 ? std::clamp((q - a).dot(d) / len2, 0.0, 1.0) : 0.0;
-  return (q - a - t * d).squaredNorm();
+  return a + t * d;
+}
+
+// Whether section points surround the torso axis (the origin) with no angular gap over 60°.
+bool wraps_around(const std::vector<Eigen::Vector2d>& pts) {
+  std::vector<double> angle;
+  angle.reserve(pts.size());
+  for (const auto& p : pts) angle.push_back(std::atan2(p.y(), p.x()));
+  std::sort(angle.begin(), angle.end());
+  double gap = angle.front() + 2 * M_PI - angle.back();
+  for (size_t i = 1; i < angle.size(); ++i) gap = std::max(gap, angle[i] - angle[i - 1]);
+  return gap < M_PI / 3;
 }
 
 // Perimeter of the 2D convex hull (monotone chain) of pts.
@@ -257,21 +274,20 @@ double hull_perimeter(std::vector<Eigen::Vector2d> pts) {
 }
 
 // §5.1: t = 1 at the centre, 0 on the border: graph distance (along edges, inside the region)
-// to the region's border, normalised per connected piece, then smoothstep.
+// to the region's border, normalised per connected piece, then smoothstep. 0 outside.
 VecX region_coefficient(const std::vector<char>& mask, const std::vector<int>& adj_start,
                         const std::vector<int>& adj, const MatX3& V) {
   const int n = int(mask.size());
   VecX dist = VecX::Constant(n, std::numeric_limits<double>::infinity());
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  // The border runs midway along the edges that leave the region, so that a vertex next to it
+  // starts at half that edge's length: t does not depend on the mesh's resolution.
   for (int i = 0; i < n; ++i) {
     if (!mask[i]) continue;
-    bool border = false;
-    for (int k = adj_start[i]; k < adj_start[i + 1] && !border; ++k) border = !mask[adj[k]];
-    if (border) {
-      dist[i] = 0;
-      queue.emplace(0.0, i);
-    }
+    for (int k = adj_start[i]; k < adj_start[i + 1]; ++k)
+      if (!mask[adj[k]]) dist[i] = std::min(dist[i], 0.5 * (V.row(i) - V.row(adj[k])).norm());
+    if (std::isfinite(dist[i])) queue.emplace(dist[i], i);
   }
   while (!queue.empty()) {
     const auto [d, i] = queue.top();
@@ -355,20 +371,22 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
     }
   }
 
+  // Limb of each bone: 0 torso, 1 head, 2/3 left/right arm, 4/5 left/right leg.
+  std::vector<int> limb(nb, 0);
+  for (int b = 0; b < nb; ++b)
+    limb[b] = part[b] == Part::torso ? 0 : part[b] == Part::head ? 1
+              : (part[b] == Part::arm ? 2 : 4) + limb_side[b];
+  const TriangleBvh bvh(body);
+
   const Vec3 hip_l = skeleton.head.row(lm.hip[0]), hip_r = skeleton.head.row(lm.hip[1]);
   const Vec3 sh_l = skeleton.head.row(lm.shoulder[0]), sh_r = skeleton.head.row(lm.shoulder[1]);
   const Vec3 neck = skeleton.head.row(lm.neck);
+  // Torso axis: a straight line from the hip-joint midpoint to the neck base. The spine's own
+  // joints follow the lumbar curve, whose tilt would slant the bands; the bands are level
+  // sections of the torso.
   SpineCurve spine;
-  spine.p.push_back(0.5 * (hip_l + hip_r));
-  const double min_step = 0.03 * (neck - spine.p[0]).norm();
-  for (int b : lm.spine) {
-    const Vec3 h = skeleton.head.row(b);
-    if ((h - spine.p.back()).norm() >= min_step && (neck - h).norm() >= min_step) spine.p.push_back(h);
-  }
-  spine.p.push_back(neck);
-  spine.s0.assign(spine.p.size(), 0.0);
-  for (size_t i = 1; i < spine.p.size(); ++i)
-    spine.s0[i] = spine.s0[i - 1] + (spine.p[i] - spine.p[i - 1]).norm();
+  spine.p = {0.5 * (hip_l + hip_r), neck};
+  spine.s0 = {0.0, (neck - spine.p[0]).norm()};
   const double torso_len = spine.length();
   if (!(torso_len > 1e-6))
     throw Error(Status::degenerate_input, "the body skeleton's neck base coincides with its hips");
@@ -380,11 +398,12 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
     if (a.norm() < 1e-9) a = Vec3::UnitX() - u.x() * u;
     return Vec3(a.normalized());
   };
-  double s_sh = 0, x_sh = 0;
+  // Shoulder level: fixed below the neck base (the shoulder joints rise and fall with the
+  // arms: raising them by 40° lifts them by 3 cm), lateral extent from the shoulder joints.
+  const double s_sh = torso_len * (1.0 - kShoulderBelowNeck);
+  double x_sh = 0;
   {
-    int seg;
-    Vec3 foot;
-    spine.project(0.5 * (sh_l + sh_r), s_sh, seg, foot);
+    int seg = 0;
     const Vec3 a = lateral_axis(spine.direction(seg));
     double sl, sr;
     Vec3 fl, fr;
@@ -398,8 +417,8 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
   for (int side = 0; side < 2; ++side) {
     const Vec3 hip = skeleton.head.row(lm.hip[side]);
     Vec3 far = skeleton.tail.row(lm.hip[side]);
-    // Short first thigh bones (MakeHuman's upperleg01): follow the chain down a little.
-    for (int b = lm.hip[side] + 1; b < nb && (far - hip).norm() < 0.1 * torso_len; ++b)
+    // Follow the chain down to about the knee (the first thigh bone may be short and tilted).
+    for (int b = lm.hip[side] + 1; b < nb && (far - hip).norm() < 0.4 * torso_len; ++b)
       if (part[b] == Part::leg && limb_side[b] == side &&
           (Vec3(skeleton.head.row(b)) - far).norm() < 1e-6)
         far = skeleton.tail.row(b);
@@ -409,16 +428,42 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
   // Per vertex: nearest bone, spine arclength, local frame coordinates.
   const MatX3 N = vertex_normals(body.V, body.F);
   std::vector<int> nearest(nv, 0);
-  VecX s(nv), lat(nv), up_dot(nv), fwd(nv);
+  VecX s(nv), s_axis(nv), lat(nv), up_dot(nv), fwd(nv);
   std::vector<int> seg_of(nv);
   for (int i = 0; i < nv; ++i) {
     const Vec3 q = body.V.row(i);
-    double best = std::numeric_limits<double>::infinity();
+    // Nearest bone per limb (torso, head, each arm, each leg) among the bones the vertex faces
+    // away from (a point of a limb's surface has its normal pointing away from that limb's
+    // bone). Where two limbs are about as near, the first whose bone the vertex sees through
+    // the body's inside wins: the side of the chest faces the upper arm in an A pose, the belly
+    // lies on the thighs in a seated pose, but skin lies between them.
+    const Vec3 n = N.row(i);
+    double best[kLimbs], best_any = std::numeric_limits<double>::infinity();
+    int bone[kLimbs], any = 0;
+    Vec3 foot_of[kLimbs];
+    std::fill(best, best + kLimbs, std::numeric_limits<double>::infinity());
+    std::fill(bone, bone + kLimbs, -1);
     for (int b = 0; b < nb; ++b) {
-      const double d = squared_distance_to_segment(q, skeleton.head.row(b), skeleton.tail.row(b));
-      if (d < best) {
-        best = d;
-        nearest[i] = b;
+      const Vec3 foot = closest_on_segment(q, skeleton.head.row(b), skeleton.tail.row(b));
+      const double d = (q - foot).squaredNorm();
+      if (d < best_any) best_any = d, any = b;
+      const int g = limb[b];
+      if (d < best[g] && n.dot(q - foot) > -0.2 * std::sqrt(d)) best[g] = d, bone[g] = b, foot_of[g] = foot;
+    }
+    int order[kLimbs];
+    for (int g = 0; g < kLimbs; ++g) order[g] = g;
+    std::sort(order, order + kLimbs, [&](int x, int y) { return best[x] < best[y]; });
+    nearest[i] = bone[order[0]] >= 0 ? bone[order[0]] : any;
+    if (bone[order[1]] >= 0 && best[order[1]] < 4.0 * best[order[0]]) {   // within 2x distance
+      for (int c = 0; c < kLimbs && bone[order[c]] >= 0 && best[order[c]] < 4.0 * best[order[0]]; ++c) {
+        const Vec3 d = foot_of[order[c]] - q;
+        const double len = d.norm();
+        if (len < 2e-3) { nearest[i] = bone[order[c]]; break; }
+        const Vec3 u = d / len;
+        if (bvh.raycast(q + 1e-3 * u, u, len - 1e-3).triangle < 0) {
+          nearest[i] = bone[order[c]];
+          break;
+        }
       }
     }
     Vec3 foot;
@@ -428,6 +473,7 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
     lat[i] = (q - foot).dot(a);
     fwd[i] = (q - foot).dot(a.cross(u));
     up_dot[i] = N.row(i).dot(u);
+    s_axis[i] = s[i];
     const Part p = part[nearest[i]];
     if (p == Part::leg) {
       // On the thighs, height below the hip joint along the thigh (pose independent).
@@ -436,18 +482,38 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
     }
   }
   auto is = [&](int i, Part p) { return part[nearest[i]] == p; };
+  if (getenv("LR_DEBUG2")) { gf::TriMesh rest; for (int i = 0; i < nv; ++i) fprintf(stderr, "V %d %s %.3f\n", i, skeleton.names.empty() ? "?" : skeleton.names[nearest[i]].c_str(), s[i]); }
 
   // Waist: the narrowest torso section between the hips and the chest (§5.1's waist band).
+  // Sections are exact (edges of torso triangles crossing the level), their girth the convex
+  // hull's perimeter, as a tape measure would take it.
   double s_waist = 0.3 * torso_len, best_girth = std::numeric_limits<double>::infinity();
   {
-    const double slab = 0.005 * k;
+    const double lo = 0.15 * torso_len, hi = 0.43 * torso_len;
+    std::vector<int> band;   // torso triangles that reach into [lo, hi]
+    for (int f = 0; f < body.F.rows(); ++f) {
+      double smin = s[body.F(f, 0)], smax = smin;
+      bool torso = true;
+      for (int c = 0; c < 3; ++c) {
+        smin = std::min(smin, s[body.F(f, c)]);
+        smax = std::max(smax, s[body.F(f, c)]);
+        torso = torso && is(body.F(f, c), Part::torso);
+      }
+      if (torso && smax >= lo && smin <= hi) band.push_back(f);
+    }
     std::vector<Eigen::Vector2d> pts;
-    for (double level = 0.15 * torso_len; level <= 0.43 * torso_len; level += 0.005 * k) {
+    for (double level = lo; level <= hi; level += 0.005 * k) {
       pts.clear();
-      for (int i = 0; i < nv; ++i)
-        if (is(i, Part::torso) && std::abs(s[i] - level) < slab) pts.emplace_back(lat[i], fwd[i]);
-      if (pts.size() < 8) continue;
+      for (int f : band)
+        for (int c = 0; c < 3; ++c) {
+          const int i = body.F(f, c), j = body.F(f, (c + 1) % 3);
+          if ((s[i] < level) == (s[j] < level)) continue;
+          const double w = (level - s[i]) / (s[j] - s[i]);
+          pts.emplace_back(lat[i] + w * (lat[j] - lat[i]), fwd[i] + w * (fwd[j] - fwd[i]));
+        }
+      if (pts.size() < 8 || !wraps_around(pts)) continue;   // open: the crease of a bent hip
       const double g = hull_perimeter(pts);
+      if (getenv("LR_DEBUG")) fprintf(stderr, "level %.3f girth %.3f n %zu\n", level, g, pts.size());
       if (g < best_girth) {
         best_girth = g;
         s_waist = level;
@@ -465,7 +531,10 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
                    std::abs(lat[i]) < x_sh + 0.04 * k;
     upper[i] = torso && s[i] >= s_sh - 0.10 * k && s[i] < s_sh - 0.02 * k;
     waist[i] = torso && std::abs(s[i] - s_waist) < 0.03 * k;
-    hips[i] = (torso || is(i, Part::leg)) && std::abs(s[i] - s_hips) < 0.04 * k;
+    // On the legs, both heights must agree: in a seated pose the thighs' tops are near the
+    // hip joints along the thigh but above them along the torso.
+    hips[i] = std::abs(s[i] - s_hips) < 0.04 * k &&
+              (torso || (is(i, Part::leg) && std::abs(s_axis[i] - s_hips) < 0.08 * k));
   }
 
   // Vertex adjacency (CSR) for the graph distances.

@@ -22,6 +22,9 @@ struct AdjustOptions {
   int max_iterations = 8;          // penetration iterations (reported when hit)
   double offset_m = 0.002;         // how far outside the body penetrating vertices are put
   double search_radius_m = 0.05;
+  double cover_distance_m = 0.05;  // a body vertex this near G (off its boundary) is covered
+  double penetration_weight = 2.0; // first lambda of a penetration constraint (doubles while
+                                   // the penetration persists)
 };
 
 struct AdjustReport {
@@ -30,6 +33,10 @@ struct AdjustReport {
   int garment_inside = 0;          // at the end
   int body_outside = 0;
   int loading_constraints = 0;
+  int penetration_constraints = 0; // garment vertices pulled out of the body (all iterations)
+  int cover_constraints = 0;       // body vertices that pulled G over them (all iterations)
+  int garment_inside_start = 0;    // before the first solve
+  int body_outside_start = 0;
 };
 
 class LocalAdjuster {
@@ -41,7 +48,25 @@ class LocalAdjuster {
   MatX3 adjust(const MatX3& start, const TriMesh& body, const InsideTest& body_inside,
                const MatX3& body_normals, const VecX& region_t, const AdjustOptions& options,
                const std::vector<SurfaceConstraint>& extra, AdjustReport* report);
-  // ... implementation-specific members (Laplacian, factorization, cached pattern)
+
+  int vertex_count() const { return n_; }
+
+ private:
+  // Index into K_'s value array of entry (row, col); the pattern holds every vertex pair that
+  // shares a face (so any surface constraint fits without changing the symbolic factorization).
+  int entry(int row, int col) const;
+  void add_constraint_terms(const SurfaceConstraint& c);
+
+  int n_ = 0;
+  MatX3i F_;
+  SparseMat L_;                 // row-normalised cotangent Laplacian of the rest garment (Eq. 3)
+  SparseMat K0_;                // L^T L + eps I, with the face pairs' pattern
+  SparseMat K_;                 // K0_ plus this iteration's A^T Lambda A (same pattern)
+  Eigen::SimplicialLDLT<SparseMat> solver_;
+  std::vector<char> boundary_;  // vertices on an open boundary of G
+  std::vector<int> piece_;      // connected piece of each vertex
+  int pieces_ = 0;
+  bool ready_ = false;
 };
 
 }  // namespace gf

@@ -19,6 +19,11 @@ constexpr double kConstraintWeight = 10.0;
 // Components of the volume that hold no constraint (a detached pocket) follow their bones
 // rigidly through a weak pull of every vertex; it only fixes their translation.
 constexpr double kFreeWeight = 1e-2;
+// Conjugate gradients (rotated_edges): relative residual, iteration cap, and the residual
+// still accepted when the cap is hit.
+constexpr double kSolveTolerance = 1e-7;
+constexpr int kMaxIterations = 2000;
+constexpr double kAcceptableError = 1e-4;
 
 void check_skeleton(const Skeleton& s, const std::string& what) {
   const int n = s.size();
@@ -90,7 +95,9 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   if (!(sample_spacing_m > 0) || !std::isfinite(sample_spacing_m))
     throw Error(Status::invalid_argument, "the bone sample spacing must be a positive length");
 
-  solver_.reset();
+  ready_ = false;
+  ldlt_.reset();
+  cg_.reset();
   const int nb = garment_skeleton.size();
   bone_count_ = nb;
   garment_head_ = garment_skeleton.head;
@@ -298,25 +305,33 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
       if (!held[uf.find(i)]) free_vertices_.push_back(i);
   }
 
-  SparseMat system = smooth + lambda_ * SparseMat(constraint_matrix_t_ *
+  system_ = smooth + lambda_ * SparseMat(constraint_matrix_t_ *
                                                   SparseMat(constraint_matrix_t_.transpose()));
   if (!free_vertices_.empty()) {
     std::vector<Eigen::Triplet<double>> trip;
     for (int i : free_vertices_) trip.emplace_back(i, i, free_lambda_);
     SparseMat pull(n, n);
     pull.setFromTriplets(trip.begin(), trip.end());
-    system += pull;
+    system_ += pull;
   }
-  solver_ = std::make_unique<Eigen::SimplicialLDLT<SparseMat>>();
-  solver_->compute(system);
-  if (solver_->info() != Eigen::Success) {
-    solver_.reset();
-    throw Error(Status::solver_failed, "the skeleton deformation system could not be factorized");
+  if (energy_ == AlignEnergy::laplacian_coordinates) {
+    ldlt_ = std::make_unique<Eigen::SimplicialLDLT<SparseMat>>(system_);
+    if (ldlt_->info() != Eigen::Success) {
+      ldlt_.reset();
+      throw Error(Status::solver_failed, "the skeleton deformation system could not be factorized");
+    }
+    system_ = SparseMat();
+  } else {
+    cg_ = std::make_unique<Eigen::ConjugateGradient<SparseMat, Eigen::Lower | Eigen::Upper>>();
+    cg_->setTolerance(kSolveTolerance);
+    cg_->setMaxIterations(kMaxIterations);
+    cg_->compute(system_);
   }
+  ready_ = true;
 }
 
 BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) const {
-  if (!solver_) throw Error(Status::not_ready, "precompute the skeleton deformation first");
+  if (!ready_) throw Error(Status::not_ready, "precompute the skeleton deformation first");
   check_skeleton(body_skeleton, "body skeleton");
   if (body_skeleton.size() != bone_count_)
     throw Error(Status::invalid_argument,
@@ -399,17 +414,29 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
       rhs.row(e[1]) -= r.transpose();
     }
   }
-  for (int i : free_vertices_) {
+  // Each vertex carried rigidly by its bone: the pull target of detached components and the
+  // starting point of the iterative solve (exact where the skeleton moves rigidly).
+  Eigen::MatrixXd rigid(n, 3);
+  for (int i = 0; i < n; ++i) {
     const int b = vertex_bone_[i];
     const double s = vertex_s_[i];
     const Vec3 on_bone = garment_head_.row(b) + s * (garment_tail_.row(b) - garment_head_.row(b));
-    const Vec3 rigid = body_point(b, s) + T[i] * (Vec3(rest_.row(i)) - on_bone);
-    rhs.row(i) += free_lambda_ * rigid.transpose();
+    rigid.row(i) = body_point(b, s) + T[i] * (Vec3(rest_.row(i)) - on_bone);
   }
+  for (int i : free_vertices_) rhs.row(i) += free_lambda_ * rigid.row(i);
 
-  const Eigen::MatrixXd x = solver_->solve(rhs);
-  if (solver_->info() != Eigen::Success || !x.allFinite())
-    throw Error(Status::solver_failed, "the skeleton deformation solve failed");
+  Eigen::MatrixXd x;
+  if (ldlt_) {
+    x = ldlt_->solve(rhs);
+    last_iterations_ = 0;
+  } else {
+    x = cg_->solveWithGuess(rhs, rigid);
+    last_iterations_ = int(cg_->iterations());
+    // Not converged within the cap: still a usable alignment if the residual is small.
+    if (cg_->info() == Eigen::NumericalIssue || cg_->error() > kAcceptableError)
+      throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
+  }
+  if (!x.allFinite()) throw Error(Status::solver_failed, "the skeleton deformation solve failed");
   return MatX3(x);
 }
 

@@ -2,6 +2,7 @@
 // of the tet volume into bones, bone samples mapped by length mapping, per-vertex rotations
 // slerped along each bone, and a sparse least-squares solve on the uniform graph Laplacian.
 #pragma once
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <memory>
 #include "laplacian.h"
@@ -52,6 +53,8 @@ class SkeletonDeformer {
   const std::vector<int>& active_bones() const { return active_bones_; }
   int constraint_count() const { return constraint_count_; }
   double constraint_weight() const { return lambda_; }
+  // Conjugate-gradient iterations of the last deform() (rotated_edges; 0 for a direct solve).
+  int solve_iterations() const { return last_iterations_; }
   // Positions of the constraints in S_G's frame (joints first, then bone samples), #C by 3.
   const MatX3& constraint_positions() const { return constraint_rest_; }
 
@@ -84,7 +87,11 @@ class SkeletonDeformer {
   MatX3 constraint_rest_;
   std::vector<int> free_vertices_;          // vertices of components with no constraint
   double lambda_ = 0, free_lambda_ = 0;
-  std::unique_ptr<Eigen::SimplicialLDLT<SparseMat>> solver_;
+  bool ready_ = false;
+  SparseMat system_;  // kept: the conjugate-gradient solver refers to it
+  std::unique_ptr<Eigen::SimplicialLDLT<SparseMat>> ldlt_;  // laplacian_coordinates
+  std::unique_ptr<Eigen::ConjugateGradient<SparseMat, Eigen::Lower | Eigen::Upper>> cg_;
+  mutable int last_iterations_ = 0;
 };
 
 }  // namespace gf

@@ -11,17 +11,38 @@ struct Embedding {
   std::vector<bool> constrained;     // per joint: its line hit the garment
 };
 
+struct EmbedOptions {
+  // §4.1 moves a constrained joint to the mean of its line's hits. With keep_inside_depth, a
+  // joint that already lies between two hits (inside G along its line) keeps its depth: right
+  // when the guess comes from a body like the garment's (automatic skeleton), where mid-depth
+  // would push spine joints several cm forward.
+  bool keep_inside_depth = false;
+};
+
+// \note Joints are bone heads; heads within 1 mm of each other (in guess and in body_skeleton)
+//       are one joint. A line that passes between hits uses the nearest hit on each side (the
+//       layer around the joint); a line with hits on one side only uses the mean of all hits.
+//       Free joints are placed in waves from the constrained ones (§4.1 formula); a joint with
+//       no usable second neighbour follows its constrained neighbour by translation.
 // @param[in] garment_bvh  BVH over the garment G
 // @param[in] guess        garment skeleton as placed by the user (a copy of body_skeleton whose
 //                         joints were dragged); same joints and parents as body_skeleton
 // @param[in] body_skeleton S_H, the skeleton the copy came from (for free joints, §4.1)
 // @param[in] view_dir     view direction of the embedding lines
+// Throws Error(no_overlap) when no joint's line hits the garment, Error(invalid_argument) for
+// mismatched skeletons, bad parents, non-finite positions or a zero view direction.
 Embedding embed_skeleton(const TriangleBvh& garment_bvh, const Skeleton& guess,
-                         const Skeleton& body_skeleton, const Vec3& view_dir);
+                         const Skeleton& body_skeleton, const Vec3& view_dir,
+                         const EmbedOptions& options = {});
 
 // Automatic garment skeleton: scales and places a copy of body_skeleton to the garment's
 // extent, then embeds it from the front view (-Z). Good when the garment's pose is close to
 // the body's.
+// \note The placement is a uniform scale about the hit joints' centroid plus a translation in
+//       x, fitted (a few robust iterations, bounded) so that the joints whose front-view line hits
+//       G move to the centre of G's horizontal cross-section around them; it stays the identity
+//       when the fit is ill-posed or the gain is below a millimetre. The embedding keeps the
+//       depth of joints that already lie inside G.
 Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
                                 const Skeleton& body_skeleton);
 

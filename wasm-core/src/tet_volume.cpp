@@ -60,31 +60,6 @@ int kuhn_locate(const Vec3& u, Vec4& bary) {
   return t;
 }
 
-// Conservative triangle / axis-aligned cube overlap by the separating axis theorem
-// (13 axes: 3 box normals, the triangle normal, 9 edge cross products).
-bool triangle_box_overlap(const Vec3& centre, double half, const Vec3& a, const Vec3& b,
-                          const Vec3& c) {
-  const Vec3 v[3] = {a - centre, b - centre, c - centre};
-  for (int k = 0; k < 3; ++k) {
-    const double lo = std::min({v[0][k], v[1][k], v[2][k]});
-    const double hi = std::max({v[0][k], v[1][k], v[2][k]});
-    if (lo > half || hi < -half) return false;
-  }
-  const Vec3 e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
-  const Vec3 n = e[0].cross(e[1]);
-  if (std::abs(n.dot(v[0])) > half * n.cwiseAbs().sum()) return false;
-  for (const Vec3& ei : e) {
-    const Vec3 axes[3] = {Vec3(0, -ei.z(), ei.y()), Vec3(ei.z(), 0, -ei.x()),
-                          Vec3(-ei.y(), ei.x(), 0)};
-    for (const Vec3& ax : axes) {
-      const double p0 = ax.dot(v[0]), p1 = ax.dot(v[1]), p2 = ax.dot(v[2]);
-      const double r = half * ax.cwiseAbs().sum();
-      if (std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r) return false;
-    }
-  }
-  return true;
-}
-
 enum : uint8_t { kUnknown = 0, kTouched = 1, kOutside = 2 };
 
 struct Grid {
@@ -97,7 +72,9 @@ struct Grid {
   }
 };
 
-// Flags every voxel that the triangle (a, b, c) touches.
+// Flags every voxel that the triangle (a, b, c) touches: a conservative triangle / cube
+// overlap test by the separating axis theorem (3 box normals, by the voxel range; the triangle
+// normal; the 9 edge-axis cross products), with the projections of the triangle precomputed.
 void rasterize_triangle(const Grid& g, const Vec3& a, const Vec3& b, const Vec3& c,
                         std::vector<uint8_t>& state) {
   const double slack = 1e-6;
@@ -108,15 +85,41 @@ void rasterize_triangle(const Grid& g, const Vec3& a, const Vec3& b, const Vec3&
     l[k] = g.cell(lo[k] - slack, k);
     u[k] = g.cell(hi[k] + slack, k);
   }
+  if (l[0] == u[0] && l[1] == u[1] && l[2] == u[2]) {  // inside one voxel
+    state[g.index(l[0], l[1], l[2])] = kTouched;
+    return;
+  }
   // Slightly enlarged half size: a vertex on a voxel face touches both voxels.
   const double half = 0.5 * g.h * (1.0 + 1e-6);
+  struct Axis {
+    Vec3 dir;
+    double lo, hi, r;  // triangle's projection interval, box's projection radius
+  };
+  Axis axes[10];
+  int n_axes = 0;
+  auto add_axis = [&](const Vec3& d) {
+    const double p0 = d.dot(a), p1 = d.dot(b), p2 = d.dot(c);
+    axes[n_axes++] = {d, std::min({p0, p1, p2}), std::max({p0, p1, p2}), half * d.cwiseAbs().sum()};
+  };
+  const Vec3 e[3] = {b - a, c - b, a - c};
+  add_axis(e[0].cross(e[1]));
+  for (const Vec3& ei : e) {
+    add_axis(Vec3(0, -ei.z(), ei.y()));
+    add_axis(Vec3(ei.z(), 0, -ei.x()));
+    add_axis(Vec3(-ei.y(), ei.x(), 0));
+  }
   for (int k = l[2]; k <= u[2]; ++k)
     for (int j = l[1]; j <= u[1]; ++j)
       for (int i = l[0]; i <= u[0]; ++i) {
         uint8_t& s = state[g.index(i, j, k)];
         if (s == kTouched) continue;
         const Vec3 centre = g.origin + g.h * Vec3(i + 0.5, j + 0.5, k + 0.5);
-        if (triangle_box_overlap(centre, half, a, b, c)) s = kTouched;
+        bool overlap = true;
+        for (int x = 0; x < n_axes && overlap; ++x) {
+          const double pc = axes[x].dir.dot(centre);
+          overlap = axes[x].lo - pc <= axes[x].r && axes[x].hi - pc >= -axes[x].r;
+        }
+        if (overlap) s = kTouched;
       }
 }
 
@@ -171,28 +174,34 @@ double mean_edge(const TriMesh& g) {
 
 std::vector<std::vector<int>> boundary_loops(const MatX3i& F) {
   // A boundary edge is an undirected edge used by one face; it keeps that face's direction.
-  struct HalfEdge {
-    int64_t key;
-    int from, to;
-  };
-  std::vector<HalfEdge> he;
-  he.reserve(size_t(F.rows()) * 3);
+  // Half-edges are bucketed by their smaller vertex, so duplicates are found in tiny buckets.
+  const int n = F.rows() > 0 ? F.maxCoeff() + 1 : 0;
+  std::vector<int> start(size_t(n) + 1, 0);
   for (int f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int a = F(f, k), b = F(f, (k + 1) % 3);
-      if (a == b) continue;
-      he.push_back({int64_t(std::min(a, b)) << 32 | int64_t(std::max(a, b)), a, b});
+      if (a != b) ++start[size_t(std::min(a, b)) + 1];
     }
-  std::sort(he.begin(), he.end(),
-            [](const HalfEdge& x, const HalfEdge& y) { return x.key < y.key; });
+  for (int v = 0; v < n; ++v) start[size_t(v) + 1] += start[size_t(v)];
+  std::vector<std::pair<int, int>> bucket(static_cast<size_t>(start[size_t(n)]));  // (from, to)
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      if (a != b) bucket[size_t(fill[size_t(std::min(a, b))]++)] = {a, b};
+    }
   std::vector<std::pair<int, int>> edges;  // boundary edges (from, to)
-  for (size_t i = 0; i < he.size();) {
-    size_t j = i;
-    while (j < he.size() && he[j].key == he[i].key) ++j;
-    if (j - i == 1) edges.emplace_back(he[i].from, he[i].to);
-    i = j;
-  }
+  for (int v = 0; v < n; ++v)
+    for (int i = start[size_t(v)]; i < start[size_t(v) + 1]; ++i) {
+      const int other = std::max(bucket[size_t(i)].first, bucket[size_t(i)].second);
+      int uses = 0;
+      for (int j = start[size_t(v)]; j < start[size_t(v) + 1]; ++j)
+        uses += std::max(bucket[size_t(j)].first, bucket[size_t(j)].second) == other;
+      if (uses == 1) edges.push_back(bucket[size_t(i)]);
+    }
+
   // Incident boundary edges per vertex (either direction: flipped faces must not cut a loop).
+  std::sort(edges.begin(), edges.end());
   std::vector<std::pair<int, int>> incident;  // (vertex, edge)
   incident.reserve(edges.size() * 2);
   for (size_t e = 0; e < edges.size(); ++e) {

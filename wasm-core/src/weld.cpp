@@ -31,21 +31,29 @@ void unite(std::vector<int>& parent, int a, int b) {
 
 using Cell = std::array<long long, 3>;
 
+// Vertices on an edge used by exactly one face. Edges are bucketed by their smaller vertex
+// (a counting sort: linear time), then each small bucket is scanned for repeats.
 std::vector<char> boundary_vertices(const MatX3i& F, int nv) {
-  std::vector<std::pair<int, int>> e;
-  e.reserve(F.rows() * 3);
+  std::vector<int> start(nv + 1, 0);
+  for (int f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) ++start[std::min(F(f, k), F(f, (k + 1) % 3)) + 1];
+  for (int i = 0; i < nv; ++i) start[i + 1] += start[i];
+  std::vector<int> other(start[nv]), fill(start.begin(), start.end() - 1);
   for (int f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int i = F(f, k), j = F(f, (k + 1) % 3);
-      e.emplace_back(std::min(i, j), std::max(i, j));
+      other[fill[std::min(i, j)]++] = std::max(i, j);
     }
-  std::sort(e.begin(), e.end());
   std::vector<char> on_boundary(nv, 0);
-  for (size_t i = 0; i < e.size();) {
-    size_t j = i;
-    while (j < e.size() && e[j] == e[i]) ++j;
-    if (j - i == 1) on_boundary[e[i].first] = on_boundary[e[i].second] = 1;
-    i = j;
+  for (int i = 0; i < nv; ++i) {
+    auto first = other.begin() + start[i], last = other.begin() + start[i + 1];
+    std::sort(first, last);
+    for (auto it = first; it != last;) {
+      auto run = it;
+      while (run != last && *run == *it) ++run;
+      if (run - it == 1) on_boundary[i] = on_boundary[*it] = 1;
+      it = run;
+    }
   }
   return on_boundary;
 }

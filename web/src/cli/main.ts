@@ -52,6 +52,8 @@ export function readFileChecked(path: string, what: string): Uint8Array {
   return readFileSync(path);
 }
 
+const text = (b: Uint8Array) => new TextDecoder().decode(b);
+
 export function loadMeshFile(path: string, what: string): LoadedMesh {
   const ext = extname(path).toLowerCase();
   if (!MESH_EXTENSIONS.includes(ext))
@@ -85,7 +87,7 @@ async function fitCommand(argv: string[]): Promise<void> {
   const garment = loadMeshFile(garmentPath, 'garment');
   const skeletonPath = one(args, 'body-skeleton');
   let bodySkeleton = body.skeleton;
-  if (skeletonPath) bodySkeleton = parseSkeletonJson(readFileChecked(skeletonPath, 'body skeleton'), `body skeleton ${basename(skeletonPath)}`);
+  if (skeletonPath) bodySkeleton = parseSkeletonJson(text(readFileChecked(skeletonPath, 'body skeleton')), `body skeleton ${basename(skeletonPath)}`);
   if (!bodySkeleton) throw new InputError(`body ${basename(bodyPath)} has no skeleton: give --body-skeleton S.json or a rigged glTF body`);
 
   checkMesh(body.mesh, `body ${basename(bodyPath)}`);
@@ -93,11 +95,13 @@ async function fitCommand(argv: string[]): Promise<void> {
   // Metres everywhere inside; a garment in other units than the body is converted, with a note.
   const units = normaliseUnits(body.mesh, bodySkeleton, garment.mesh, `body ${basename(bodyPath)}`, `garment ${basename(garmentPath)}`);
   for (const note of units.notes) console.error(`garment-fit: note: ${note}`);
+  body.mesh = units.body;
+  garment.mesh = units.garment;
 
   let garmentSkeleton: SkeletonData | undefined;
   const gsPath = one(args, 'garment-skeleton');
   if (gsPath) {
-    garmentSkeleton = parseSkeletonJson(readFileChecked(gsPath, 'garment skeleton'), `garment skeleton ${basename(gsPath)}`);
+    garmentSkeleton = parseSkeletonJson(text(readFileChecked(gsPath, 'garment skeleton')), `garment skeleton ${basename(gsPath)}`);
     matchSkeletons(garmentSkeleton, bodySkeleton);
   }
   const underMeshes = (args.values.get('under') ?? []).map((p) => {

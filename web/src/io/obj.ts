@@ -20,167 +20,89 @@ export function toBytes(input: FileInput): Uint8Array {
   return new Uint8Array(input);
 }
 
-function isBlank(c: number): boolean {
-  return c === SPACE || c === TAB || c === CR;
+// Number parsing returns the value and leaves the end position here (no allocation per number).
+let numEnd = 0;
+
+function isTerminator(c: number): boolean {
+  return c === SPACE || c === TAB || c === CR || c === LF || c === HASH;
 }
 
-/** End of the content of a line starting at i: the next LF, a comment, or the end (a `\`-newline continues the line). */
-function isEnd(c: number): boolean {
-  return c === LF || c === HASH;
-}
-
-/** Cursor over the file bytes with the current line number, for messages. */
-class Scanner {
-  pos = 0;
-  line = 1;
-  constructor(readonly b: Uint8Array, readonly name: string) {}
-
-  fail(what: string): never {
-    throw new InputError(`${this.name}, line ${this.line}: ${what}`);
+/**
+ * Reads a decimal number at b[i]. Fast path (Clinger): <= 15 significant digits and
+ * |exponent| <= 22 give the correctly rounded double with one multiplication or division.
+ * Returns NaN for anything else (the caller takes the slow path). b must end with LF.
+ */
+function fastNumber(b: Uint8Array, i: number): number {
+  let neg = false;
+  let c = b[i];
+  if (c === MINUS) { neg = true; c = b[++i]; } else if (c === PLUS) c = b[++i];
+  let mant = 0, digits = 0, exp = 0, any = false;
+  while (c >= ZERO && c <= NINE) {
+    if (mant !== 0 || c !== ZERO) { mant = mant * 10 + (c - ZERO); digits++; }
+    any = true;
+    c = b[++i];
   }
-
-  /** Skips spaces and tabs, and backslash line continuations. */
-  skipBlanks(): void {
-    const b = this.b;
-    let i = this.pos;
-    for (;;) {
-      const c = b[i];
-      if (isBlank(c)) { i++; continue; }
-      if (c === BACKSLASH) {
-        let j = i + 1;
-        while (b[j] === CR || b[j] === SPACE || b[j] === TAB) j++;
-        if (b[j] === LF) { i = j + 1; this.line++; continue; }
-      }
-      break;
-    }
-    this.pos = i;
-  }
-
-  /** True when the line has no more content (also at end of file). */
-  atLineEnd(): boolean {
-    const c = this.b[this.pos];
-    return c === undefined || isEnd(c);
-  }
-
-  /** Moves past the next LF (and counts it). */
-  nextLine(): void {
-    const b = this.b;
-    const nl = b.indexOf(LF, this.pos);
-    if (nl < 0) { this.pos = b.length; return; }
-    this.line++;
-    this.pos = nl + 1;
-  }
-
-  tokenEnd(i: number): number {
-    const b = this.b;
-    while (i < b.length) {
-      const c = b[i];
-      if (c === SPACE || c === TAB || c === CR || c === LF || c === HASH) break;
-      i++;
-    }
-    return i;
-  }
-
-  tokenText(s: number, e: number): string {
-    return DECODER.decode(this.b.subarray(s, e));
-  }
-
-  /** Reads a decimal number. Fast path (Clinger): <= 15 significant digits and |exponent| <= 22 is exact. */
-  number(): number {
-    const b = this.b;
-    const s = this.pos;
-    let i = s;
-    let neg = false;
-    if (b[i] === MINUS) { neg = true; i++; } else if (b[i] === PLUS) i++;
-    let mant = 0, digits = 0, exp = 0, any = false;
-    let c = b[i];
+  if (c === DOT) {
+    c = b[++i];
     while (c >= ZERO && c <= NINE) {
       if (mant !== 0 || c !== ZERO) { mant = mant * 10 + (c - ZERO); digits++; }
+      exp--;
       any = true;
       c = b[++i];
     }
-    if (c === DOT) {
-      c = b[++i];
-      while (c >= ZERO && c <= NINE) {
-        if (mant !== 0 || c !== ZERO) { mant = mant * 10 + (c - ZERO); digits++; }
-        exp--;
-        any = true;
-        c = b[++i];
-      }
-    }
-    let ok = any;
-    if (ok && (c === 101 || c === 69)) { // e, E
-      c = b[++i];
-      let eneg = false;
-      if (c === MINUS) { eneg = true; c = b[++i]; } else if (c === PLUS) c = b[++i];
-      let e = 0, edigits = 0;
-      while (c >= ZERO && c <= NINE) { if (e < 100000) e = e * 10 + (c - ZERO); edigits++; c = b[++i]; }
-      if (edigits === 0) ok = false;
-      exp += eneg ? -e : e;
-    }
-    const e = this.tokenEnd(i);
-    if (ok && e === i && digits <= 15 && exp >= -22 && exp <= 22) {
-      this.pos = i;
-      const v = exp < 0 ? mant / POW10[-exp] : mant * POW10[exp];
-      return neg ? -v : v;
-    }
-    // Slow path: long mantissas, huge exponents, or something that is not a number at all.
-    const text = this.tokenText(s, e);
-    const shown = text.length > 40 ? text.slice(0, 40) + '...' : text;
-    if (!ok || e !== i) {
-      if (/^[+-]?(nan|inf|infinity)$/i.test(text)) this.fail(`'${shown}' is not a finite number`);
-      this.fail(text.length ? `malformed number '${shown}'` : 'a number is missing');
-    }
-    const v = Number(text);
-    if (!Number.isFinite(v)) this.fail(`'${shown}' is not a finite number`);
-    this.pos = e;
-    return v;
   }
-
-  /** Reads the vertex part of a face token ("12", "12/3", "12/3/4", "12//4"), 1-based or negative. */
-  faceIndex(): number {
-    const b = this.b;
-    const s = this.pos;
-    let i = s;
-    let neg = false;
-    if (b[i] === MINUS) { neg = true; i++; } else if (b[i] === PLUS) i++;
-    let v = 0, digits = 0;
-    let c = b[i];
-    while (c >= ZERO && c <= NINE) { if (v < 1e12) v = v * 10 + (c - ZERO); digits++; c = b[++i]; }
-    if (digits === 0 || !(c === SLASH || c === SPACE || c === TAB || c === CR || c === LF || c === HASH || c === undefined || c === BACKSLASH)) {
-      this.fail(`malformed face index '${this.tokenText(s, Math.min(this.tokenEnd(i), s + 40))}'`);
-    }
-    // Texture/normal references are not used; skip them.
-    this.pos = c === SLASH ? this.tokenEnd(i) : i;
-    return neg ? -v : v;
+  if (c === 101 || c === 69) { // e, E
+    c = b[++i];
+    let eneg = false;
+    if (c === MINUS) { eneg = true; c = b[++i]; } else if (c === PLUS) c = b[++i];
+    let e = 0, edigits = 0;
+    while (c >= ZERO && c <= NINE) { if (e < 100000) e = e * 10 + (c - ZERO); edigits++; c = b[++i]; }
+    if (edigits === 0) return NaN;
+    exp += eneg ? -e : e;
   }
-
-  /** The rest of the line, trimmed (for o/g names). */
-  restOfLine(): string {
-    const b = this.b;
-    const s = this.pos;
-    let e = s;
-    while (e < b.length && b[e] !== LF && b[e] !== HASH) e++;
-    this.pos = e;
-    return DECODER.decode(b.subarray(s, e)).trim();
-  }
+  if (!any || !isTerminator(c) || digits > 15 || exp < -22 || exp > 22) return NaN;
+  numEnd = i;
+  const v = exp < 0 ? mant / POW10[-exp] : mant * POW10[exp];
+  return neg ? -v : v;
 }
 
-/** Counts `v` and `f` lines cheaply (first bytes of each line only), to size arrays and refuse huge files early. */
-function countLines(b: Uint8Array): { v: number; f: number } {
+function tokenEnd(b: Uint8Array, i: number): number {
+  while (!isTerminator(b[i])) i++;
+  return i;
+}
+
+function shown(b: Uint8Array, s: number, e: number): string {
+  const text = DECODER.decode(b.subarray(s, Math.min(e, s + 40)));
+  return e - s > 40 ? text + '...' : text;
+}
+
+/** Slow path of a number: long mantissas and big exponents via Number(); errors for the rest. */
+function slowNumber(b: Uint8Array, i: number, where: string): number {
+  const e = tokenEnd(b, i);
+  const text = DECODER.decode(b.subarray(i, e));
+  if (e === i) throw new InputError(`${where}: a number is missing`);
+  if (/^[+-]?(nan|inf|infinity)$/i.test(text)) throw new InputError(`${where}: '${shown(b, i, e)}' is not a finite number`);
+  if (!/^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$/.test(text)) throw new InputError(`${where}: malformed number '${shown(b, i, e)}'`);
+  const v = Number(text);
+  if (!Number.isFinite(v)) throw new InputError(`${where}: '${shown(b, i, e)}' is not a finite number`);
+  numEnd = e;
+  return v;
+}
+
+/** Counts `v` and `f` lines (first bytes of each line only), to size arrays and refuse huge files early. */
+function countLines(b: Uint8Array, len: number): { v: number; f: number } {
   let v = 0, f = 0;
-  let p = 0;
-  const n = b.length;
-  while (p < n) {
-    while (p < n && (b[p] === SPACE || b[p] === TAB)) p++;
-    const c1 = b[p + 1];
+  let i = 0;
+  while (i < len) {
+    let c = b[i];
+    while (c === SPACE || c === TAB) c = b[++i];
+    const c1 = b[i + 1];
     if (c1 === SPACE || c1 === TAB) {
-      if (b[p] === 118) v++; // 'v'
-      else if (b[p] === 102) f++; // 'f'
+      if (c === 118) v++; // 'v'
+      else if (c === 102) f++; // 'f'
     }
-    const nl = b.indexOf(LF, p);
-    if (nl < 0) break;
-    p = nl + 1;
+    while (b[i] !== LF) i++;
+    i++;
   }
   return { v, f };
 }
@@ -193,15 +115,20 @@ function countLines(b: Uint8Array): { v: number; f: number } {
  * any `o`, else from `g` names; each maximal run of faces of one group is one piece.
  */
 export function parseObj(input: FileInput, name: string): MeshData {
-  let b = toBytes(input);
-  if (b[0] === 0xef && b[1] === 0xbb && b[2] === 0xbf) b = b.subarray(3); // UTF-8 BOM
-  const sc = new Scanner(b, name);
+  const src = toBytes(input);
+  const bom = src[0] === 0xef && src[1] === 0xbb && src[2] === 0xbf ? 3 : 0;
+  const len = src.length - bom;
+  // A copy ending in LF: every scan stops at a newline without bounds checks.
+  const b = new Uint8Array(len + 2);
+  b.set(bom ? src.subarray(bom) : src);
+  b[len] = LF;
+  b[len + 1] = LF;
   {
     let i = 0;
-    while (i < b.length && (b[i] === SPACE || b[i] === TAB || b[i] === CR || b[i] === LF)) i++;
-    if (i === b.length) throw new InputError(`${name} is empty`);
+    while (i < len && (b[i] === SPACE || b[i] === TAB || b[i] === CR || b[i] === LF)) i++;
+    if (i === len) throw new InputError(`${name} is empty`);
   }
-  const counted = countLines(b);
+  const counted = countLines(b, len);
   if (counted.v > MAX_VERTICES) {
     throw new InputError(`${name} has ${counted.v} vertices, more than the limit of ${MAX_VERTICES}`);
   }
@@ -210,70 +137,108 @@ export function parseObj(input: FileInput, name: string): MeshData {
   let nv = 0, nt = 0;
   // Faces may refer to vertices defined later (positive indices); check those at the end.
   let forwardMax = 0, forwardLine = 0;
-  const poly: number[] = [];
-
-  // Groups: o names and g names are tracked separately; pieces are cut from whichever kind the file uses.
+  let poly = new Int32Array(64);
+  // o and g names are tracked separately; pieces are cut from whichever kind the file uses.
   const oRuns: { name: string; first: number }[] = [];
   const gRuns: { name: string; first: number }[] = [];
 
-  const len = b.length;
-  while (sc.pos < len) {
-    sc.skipBlanks();
-    const c0 = b[sc.pos];
-    const c1 = b[sc.pos + 1];
-    const keyEnd1 = c1 === SPACE || c1 === TAB || c1 === CR || c1 === LF || c1 === undefined || c1 === BACKSLASH;
-    if (c0 === 118 && keyEnd1) { // v
-      sc.pos++;
-      if (nv >= MAX_VERTICES) sc.fail(`more than ${MAX_VERTICES} vertices`);
+  let line = 1;
+  let i = 0;
+  const at = (): string => `${name}, line ${line}`;
+  // Skips blanks and backslash-newline continuations; returns the new position.
+  const skipBlanks = (j: number): number => {
+    for (;;) {
+      const c = b[j];
+      if (c === SPACE || c === TAB || c === CR) { j++; continue; }
+      if (c === BACKSLASH) {
+        let k = j + 1;
+        while (b[k] === CR || b[k] === SPACE || b[k] === TAB) k++;
+        if (b[k] === LF && k < len) { j = k + 1; line++; continue; }
+      }
+      return j;
+    }
+  };
+
+  while (i < len) {
+    let c = b[i];
+    while (c === SPACE || c === TAB) c = b[++i];
+    const c1 = b[i + 1];
+    const keyEnd = c1 === SPACE || c1 === TAB || c1 === CR || c1 === LF || c1 === BACKSLASH;
+    if (c === 118 && keyEnd) { // v x y z [more columns]
+      i++;
+      if (nv >= MAX_VERTICES) throw new InputError(`${at()}: more than ${MAX_VERTICES} vertices`);
       if (3 * nv + 3 > positions.length) {
         const grown = new Float64Array(positions.length * 2);
         grown.set(positions);
         positions = grown;
       }
       for (let k = 0; k < 3; k++) {
-        sc.skipBlanks();
-        if (sc.atLineEnd()) sc.fail(`a vertex needs 3 coordinates, found ${k}`);
-        positions[3 * nv + k] = sc.number();
+        c = b[i];
+        if (c === SPACE || c === TAB) { c = b[++i]; while (c === SPACE || c === TAB) c = b[++i]; }
+        if (c === CR || c === BACKSLASH) { i = skipBlanks(i); c = b[i]; }
+        if (c === LF || c === HASH) throw new InputError(`${at()}: a vertex needs 3 coordinates, found ${k}`);
+        let v = fastNumber(b, i);
+        if (v !== v) v = slowNumber(b, i, at());
+        positions[3 * nv + k] = v;
+        i = numEnd;
       }
       nv++;
-    } else if (c0 === 102 && keyEnd1) { // f
-      sc.pos++;
-      poly.length = 0;
+    } else if (c === 102 && keyEnd) { // f i[/t[/n]] ...
+      i++;
+      let np = 0;
       for (;;) {
-        sc.skipBlanks();
-        if (sc.atLineEnd()) break;
-        const raw = sc.faceIndex();
-        let idx: number;
-        if (raw > 0) {
-          idx = raw - 1;
-          if (raw > nv && raw > forwardMax) { forwardMax = raw; forwardLine = sc.line; }
-        } else if (raw < 0) {
-          idx = nv + raw;
-          if (idx < 0) sc.fail(`face index ${raw} points before the first vertex (only ${nv} vertices so far)`);
-        } else {
-          sc.fail('face index 0 is invalid (OBJ indices start at 1)');
+        c = b[i];
+        while (c === SPACE || c === TAB) c = b[++i];
+        if (c === CR || c === BACKSLASH) { i = skipBlanks(i); c = b[i]; }
+        if (c === LF || c === HASH) break;
+        const s = i;
+        let neg = false;
+        if (c === MINUS) { neg = true; c = b[++i]; } else if (c === PLUS) c = b[++i];
+        let raw = 0, digits = 0;
+        while (c >= ZERO && c <= NINE) { if (raw < 1e12) raw = raw * 10 + (c - ZERO); digits++; c = b[++i]; }
+        if (digits === 0 || !(c === SLASH || isTerminator(c) || c === BACKSLASH)) {
+          throw new InputError(`${at()}: malformed face index '${shown(b, s, tokenEnd(b, i))}'`);
         }
-        poly.push(idx);
+        if (c === SLASH) i = tokenEnd(b, i); // texture/normal references are not used
+        let idx: number;
+        if (neg) {
+          idx = nv - raw;
+          if (raw === 0) throw new InputError(`${at()}: face index 0 is invalid (OBJ indices start at 1)`);
+          if (idx < 0) throw new InputError(`${at()}: face index -${raw} points before the first vertex (only ${nv} vertices so far)`);
+        } else {
+          if (raw === 0) throw new InputError(`${at()}: face index 0 is invalid (OBJ indices start at 1)`);
+          idx = raw - 1;
+          if (raw > nv && raw > forwardMax) { forwardMax = raw; forwardLine = line; }
+        }
+        if (np === poly.length) {
+          const grown = new Int32Array(np * 2);
+          grown.set(poly);
+          poly = grown;
+        }
+        poly[np++] = idx;
       }
-      if (poly.length < 3) sc.fail(`a face needs at least 3 vertices, found ${poly.length}`);
-      const add = poly.length - 2;
-      if (3 * (nt + add) > indices.length) {
-        const grown = new Uint32Array(Math.max(indices.length * 2, 3 * (nt + add)));
+      if (np < 3) throw new InputError(`${at()}: a face needs at least 3 vertices, found ${np}`);
+      if (3 * (nt + np - 2) > indices.length) {
+        const grown = new Uint32Array(Math.max(indices.length * 2, 3 * (nt + np - 2)));
         grown.set(indices);
         indices = grown;
       }
-      for (let k = 1; k + 1 < poly.length; k++) {
+      for (let k = 1; k + 1 < np; k++) {
         indices[3 * nt] = poly[0];
         indices[3 * nt + 1] = poly[k];
         indices[3 * nt + 2] = poly[k + 1];
         nt++;
       }
-    } else if ((c0 === 111 || c0 === 103) && keyEnd1) { // o, g
-      sc.pos++;
-      const groupName = sc.restOfLine();
-      (c0 === 111 ? oRuns : gRuns).push({ name: groupName, first: nt });
+    } else if ((c === 111 || c === 103) && keyEnd) { // o name, g name
+      const s = i + 1;
+      let e = s;
+      while (b[e] !== LF && b[e] !== HASH) e++;
+      (c === 111 ? oRuns : gRuns).push({ name: DECODER.decode(b.subarray(s, e)).trim(), first: nt });
+      i = e;
     }
-    sc.nextLine();
+    while (b[i] !== LF) i++;
+    i++;
+    line++;
   }
 
   if (nv === 0) throw new InputError(`${name} has no vertices (no 'v' lines)`);

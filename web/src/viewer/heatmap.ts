@@ -35,7 +35,7 @@ export function heatColors(distance: Float32Array, cap_m: number, out = new Floa
 }
 
 /** Loading-region colours on the body: skin where t = 0, towards orange where t = 1. */
-export function regionColors(t: ArrayLike<number>, out = new Float32Array(3 * t.length)): Float32Array {
+export function regionColors(t: ArrayLike<number>, out: Float32Array = new Float32Array(3 * t.length)): Float32Array {
   const skin = [0.85, 0.71, 0.6], hot = [0.98, 0.45, 0.05];
   for (let i = 0; i < t.length; i++) {
     const s = Math.min(Math.max(t[i], 0), 1);

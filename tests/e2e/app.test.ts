@@ -1,0 +1,213 @@
+// The app in headless Chromium, on the built dist/: demo, display, each editing tool, export,
+// bad files, autosave. Tests share one page and run in order (each leaves the app idle).
+import { readFileSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import validator from 'gltf-validator';
+import { afterAll, beforeAll, describe, expect, it } from 'vitest';
+import { readGltf } from '../../web/src/io/gltf';
+import { parseObj } from '../../web/src/io/obj';
+import { drag, hook, idle, maxDifference, OUT, startHarness, waitForStatus, type Harness } from './harness';
+
+let h: Harness;
+
+beforeAll(async () => {
+  h = await startHarness();
+  await h.page.goto(h.url);
+});
+
+afterAll(async () => {
+  await h?.close();
+});
+
+describe('garment-fit app', () => {
+  it('loads the demo and fits it with no console errors and no foreign requests', async () => {
+    expect(await waitForStatus(h.page, ['done', 'error'])).toBe('done');
+    const s = await hook(h.page, (g) => g.state());
+    expect(s.body?.demoId).toBeTruthy();
+    expect(s.garment?.vertices).toBeGreaterThan(100);
+    expect(s.fits).toBeGreaterThanOrEqual(1);
+    expect(s.report).toBeTruthy();
+    expect(await h.page.locator('#metrics').innerText()).toMatch(/inside the body/i);
+    await idle(h.page);
+    expect(h.consoleErrors).toEqual([]);
+    expect(h.foreignRequests).toEqual([]);
+  });
+
+  it('shows the garment on the body (pixels of the canvas)', async () => {
+    await h.page.screenshot({ path: join(OUT, 'demo-heatmap.png') });
+    await h.page.locator('#show-heatmap').uncheck();
+    const px = await hook(h.page, (g) => g.pixelStats());
+    const total = px.width * px.height;
+    // The dress covers the torso: a few percent of the view is garment blue, some is skin.
+    expect(px.garment / total).toBeGreaterThan(0.02);
+    expect(px.skin / total).toBeGreaterThan(0.01);
+    await h.page.screenshot({ path: join(OUT, 'demo-plain.png') });
+    await h.page.locator('#show-heatmap').check();
+  });
+
+  it('dragging a garment-skeleton joint changes the fit, and undo restores it', async () => {
+    await h.page.keyboard.press('s');
+    const before = await hook(h.page, (g) => g.result());
+    const shown = await hook(h.page, (g) => g.state().shownJoints);
+    expect(shown.length).toBeGreaterThan(3);
+    expect(shown.some((n) => /finger|toe|eye|jaw/i.test(n))).toBe(false);
+    const name = shown.find((n) => /spine0?3|spine02|spine04|chest/i.test(n)) ?? shown[Math.floor(shown.length / 2)];
+    const joint = await h.page.evaluate((n) => window.__garmentFit.jointScreen(n), name);
+    expect(joint).toBeTruthy();
+    await h.page.screenshot({ path: join(OUT, 'tool-skeleton.png') });
+    await drag(h.page, joint!, { x: joint!.x + 45, y: joint!.y + 10 });
+    await waitForStatus(h.page, ['done', 'error']);
+    await idle(h.page);
+    const s = await hook(h.page, (g) => g.state());
+    expect(s.history.undo).toBe('Move joint');
+    expect(s.lastError).toBeNull();
+    const after = await hook(h.page, (g) => g.result());
+    expect(maxDifference(before!, after!)).toBeGreaterThan(0.002);
+    await h.page.screenshot({ path: join(OUT, 'tool-skeleton-dragged.png') });
+    await h.page.keyboard.press('Control+z');
+    await idle(h.page);
+    const undone = await hook(h.page, (g) => g.result());
+    expect(maxDifference(before!, undone!)).toBeLessThan(maxDifference(before!, after!));
+  });
+
+  it('a painted stroke changes the loading-region values', async () => {
+    await h.page.keyboard.press('r');
+    const before = await hook(h.page, (g) => g.regions());
+    expect(before).toBeTruthy();
+    const body = await hook(h.page, (g) => g.state().body);
+    // A stroke across the belly (about 60 % of the body's height).
+    const bounds = await hook(h.page, (g) => {
+      const p = g.result();
+      return p ? p.length : 0;
+    });
+    expect(bounds).toBeGreaterThan(0);
+    const height = await h.page.evaluate(() => {
+      const b = window.__garmentFit.state().body;
+      return b ? 1 : 0;
+    });
+    expect(height).toBe(1);
+    const start = await h.page.evaluate(() => window.__garmentFit.frontPoint('body', 1.0));
+    expect(start).toBeTruthy();
+    await h.page.locator('#brush-radius').fill('8');
+    await drag(h.page, { x: start!.x - 20, y: start!.y }, { x: start!.x + 20, y: start!.y + 15 });
+    await idle(h.page);
+    const after = await hook(h.page, (g) => g.regions());
+    let changed = 0;
+    for (let i = 0; i < before!.length; i++) if (Math.abs(after![i] - before![i]) > 1e-6) changed++;
+    expect(changed).toBeGreaterThan(10);
+    expect(after!.every((t) => t >= 0 && t <= 1)).toBe(true);
+    expect(body?.vertices).toBe(after!.length);
+    await h.page.screenshot({ path: join(OUT, 'tool-regions.png') });
+    const s = await hook(h.page, (g) => g.state());
+    expect(s.history.undo).toBe('Paint regions');
+  });
+
+  it('a girth placed on the garment is measured, and editing it changes its length', async () => {
+    await h.page.keyboard.press('g');
+    const p = await h.page.evaluate(() => window.__garmentFit.frontPoint('garment', 1.0));
+    expect(p).toBeTruthy();
+    await h.page.mouse.click(p!.x, p!.y);
+    await h.page.waitForFunction(() => window.__garmentFit.state().girths.some((g) => g.garment_m !== null), null, { timeout: 20_000 });
+    const g0 = (await hook(h.page, (g) => g.state().girths))[0];
+    expect(g0.garment_m!).toBeGreaterThan(0.4);
+    expect(g0.body_m!).toBeGreaterThan(0.3);
+    await h.page.screenshot({ path: join(OUT, 'tool-girth.png') });
+
+    // Drag the front control point outwards (down-right on screen is away from the body's centre
+    // only by accident: move it towards the camera's right and check the length changes).
+    const handle = await h.page.evaluate((id) => window.__garmentFit.girthHandleScreen(id, 0), g0.id);
+    expect(handle).toBeTruthy();
+    await drag(h.page, handle!, { x: handle!.x + 40, y: handle!.y + 4 });
+    await waitForStatus(h.page, ['done', 'error']);
+    await idle(h.page);
+    const g1 = (await hook(h.page, (g) => g.state().girths))[0];
+    expect(g1.target_m).not.toBeNull();
+    expect(Math.abs(g1.target_m! - g0.garment_m!)).toBeGreaterThan(0.005);
+    await h.page.screenshot({ path: join(OUT, 'tool-girth-edited.png') });
+
+    // +1 cm twice: the target grows by 2 cm and the fitted garment's girth follows.
+    await h.page.locator('#girth-loosen').click();
+    await idle(h.page);
+    await h.page.locator('#girth-loosen').click();
+    await idle(h.page);
+    const g2 = (await hook(h.page, (g) => g.state().girths))[0];
+    expect(g2.target_m! - g1.target_m!).toBeCloseTo(0.02, 3);
+    expect(g2.garment_m!).not.toBeCloseTo(g1.garment_m!, 4);
+    expect(await h.page.locator('#girth-list').innerText()).toMatch(/ease/);
+  });
+
+  it('exports a GLB that reads back and passes glTF-Validator, and an OBJ that reads back', async () => {
+    const result = await hook(h.page, (g) => g.result());
+    const [glbDownload] = await Promise.all([h.page.waitForEvent('download'), h.page.locator('#export-glb').click()]);
+    const glbPath = join(OUT, glbDownload.suggestedFilename());
+    await glbDownload.saveAs(glbPath);
+    const glb = new Uint8Array(readFileSync(glbPath));
+    const read = readGltf(glb, 'exported.glb');
+    expect(read.mesh.positions.length).toBe(result!.length);
+    expect(maxDifference(read.mesh.positions, result!)).toBeLessThan(1e-5);
+    const report = await validator.validateBytes(glb, { uri: 'exported.glb' });
+    expect(report.issues.messages.filter((m) => m.severity === 0)).toEqual([]);
+    expect(report.issues.numErrors).toBe(0);
+
+    const [objDownload] = await Promise.all([h.page.waitForEvent('download'), h.page.locator('#export-obj').click()]);
+    const objPath = join(OUT, objDownload.suggestedFilename());
+    await objDownload.saveAs(objPath);
+    const obj = parseObj(readFileSync(objPath), 'exported.obj');
+    expect(obj.positions.length).toBe(result!.length);
+    expect(maxDifference(obj.positions, result!)).toBeLessThan(1e-6);
+  });
+
+  it('a malformed file shows a clear error and the page keeps its work', async () => {
+    const before = await hook(h.page, (g) => g.state());
+    await h.page.locator('#file-garment').setInputFiles({ name: 'broken.obj', mimeType: 'text/plain', buffer: Buffer.from('v 0 0 0\nv 1 0 0\nf 1 2 7\n') });
+    await h.page.locator('#error').waitFor({ state: 'visible' });
+    const text = await h.page.locator('#error-text').innerText();
+    expect(text).toMatch(/broken\.obj/);
+    await h.page.screenshot({ path: join(OUT, 'error-bad-file.png') });
+    await h.page.locator('#file-body').setInputFiles({ name: 'body.glb', mimeType: 'model/gltf-binary', buffer: Buffer.from('glTF not really') });
+    await h.page.waitForFunction(() => /body\.glb/.test(document.getElementById('error-text')?.textContent ?? ''));
+    const after = await hook(h.page, (g) => g.state());
+    expect(after.garment).toEqual(before.garment);
+    expect(after.body).toEqual(before.body);
+    expect(after.status).toBe('done');
+    await h.page.locator('#error-close').click();
+  });
+
+  it('autosaves, so that a reload restores the edits', async () => {
+    const before = await hook(h.page, (g) => g.state());
+    await h.page.waitForFunction(() => window.__garmentFit.state().autosaves > 0, null, { timeout: 10_000 });
+    // Let the last debounced save land.
+    await h.page.waitForTimeout(800);
+    await h.page.reload();
+    expect(await waitForStatus(h.page, ['done', 'error'])).toBe('done');
+    await idle(h.page);
+    const after = await hook(h.page, (g) => g.state());
+    expect(after.girths.length).toBe(before.girths.length);
+    expect(after.girths[0].target_m).toBeCloseTo(before.girths[0].target_m!, 6);
+    expect(after.garmentSkeleton?.heads).toEqual(before.garmentSkeleton?.heads);
+    expect(await h.page.locator('#status-line').innerText()).toMatch(/Fitted/);
+  });
+
+  it('cancel stops a fit and the worker restarts with the inputs', async () => {
+    const starts = (await hook(h.page, (g) => g.state())).workerStarts;
+    await h.page.locator('#tool-view').click();
+    await h.page.evaluate(() => window.__garmentFit.setTool('paint'));
+    await h.page.locator('#regions-default').click();
+    await h.page.locator('#cancel').click();
+    await idle(h.page);
+    const s = await hook(h.page, (g) => g.state());
+    expect(s.workerStarts).toBe(starts + 1);
+    await h.page.locator('#fit').click();
+    expect(await waitForStatus(h.page, ['done', 'error'])).toBe('done');
+    await idle(h.page);
+    expect((await hook(h.page, (g) => g.state())).lastError).toBeNull();
+    writeFileSync(join(OUT, 'console-errors.json'), JSON.stringify(h.consoleErrors, null, 2));
+    expect(h.consoleErrors).toEqual([]);
+  });
+});
+
+declare global {
+  interface Window {
+    __garmentFit: import('../../web/src/app/test_hook').GarmentFitHook;
+  }
+}

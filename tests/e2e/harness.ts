@@ -1,0 +1,126 @@
+// Shared set-up of the browser tests: `vite preview` of the built dist/ on a free port, and
+// headless Chromium (TOOLCHAIN.md §4 flags) with console errors, page errors and requests to
+// other origins recorded.
+import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { createServer as createNetServer } from 'node:net';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium, type BrowserContext, type Page } from 'playwright-core';
+import { preview, type PreviewServer } from 'vite';
+import type { GarmentFitHook } from '../../web/src/app/test_hook';
+
+export const ROOT = fileURLToPath(new URL('../..', import.meta.url));
+export const OUT = join(ROOT, 'out', 'e2e');
+
+const FLAGS = [
+  '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader',
+];
+
+export interface Harness {
+  url: string;
+  context: BrowserContext;
+  page: Page;
+  consoleErrors: string[];
+  foreignRequests: string[];
+  /** A new page in the same browser profile (same IndexedDB), with the same recording. */
+  newPage(): Promise<Page>;
+  close(): Promise<void>;
+}
+
+function freePort(): Promise<number> {
+  return new Promise((resolve, reject) => {
+    const s = createNetServer();
+    s.once('error', reject);
+    s.listen(0, '127.0.0.1', () => {
+      const port = (s.address() as { port: number }).port;
+      s.close(() => resolve(port));
+    });
+  });
+}
+
+export async function startHarness(viewport = { width: 1280, height: 800 }): Promise<Harness> {
+  if (!existsSync(join(ROOT, 'dist', 'index.html'))) throw new Error('dist/ is not built: run npm run build first');
+  mkdirSync(OUT, { recursive: true });
+  const port = await freePort();
+  const server: PreviewServer = await preview({
+    configFile: join(ROOT, 'web', 'vite.config.ts'),
+    preview: { port, strictPort: true, host: '127.0.0.1', open: false },
+    logLevel: 'error',
+  });
+  const url = `http://127.0.0.1:${port}/`;
+  const profile = mkdtempSync(join(tmpdir(), 'e2e-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: '/usr/bin/chromium',
+    headless: true,
+    args: FLAGS,
+    viewport,
+    acceptDownloads: true,
+  });
+  const consoleErrors: string[] = [];
+  const foreignRequests: string[] = [];
+  const watch = (page: Page) => {
+    page.on('console', (m) => {
+      // Chromium's software-WebGL notes are about the test machine, not the app.
+      if (m.type() === 'error' && !/GPU stall|swiftshader|WebGL/i.test(m.text())) consoleErrors.push(m.text());
+    });
+    page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
+    page.on('request', (r) => {
+      const u = r.url();
+      if (!u.startsWith(url) && !u.startsWith('data:') && !u.startsWith('blob:')) foreignRequests.push(u);
+    });
+  };
+  const page = context.pages()[0] ?? (await context.newPage());
+  watch(page);
+  return {
+    url, context, page, consoleErrors, foreignRequests,
+    async newPage() {
+      const p = await context.newPage();
+      watch(p);
+      return p;
+    },
+    async close() {
+      await context.close();
+      await new Promise<void>((r) => server.httpServer.close(() => r()));
+      rmSync(profile, { recursive: true, force: true });
+    },
+  };
+}
+
+/** Waits until <html data-fit-status> is one of `states`; returns it. */
+export async function waitForStatus(page: Page, states: string[], timeout = 60_000): Promise<string> {
+  const h = await page.waitForFunction(
+    (s) => {
+      const v = document.documentElement.dataset.fitStatus ?? '';
+      return s.includes(v) ? v : null;
+    },
+    states,
+    { timeout, polling: 50 },
+  );
+  return (await h.jsonValue()) as string;
+}
+
+/** Calls the page's test hook. */
+export function hook<T>(page: Page, f: (h: GarmentFitHook) => T | Promise<T>): Promise<T> {
+  return page.evaluate(`(${f.toString()})(window.__garmentFit)`) as Promise<T>;
+}
+
+/** Waits for the app to finish every fit and worker request in flight. */
+export async function idle(page: Page): Promise<void> {
+  await page.evaluate('window.__garmentFit.idle()');
+}
+
+/** A mouse drag with intermediate moves (real pointer events). */
+export async function drag(page: Page, from: { x: number; y: number }, to: { x: number; y: number }, steps = 12): Promise<void> {
+  await page.mouse.move(from.x, from.y);
+  await page.mouse.down();
+  await page.mouse.move(to.x, to.y, { steps });
+  await page.mouse.up();
+}
+
+export function maxDifference(a: ArrayLike<number>, b: ArrayLike<number>): number {
+  let m = 0;
+  for (let i = 0; i < Math.min(a.length, b.length); i++) m = Math.max(m, Math.abs(a[i] - b[i]));
+  return m;
+}

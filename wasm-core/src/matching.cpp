@@ -1,0 +1,205 @@
+#include "matching.h"
+
+#include <Eigen/SparseCholesky>
+#include <cmath>
+
+#include "laplacian.h"
+
+namespace gf {
+
+namespace {
+
+// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection §5.1.5),
+// with its barycentric coordinates; returns the squared distance.
+double closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, Vec3& q,
+                           Vec3& bary) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) {
+    q = a, bary = Vec3(1, 0, 0);
+    return ap.squaredNorm();
+  }
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) {
+    q = b, bary = Vec3(0, 1, 0);
+    return bp.squaredNorm();
+  }
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double v = d1 - d3 > 0 ? d1 / (d1 - d3) : 0.0;
+    q = a + v * ab, bary = Vec3(1 - v, v, 0);
+    return (p - q).squaredNorm();
+  }
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) {
+    q = c, bary = Vec3(0, 0, 1);
+    return cp.squaredNorm();
+  }
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double w = d2 - d6 > 0 ? d2 / (d2 - d6) : 0.0;
+    q = a + w * ac, bary = Vec3(1 - w, 0, w);
+    return (p - q).squaredNorm();
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
+    const double den = (d4 - d3) + (d5 - d6);
+    const double w = den > 0 ? (d4 - d3) / den : 0.0;
+    q = b + w * (c - b), bary = Vec3(0, 1 - w, w);
+    return (p - q).squaredNorm();
+  }
+  const double den = va + vb + vc;
+  if (den > 0) {
+    const double v = vb / den, w = vc / den;
+    q = a + v * ab + w * ac, bary = Vec3(1 - v - w, v, w);
+    return (p - q).squaredNorm();
+  }
+  q = a, bary = Vec3(1, 0, 0);   // zero-area triangle
+  return ap.squaredNorm();
+}
+
+// Interpolated (Phong) body normal at barycentrics of triangle f.
+Vec3 body_normal_at(const TriMesh& body, const MatX3& N, int f, const Vec3& bary) {
+  Vec3 n = Vec3::Zero();
+  for (int k = 0; k < 3; ++k) n += bary[k] * N.row(body.F(f, k)).transpose();
+  const double len = n.norm();
+  return len > 0 ? Vec3(n / len) : n;
+}
+
+}  // namespace
+
+MatX3 smoothed_normals(const TriMesh& garment, int iterations, double step) {
+  const int n = int(garment.V.rows());
+  if (garment.F.rows() > 0 && (garment.F.minCoeff() < 0 || garment.F.maxCoeff() >= n))
+    throw Error(Status::invalid_argument, "garment face indices are out of range");
+  if (iterations < 0 || iterations > 1000 || !(step >= 0))
+    throw Error(Status::invalid_argument, "smoothing needs 0..1000 iterations and a step >= 0");
+  MatX3 V = garment.V;
+  if (n == 0 || garment.F.rows() == 0 || iterations == 0 || step == 0)
+    return vertex_normals(V, garment.F);
+  double h = 0;
+  const auto edges = mesh_edges(garment.F);
+  for (const auto& e : edges) h += (V.row(e[0]) - V.row(e[1])).norm();
+  h = edges.empty() ? 0 : h / double(edges.size());
+  // Implicit mean-curvature flow (Desbrun et al. 1999): (M - dt C) V' = M V, C the cotangent
+  // matrix of the current shape. dt in units of the squared mean edge length, so that each
+  // step smooths over about sqrt(step) edge rings whatever the garment's resolution.
+  const double dt = step * h * h;
+  Eigen::SimplicialLDLT<SparseMat> solver;
+  bool analyzed = false;
+  for (int it = 0; it < iterations; ++it) {
+    const SparseMat C = cotangent_matrix(V, garment.F);
+    const VecX area = vertex_areas(V, garment.F);
+    SparseMat A = -dt * C;
+    for (int i = 0; i < n; ++i) A.coeffRef(i, i) += std::max(area[i], 1e-12 * h * h) + 1e-12;
+    if (!analyzed) solver.analyzePattern(A), analyzed = true;
+    solver.factorize(A);
+    if (solver.info() != Eigen::Success) break;   // keep the last good copy
+    const MatX3 rhs = area.asDiagonal() * V;
+    MatX3 next = solver.solve(rhs);
+    if (!next.allFinite()) break;
+    V = next;
+  }
+  return vertex_normals(V, garment.F);
+}
+
+MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment_normals,
+                                    const TriMesh& body, const MatX3& body_normals,
+                                    const TriangleBvh& body_bvh, const VecX& region_t,
+                                    double search_radius_m) {
+  const int n = int(garment.V.rows());
+  if (garment_normals.rows() != n)
+    throw Error(Status::invalid_argument, "matching needs one garment normal per garment vertex");
+  if (body_normals.rows() != body.V.rows())
+    throw Error(Status::invalid_argument, "matching needs one body normal per body vertex");
+  if (region_t.size() != 0 && region_t.size() != body.V.rows())
+    throw Error(Status::invalid_argument,
+                "the loading coefficients must have one value per body vertex");
+  if (body_bvh.empty() || body_bvh.triangles().rows() != body.F.rows())
+    throw Error(Status::invalid_argument, "matching needs a BVH built over the body's triangles");
+  if (!(search_radius_m >= 0))
+    throw Error(Status::invalid_argument, "the matching search radius must be >= 0");
+
+  MatchingPairs out;
+  out.point.resize(n, 3);
+  out.triangle = VecXi::Constant(n, -1);
+  out.bary = MatX3::Zero(n, 3);
+  out.c = VecX::Zero(n);
+  out.t = VecX::Zero(n);
+  out.weight = VecX::Zero(n);
+
+  // Eq. 6: among the body triangles near v, the closest point of each, scored by distance
+  // times exp(|1 - n_H . n_G|). Since that factor is at least 1, no triangle farther than the
+  // score of the plain closest point can win: that bounds the search exactly.
+  std::vector<int> candidates;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 v = garment.V.row(i);
+    const Vec3 ng = garment_normals.row(i);
+    const ClosestPoint c0 = body_bvh.closest(v, search_radius_m);
+    if (c0.triangle < 0) {
+      // Nothing within reach: a fashion region. Keep the plain closest point for reference.
+      const ClosestPoint far = body_bvh.closest(v);
+      out.point.row(i) = far.triangle >= 0 ? far.point.transpose() : v.transpose();
+      out.bary.row(i) = far.bary.transpose();
+      continue;
+    }
+    auto score = [&](const Vec3& p, int f, const Vec3& bary) {
+      const double cosang = body_normal_at(body, body_normals, f, bary).dot(ng);
+      return (p - v).norm() * std::exp(std::abs(1.0 - cosang));
+    };
+    double best = score(c0.point, c0.triangle, c0.bary);
+    int best_f = c0.triangle;
+    Vec3 best_p = c0.point, best_b = c0.bary;
+    body_bvh.triangles_near(v, std::min(search_radius_m, best), candidates);
+    for (int f : candidates) {
+      if (f == c0.triangle) continue;
+      Vec3 q, bary;
+      const double d2 = closest_on_triangle(v, body.V.row(body.F(f, 0)), body.V.row(body.F(f, 1)),
+                                            body.V.row(body.F(f, 2)), q, bary);
+      if (d2 >= best * best) continue;
+      const double s = score(q, f, bary);
+      if (s < best) best = s, best_f = f, best_p = q, best_b = bary;
+    }
+    out.triangle[i] = best_f;
+    out.point.row(i) = best_p.transpose();
+    out.bary.row(i) = best_b.transpose();
+    if (region_t.size() != 0)
+      for (int k = 0; k < 3; ++k) out.t[i] += best_b[k] * region_t[body.F(best_f, k)];
+  }
+
+  // Eq. 7: the part of p_i - v_i across the mean direction of the neighbours' pairs.
+  const auto edges = mesh_edges(garment.F);
+  MatX3 d = MatX3::Zero(n, 3);
+  VecX count = VecX::Zero(n);
+  const MatX3 r = out.point - garment.V;
+  for (const auto& e : edges) {
+    d.row(e[0]) += r.row(e[1]);
+    d.row(e[1]) += r.row(e[0]);
+    count[e[0]] += 1;
+    count[e[1]] += 1;
+  }
+  double sum_c = 0;
+  int matched = 0;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 ri = r.row(i).transpose();
+    const double len = count[i] > 0 ? (d.row(i) / count[i]).norm() : 0.0;
+    if (len > 1e-12) {
+      const Vec3 u = d.row(i).transpose().normalized();
+      out.c[i] = (ri - ri.dot(u) * u).norm();
+    } else {
+      out.c[i] = ri.norm();
+    }
+    if (out.triangle[i] >= 0) sum_c += out.c[i], ++matched;
+  }
+  // Eq. 8: lambda_i = t(p_i) exp(1 - c_i / mean c), for pairs that land in a loading region.
+  const double mean_c = matched > 0 ? sum_c / matched : 0.0;
+  for (int i = 0; i < n; ++i) {
+    if (out.triangle[i] < 0 || !(out.t[i] > 0)) continue;
+    out.weight[i] = out.t[i] * (mean_c > 1e-12 ? std::exp(1.0 - out.c[i] / mean_c) : std::exp(1.0));
+  }
+  return out;
+}
+
+}  // namespace gf

@@ -1,0 +1,459 @@
+// The application: owns the work (inputs and edits), the history, the viewer, the fit worker
+// and the tools, and keeps them in step. Every edit goes: gesture -> command (history) ->
+// only the changed input re-sent to the worker -> re-fit (cached stages reused) -> result shown.
+import * as THREE from 'three';
+import type { FitReport, Stage } from '../core/core';
+import { EditCommand, History } from '../editor/history';
+import { emptyWork, type BodyInput, type EditSlice, type GarmentInput, type Work } from '../editor/work';
+import { writeGlb } from '../io/gltf';
+import { replaceObjPositions, writeObj } from '../io/obj';
+import { InputError } from '../io/types';
+import { JointDragControls } from '../tools/joint_drag';
+import { RegionPaintControls } from '../tools/region_paint';
+import { byId, download } from '../ui/dom';
+import { renderMetrics } from '../ui/metrics_panel';
+import { jointsToShow } from '../viewer/skeleton_view';
+import { Viewer } from '../viewer/viewer';
+import { FitClient } from '../worker/fit_client';
+import type { FitOutput } from '../worker/protocol';
+import { Autosave } from './autosave';
+import { DemoLibrary } from './demo';
+import { FitRunner } from './fit_runner';
+import { GirthController } from './girth_controller';
+import { snapshot, restore, type LoadedWork } from './project';
+
+export type FitStatus = 'loading' | 'fitting' | 'done' | 'error';
+export type ToolName = 'view' | 'skeleton' | 'paint' | 'girth';
+
+const STAGE_TEXT: Record<Stage, string> = {
+  prepare: 'Preparing the garment volume',
+  align: 'Aligning the garment skeleton to the body',
+  adjust: 'Adjusting contact and penetrations',
+  metrics: 'Measuring the fit',
+};
+
+/** Timings the page records about itself (read by the speed measurements). */
+export interface PagePerf {
+  /** performance.now() when the first fit was shown (ms since navigation). */
+  firstFit_ms: number | null;
+  /** Edit released -> its re-fit shown, per edit (ms). */
+  editToResult_ms: number[];
+  /** Each fit: wall time from request to result in the page (ms). */
+  fitWall_ms: number[];
+  /** Long tasks on the main thread (PerformanceObserver 'longtask'). */
+  longTasks: { start: number; duration: number; fitting: boolean }[];
+}
+
+export class App {
+  readonly work: Work = emptyWork();
+  readonly history = new History(this.work);
+  readonly viewer: Viewer;
+  readonly client = new FitClient();
+  readonly runner: FitRunner;
+  readonly demo = new DemoLibrary();
+  readonly autosave = new Autosave();
+  readonly joints: JointDragControls;
+  readonly paint: RegionPaintControls;
+  readonly girths: GirthController;
+  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], fitWall_ms: [], longTasks: [] };
+  status: FitStatus = 'loading';
+  tool: ToolName = 'view';
+  lastFit: FitOutput | null = null;
+  lastError: string | null = null;
+  fits = 0;
+  /** The core's default loading regions for the current body. */
+  defaultRegions: Float64Array | null = null;
+  /** Joints with a handle (face, hands, feet and joints far from the garment are hidden). */
+  shownJoints: number[] = [];
+  private editReleased: number | null = null;
+  private readonly listeners = new Set<() => void>();
+
+  constructor(container: HTMLElement) {
+    this.viewer = new Viewer(container);
+    this.runner = new FitRunner(this.client, {
+      start: () => this.setStatus('fitting'),
+      progress: (stage, i, n) => this.showProgress(`${STAGE_TEXT[stage]}… (${i + 1}/${n})`, (i + 0.5) / n),
+      result: (out, wall) => this.showResult(out, wall),
+      failure: (e) => {
+        this.showError(`The fit failed: ${e.message}`);
+        this.setStatus('error', `Fit failed: ${e.message}`);
+      },
+      cancelled: () => {
+        this.editReleased = null;
+        if (this.lastFit) this.setStatus('done', 'Fit cancelled: the view shows the last finished fit. Press Fit to run again.');
+        else this.setStatus('error', 'Fit cancelled. Press Fit to run it.');
+      },
+      idle: () => {
+        this.showProgress(null, 0);
+        this.changed();
+      },
+    });
+    this.joints = new JointDragControls(this.viewer, this.viewer.garmentSkeleton, () => this.work.garmentSkeleton);
+    this.joints.addEventListener('dragend', (e) => void this.jointMoved(e.heads, e.tails, e.view));
+    this.paint = new RegionPaintControls(this.viewer, () => this.regionValues());
+    this.paint.addEventListener('dragend', (e) => {
+      this.execute(new EditCommand(this.paint.brush.erase ? 'Erase regions' : 'Paint regions', 'regions', this.work.regions, e.after));
+    });
+    this.girths = new GirthController(this);
+    this.history.addEventListener('change', () => this.changed());
+  }
+
+  /** Subscribes to any change of state the panels show. */
+  onChange(f: () => void): () => void {
+    this.listeners.add(f);
+    return () => this.listeners.delete(f);
+  }
+
+  changed(): void {
+    for (const f of this.listeners) f();
+  }
+
+  // ---------------------------------------------------------------- start-up and inputs
+
+  /** First load: the autosaved work if there is one, else the demo. */
+  async start(): Promise<void> {
+    this.setStatus('loading', 'Loading the fitting core and the demo…');
+    const saved = await this.autosave.load();
+    if (saved) {
+      try {
+        await this.setWork(restore(saved), 'Restored your last work.');
+        return;
+      } catch (e) {
+        this.showError(`Your autosaved work could not be restored (${(e as Error).message}); showing the demo instead.`);
+      }
+    }
+    await this.loadDemo();
+  }
+
+  /** The demo: default body (or `bodyId`) and the demo dress. */
+  async loadDemo(bodyId?: string): Promise<void> {
+    this.setStatus('loading', 'Loading the demo…');
+    try {
+      const index = await this.demo.list();
+      const [body, garment] = await Promise.all([this.demo.body(bodyId ?? index.default), this.demo.garment()]);
+      await this.setWork({ body, garment, garmentSkeleton: null, regions: null, girths: [] }, 'Demo loaded.');
+    } catch (e) {
+      this.failLoad(e, 'The demo could not be loaded');
+    }
+  }
+
+  /** Replaces everything (a project, the autosave, the demo) and fits. */
+  async setWork(w: LoadedWork, message: string): Promise<void> {
+    this.setStatus('loading', 'Sending the inputs to the fitting core…');
+    const prev = { body: this.work.body, garment: this.work.garment };
+    try {
+      Object.assign(this.work, w);
+      this.history.clear();
+      this.girths.reset();
+      this.showInputs();
+      const sent = [
+        this.client.setBody(w.body.mesh, w.body.skeleton),
+        this.client.setGarment(w.garment.mesh),
+        this.client.setRegions(w.regions),
+      ];
+      const skeleton = w.garmentSkeleton
+        ? this.client.setGarmentSkeleton(w.garmentSkeleton.heads, w.garmentSkeleton.tails).then(() => w.garmentSkeleton!)
+        : this.client.autoSkeleton();
+      const defaults = this.client.regions();
+      await Promise.all(sent);
+      this.work.garmentSkeleton = await skeleton;
+      this.defaultRegions = null;
+      this.defaultRegions = await this.defaultsFor(defaults);
+      this.girths.sync();
+      this.showGarmentSkeleton();
+      this.viewer.setRegionValues(this.regionValues());
+      this.setStatus('fitting', message);
+      this.runner.request();
+    } catch (e) {
+      // Keep whatever was shown before (a broken project must not empty the page).
+      if (prev.body && prev.garment && (prev.body !== w.body || prev.garment !== w.garment)) {
+        this.work.body = prev.body;
+        this.work.garment = prev.garment;
+        this.showInputs();
+      }
+      this.failLoad(e, 'The work could not be loaded');
+    }
+  }
+
+  /** A new body; the garment stays. Skeleton edits and girth targets start over. */
+  async setBody(body: BodyInput, warnings: string[] = []): Promise<void> {
+    const garment = this.work.garment;
+    if (!garment) {
+      this.work.body = body;
+      this.showInputs();
+      return;
+    }
+    const sameVertices = this.work.body?.mesh.positions.length === body.mesh.positions.length;
+    await this.setWork(
+      { body, garment, garmentSkeleton: null, regions: sameVertices ? this.work.regions : null, girths: this.girths.measuresOnly() },
+      [`Body ${body.name} loaded.`, ...warnings].join(' '),
+    );
+  }
+
+  /** A new garment; the body stays. */
+  async setGarment(garment: GarmentInput, warnings: string[] = []): Promise<void> {
+    const body = this.work.body;
+    if (!body) {
+      this.work.garment = garment;
+      this.showInputs();
+      return;
+    }
+    await this.setWork({ body, garment, garmentSkeleton: null, regions: this.work.regions, girths: [] }, [`Garment ${garment.name} loaded.`, ...warnings].join(' '));
+  }
+
+  private async defaultsFor(p: Promise<Float64Array>): Promise<Float64Array | null> {
+    try {
+      return await p;
+    } catch {
+      return null;
+    }
+  }
+
+  private failLoad(e: unknown, what: string): void {
+    const msg = e instanceof Error ? e.message : String(e);
+    this.showError(`${what}: ${msg}`);
+    if (this.lastFit && this.work.body && this.work.garment) this.setStatus('done', `${what}. The previous work is still here.`);
+    else this.setStatus('error', `${what}: ${msg}`);
+  }
+
+  // ---------------------------------------------------------------- edits
+
+  /** Records an edit, sends the changed input to the worker and re-fits. */
+  execute(cmd: EditCommand): void {
+    this.editReleased = performance.now();
+    this.history.execute(cmd);
+    this.sync(cmd.slice);
+  }
+
+  undo(): void {
+    const cmd = this.history.undo();
+    if (cmd) {
+      this.editReleased = performance.now();
+      this.sync(cmd.slice);
+      this.setStatus(this.status, `Undid: ${cmd.label}`);
+    }
+  }
+
+  redo(): void {
+    const cmd = this.history.redo();
+    if (cmd) {
+      this.editReleased = performance.now();
+      this.sync(cmd.slice);
+      this.setStatus(this.status, `Redid: ${cmd.label}`);
+    }
+  }
+
+  /** Re-sends one edited input to the worker (the core re-runs only what depends on it). */
+  private sync(slice: EditSlice): void {
+    const onError = (e: Error) => this.showError(e.message);
+    switch (slice) {
+      case 'garmentSkeleton': {
+        const s = this.work.garmentSkeleton;
+        if (s) this.client.setGarmentSkeleton(s.heads, s.tails).catch(onError);
+        this.showGarmentSkeleton();
+        break;
+      }
+      case 'regions':
+        this.client.setRegions(this.work.regions).catch(onError);
+        this.viewer.setRegionValues(this.regionValues());
+        break;
+      case 'girths':
+        if (!this.girths.sync()) {
+          // Only measuring girths changed: nothing for the core to re-fit.
+          this.editReleased = null;
+          this.changed();
+          this.scheduleAutosave();
+          return;
+        }
+        break;
+    }
+    this.runner.request();
+    this.scheduleAutosave();
+  }
+
+  private async jointMoved(heads: Float64Array, tails: Float64Array, view: [number, number, number]): Promise<void> {
+    const before = this.work.garmentSkeleton;
+    this.editReleased = performance.now();
+    try {
+      const after = await this.client.embedSkeleton(heads, tails, view);
+      this.history.execute(new EditCommand('Move joint', 'garmentSkeleton', before, after));
+      this.showGarmentSkeleton();
+      this.runner.request();
+      this.scheduleAutosave();
+    } catch (e) {
+      this.showError(`The joint could not be placed: ${(e as Error).message}`);
+      this.showGarmentSkeleton();
+    }
+  }
+
+  /** The automatic garment skeleton, as one undoable edit. */
+  async autoSkeleton(): Promise<void> {
+    const before = this.work.garmentSkeleton;
+    this.editReleased = performance.now();
+    try {
+      const after = await this.client.autoSkeleton();
+      this.history.execute(new EditCommand('Automatic skeleton', 'garmentSkeleton', before, after));
+      this.showGarmentSkeleton();
+      this.runner.request();
+      this.scheduleAutosave();
+    } catch (e) {
+      this.showError(`The automatic skeleton failed: ${(e as Error).message}`);
+    }
+  }
+
+  /** Loading-region values in effect (painted, else the core's defaults). */
+  regionValues(): Float64Array | null {
+    return this.work.regions ?? this.defaultRegions;
+  }
+
+  fit(): void {
+    if (!this.work.body || !this.work.garment) {
+      this.showError('Load a body and a garment first.');
+      return;
+    }
+    this.runner.request();
+  }
+
+  cancel(): void {
+    this.runner.cancel();
+  }
+
+  // ---------------------------------------------------------------- output
+
+  /** The fitted garment as a file: GLB (glTF binary) or OBJ (the input's own OBJ text kept). */
+  exportBytes(format: 'glb' | 'obj'): { name: string; data: Uint8Array | string; type: string } {
+    const g = this.work.garment;
+    if (!g || !this.lastFit) throw new InputError('there is no fitted garment yet');
+    const fitted = { ...g.mesh, positions: this.lastFit.positions };
+    const name = `${g.name.replace(/[^\w.-]+/g, '_')}_fitted`;
+    if (format === 'glb') return { name: `${name}.glb`, data: writeGlb(fitted, { name: g.name }), type: 'model/gltf-binary' };
+    const header = `fitted by garment-fit onto ${this.work.body?.name ?? 'a body'}`;
+    const text = g.objText ? replaceObjPositions(g.objText, g.name, this.lastFit.positions) : writeObj(fitted, header);
+    return { name: `${name}.obj`, data: text, type: 'text/plain' };
+  }
+
+  export(format: 'glb' | 'obj'): void {
+    try {
+      const f = this.exportBytes(format);
+      download(f.name, f.data as BlobPart, f.type);
+      this.setStatus(this.status, `Exported ${f.name}.`);
+    } catch (e) {
+      this.showError(`Export failed: ${(e as Error).message}`);
+    }
+  }
+
+  scheduleAutosave(): void {
+    this.autosave.schedule(() => snapshot(this.work));
+  }
+
+  // ---------------------------------------------------------------- tools and display
+
+  setTool(tool: ToolName): void {
+    if (tool === this.tool) return;
+    const el = this.viewer.container;
+    this.joints.disconnect();
+    this.paint.disconnect();
+    this.girths.controls.disconnect();
+    const d = this.viewer.display;
+    // Leaving a tool restores what it changed in the display.
+    if (this.tool === 'paint') this.viewer.setDisplay({ regions: false, garment: true });
+    if (this.tool === 'skeleton') this.viewer.setDisplay({ original: false, skeletons: false });
+    this.tool = tool;
+    this.viewer.garmentSkeleton.visible = tool === 'skeleton';
+    if (tool === 'skeleton') {
+      this.viewer.setDisplay({ original: true, skeletons: true });
+      this.joints.connect(el);
+    } else if (tool === 'paint') {
+      this.viewer.setDisplay({ regions: true, garment: false, body: true });
+      this.viewer.setRegionValues(this.regionValues());
+      this.paint.connect(el);
+    } else if (tool === 'girth') {
+      if (!d.garment) this.viewer.setDisplay({ garment: true });
+      this.girths.controls.connect(el);
+    }
+    this.girths.showForTool(tool);
+    this.viewer.requestRender();
+    this.changed();
+  }
+
+  showGarmentSkeleton(): void {
+    const s = this.work.garmentSkeleton, b = this.work.body;
+    if (!s || !b) return;
+    const box = this.work.garment ? boxOf(this.work.garment.mesh.positions) : null;
+    this.shownJoints = jointsToShow(b.skeleton.names, s.heads, box);
+    this.viewer.garmentSkeleton.setSkeleton(s.heads, s.tails, this.shownJoints, s.constrained);
+    this.viewer.requestRender();
+    this.changed();
+  }
+
+  private showInputs(): void {
+    const { body, garment } = this.work;
+    if (body) {
+      this.viewer.setBody(body.mesh);
+      this.viewer.bodySkeleton.setSkeleton(body.skeleton.heads, body.skeleton.tails, jointsToShow(body.skeleton.names, body.skeleton.heads, null), null);
+      this.viewer.frame(boxOf(body.mesh.positions));
+    }
+    if (garment) this.viewer.setGarment(garment.mesh);
+    this.lastFit = null;
+    this.changed();
+  }
+
+  private showResult(out: FitOutput, wall_ms: number): void {
+    this.lastFit = out;
+    this.fits++;
+    this.viewer.setResult(out.positions, out.distance, out.distanceCap_m);
+    this.perf.fitWall_ms.push(wall_ms);
+    if (this.perf.firstFit_ms === null) this.perf.firstFit_ms = performance.now();
+    if (this.editReleased !== null) {
+      this.perf.editToResult_ms.push(performance.now() - this.editReleased);
+      this.editReleased = null;
+    }
+    this.girths.remeasure();
+    renderMetrics(byId<HTMLTableElement>('metrics'), out.report, out.worker_ms);
+    this.setStatus('done', fitSummary(this.work, out.report, wall_ms));
+    this.scheduleAutosave();
+  }
+
+  // ---------------------------------------------------------------- status and messages
+
+  setStatus(status: FitStatus, line?: string): void {
+    this.status = status;
+    document.documentElement.dataset.fitStatus = status;
+    if (line !== undefined) byId('status-line').textContent = line;
+    this.changed();
+  }
+
+  showError(message: string): void {
+    this.lastError = message;
+    byId('error-text').textContent = message;
+    byId('error').hidden = false;
+    this.changed();
+  }
+
+  clearError(): void {
+    byId('error').hidden = true;
+  }
+
+  private showProgress(label: string | null, fraction: number): void {
+    const box = byId('progress');
+    box.hidden = label === null;
+    if (label !== null) {
+      byId('progress-label').textContent = label;
+      byId('progress-fill').style.width = `${Math.round(100 * fraction)}%`;
+    }
+  }
+}
+
+export function boxOf(p: ArrayLike<number>): THREE.Box3 {
+  const b = new THREE.Box3();
+  const v = new THREE.Vector3();
+  for (let i = 0; i < p.length; i += 3) b.expandByPoint(v.set(p[i], p[i + 1], p[i + 2]));
+  return b;
+}
+
+function fitSummary(w: Work, report: FitReport, wall_ms: number): string {
+  const m = report.metrics;
+  const parts = [`Fitted ${w.garment?.name ?? 'the garment'} to ${w.body?.name ?? 'the body'} in ${Math.round(wall_ms)} ms.`];
+  if (m) parts.push(`${(100 * m.garment_inside_body).toFixed(1)} % inside the body, stretch p95 ${(100 * m.edge_strain_p95).toFixed(1)} %.`);
+  return parts.join(' ');
+}

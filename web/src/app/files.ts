@@ -1,0 +1,130 @@
+// Reading the user's files into inputs: a body (rigged glTF, or OBJ + skeleton JSON) or a
+// garment (OBJ or glTF; a .gltf may come with its .bin files). Every failure is an
+// InputError with one line naming the file; the caller shows it and keeps the previous inputs.
+import { gltfExternalUris } from '../io/gltf';
+import { checkMesh } from '../io/mesh_check';
+import { readMesh } from '../io/read_mesh';
+import { parseSkeletonJson } from '../io/skeleton';
+import { InputError, type MeshData, type SkeletonData } from '../io/types';
+import { detectUnits, extents } from '../io/units';
+import type { BodyInput, GarmentInput } from '../editor/work';
+
+const MESH = /\.(obj|glb|gltf)$/i;
+
+export function extension(name: string): string {
+  return (/\.([^.]+)$/.exec(name)?.[1] ?? '').toLowerCase();
+}
+
+function baseName(name: string): string {
+  return name.replace(/\.[^.]+$/, '');
+}
+
+async function bytesOf(f: File): Promise<Uint8Array> {
+  if (f.size === 0) throw new InputError(`${f.name} is empty`);
+  return new Uint8Array(await f.arrayBuffer());
+}
+
+/** Reads one mesh file; a .gltf takes its external buffers from `others` (by file name). */
+async function readMeshFile(file: File, others: File[], what: string): Promise<{ mesh: MeshData; skeleton?: SkeletonData; notes: string[] }> {
+  const bytes = await bytesOf(file);
+  const externalBuffers: Record<string, Uint8Array> = {};
+  if (extension(file.name) === 'gltf') {
+    for (const uri of gltfExternalUris(bytes, `${what} ${file.name}`)) {
+      const f = others.find((o) => o.name === decodeURIComponent(uri).split('/').pop());
+      if (!f) throw new InputError(`${what} ${file.name} keeps its data in '${uri}': choose that file together with the .gltf`);
+      externalBuffers[uri] = await bytesOf(f);
+    }
+  }
+  return readMesh(`${what} ${file.name}`, bytes, { externalBuffers });
+}
+
+function scaleInPlace(a: Float64Array, s: number): Float64Array {
+  const out = new Float64Array(a.length);
+  for (let i = 0; i < a.length; i++) out[i] = a[i] * s;
+  return out;
+}
+
+/**
+ * A body from the chosen files: one .glb/.gltf with a skin, or one .obj plus a skeleton .json
+ * (a .json alone replaces the skeleton of `current`).
+ */
+export async function readBodyFiles(files: File[], current: BodyInput | null): Promise<{ body: BodyInput; warnings: string[] }> {
+  const meshes = files.filter((f) => MESH.test(f.name));
+  const jsons = files.filter((f) => extension(f.name) === 'json');
+  const buffers = files.filter((f) => extension(f.name) === 'bin');
+  const other = files.find((f) => !MESH.test(f.name) && !['json', 'bin'].includes(extension(f.name)));
+  if (other) throw new InputError(`${other.name}: a body is a .glb/.gltf file, or an .obj with its skeleton .json`);
+  if (meshes.length > 1) throw new InputError(`choose one body mesh at a time (got ${meshes.map((f) => f.name).join(', ')})`);
+  if (jsons.length > 1) throw new InputError(`choose one skeleton .json at a time (got ${jsons.map((f) => f.name).join(', ')})`);
+  const meshFile = meshes[0], skeletonFile = jsons[0];
+  if (!meshFile && !skeletonFile) throw new InputError('no body file was given');
+
+  const warnings: string[] = [];
+  let mesh: MeshData, skeleton: SkeletonData | undefined, name: string;
+  if (meshFile) {
+    const r = await readMeshFile(meshFile, buffers, 'body');
+    name = meshFile.name;
+    const units = detectUnits(r.mesh, `body ${name}`);
+    mesh = units.mesh;
+    if (units.scale !== 1) warnings.push(units.note);
+    if (units.warning) warnings.push(units.warning);
+    // A skeleton from the same glTF shares the mesh's units.
+    if (r.skeleton) skeleton = units.scale === 1 ? r.skeleton : { ...r.skeleton, heads: scaleInPlace(r.skeleton.heads, units.scale), tails: scaleInPlace(r.skeleton.tails, units.scale) };
+    warnings.push(...r.notes);
+  } else {
+    if (!current) throw new InputError(`${skeletonFile.name}: open the body mesh together with its skeleton`);
+    mesh = current.mesh;
+    name = current.name;
+  }
+  if (skeletonFile) skeleton = parseSkeletonJson(new TextDecoder().decode(await bytesOf(skeletonFile)), `body skeleton ${skeletonFile.name}`);
+  if (!skeleton) {
+    throw new InputError(
+      extension(meshFile!.name) === 'obj'
+        ? `body ${meshFile!.name} has no skeleton: choose the .obj together with its skeleton .json (both at once)`
+        : `body ${meshFile!.name} has no skin (no skeleton): use a rigged glTF, or an .obj with a skeleton .json`,
+    );
+  }
+  checkSkeletonFitsBody(skeleton, mesh, skeletonFile?.name ?? name);
+  warnings.push(...checkMesh(mesh, `body ${name}`).warnings);
+  return { body: { name: baseName(name), mesh, skeleton }, warnings };
+}
+
+// A skeleton in other units or of another body would make the fit fail later with a vaguer message.
+function checkSkeletonFitsBody(s: SkeletonData, mesh: MeshData, what: string): void {
+  const [, h] = extents(mesh.positions);
+  let lo = Infinity, hi = -Infinity;
+  for (let j = 1; j < s.heads.length; j += 3) {
+    lo = Math.min(lo, s.heads[j]);
+    hi = Math.max(hi, s.heads[j]);
+  }
+  const sh = hi - lo;
+  if (s.names.length > 1 && (sh > 2 * h || sh < 0.2 * h)) {
+    throw new InputError(`${what}: the skeleton is ${sh.toFixed(2)} m tall but the body ${h.toFixed(2)} m: they do not belong together (or use other units)`);
+  }
+}
+
+/** A garment from one .obj/.glb/.gltf file (plus .bin files of a .gltf); `body` decides its units. */
+export async function readGarmentFiles(files: File[], body: BodyInput | null): Promise<{ garment: GarmentInput; warnings: string[] }> {
+  const meshes = files.filter((f) => MESH.test(f.name));
+  if (meshes.length !== 1) {
+    const names = files.map((f) => f.name).join(', ');
+    throw new InputError(meshes.length ? `choose one garment at a time (got ${names})` : `${names}: a garment is an .obj, .glb or .gltf file`);
+  }
+  const file = meshes[0];
+  const what = `garment ${file.name}`;
+  const r = await readMeshFile(file, files.filter((f) => f !== file), 'garment');
+  const warnings = [...r.notes];
+  let mesh = r.mesh;
+  let objText = extension(file.name) === 'obj' ? await file.text() : undefined;
+  if (body) {
+    const units = detectUnits(mesh, what, { bodyHeight: extents(body.mesh.positions)[1] });
+    mesh = units.mesh;
+    if (units.scale !== 1) {
+      warnings.push(units.note);
+      // The OBJ export rewrites the original text: only when it is already in metres.
+      objText = undefined;
+    }
+  }
+  warnings.push(...checkMesh(mesh, what).warnings);
+  return { garment: { name: baseName(file.name), mesh, objText }, warnings };
+}

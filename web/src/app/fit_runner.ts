@@ -1,0 +1,67 @@
+// Runs fits in the worker one after the other: an edit made while a fit runs asks for one
+// more fit after it (edits in a burst coalesce into that one). Reports status and progress.
+import { STAGES, type Stage } from '../core/core';
+import { CancelledError, type FitClient } from '../worker/fit_client';
+import type { FitOutput } from '../worker/protocol';
+
+export interface FitRunnerEvents {
+  start(): void;
+  progress(stage: Stage, index: number, count: number): void;
+  result(out: FitOutput, wall_ms: number): void;
+  /** A fit failed (not cancelled); the previous result stays on screen. */
+  failure(e: Error): void;
+  cancelled(): void;
+  /** No fit is running or queued any more. */
+  idle(): void;
+}
+
+export class FitRunner {
+  private running = false;
+  private again = false;
+  private generation = 0;
+
+  constructor(private readonly client: FitClient, private readonly on: FitRunnerEvents) {}
+
+  get busy(): boolean {
+    return this.running;
+  }
+
+  /** Fits now, or right after the fit in progress. */
+  request(): void {
+    if (this.running) {
+      this.again = true;
+      return;
+    }
+    void this.loop();
+  }
+
+  cancel(): void {
+    if (!this.running) return;
+    this.generation++;
+    this.again = false;
+    this.client.cancel();
+  }
+
+  private async loop(): Promise<void> {
+    this.running = true;
+    const generation = this.generation;
+    this.on.start();
+    try {
+      do {
+        this.again = false;
+        const t0 = performance.now();
+        const out = await this.client.fit('metrics', (stage, phase) => {
+          if (phase === 'start') this.on.progress(stage, STAGES.indexOf(stage), STAGES.length);
+        });
+        if (generation !== this.generation) return;
+        this.on.result(out, performance.now() - t0);
+      } while (this.again);
+    } catch (e) {
+      if (e instanceof CancelledError) this.on.cancelled();
+      else this.on.failure(e as Error);
+    } finally {
+      this.running = false;
+      this.on.idle();
+    }
+  }
+}

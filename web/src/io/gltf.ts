@@ -1,0 +1,801 @@
+// glTF 2.0 reading (.glb, .gltf with data: or caller-supplied buffers) and GLB writing.
+// Hand-written to stay small in the browser bundle. A skinned body comes out in its pose
+// (linear blend skinning as three.js shows it) with the skin's joints as its skeleton.
+import { InputError, type FileInput, type MeshData, type MeshPiece, type SkeletonData } from './types';
+import { fillTails } from './skeleton';
+import { countDegenerateTriangles } from './mesh_check';
+
+// ---------------------------------------------------------------------------------------------
+// Small column-major 4x4 matrix helpers (glTF's layout).
+
+type Mat4 = Float64Array;
+
+function identity(): Mat4 {
+  const m = new Float64Array(16);
+  m[0] = m[5] = m[10] = m[15] = 1;
+  return m;
+}
+
+function isIdentity(m: Mat4): boolean {
+  for (let i = 0; i < 16; i++) if (m[i] !== (i % 5 === 0 ? 1 : 0)) return false;
+  return true;
+}
+
+function multiply(a: Mat4, b: Mat4): Mat4 {
+  const out = new Float64Array(16);
+  for (let c = 0; c < 4; c++) {
+    for (let r = 0; r < 4; r++) {
+      out[4 * c + r] = a[r] * b[4 * c] + a[4 + r] * b[4 * c + 1] + a[8 + r] * b[4 * c + 2] + a[12 + r] * b[4 * c + 3];
+    }
+  }
+  return out;
+}
+
+function fromTRS(t: number[] | undefined, q: number[] | undefined, s: number[] | undefined): Mat4 {
+  const [x, y, z, w] = q ?? [0, 0, 0, 1];
+  const [sx, sy, sz] = s ?? [1, 1, 1];
+  const m = new Float64Array(16);
+  m[0] = (1 - 2 * (y * y + z * z)) * sx; m[1] = 2 * (x * y + z * w) * sx; m[2] = 2 * (x * z - y * w) * sx;
+  m[4] = 2 * (x * y - z * w) * sy; m[5] = (1 - 2 * (x * x + z * z)) * sy; m[6] = 2 * (y * z + x * w) * sy;
+  m[8] = 2 * (x * z + y * w) * sz; m[9] = 2 * (y * z - x * w) * sz; m[10] = (1 - 2 * (x * x + y * y)) * sz;
+  const tt = t ?? [0, 0, 0];
+  m[12] = tt[0]; m[13] = tt[1]; m[14] = tt[2]; m[15] = 1;
+  return m;
+}
+
+/** Inverse of an affine matrix (last row 0 0 0 1), or undefined when singular. */
+function invertAffine(m: Mat4): Mat4 | undefined {
+  const a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], k = m[10];
+  const A = e * k - f * h, B = f * g - d * k, C = d * h - e * g;
+  const det = a * A + b * B + c * C;
+  if (!Number.isFinite(det) || Math.abs(det) < 1e-18) return undefined;
+  const r = new Float64Array(16);
+  r[0] = A / det; r[4] = (c * h - b * k) / det; r[8] = (b * f - c * e) / det;
+  r[1] = B / det; r[5] = (a * k - c * g) / det; r[9] = (c * d - a * f) / det;
+  r[2] = C / det; r[6] = (b * g - a * h) / det; r[10] = (a * e - b * d) / det;
+  const tx = m[12], ty = m[13], tz = m[14];
+  r[12] = -(r[0] * tx + r[4] * ty + r[8] * tz);
+  r[13] = -(r[1] * tx + r[5] * ty + r[9] * tz);
+  r[14] = -(r[2] * tx + r[6] * ty + r[10] * tz);
+  r[15] = 1;
+  return r;
+}
+
+/** Quaternion [x,y,z,w] of the rotation part of an affine matrix (columns normalized: scale removed). */
+function rotationOf(m: Mat4): [number, number, number, number] {
+  const c0 = Math.hypot(m[0], m[1], m[2]) || 1, c1 = Math.hypot(m[4], m[5], m[6]) || 1, c2 = Math.hypot(m[8], m[9], m[10]) || 1;
+  const r00 = m[0] / c0, r10 = m[1] / c0, r20 = m[2] / c0;
+  const r01 = m[4] / c1, r11 = m[5] / c1, r21 = m[6] / c1;
+  const r02 = m[8] / c2, r12 = m[9] / c2, r22 = m[10] / c2;
+  const tr = r00 + r11 + r22;
+  let x: number, y: number, z: number, w: number;
+  if (tr > 0) {
+    const s = 2 * Math.sqrt(tr + 1);
+    w = s / 4; x = (r21 - r12) / s; y = (r02 - r20) / s; z = (r10 - r01) / s;
+  } else if (r00 > r11 && r00 > r22) {
+    const s = 2 * Math.sqrt(1 + r00 - r11 - r22);
+    w = (r21 - r12) / s; x = s / 4; y = (r01 + r10) / s; z = (r02 + r20) / s;
+  } else if (r11 > r22) {
+    const s = 2 * Math.sqrt(1 + r11 - r00 - r22);
+    w = (r02 - r20) / s; x = (r01 + r10) / s; y = s / 4; z = (r12 + r21) / s;
+  } else {
+    const s = 2 * Math.sqrt(1 + r22 - r00 - r11);
+    w = (r10 - r01) / s; x = (r02 + r20) / s; y = (r12 + r21) / s; z = s / 4;
+  }
+  const len = Math.hypot(x, y, z, w) || 1;
+  const sign = w < 0 ? -1 : 1; // canonical hemisphere, w >= 0
+  return [sign * x / len, sign * y / len, sign * z / len, sign * w / len];
+}
+
+// ---------------------------------------------------------------------------------------------
+// The JSON document (only the parts read here).
+
+interface GAccessor {
+  bufferView?: number; byteOffset?: number; componentType: number; normalized?: boolean;
+  count: number; type: string; min?: number[]; max?: number[];
+  sparse?: { count: number; indices: { bufferView: number; byteOffset?: number; componentType: number }; values: { bufferView: number; byteOffset?: number } };
+}
+interface GBufferView { buffer: number; byteOffset?: number; byteLength: number; byteStride?: number }
+interface GPrimitive { attributes: Record<string, number>; indices?: number; mode?: number; targets?: unknown[] }
+interface GMesh { name?: string; primitives: GPrimitive[]; extras?: { pieces?: unknown } }
+interface GNode {
+  name?: string; children?: number[]; mesh?: number; skin?: number;
+  matrix?: number[]; translation?: number[]; rotation?: number[]; scale?: number[];
+}
+interface GSkin { joints: number[]; inverseBindMatrices?: number; skeleton?: number; name?: string }
+interface GDoc {
+  asset?: { version?: string }; scene?: number; scenes?: { nodes?: number[] }[]; nodes?: GNode[];
+  meshes?: GMesh[]; skins?: GSkin[]; accessors?: GAccessor[]; bufferViews?: GBufferView[];
+  buffers?: { uri?: string; byteLength: number }[]; extensionsRequired?: string[];
+}
+
+const COMPONENT_SIZE: Record<number, number> = { 5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4 };
+const TYPE_SIZE: Record<string, number> = { SCALAR: 1, VEC2: 2, VEC3: 3, VEC4: 4, MAT2: 4, MAT3: 9, MAT4: 16 };
+const GLB_MAGIC = 0x46546c67; // "glTF"
+const CHUNK_JSON = 0x4e4f534a;
+const CHUNK_BIN = 0x004e4942;
+
+const B64 = new Int16Array(128).fill(-1);
+'ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/'.split('').forEach((ch, i) => { B64[ch.charCodeAt(0)] = i; });
+B64['-'.charCodeAt(0)] = 62; B64['_'.charCodeAt(0)] = 63;
+
+function decodeBase64(s: string, where: string): Uint8Array {
+  const out = new Uint8Array(Math.floor((s.length * 3) / 4) + 3);
+  let acc = 0, bits = 0, n = 0;
+  for (let i = 0; i < s.length; i++) {
+    const c = s.charCodeAt(i);
+    if (c === 61) break; // '='
+    if (c === 32 || c === 10 || c === 13 || c === 9) continue;
+    const v = c < 128 ? B64[c] : -1;
+    if (v < 0) throw new InputError(`${where}: bad base64 data`);
+    acc = (acc << 6) | v;
+    bits += 6;
+    if (bits >= 8) { bits -= 8; out[n++] = (acc >> bits) & 0xff; }
+  }
+  return out.subarray(0, n);
+}
+
+/** Splits a .glb into its JSON and binary chunk, or reads .gltf JSON text. */
+function openContainer(input: FileInput, name: string): { doc: GDoc; bin?: Uint8Array } {
+  let text: string;
+  let bin: Uint8Array | undefined;
+  if (typeof input === 'string') {
+    text = input;
+  } else {
+    const bytes = input instanceof Uint8Array ? input : new Uint8Array(input);
+    const dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    if (bytes.length >= 4 && dv.getUint32(0, true) === GLB_MAGIC) {
+      if (bytes.length < 20) throw new InputError(`${name}: truncated GLB file (${bytes.length} bytes)`);
+      const version = dv.getUint32(4, true);
+      if (version !== 2) throw new InputError(`${name}: GLB version ${version}; only glTF 2.0 is supported`);
+      const total = Math.min(dv.getUint32(8, true), bytes.length);
+      let off = 12;
+      let json: Uint8Array | undefined;
+      while (off + 8 <= total) {
+        const len = dv.getUint32(off, true), type = dv.getUint32(off + 4, true);
+        if (off + 8 + len > total) throw new InputError(`${name}: truncated GLB chunk at byte ${off}`);
+        const chunk = bytes.subarray(off + 8, off + 8 + len);
+        if (type === CHUNK_JSON && !json) json = chunk;
+        else if (type === CHUNK_BIN && !bin) bin = chunk;
+        off += 8 + len;
+      }
+      if (!json) throw new InputError(`${name}: GLB file without a JSON chunk`);
+      text = new TextDecoder().decode(json);
+    } else {
+      text = new TextDecoder().decode(bytes);
+    }
+  }
+  let doc: unknown;
+  try {
+    doc = JSON.parse(text.charCodeAt(0) === 0xfeff ? text.slice(1) : text);
+  } catch (e) {
+    throw new InputError(`${name} is neither a GLB file nor valid glTF JSON (${e instanceof Error ? e.message : String(e)})`);
+  }
+  if (typeof doc !== 'object' || doc === null || Array.isArray(doc)) throw new InputError(`${name}: the glTF JSON is not an object`);
+  const d = doc as GDoc;
+  const version = d.asset?.version;
+  if (typeof version !== 'string' || !version.startsWith('2.')) {
+    throw new InputError(`${name}: glTF version ${JSON.stringify(version)}; only glTF 2.0 is supported`);
+  }
+  return { doc: d, bin };
+}
+
+/**
+ * The URIs of external buffers a .gltf refers to (not data: URIs, not the GLB chunk), for the
+ * caller to read and pass to readGltf as `externalBuffers` (this module reads no files).
+ */
+export function gltfExternalUris(input: FileInput, name = 'glTF file'): string[] {
+  const { doc } = openContainer(input, name);
+  return (doc.buffers ?? []).map((b) => b.uri).filter((u): u is string => typeof u === 'string' && !u.startsWith('data:'));
+}
+
+export interface ReadGltfOptions {
+  /** Contents of external buffer files, keyed by the URI exactly as the .gltf writes it. */
+  externalBuffers?: Record<string, Uint8Array>;
+}
+
+export interface GltfReadResult {
+  /** The mesh in its displayed state: posed by its skin, or placed by its node's transform. */
+  mesh: MeshData;
+  /** The skin's joints, posed, when the mesh is skinned. */
+  skeleton?: SkeletonData;
+  meshName: string;
+  /** One line each: what was chosen or ignored, for the user. */
+  notes: string[];
+}
+
+class GltfReader {
+  private buffers: Uint8Array[];
+
+  constructor(readonly doc: GDoc, readonly name: string, bin: Uint8Array | undefined, options: ReadGltfOptions) {
+    const list = doc.buffers ?? [];
+    this.buffers = list.map((b, i) => {
+      if (b.uri === undefined) {
+        if (i === 0 && bin) return bin;
+        throw new InputError(`${name}: buffer ${i} has no data (no uri and no GLB binary chunk)`);
+      }
+      if (b.uri.startsWith('data:')) {
+        const comma = b.uri.indexOf(',');
+        if (comma < 0 || !b.uri.slice(0, comma).endsWith(';base64')) throw new InputError(`${name}: buffer ${i} has a data: URI that is not base64`);
+        return decodeBase64(b.uri.slice(comma + 1), `${name}: buffer ${i}`);
+      }
+      const ext = options.externalBuffers?.[b.uri] ?? options.externalBuffers?.[decodeURIComponent(b.uri)];
+      if (!ext) throw new InputError(`${name}: buffer ${i} is in the external file '${b.uri}', which was not provided`);
+      return ext;
+    });
+  }
+
+  fail(what: string): never {
+    throw new InputError(`${this.name}: ${what}`);
+  }
+
+  /** Bytes of a buffer view, bounds-checked. */
+  private view(index: number): { bytes: Uint8Array; stride?: number } {
+    const bv = this.doc.bufferViews?.[index];
+    if (!bv) this.fail(`buffer view ${index} does not exist`);
+    const buf = this.buffers[bv.buffer];
+    if (!buf) this.fail(`buffer view ${index} refers to missing buffer ${bv.buffer}`);
+    const off = bv.byteOffset ?? 0;
+    if (off + bv.byteLength > buf.length) this.fail(`buffer view ${index} runs past the end of buffer ${bv.buffer}`);
+    return { bytes: buf.subarray(off, off + bv.byteLength), stride: bv.byteStride };
+  }
+
+  private readComponents(bytes: Uint8Array, byteOffset: number, stride: number, count: number, ncomp: number,
+    ctype: number, normalized: boolean, out: Float64Array, what: string): void {
+    const csize = COMPONENT_SIZE[ctype];
+    if (count > 0 && byteOffset + stride * (count - 1) + csize * ncomp > bytes.length) this.fail(`${what} runs past the end of its buffer view`);
+    const dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    for (let i = 0; i < count; i++) {
+      const base = byteOffset + i * stride;
+      for (let k = 0; k < ncomp; k++) {
+        const o = base + k * csize;
+        let v: number;
+        switch (ctype) {
+          case 5126: v = dv.getFloat32(o, true); break;
+          case 5125: v = dv.getUint32(o, true); break;
+          case 5123: v = dv.getUint16(o, true); if (normalized) v /= 65535; break;
+          case 5122: v = dv.getInt16(o, true); if (normalized) v = Math.max(v / 32767, -1); break;
+          case 5121: v = dv.getUint8(o); if (normalized) v /= 255; break;
+          default: v = dv.getInt8(o); if (normalized) v = Math.max(v / 127, -1); break;
+        }
+        out[i * ncomp + k] = v;
+      }
+    }
+  }
+
+  /** An accessor's elements as doubles (count x components), sparse substitution included. */
+  accessor(index: number, what: string): { data: Float64Array; count: number; ncomp: number } {
+    const acc = this.doc.accessors?.[index];
+    if (!acc) this.fail(`${what}: accessor ${index} does not exist`);
+    const ncomp = TYPE_SIZE[acc.type];
+    const csize = COMPONENT_SIZE[acc.componentType];
+    if (!ncomp || !csize) this.fail(`${what}: accessor ${index} has an unknown type ${acc.type}/${acc.componentType}`);
+    if (!Number.isInteger(acc.count) || acc.count < 0) this.fail(`${what}: accessor ${index} has a bad count`);
+    const data = new Float64Array(acc.count * ncomp);
+    const normalized = acc.normalized === true;
+    if (acc.bufferView !== undefined) {
+      const { bytes, stride } = this.view(acc.bufferView);
+      this.readComponents(bytes, acc.byteOffset ?? 0, stride ?? csize * ncomp, acc.count, ncomp, acc.componentType, normalized, data, `${what} (accessor ${index})`);
+    }
+    const sp = acc.sparse;
+    if (sp) {
+      const idx = new Float64Array(sp.count);
+      const iv = this.view(sp.indices.bufferView);
+      const isz = COMPONENT_SIZE[sp.indices.componentType];
+      if (!isz) this.fail(`${what}: accessor ${index} has bad sparse index type`);
+      this.readComponents(iv.bytes, sp.indices.byteOffset ?? 0, isz, sp.count, 1, sp.indices.componentType, false, idx, `${what} sparse indices`);
+      const vals = new Float64Array(sp.count * ncomp);
+      const vv = this.view(sp.values.bufferView);
+      this.readComponents(vv.bytes, sp.values.byteOffset ?? 0, csize * ncomp, sp.count, ncomp, acc.componentType, normalized, vals, `${what} sparse values`);
+      for (let i = 0; i < sp.count; i++) {
+        const e = idx[i];
+        if (e >= acc.count) this.fail(`${what}: accessor ${index} has a sparse index out of range`);
+        for (let k = 0; k < ncomp; k++) data[e * ncomp + k] = vals[i * ncomp + k];
+      }
+    }
+    return { data, count: acc.count, ncomp };
+  }
+}
+
+/** World matrices of all nodes (node TRS as stored), with the parent of each node. */
+function nodeTransforms(doc: GDoc, fail: (w: string) => never): { world: Mat4[]; parent: Int32Array } {
+  const nodes = doc.nodes ?? [];
+  const n = nodes.length;
+  const parent = new Int32Array(n).fill(-1);
+  nodes.forEach((node, i) => {
+    for (const c of node.children ?? []) {
+      if (!Number.isInteger(c) || c < 0 || c >= n) fail(`node ${i} has a child ${c} that does not exist`);
+      if (parent[c] !== -1 || c === i) fail(`node ${c} has more than one parent`);
+      parent[c] = i;
+    }
+  });
+  const local = nodes.map((node, i) => {
+    if (node.matrix) {
+      if (node.matrix.length !== 16 || !node.matrix.every(Number.isFinite)) fail(`node ${i} has a bad matrix`);
+      return Float64Array.from(node.matrix);
+    }
+    const m = fromTRS(node.translation, node.rotation, node.scale);
+    if (!m.every(Number.isFinite)) fail(`node ${i} has a non-finite transform`);
+    return m;
+  });
+  const world: (Mat4 | undefined)[] = new Array(n);
+  const compute = (i: number): Mat4 => {
+    // Iterative walk up to the root (a cycle shows as a chain longer than the node count).
+    const chain: number[] = [];
+    let j = i;
+    while (j >= 0 && !world[j]) {
+      chain.push(j);
+      if (chain.length > n) fail('the node hierarchy has a cycle');
+      j = parent[j];
+    }
+    let m = j >= 0 ? world[j]! : identity();
+    for (let k = chain.length - 1; k >= 0; k--) {
+      m = multiply(m, local[chain[k]]);
+      world[chain[k]] = m;
+    }
+    return world[i]!;
+  };
+  for (let i = 0; i < n; i++) compute(i);
+  return { world: world as Mat4[], parent };
+}
+
+/** Node indices in scene order (depth first), then nodes of no scene. */
+function nodeOrder(doc: GDoc, parent: Int32Array): number[] {
+  const nodes = doc.nodes ?? [];
+  const seen = new Uint8Array(nodes.length);
+  const order: number[] = [];
+  const scenes = doc.scenes ?? [];
+  const sceneIdx = doc.scene ?? 0;
+  const visit = (root: number) => {
+    const stack = [root];
+    while (stack.length) {
+      const i = stack.pop()!;
+      if (i < 0 || i >= nodes.length || seen[i]) continue;
+      seen[i] = 1;
+      order.push(i);
+      const ch = nodes[i].children ?? [];
+      for (let k = ch.length - 1; k >= 0; k--) stack.push(ch[k]);
+    }
+  };
+  for (const r of scenes[sceneIdx]?.nodes ?? []) visit(r);
+  for (let i = 0; i < nodes.length; i++) if (parent[i] === -1) visit(i);
+  for (let i = 0; i < nodes.length; i++) visit(i);
+  return order;
+}
+
+const UNSUPPORTED_REQUIRED: Record<string, string> = {
+  KHR_draco_mesh_compression: 'Draco mesh compression',
+  EXT_meshopt_compression: 'meshopt compression',
+  KHR_meshopt_compression: 'meshopt compression',
+};
+
+/**
+ * Reads the first skinned mesh of a glTF 2.0 file (or the first mesh), all its triangle
+ * primitives. Skinned: posed by linear blend skinning, v' = sum_k w_k * J_k * IBM_k * v with J_k
+ * the joint's world matrix (node TRS as stored; glTF ignores the mesh node's own transform), and
+ * its skeleton from the skin (heads = posed joint positions). Not skinned: placed by its node's
+ * world transform.
+ */
+export function readGltf(input: FileInput, name: string, options: ReadGltfOptions = {}): GltfReadResult {
+  const { doc, bin } = openContainer(input, name);
+  for (const ext of doc.extensionsRequired ?? []) {
+    if (UNSUPPORTED_REQUIRED[ext]) throw new InputError(`${name} uses ${UNSUPPORTED_REQUIRED[ext]} (${ext}), which is not supported; export it uncompressed`);
+  }
+  const rd = new GltfReader(doc, name, bin, options);
+  const fail = (w: string): never => rd.fail(w);
+  const meshes = doc.meshes ?? [];
+  if (meshes.length === 0) fail('the file has no mesh');
+  const nodes = doc.nodes ?? [];
+  const { world, parent } = nodeTransforms(doc, fail);
+  const order = nodeOrder(doc, parent);
+  const notes: string[] = [];
+
+  let nodeIdx = order.find((i) => nodes[i].mesh !== undefined && nodes[i].skin !== undefined);
+  if (nodeIdx === undefined) nodeIdx = order.find((i) => nodes[i].mesh !== undefined);
+  const meshIdx = nodeIdx !== undefined ? nodes[nodeIdx].mesh! : 0;
+  const gmesh = meshes[meshIdx];
+  if (!gmesh || !Array.isArray(gmesh.primitives)) fail(`mesh ${meshIdx} does not exist or has no primitives`);
+  const meshName = gmesh.name || (nodeIdx !== undefined ? nodes[nodeIdx].name : undefined) || `mesh ${meshIdx}`;
+  const meshNodes = order.filter((i) => nodes[i].mesh !== undefined);
+  if (meshNodes.length > 1 || meshes.length > 1) {
+    notes.push(`${name}: ${Math.max(meshNodes.length, meshes.length)} meshes; reading only '${meshName}'`);
+  }
+  const skinIdx = nodeIdx !== undefined ? nodes[nodeIdx].skin : undefined;
+  const skin = skinIdx !== undefined ? doc.skins?.[skinIdx] : undefined;
+  if (skinIdx !== undefined && !skin) fail(`skin ${skinIdx} does not exist`);
+
+  // Skinning matrices J_k * IBM_k.
+  let skinMats: Mat4[] | undefined;
+  let bindHeads: Float64Array | undefined; // joint positions in the bind pose (from the IBMs)
+  if (skin) {
+    if (!Array.isArray(skin.joints) || skin.joints.length === 0) fail(`skin ${skinIdx} has no joints`);
+    for (const j of skin.joints) if (!Number.isInteger(j) || j < 0 || j >= nodes.length) fail(`skin ${skinIdx} has a joint ${j} that is not a node`);
+    let ibm: Float64Array | undefined;
+    if (skin.inverseBindMatrices !== undefined) {
+      const a = rd.accessor(skin.inverseBindMatrices, 'inverse bind matrices');
+      if (a.ncomp !== 16 || a.count < skin.joints.length) fail(`skin ${skinIdx}: the inverse bind matrices are not ${skin.joints.length} MAT4`);
+      ibm = a.data;
+    }
+    skinMats = skin.joints.map((j, k) => (ibm ? multiply(world[j], ibm.subarray(16 * k, 16 * k + 16)) : world[j]));
+    if (ibm) {
+      bindHeads = new Float64Array(3 * skin.joints.length);
+      for (let k = 0; k < skin.joints.length && bindHeads; k++) {
+        const inv = invertAffine(ibm.subarray(16 * k, 16 * k + 16));
+        if (inv) bindHeads.set([inv[12], inv[13], inv[14]], 3 * k);
+        else bindHeads = undefined;
+      }
+    }
+  }
+  const meshWorld = nodeIdx !== undefined ? world[nodeIdx] : identity();
+
+  // Vertices: primitives sharing the same attribute accessors share vertices.
+  const vertexSets = new Map<string, number>();
+  const posChunks: Float64Array[] = [];
+  const triChunks: Uint32Array[] = [];
+  const primPieces: { name: string; count: number }[] = [];
+  let nv = 0;
+  let unweighted = 0, rigidPrims = 0, morphs = 0, skipped = 0;
+  gmesh.primitives.forEach((prim, pi) => {
+    const what = `mesh '${meshName}' primitive ${pi}`;
+    const mode = prim.mode ?? 4;
+    if (mode < 4 || mode > 6) { skipped++; return; }
+    const posAcc = prim.attributes?.POSITION;
+    if (posAcc === undefined) fail(`${what} has no POSITION`);
+    if (prim.targets && prim.targets.length) morphs++;
+    const jointSets: number[] = [];
+    for (let s = 0; prim.attributes[`JOINTS_${s}`] !== undefined && prim.attributes[`WEIGHTS_${s}`] !== undefined; s++) jointSets.push(s);
+    const key = JSON.stringify([posAcc, ...jointSets.map((s) => [prim.attributes[`JOINTS_${s}`], prim.attributes[`WEIGHTS_${s}`]])]);
+    let base = vertexSets.get(key);
+    const pos = rd.accessor(posAcc, `${what} POSITION`);
+    if (pos.ncomp !== 3) fail(`${what}: POSITION is not VEC3`);
+    if (base === undefined) {
+      base = nv;
+      vertexSets.set(key, base);
+      const out = new Float64Array(3 * pos.count);
+      if (skinMats && jointSets.length > 0) {
+        const sets = jointSets.map((s) => ({
+          j: rd.accessor(prim.attributes[`JOINTS_${s}`], `${what} JOINTS_${s}`),
+          w: rd.accessor(prim.attributes[`WEIGHTS_${s}`], `${what} WEIGHTS_${s}`),
+        }));
+        for (const st of sets) {
+          if (st.j.ncomp !== 4 || st.w.ncomp !== 4 || st.j.count < pos.count || st.w.count < pos.count) fail(`${what}: JOINTS/WEIGHTS must be VEC4 with one per vertex`);
+        }
+        const nj = skinMats.length;
+        for (let v = 0; v < pos.count; v++) {
+          const x = pos.data[3 * v], y = pos.data[3 * v + 1], z = pos.data[3 * v + 2];
+          let ox = 0, oy = 0, oz = 0, wsum = 0;
+          for (const st of sets) {
+            for (let k = 0; k < 4; k++) {
+              const w = st.w.data[4 * v + k];
+              if (w === 0) continue;
+              const ji = st.j.data[4 * v + k];
+              if (ji >= nj) fail(`${what}: vertex ${v} uses joint ${ji}, but the skin has ${nj}`);
+              const m = skinMats[ji];
+              ox += w * (m[0] * x + m[4] * y + m[8] * z + m[12]);
+              oy += w * (m[1] * x + m[5] * y + m[9] * z + m[13]);
+              oz += w * (m[2] * x + m[6] * y + m[10] * z + m[14]);
+              wsum += w;
+            }
+          }
+          if (wsum > 0) {
+            // Weights should sum to 1; renormalize small drifts (three.js normalizes too).
+            out[3 * v] = ox / wsum; out[3 * v + 1] = oy / wsum; out[3 * v + 2] = oz / wsum;
+          } else {
+            unweighted++;
+            out[3 * v] = x; out[3 * v + 1] = y; out[3 * v + 2] = z;
+          }
+        }
+      } else {
+        if (skinMats) rigidPrims++;
+        const m = skinMats ? identity() : meshWorld;
+        if (isIdentity(m)) out.set(pos.data);
+        else for (let v = 0; v < pos.count; v++) {
+          const x = pos.data[3 * v], y = pos.data[3 * v + 1], z = pos.data[3 * v + 2];
+          out[3 * v] = m[0] * x + m[4] * y + m[8] * z + m[12];
+          out[3 * v + 1] = m[1] * x + m[5] * y + m[9] * z + m[13];
+          out[3 * v + 2] = m[2] * x + m[6] * y + m[10] * z + m[14];
+        }
+      }
+      posChunks.push(out);
+      nv += pos.count;
+    }
+    // Triangles.
+    let idx: Float64Array;
+    if (prim.indices !== undefined) {
+      const a = rd.accessor(prim.indices, `${what} indices`);
+      const ctype = doc.accessors![prim.indices].componentType;
+      if (a.ncomp !== 1 || !(ctype === 5121 || ctype === 5123 || ctype === 5125)) fail(`${what}: indices must be unsigned integer scalars`);
+      idx = a.data;
+    } else {
+      idx = new Float64Array(pos.count);
+      for (let i = 0; i < pos.count; i++) idx[i] = i;
+    }
+    for (let i = 0; i < idx.length; i++) if (idx[i] >= pos.count) fail(`${what}: index ${idx[i]} is out of range (${pos.count} vertices)`);
+    let tris: Uint32Array;
+    if (mode === 4) {
+      const m = Math.floor(idx.length / 3);
+      tris = new Uint32Array(3 * m);
+      for (let i = 0; i < 3 * m; i++) tris[i] = base + idx[i];
+    } else {
+      const m = Math.max(idx.length - 2, 0);
+      tris = new Uint32Array(3 * m);
+      for (let t = 0; t < m; t++) {
+        // Strips alternate winding; fans pivot on the first index.
+        const a = mode === 5 ? idx[t + (t & 1)] : idx[0];
+        const b = mode === 5 ? idx[t + 1 - (t & 1)] : idx[t + 1];
+        tris[3 * t] = base + a; tris[3 * t + 1] = base + b; tris[3 * t + 2] = base + idx[t + 2];
+      }
+    }
+    triChunks.push(tris);
+    primPieces.push({ name: `${meshName} ${pi}`, count: tris.length / 3 });
+  });
+  if (skipped) notes.push(`${name}: ${skipped} point or line primitives ignored`);
+  if (morphs) notes.push(`${name}: morph targets ignored (the mesh is read without them)`);
+  if (rigidPrims) notes.push(`${name}: ${rigidPrims} primitives of the skinned mesh have no JOINTS_0/WEIGHTS_0; taken unposed`);
+  if (unweighted) notes.push(`${name}: ${unweighted} vertices have zero skin weights; kept in the bind pose`);
+
+  const positions = new Float64Array(3 * nv);
+  let o = 0;
+  for (const c of posChunks) { positions.set(c, o); o += c.length; }
+  const ntri = triChunks.reduce((s, c) => s + c.length, 0);
+  const indices = new Uint32Array(ntri);
+  o = 0;
+  for (const c of triChunks) { indices.set(c, o); o += c.length; }
+  if (nv === 0) fail(`mesh '${meshName}' has no vertices`);
+  if (ntri === 0) fail(`mesh '${meshName}' has no triangles`);
+  for (let i = 0; i < positions.length; i++) {
+    if (!Number.isFinite(positions[i])) fail(`mesh '${meshName}': vertex ${Math.floor(i / 3)} has a non-finite coordinate`);
+  }
+  if (countDegenerateTriangles(positions, indices) === ntri / 3) fail(`mesh '${meshName}': all ${ntri / 3} triangles have zero area`);
+  const mesh: MeshData = { positions, indices };
+  const pieces = piecesFromExtras(gmesh.extras?.pieces, ntri / 3);
+  if (pieces) mesh.pieces = pieces;
+  else if (primPieces.length >= 2) {
+    let first = 0;
+    mesh.pieces = primPieces.map((p) => { const r = { name: p.name, firstTriangle: first, triangleCount: p.count }; first += p.count; return r; });
+  }
+
+  const result: GltfReadResult = { mesh, meshName, notes };
+  if (skin && skinMats) result.skeleton = skinSkeleton(skin, nodes, parent, world, skinMats, bindHeads, notes, name);
+  return result;
+}
+
+function piecesFromExtras(v: unknown, ntri: number): MeshPiece[] | undefined {
+  if (!Array.isArray(v) || v.length === 0) return undefined;
+  let next = 0;
+  for (const p of v) {
+    if (typeof p !== 'object' || p === null) return undefined;
+    const q = p as Record<string, unknown>;
+    if (typeof q.name !== 'string' || q.firstTriangle !== next || typeof q.triangleCount !== 'number' || !Number.isInteger(q.triangleCount) || q.triangleCount < 0) return undefined;
+    next += q.triangleCount;
+  }
+  if (next !== ntri) return undefined;
+  return v.map((p: MeshPiece) => ({ name: p.name, firstTriangle: p.firstTriangle, triangleCount: p.triangleCount }));
+}
+
+/**
+ * The skin's joints as a skeleton: parents = nearest joint ancestor, in a parents-first order;
+ * heads = posed joint positions; rotations = rotation part of each skinning matrix (bind -> pose).
+ */
+function skinSkeleton(skin: GSkin, nodes: GNode[], parent: Int32Array, world: Mat4[], skinMats: Mat4[],
+  bindHeads: Float64Array | undefined, notes: string[], name: string): SkeletonData {
+  const joints = skin.joints;
+  const n = joints.length;
+  const slot = new Map<number, number>();
+  joints.forEach((node, k) => slot.set(node, k));
+  const jparent = joints.map((node) => {
+    for (let p = parent[node], steps = 0; p >= 0 && steps <= nodes.length; p = parent[p], steps++) {
+      const k = slot.get(p);
+      if (k !== undefined) return k;
+    }
+    return -1;
+  });
+  // Stable topological order: the skin's own order whenever it already puts parents first.
+  const order: number[] = [];
+  const placed = new Uint8Array(n);
+  const place = (k: number) => {
+    const chain: number[] = [];
+    for (let q = k; q >= 0 && !placed[q]; q = jparent[q]) chain.push(q);
+    for (let c = chain.length - 1; c >= 0; c--) { placed[chain[c]] = 1; order.push(chain[c]); }
+  };
+  for (let k = 0; k < n; k++) place(k);
+  const newIndex = new Int32Array(n);
+  order.forEach((k, i) => { newIndex[k] = i; });
+  if (order.some((k, i) => k !== i)) notes.push(`${name}: the skin lists joints before their parents; reordered parents first`);
+
+  const names: string[] = [];
+  const parents = new Int32Array(n);
+  const heads = new Float64Array(3 * n);
+  const tails = new Float64Array(3 * n).fill(NaN);
+  const rotations = new Float64Array(4 * n);
+  const used = new Set<string>();
+  order.forEach((k, i) => {
+    const node = joints[k];
+    let nm = nodes[node].name || `joint${k}`;
+    while (used.has(nm)) nm += '_';
+    used.add(nm);
+    names.push(nm);
+    parents[i] = jparent[k] >= 0 ? newIndex[jparent[k]] : -1;
+    const w = world[node];
+    heads[3 * i] = w[12]; heads[3 * i + 1] = w[13]; heads[3 * i + 2] = w[14];
+    rotations.set(rotationOf(skinMats[k]), 4 * i);
+  });
+  if (bindHeads) {
+    // Tails found in the bind pose and carried by each bone's skinning matrix: a leaf bone
+    // then points where its bone turned, not along its parent's posed direction.
+    const bh = new Float64Array(3 * n);
+    order.forEach((k, i) => bh.set(bindHeads.subarray(3 * k, 3 * k + 3), 3 * i));
+    fillTails(bh, parents, tails);
+    order.forEach((k, i) => {
+      const m = skinMats[k];
+      const x = tails[3 * i], y = tails[3 * i + 1], z = tails[3 * i + 2];
+      tails[3 * i] = m[0] * x + m[4] * y + m[8] * z + m[12];
+      tails[3 * i + 1] = m[1] * x + m[5] * y + m[9] * z + m[13];
+      tails[3 * i + 2] = m[2] * x + m[6] * y + m[10] * z + m[14];
+    });
+  } else {
+    fillTails(heads, parents, tails);
+  }
+  return { names, parents, heads, tails, rotations };
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing.
+
+/** Area-weighted vertex normals (unit length; +Y for vertices no face uses). */
+export function vertexNormals(mesh: MeshData): Float32Array {
+  const p = mesh.positions, ix = mesh.indices;
+  const n = p.length / 3;
+  const acc = new Float64Array(3 * n);
+  for (let t = 0; t < ix.length; t += 3) {
+    const a = 3 * ix[t], b = 3 * ix[t + 1], c = 3 * ix[t + 2];
+    const ux = p[b] - p[a], uy = p[b + 1] - p[a + 1], uz = p[b + 2] - p[a + 2];
+    const vx = p[c] - p[a], vy = p[c + 1] - p[a + 1], vz = p[c + 2] - p[a + 2];
+    const cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
+    for (const q of [a, b, c]) { acc[q] += cx; acc[q + 1] += cy; acc[q + 2] += cz; }
+  }
+  const out = new Float32Array(3 * n);
+  for (let i = 0; i < n; i++) {
+    const x = acc[3 * i], y = acc[3 * i + 1], z = acc[3 * i + 2];
+    const len = Math.hypot(x, y, z);
+    if (len > 0 && Number.isFinite(len)) { out[3 * i] = x / len; out[3 * i + 1] = y / len; out[3 * i + 2] = z / len; }
+    else out[3 * i + 1] = 1;
+  }
+  return out;
+}
+
+export interface GlbSkin {
+  /** The bind pose: the skeleton in the pose the mesh is in (joints get no rotation). */
+  skeleton: SkeletonData;
+  /** 4 joint indices per vertex (into skeleton joints). */
+  joints: Uint8Array | Uint16Array;
+  /** 4 weights per vertex, summing to 1 (renormalized here). */
+  weights: Float32Array;
+}
+
+export interface WriteGlbOptions {
+  /** asset.generator (default "garment-fit"). */
+  generator?: string;
+  /** Mesh and node name (default "mesh"). */
+  name?: string;
+  copyright?: string;
+  /** Write a NORMAL attribute (default true). */
+  normals?: boolean;
+  /** Rig the mesh: joint nodes, inverse bind matrices, JOINTS_0/WEIGHTS_0. */
+  skin?: GlbSkin;
+}
+
+/**
+ * Writes a binary glTF 2.0 file: one mesh of one triangle primitive, POSITION (float32, with
+ * min/max), NORMAL, uint32 indices, pieces kept in mesh.extras.pieces; optionally a skin.
+ */
+export function writeGlb(mesh: MeshData, options: WriteGlbOptions = {}): Uint8Array {
+  const n = mesh.positions.length / 3;
+  const pos = Float32Array.from(mesh.positions);
+  const min = [Infinity, Infinity, Infinity], max = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < n; i++) {
+    for (let k = 0; k < 3; k++) {
+      const v = pos[3 * i + k];
+      if (v < min[k]) min[k] = v;
+      if (v > max[k]) max[k] = v;
+    }
+  }
+  const chunks: Uint8Array[] = [];
+  const bufferViews: Record<string, number>[] = [];
+  const accessors: Record<string, unknown>[] = [];
+  let byteLength = 0;
+  const addView = (data: ArrayBufferView, target?: number): number => {
+    const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+    const view: Record<string, number> = { buffer: 0, byteOffset: byteLength, byteLength: bytes.length };
+    if (target) view.target = target;
+    bufferViews.push(view);
+    chunks.push(bytes);
+    byteLength += bytes.length;
+    const pad = (4 - (byteLength % 4)) % 4;
+    if (pad) { chunks.push(new Uint8Array(pad)); byteLength += pad; }
+    return bufferViews.length - 1;
+  };
+  const addAccessor = (a: Record<string, unknown>): number => { accessors.push(a); return accessors.length - 1; };
+
+  const attributes: Record<string, number> = {};
+  attributes.POSITION = addAccessor({ bufferView: addView(pos, 34962), componentType: 5126, count: n, type: 'VEC3', min, max });
+  if (options.normals !== false) {
+    attributes.NORMAL = addAccessor({ bufferView: addView(vertexNormals(mesh), 34962), componentType: 5126, count: n, type: 'VEC3' });
+  }
+  const name = options.name ?? 'mesh';
+  const nodes: Record<string, unknown>[] = [{ name, mesh: 0 }];
+  const sceneNodes = [0];
+  const gltf: Record<string, unknown> = {};
+  if (options.skin) {
+    const { skeleton, joints, weights } = options.skin;
+    const nj = skeleton.names.length;
+    if (joints.length !== 4 * n || weights.length !== 4 * n) throw new Error('writeGlb: skin joints and weights need 4 values per vertex');
+    const w = Float32Array.from(weights);
+    for (let v = 0; v < n; v++) {
+      let s = 0;
+      for (let k = 0; k < 4; k++) s += w[4 * v + k];
+      if (s > 0) for (let k = 0; k < 4; k++) w[4 * v + k] /= s;
+    }
+    const jointsOut = nj <= 256 ? Uint8Array.from(joints) : Uint16Array.from(joints);
+    for (let i = 0; i < jointsOut.length; i++) {
+      if (jointsOut[i] >= nj) throw new Error(`writeGlb: vertex ${Math.floor(i / 4)} uses joint ${jointsOut[i]}, but the skeleton has ${nj}`);
+      if (w[i] === 0) jointsOut[i] = 0; // unused slots point at joint 0 (glTF-Validator warns otherwise)
+    }
+    attributes.JOINTS_0 = addAccessor({ bufferView: addView(jointsOut, 34962), componentType: nj <= 256 ? 5121 : 5123, count: n, type: 'VEC4' });
+    attributes.WEIGHTS_0 = addAccessor({ bufferView: addView(w, 34962), componentType: 5126, count: n, type: 'VEC4' });
+    const ibm = new Float32Array(16 * nj);
+    const h = skeleton.heads;
+    const jointNodes: number[] = [];
+    const armature = nodes.length;
+    nodes.push({ name: 'Armature', children: [] });
+    sceneNodes.push(armature);
+    for (let j = 0; j < nj; j++) {
+      const p = skeleton.parents[j];
+      const t = p >= 0 ? [h[3 * j] - h[3 * p], h[3 * j + 1] - h[3 * p + 1], h[3 * j + 2] - h[3 * p + 2]] : [h[3 * j], h[3 * j + 1], h[3 * j + 2]];
+      jointNodes.push(nodes.length);
+      nodes.push({ name: skeleton.names[j], translation: t });
+      ibm[16 * j] = ibm[16 * j + 5] = ibm[16 * j + 10] = ibm[16 * j + 15] = 1;
+      ibm[16 * j + 12] = -h[3 * j]; ibm[16 * j + 13] = -h[3 * j + 1]; ibm[16 * j + 14] = -h[3 * j + 2];
+    }
+    for (let j = 0; j < nj; j++) {
+      const p = skeleton.parents[j];
+      const parentNode = nodes[p >= 0 ? jointNodes[p] : armature] as { children?: number[] };
+      (parentNode.children ??= []).push(jointNodes[j]);
+    }
+    for (const node of nodes) if ((node as { children?: number[] }).children?.length === 0) delete (node as { children?: number[] }).children;
+    const ibmAcc = addAccessor({ bufferView: addView(ibm), componentType: 5126, count: nj, type: 'MAT4' });
+    gltf.skins = [{ inverseBindMatrices: ibmAcc, joints: jointNodes, skeleton: armature }];
+    nodes[0].skin = 0;
+  }
+  const indicesAcc = addAccessor({ bufferView: addView(Uint32Array.from(mesh.indices), 34963), componentType: 5125, count: mesh.indices.length, type: 'SCALAR' });
+  const gmesh: Record<string, unknown> = { name, primitives: [{ attributes, indices: indicesAcc, mode: 4 }] };
+  if (mesh.pieces && mesh.pieces.length) gmesh.extras = { pieces: mesh.pieces.map((p) => ({ name: p.name, firstTriangle: p.firstTriangle, triangleCount: p.triangleCount })) };
+
+  const asset: Record<string, string> = { version: '2.0', generator: options.generator ?? 'garment-fit' };
+  if (options.copyright) asset.copyright = options.copyright;
+  Object.assign(gltf, {
+    asset, scene: 0, scenes: [{ nodes: sceneNodes }], nodes, meshes: [gmesh], accessors, bufferViews,
+    buffers: [{ byteLength }],
+  });
+  // Key order: asset first reads best.
+  const ordered: Record<string, unknown> = { asset };
+  for (const [k, v] of Object.entries(gltf)) if (k !== 'asset') ordered[k] = v;
+  const jsonBytes = new TextEncoder().encode(JSON.stringify(ordered));
+  const jsonLen = Math.ceil(jsonBytes.length / 4) * 4;
+  const total = 12 + 8 + jsonLen + 8 + byteLength;
+  const out = new Uint8Array(total);
+  const dv = new DataView(out.buffer);
+  dv.setUint32(0, GLB_MAGIC, true);
+  dv.setUint32(4, 2, true);
+  dv.setUint32(8, total, true);
+  dv.setUint32(12, jsonLen, true);
+  dv.setUint32(16, CHUNK_JSON, true);
+  out.set(jsonBytes, 20);
+  out.fill(0x20, 20 + jsonBytes.length, 20 + jsonLen);
+  let off = 20 + jsonLen;
+  dv.setUint32(off, byteLength, true);
+  dv.setUint32(off + 4, CHUNK_BIN, true);
+  off += 8;
+  for (const c of chunks) { out.set(c, off); off += c.length; }
+  return out;
+}

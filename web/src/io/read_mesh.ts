@@ -1,0 +1,31 @@
+// One entry point for "a mesh file the user gave": picks the reader by extension (or content).
+import { InputError, type FileInput, type MeshData, type SkeletonData } from './types';
+import { parseObj } from './obj';
+import { readGltf, type ReadGltfOptions } from './gltf';
+
+export interface ReadMeshResult {
+  mesh: MeshData;
+  /** From a skinned glTF. */
+  skeleton?: SkeletonData;
+  format: 'obj' | 'gltf';
+  notes: string[];
+}
+
+function looksLikeGlb(input: FileInput): boolean {
+  if (typeof input === 'string') return false;
+  const b = input instanceof Uint8Array ? input : new Uint8Array(input);
+  return b.length >= 4 && b[0] === 0x67 && b[1] === 0x6c && b[2] === 0x54 && b[3] === 0x46; // "glTF"
+}
+
+/** Reads an .obj, .glb or .gltf file given its name (for the format and messages) and contents. */
+export function readMesh(name: string, input: FileInput, options: ReadGltfOptions = {}): ReadMeshResult {
+  const ext = (/\.([^./\\]+)$/.exec(name)?.[1] ?? '').toLowerCase();
+  if (ext === 'glb' || ext === 'gltf' || looksLikeGlb(input)) {
+    const r = readGltf(input, name, options);
+    const out: ReadMeshResult = { mesh: r.mesh, format: 'gltf', notes: r.notes };
+    if (r.skeleton) out.skeleton = r.skeleton;
+    return out;
+  }
+  if (ext === 'obj') return { mesh: parseObj(input, name), format: 'obj', notes: [] };
+  throw new InputError(`${name}: unsupported mesh format '${ext ? '.' + ext : '(no extension)'}' (use .obj, .glb or .gltf)`);
+}

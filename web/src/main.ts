@@ -1,0 +1,20 @@
+// Entry point of the page: records main-thread long tasks from the start, builds the app,
+// wires the panels, exposes the test hook and loads the autosave or the demo.
+import './ui/style.css';
+import { App } from './app/app';
+import { bindPanels } from './app/panels';
+import { installTestHook } from './app/test_hook';
+import { byId } from './ui/dom';
+
+const app = new App(byId('view'));
+try {
+  new PerformanceObserver((list) => {
+    for (const e of list.getEntries()) app.perf.longTasks.push({ start: e.startTime, duration: e.duration, fitting: app.status === 'fitting' });
+  }).observe({ type: 'longtask', buffered: true });
+} catch {
+  // No long-task timing in this browser: only the measurements miss it.
+}
+bindPanels(app);
+installTestHook(app);
+window.addEventListener('beforeunload', () => void app.autosave.flush());
+void app.start();

@@ -1,0 +1,262 @@
+// The 3D view: body, input garment (ghost), fitted garment (plain or heat map), skeletons and
+// tool overlays, one orbit camera. Renders on demand (requestRender), never in a loop.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import type { MeshData } from '../io/types';
+import { heatColors, regionColors } from './heatmap';
+import { SkeletonView } from './skeleton_view';
+
+export interface DisplayOptions {
+  body: boolean;
+  garment: boolean;
+  /** The garment as it came in, before the fit (a faint ghost). */
+  original: boolean;
+  skeletons: boolean;
+  wireframe: boolean;
+  heatmap: boolean;
+  /** Loading regions as colours on the body. */
+  regions: boolean;
+}
+
+export const GARMENT_COLOR = 0x2f6fd6;
+const SKIN_COLOR = 0xd9b59a;
+
+export interface PixelStats {
+  width: number;
+  height: number;
+  garment: number;
+  skin: number;
+  other: number;
+}
+
+export class Viewer extends THREE.EventDispatcher<{ render: object }> {
+  readonly renderer: THREE.WebGLRenderer;
+  readonly scene = new THREE.Scene();
+  readonly camera = new THREE.PerspectiveCamera(35, 1, 0.01, 100);
+  readonly controls: OrbitControls;
+  readonly body: THREE.Mesh<THREE.BufferGeometry, THREE.MeshStandardMaterial>;
+  readonly garment: THREE.Mesh<THREE.BufferGeometry, THREE.MeshStandardMaterial>;
+  readonly original: THREE.Mesh<THREE.BufferGeometry, THREE.MeshBasicMaterial>;
+  readonly bodySkeleton = new SkeletonView({ boneColor: 0x606070, handles: false });
+  readonly garmentSkeleton = new SkeletonView({ boneColor: 0xff8a00, handles: true });
+  /** Tool overlays (girth planes and curves, brush cursor). */
+  readonly overlay = new THREE.Group();
+  display: DisplayOptions = { body: true, garment: true, original: false, skeletons: false, wireframe: false, heatmap: true, regions: false };
+  renders = 0;
+  private scheduled = 0;
+  private hasHeat = false;
+  private readonly resizeObserver: ResizeObserver;
+
+  constructor(readonly container: HTMLElement) {
+    super();
+    this.renderer = new THREE.WebGLRenderer({ antialias: true });
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.renderer.domElement.className = 'view-canvas';
+    container.appendChild(this.renderer.domElement);
+    this.scene.background = new THREE.Color(0xeef0f3);
+
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8070, 1.4));
+    const key = new THREE.DirectionalLight(0xffffff, 1.6);
+    key.position.set(1.5, 3, 2.5);
+    const rim = new THREE.DirectionalLight(0xffffff, 0.6);
+    rim.position.set(-2, 1.5, -2);
+    // Lights follow the camera so that the side being looked at is always lit.
+    this.camera.add(key, rim);
+    this.scene.add(this.camera);
+
+    const floor = new THREE.Mesh(new THREE.CircleGeometry(0.8, 48), new THREE.MeshBasicMaterial({ color: 0xdfe2e7 }));
+    floor.rotation.x = -Math.PI / 2;
+    floor.position.y = -0.001;
+    this.scene.add(floor);
+
+    this.body = new THREE.Mesh(new THREE.BufferGeometry(), new THREE.MeshStandardMaterial({ color: SKIN_COLOR, roughness: 0.75 }));
+    this.garment = new THREE.Mesh(
+      new THREE.BufferGeometry(),
+      new THREE.MeshStandardMaterial({ color: GARMENT_COLOR, roughness: 0.85, side: THREE.DoubleSide, polygonOffset: true, polygonOffsetFactor: -1, polygonOffsetUnits: -1 }),
+    );
+    this.original = new THREE.Mesh(
+      new THREE.BufferGeometry(),
+      new THREE.MeshBasicMaterial({ color: 0x9a4fd6, wireframe: true, transparent: true, opacity: 0.25, depthWrite: false }),
+    );
+    this.scene.add(this.body, this.garment, this.original, this.bodySkeleton, this.garmentSkeleton, this.overlay);
+
+    this.camera.position.set(0, 1.2, 3.6);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.target.set(0, 1.0, 0);
+    this.controls.enableDamping = false;
+    this.controls.addEventListener('change', () => this.requestRender());
+    this.controls.update();
+
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(container);
+    this.resize();
+  }
+
+  setBody(mesh: MeshData): void {
+    replaceGeometry(this.body, meshGeometry(mesh));
+    this.applyDisplay();
+  }
+
+  /** The input garment: shown as the ghost, and as the garment until a fit arrives. */
+  setGarment(mesh: MeshData): void {
+    replaceGeometry(this.original, meshGeometry(mesh));
+    replaceGeometry(this.garment, meshGeometry(mesh));
+    this.hasHeat = false;
+    this.applyDisplay();
+  }
+
+  /** A fitted result: positions in the garment's vertex order, signed distances for the heat map. */
+  setResult(positions: Float64Array, distance: Float32Array | null, cap_m: number): void {
+    const g = this.garment.geometry;
+    const attr = g.getAttribute('position') as THREE.BufferAttribute | undefined;
+    if (!attr || attr.count * 3 !== positions.length) return;
+    const a = attr.array as Float32Array;
+    for (let i = 0; i < positions.length; i++) a[i] = positions[i];
+    attr.needsUpdate = true;
+    g.computeVertexNormals();
+    g.computeBoundingSphere();
+    g.computeBoundingBox();
+    if (distance) {
+      g.setAttribute('color', new THREE.BufferAttribute(heatColors(distance, cap_m), 3));
+      this.hasHeat = true;
+    }
+    this.applyDisplay();
+  }
+
+  /** Garment vertex positions as shown (the fitted result once there is one). */
+  garmentPositions(): Float32Array | null {
+    const a = this.garment.geometry.getAttribute('position') as THREE.BufferAttribute | undefined;
+    return a ? (a.array as Float32Array) : null;
+  }
+
+  setRegionValues(t: ArrayLike<number> | null): void {
+    const g = this.body.geometry;
+    if (t && g.getAttribute('position')?.count === t.length) {
+      const existing = g.getAttribute('color') as THREE.BufferAttribute | undefined;
+      if (existing && existing.count === t.length) {
+        regionColors(t, existing.array as Float32Array<ArrayBuffer>);
+        existing.needsUpdate = true;
+      } else {
+        g.setAttribute('color', new THREE.BufferAttribute(regionColors(t), 3));
+      }
+    }
+    this.applyDisplay();
+  }
+
+  setDisplay(d: Partial<DisplayOptions>): void {
+    this.display = { ...this.display, ...d };
+    this.applyDisplay();
+  }
+
+  /** Points the camera at a box (the body), from the front, a little above. */
+  frame(box: THREE.Box3): void {
+    if (box.isEmpty()) return;
+    const c = box.getCenter(new THREE.Vector3()), size = box.getSize(new THREE.Vector3());
+    const h = Math.max(size.y, size.x, 0.3);
+    const dist = (0.62 * h) / Math.tan(THREE.MathUtils.degToRad(this.camera.fov / 2));
+    this.controls.target.copy(c);
+    this.camera.position.set(c.x + 0.15 * dist, c.y + 0.08 * h, c.z + dist);
+    this.camera.near = dist / 100;
+    this.camera.far = dist * 20;
+    this.camera.updateProjectionMatrix();
+    this.controls.update();
+    this.requestRender();
+  }
+
+  /** Unit direction the camera looks along (from the eye into the scene). */
+  viewDirection(target = new THREE.Vector3()): THREE.Vector3 {
+    return this.camera.getWorldDirection(target);
+  }
+
+  /** Normalized device coordinates of a pointer event, written into `target`. */
+  pointerNdc(e: { clientX: number; clientY: number }, target: THREE.Vector2): THREE.Vector2 {
+    const r = this.renderer.domElement.getBoundingClientRect();
+    return target.set(((e.clientX - r.left) / r.width) * 2 - 1, -((e.clientY - r.top) / r.height) * 2 + 1);
+  }
+
+  requestRender(): void {
+    if (this.scheduled) return;
+    this.scheduled = requestAnimationFrame(() => {
+      this.scheduled = 0;
+      this.render();
+    });
+  }
+
+  render(): void {
+    this.renderer.render(this.scene, this.camera);
+    this.renders++;
+    this.dispatchEvent({ type: 'render' });
+  }
+
+  /** Renders now and classifies the canvas pixels (garment blue, skin, other): for tests. */
+  pixelStats(): PixelStats {
+    this.render();
+    const gl = this.renderer.getContext();
+    const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight;
+    const px = new Uint8Array(4 * w * h);
+    gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    let garment = 0, skin = 0, other = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      const r = px[i], g = px[i + 1], b = px[i + 2];
+      if (b > r + 40 && b > g + 15) garment++;
+      else if (r > b + 30 && r > g + 5) skin++;
+      else other++;
+    }
+    return { width: w, height: h, garment, skin, other };
+  }
+
+  dispose(): void {
+    this.resizeObserver.disconnect();
+    this.controls.dispose();
+    this.renderer.dispose();
+  }
+
+  private applyDisplay(): void {
+    const d = this.display;
+    this.body.visible = d.body && hasPositions(this.body);
+    this.garment.visible = d.garment && hasPositions(this.garment);
+    this.original.visible = d.original && hasPositions(this.original);
+    this.bodySkeleton.visible = d.skeletons;
+    const bodyColors = d.regions && !!this.body.geometry.getAttribute('color');
+    setVertexColors(this.body.material, bodyColors, SKIN_COLOR);
+    setVertexColors(this.garment.material, d.heatmap && this.hasHeat, GARMENT_COLOR);
+    this.body.material.wireframe = d.wireframe;
+    this.garment.material.wireframe = d.wireframe;
+    this.requestRender();
+  }
+
+  private resize(): void {
+    const w = Math.max(this.container.clientWidth, 1), h = Math.max(this.container.clientHeight, 1);
+    this.renderer.setSize(w, h, false);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    this.requestRender();
+  }
+}
+
+function setVertexColors(m: THREE.MeshStandardMaterial, on: boolean, base: number): void {
+  if (m.vertexColors !== on) {
+    m.vertexColors = on;
+    m.needsUpdate = true;
+  }
+  m.color.set(on ? 0xffffff : base);
+}
+
+function hasPositions(m: THREE.Mesh): boolean {
+  return (m.geometry.getAttribute('position')?.count ?? 0) > 0;
+}
+
+export function meshGeometry(mesh: MeshData): THREE.BufferGeometry {
+  const g = new THREE.BufferGeometry();
+  g.setAttribute('position', new THREE.BufferAttribute(Float32Array.from(mesh.positions), 3));
+  g.setIndex(new THREE.BufferAttribute(mesh.indices, 1));
+  g.computeVertexNormals();
+  g.computeBoundingBox();
+  g.computeBoundingSphere();
+  return g;
+}
+
+function replaceGeometry(m: THREE.Mesh, g: THREE.BufferGeometry): void {
+  m.geometry.dispose();
+  m.geometry = g;
+}
