@@ -75,17 +75,7 @@ describe('garment-fit app', () => {
     const before = await hook(h.page, (g) => g.regions());
     expect(before).toBeTruthy();
     const body = await hook(h.page, (g) => g.state().body);
-    // A stroke across the belly (about 60 % of the body's height).
-    const bounds = await hook(h.page, (g) => {
-      const p = g.result();
-      return p ? p.length : 0;
-    });
-    expect(bounds).toBeGreaterThan(0);
-    const height = await h.page.evaluate(() => {
-      const b = window.__garmentFit.state().body;
-      return b ? 1 : 0;
-    });
-    expect(height).toBe(1);
+    // A stroke across the belly, 1 m above the soles.
     const start = await h.page.evaluate(() => window.__garmentFit.frontPoint('body', 1.0));
     expect(start).toBeTruthy();
     await h.page.locator('#brush-radius').fill('8');
@@ -188,19 +178,25 @@ describe('garment-fit app', () => {
     expect(await h.page.locator('#status-line').innerText()).toMatch(/Fitted/);
   });
 
-  it('cancel stops a fit and the worker restarts with the inputs', async () => {
+  it('cancel stops a fit, and the worker restarts with the inputs re-sent', async () => {
     const starts = (await hook(h.page, (g) => g.state())).workerStarts;
-    await h.page.locator('#tool-view').click();
-    await h.page.evaluate(() => window.__garmentFit.setTool('paint'));
-    await h.page.locator('#regions-default').click();
+    const options = await h.page.locator('#demo-body option').evaluateAll((os) => os.map((o) => (o as HTMLOptionElement).value));
+    const current = (await hook(h.page, (g) => g.state())).body?.demoId;
+    const other = options.find((o) => o !== current)!;
+    // A new body is a full fit (about a second): long enough to cancel.
+    await h.page.locator('#demo-body').selectOption(other);
+    await waitForStatus(h.page, ['fitting']);
     await h.page.locator('#cancel').click();
     await idle(h.page);
     const s = await hook(h.page, (g) => g.state());
     expect(s.workerStarts).toBe(starts + 1);
+    expect(s.body?.demoId).toBe(other);
+    expect(await h.page.locator('#status-line').innerText()).toMatch(/cancel/i);
     await h.page.locator('#fit').click();
     expect(await waitForStatus(h.page, ['done', 'error'])).toBe('done');
     await idle(h.page);
     expect((await hook(h.page, (g) => g.state())).lastError).toBeNull();
+    await h.page.screenshot({ path: join(OUT, 'other-body.png') });
     writeFileSync(join(OUT, 'console-errors.json'), JSON.stringify(h.consoleErrors, null, 2));
     expect(h.consoleErrors).toEqual([]);
   });

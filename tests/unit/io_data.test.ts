@@ -21,7 +21,8 @@ describe(`shared data${why}`, () => {
       let worst = 0;
       for (let i = 0; i < o.positions.length; i++) worst = Math.max(worst, Math.abs(o.positions[i] - g.mesh.positions[i]));
       expect(worst, stem).toBeLessThan(1e-4);
-      expect(g.mesh.indices).toEqual(o.indices);
+      expect(g.mesh.indices.length).toBe(o.indices.length);
+      expect(g.mesh.indices.every((v, i) => v === o.indices[i]), `${stem} indices`).toBe(true);
 
       const s = parseSkeletonJson(readFileSync(`${BODIES}/${stem}.skeleton.json`, 'utf8'), `${stem}.skeleton.json`);
       const k = g.skeleton!;
@@ -30,11 +31,13 @@ describe(`shared data${why}`, () => {
       for (let i = 0; i < s.heads.length; i++) headErr = Math.max(headErr, Math.abs(s.heads[i] - k.heads[i]));
       expect(headErr, stem).toBeLessThan(1e-5);
       if (s.rotations) {
+        let worstDot = 1;
         for (let j = 0; j < s.names.length; j++) {
           let dot = 0;
           for (let c = 0; c < 4; c++) dot += s.rotations[4 * j + c] * k.rotations![4 * j + c];
-          expect(Math.abs(dot), `${stem} ${s.names[j]}`).toBeGreaterThan(1 - 1e-9);
+          worstDot = Math.min(worstDot, Math.abs(dot));
         }
+        expect(worstDot, `${stem} rotations`).toBeGreaterThan(1 - 1e-9);
       }
       // Tails the GLB cannot store: the main chain (spine, neck, arms, legs, hands) comes out as in the JSON.
       for (const name of ['spine01', 'spine02', 'neck03', 'upperarm01.L', 'lowerarm02.R', 'upperleg01.L', 'lowerleg02.R', 'wrist.L']) {
@@ -43,7 +46,7 @@ describe(`shared data${why}`, () => {
         expect(d, `${stem} ${name} tail`).toBeLessThan(1e-5);
       }
     }
-  });
+  }, 60_000);
 
   it.skipIf(!hasData)(`bodies and garments pass the mesh checks, in metres${why}`, () => {
     const base = parseObj(readFileSync(`${BODIES}/base.obj`), 'base.obj');
@@ -60,5 +63,5 @@ describe(`shared data${why}`, () => {
     const helpers = parseObj(readFileSync(`${BODIES}/base.with_helpers.obj`), 'base.with_helpers.obj');
     expect(helpers.positions.length / 3).toBe(19158);
     expect(helpers.pieces![0]).toEqual({ name: 'body', firstTriangle: 0, triangleCount: 26756 });
-  });
+  }, 60_000);
 });

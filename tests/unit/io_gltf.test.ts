@@ -219,6 +219,8 @@ describe('readGltf: unskinned meshes and accessor forms', () => {
     bad.json.accessors.push({ bufferView: bad.view(Uint8Array.from([0, 1, 9, 2])), componentType: 5121, type: 'SCALAR', count: 4 });
     ((bad.json.meshes as { primitives: { indices: number }[] }[])[0].primitives[0]).indices = bad.json.accessors.length - 1;
     expectInputError(() => readGltf(bad.glb(), 'oob.glb'), /oob\.glb/, /index 9 is out of range \(4 vertices\)/);
+    expectInputError(() => readGltf('{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"accessors":7}', 'odd.gltf'), /odd\.gltf/);
+    expectInputError(() => readGltf('{"asset":{"version":"2.0"},"nodes":[{"children":[1]},{"children":[0]}],"meshes":[{"primitives":[]}]}', 'loop.gltf'), /loop\.gltf/);
     const past = quadScene();
     (past.json.accessors[0] as Record<string, unknown>).count = 400;
     expectInputError(() => readGltf(past.glb(), 'past.glb'), /runs past the end/);

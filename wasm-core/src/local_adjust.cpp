@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace gf {
 
@@ -249,9 +251,11 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       if (boundary_[F_(f, 0)] || boundary_[F_(f, 1)] || boundary_[F_(f, 2)]) continue;
       const Vec3 nout = face_normal.row(f);
       const Vec3 nb_v = body_normals.row(bv);
-      // Outside G along its outward normal, where the body faces the same way (not a torso
-      // vertex next to the inner side of a sleeve).
-      if ((q - cp.point).dot(nout) > 0 && nb_v.dot(nout) > 0)
+      // Outside G along its outward normal, in front of the face rather than beside its edge
+      // (not a finger beyond a cuff), where the body faces the same way (not a torso vertex
+      // next to the inner side of a sleeve).
+      const double out = (q - cp.point).dot(nout);
+      if (out > 0 && out >= 0.5 * cp.distance && nb_v.dot(nout) > 0)
         outside.push_back({bv, f, cp.bary, q + options.offset_m * nb_v});
     }
   };
@@ -311,6 +315,14 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       for (int k = 0; k < 3; ++k)
         if (c.vertex[k] >= 0) rhs.row(c.vertex[k]) += (c.lambda * c.weight[k] * r).transpose();
     };
+    if (getenv("LA_DEBUG")) {
+      for (const auto& c : cover) { Vec3 p = Vec3::Zero(); for (int k = 0; k < 3; ++k) p += c.weight[k] * start.row(c.vertex[k]).transpose();
+        fprintf(stderr, "cover it%d p %.3f %.3f %.3f -> %.3f %.3f %.3f d %.3f lam %.1f\n", it, p.x(), p.y(), p.z(), c.target.x(), c.target.y(), c.target.z(), (p - c.target).norm(), c.lambda); }
+      for (const auto& c : fixed) { Vec3 p = start.row(c.vertex[0]).transpose();
+        if ((p - c.target).norm() > 0.02) fprintf(stderr, "load v%d %.3f %.3f %.3f -> %.3f %.3f %.3f d %.3f lam %.2f\n", c.vertex[0], p.x(), p.y(), p.z(), c.target.x(), c.target.y(), c.target.z(), (p - c.target).norm(), c.lambda); }
+      for (const auto& c : pen) { Vec3 p = start.row(c.vertex[0]).transpose();
+        if ((p - c.target).norm() > 0.01) fprintf(stderr, "pen v%d %.3f %.3f %.3f -> %.3f %.3f %.3f d %.3f lam %.2f\n", c.vertex[0], p.x(), p.y(), p.z(), c.target.x(), c.target.y(), c.target.z(), (p - c.target).norm(), c.lambda); }
+    }
     for (const auto& c : fixed) add(c);
     for (const auto& c : pen) add(c);
     for (const auto& c : cover) add(c);

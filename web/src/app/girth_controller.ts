@@ -29,7 +29,7 @@ export class GirthController {
   private readonly measures = new Map<number, GirthMeasure>();
   private readonly handleGeometry = new THREE.SphereGeometry(0.008, 12, 8);
   private readonly group = new THREE.Group();
-  private sentKey = '[]';
+  private sentKey = '';
   private visibleForTool = true;
   private measureGeneration = 0;
 
@@ -86,7 +86,8 @@ export class GirthController {
     this.views.clear();
     this.measures.clear();
     this.selected = -1;
-    this.sentKey = '[]';
+    // Unknown to us what the core holds now: the next sync sends the targets in any case.
+    this.sentKey = '';
   }
 
   /** Girths without their targets (kept as measuring planes when the body changes). */

@@ -3,7 +3,7 @@
 // (linear blend skinning as three.js shows it) with the skin's joints as its skeleton.
 import { InputError, type FileInput, type MeshData, type MeshPiece, type SkeletonData } from './types';
 import { fillTails } from './skeleton';
-import { countDegenerateTriangles } from './mesh_check';
+import { MAX_VERTICES, countDegenerateTriangles } from './mesh_check';
 
 // ---------------------------------------------------------------------------------------------
 // Small column-major 4x4 matrix helpers (glTF's layout).
@@ -271,14 +271,25 @@ class GltfReader {
     const csize = COMPONENT_SIZE[acc.componentType];
     if (!ncomp || !csize) this.fail(`${what}: accessor ${index} has an unknown type ${acc.type}/${acc.componentType}`);
     if (!Number.isInteger(acc.count) || acc.count < 0) this.fail(`${what}: accessor ${index} has a bad count`);
-    const data = new Float64Array(acc.count * ncomp);
     const normalized = acc.normalized === true;
-    if (acc.bufferView !== undefined) {
-      const { bytes, stride } = this.view(acc.bufferView);
+    const source = acc.bufferView !== undefined ? this.view(acc.bufferView) : undefined;
+    if (source) {
+      // Bounds first, so that a corrupt count cannot make us allocate gigabytes.
+      const stride = source.stride ?? csize * ncomp;
+      if (acc.count > 0 && (acc.byteOffset ?? 0) + stride * (acc.count - 1) + csize * ncomp > source.bytes.length) {
+        this.fail(`${what} (accessor ${index}) runs past the end of its buffer view`);
+      }
+    } else if (acc.count > 16 * MAX_VERTICES) {
+      this.fail(`${what}: accessor ${index} has ${acc.count} elements`);
+    }
+    const data = new Float64Array(acc.count * ncomp);
+    if (source) {
+      const { bytes, stride } = source;
       this.readComponents(bytes, acc.byteOffset ?? 0, stride ?? csize * ncomp, acc.count, ncomp, acc.componentType, normalized, data, `${what} (accessor ${index})`);
     }
     const sp = acc.sparse;
     if (sp) {
+      if (!Number.isInteger(sp.count) || sp.count < 1 || sp.count > acc.count) this.fail(`${what}: accessor ${index} has a bad sparse count`);
       const idx = new Float64Array(sp.count);
       const iv = this.view(sp.indices.bufferView);
       const isz = COMPONENT_SIZE[sp.indices.componentType];
@@ -377,6 +388,16 @@ const UNSUPPORTED_REQUIRED: Record<string, string> = {
  * world transform.
  */
 export function readGltf(input: FileInput, name: string, options: ReadGltfOptions = {}): GltfReadResult {
+  try {
+    return readGltfUnchecked(input, name, options);
+  } catch (e) {
+    if (e instanceof InputError) throw e;
+    // A structure this reader did not expect (a field of the wrong type, say): still bad input.
+    throw new InputError(`${name}: malformed glTF (${e instanceof Error ? e.message : String(e)})`);
+  }
+}
+
+function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOptions): GltfReadResult {
   const { doc, bin } = openContainer(input, name);
   for (const ext of doc.extensionsRequired ?? []) {
     if (UNSUPPORTED_REQUIRED[ext]) throw new InputError(`${name} uses ${UNSUPPORTED_REQUIRED[ext]} (${ext}), which is not supported; export it uncompressed`);
@@ -446,6 +467,10 @@ export function readGltf(input: FileInput, name: string, options: ReadGltfOption
     for (let s = 0; prim.attributes[`JOINTS_${s}`] !== undefined && prim.attributes[`WEIGHTS_${s}`] !== undefined; s++) jointSets.push(s);
     const key = JSON.stringify([posAcc, ...jointSets.map((s) => [prim.attributes[`JOINTS_${s}`], prim.attributes[`WEIGHTS_${s}`]])]);
     let base = vertexSets.get(key);
+    const count = doc.accessors?.[posAcc]?.count;
+    if (typeof count === 'number' && nv + count > MAX_VERTICES && base === undefined) {
+      fail(`mesh '${meshName}' has more than ${MAX_VERTICES} vertices (the limit)`);
+    }
     const pos = rd.accessor(posAcc, `${what} POSITION`);
     if (pos.ncomp !== 3) fail(`${what}: POSITION is not VEC3`);
     if (base === undefined) {

@@ -1,0 +1,215 @@
+#include "metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "laplacian.h"
+
+namespace gf {
+
+namespace {
+
+constexpr double kInsideTolerance_m = 0.001;    // 1 mm, both penetration directions
+constexpr double kCoverRadius_m = 0.05;         // body vertices farther from G are not covered
+constexpr double kSideOffset_m = 0.002;         // where each side of a face is probed
+constexpr int kMaxOrientationSamples = 2000;    // faces probed per connected piece (see below)
+
+// Faces around each undirected edge, bucketed by the edge's smaller vertex (counting sort).
+struct EdgeFaces {
+  std::vector<int> start;   // per vertex, into half_edge
+  std::vector<int> half_edge;   // 3 f + k, edge F(f,k) - F(f,(k+1)%3)
+};
+
+EdgeFaces edge_faces(const MatX3i& F, int nv) {
+  EdgeFaces e;
+  e.start.assign(nv + 1, 0);
+  const int nf = int(F.rows());
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) ++e.start[std::min(F(f, k), F(f, (k + 1) % 3)) + 1];
+  for (int v = 0; v < nv; ++v) e.start[v + 1] += e.start[v];
+  e.half_edge.resize(3 * size_t(nf));
+  std::vector<int> fill(e.start.begin(), e.start.end() - 1);
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) e.half_edge[fill[std::min(F(f, k), F(f, (k + 1) % 3))]++] = 3 * f + k;
+  return e;
+}
+
+int other_end(const MatX3i& F, int h) {
+  return std::max(F(h / 3, h % 3), F(h / 3, (h % 3 + 1) % 3));
+}
+
+int find_root(std::vector<int>& parent, int i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return i;
+}
+
+// Boundary vertices (on an edge with one face) and connected pieces (faces joined across edges
+// with exactly two faces, as trimesh's face_adjacency does).
+void garment_topology(const MatX3i& F, int nv, std::vector<char>& boundary,
+                      std::vector<int>& piece) {
+  const int nf = int(F.rows());
+  const EdgeFaces e = edge_faces(F, nv);
+  boundary.assign(nv, 0);
+  std::vector<int> parent(nf);
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<int> group;
+  for (int v = 0; v < nv; ++v) {
+    const int b0 = e.start[v], b1 = e.start[v + 1];
+    for (int i = b0; i < b1; ++i) {
+      const int other = other_end(F, e.half_edge[i]);
+      bool seen = false;
+      for (int j = b0; j < i && !seen; ++j) seen = other_end(F, e.half_edge[j]) == other;
+      if (seen) continue;
+      group.clear();
+      for (int j = i; j < b1; ++j)
+        if (other_end(F, e.half_edge[j]) == other) group.push_back(e.half_edge[j] / 3);
+      if (group.size() == 1) boundary[v] = boundary[other] = 1;
+      if (group.size() == 2) {
+        const int a = find_root(parent, group[0]), b = find_root(parent, group[1]);
+        if (a != b) parent[a] = b;
+      }
+    }
+  }
+  piece.resize(nf);
+  for (int f = 0; f < nf; ++f) piece[f] = find_root(parent, f);
+}
+
+// Unit face normals of G flipped, per connected piece, to point out of the garment: the side of
+// a face where G's own winding number is larger in magnitude is its inside (where the body
+// belongs), as eval/metrics.py decides it.
+// \note Only the sign of the per-piece sum matters, so a piece of more than
+//       kMaxOrientationSamples faces is probed on an even stride of that many faces (two
+//       winding numbers per probed face are the metric's dominant cost otherwise).
+MatX3 oriented_face_normals(const MatX3& V, const MatX3i& F, const std::vector<int>& piece,
+                            const InsideTest& garment) {
+  const int nf = int(F.rows());
+  MatX3 n(nf, 3);
+  for (int f = 0; f < nf; ++f) {
+    const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    const Vec3 x = (b - a).cross(c - a);
+    n.row(f) = x / (x.norm() + 1e-30);
+  }
+  std::vector<std::vector<int>> faces_of(nf);
+  for (int f = 0; f < nf; ++f) faces_of[piece[f]].push_back(f);
+  for (const std::vector<int>& faces : faces_of) {
+    if (faces.empty()) continue;
+    const size_t count = faces.size();
+    const size_t samples = std::min(count, size_t(kMaxOrientationSamples));
+    double balance = 0;   // sum over faces of |w_in| - |w_out|
+    for (size_t s = 0; s < samples; ++s) {
+      const int f = faces[s * count / samples];
+      const Vec3 c = (V.row(F(f, 0)) + V.row(F(f, 1)) + V.row(F(f, 2))) / 3.0;
+      const Vec3 off = kSideOffset_m * n.row(f).transpose();
+      balance += std::abs(garment.winding_number(c - off)) - std::abs(garment.winding_number(c + off));
+    }
+    if (balance < 0)
+      for (int f : faces) n.row(f) *= -1;
+  }
+  return n;
+}
+
+// numpy.percentile(x, q) with linear interpolation; x is reordered.
+double percentile(std::vector<double>& x, double q) {
+  if (x.empty()) return 0;
+  const double pos = q / 100.0 * double(x.size() - 1);
+  const size_t lo = size_t(std::floor(pos));
+  const size_t hi = std::min(lo + 1, x.size() - 1);
+  std::nth_element(x.begin(), x.begin() + lo, x.end());
+  const double a = x[lo];
+  const double b = hi == lo ? a : *std::min_element(x.begin() + lo + 1, x.end());
+  return a + (b - a) * (pos - double(lo));
+}
+
+}  // namespace
+
+FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& body,
+                       const InsideTest& body_inside, const VecX& region_t) {
+  const int nv = int(rest.V.rows()), nf = int(rest.F.rows());
+  if (nv == 0 || nf == 0)
+    throw Error(Status::invalid_argument, "The garment has no vertices or no faces.");
+  if (fitted.rows() != nv)
+    throw Error(Status::invalid_argument, "The fitted garment has a different vertex count than the input.");
+  if (!fitted.allFinite() || !rest.V.allFinite())
+    throw Error(Status::invalid_argument, "The garment has NaN or infinite coordinates.");
+  if (body_inside.bvh().empty() || body.F.rows() == 0)
+    throw Error(Status::invalid_argument, "The body has no faces.");
+  if (region_t.size() != 0 && region_t.size() != body.V.rows())
+    throw Error(Status::invalid_argument, "region_t must have one value per body vertex (or be empty).");
+  const MatX3i& F = rest.F;
+  const MatX3i& body_F = body_inside.bvh().triangles();
+  FitMetrics m;
+
+  // Garment vertices against the body: signed distance, and the closest body triangle.
+  std::vector<double> gap(nv);
+  std::vector<char> in_region(nv, 0);
+  int inside = 0;
+  for (int i = 0; i < nv; ++i) {
+    ClosestPoint cp;
+    const double s = body_inside.signed_distance(fitted.row(i).transpose(), &cp);
+    inside += s < -kInsideTolerance_m;
+    gap[i] = std::abs(s);
+    if (region_t.size() && cp.triangle >= 0)
+      for (int k = 0; k < 3; ++k) in_region[i] |= region_t[body_F(cp.triangle, k)] > 0;
+  }
+  m.garment_inside_body = double(inside) / nv;
+  if (region_t.size()) {
+    double sum = 0;
+    for (int i = 0; i < nv; ++i)
+      if (in_region[i]) {
+        ++m.loading_vertices;
+        sum += gap[i];
+      }
+    m.loading_contact_mm = m.loading_vertices ? sum / m.loading_vertices * 1000 : 0;
+  }
+  {
+    std::vector<double> g = gap;
+    const size_t h = g.size() / 2;
+    std::nth_element(g.begin(), g.begin() + h, g.end());
+    double med = g[h];
+    if (g.size() % 2 == 0) med = 0.5 * (med + *std::max_element(g.begin(), g.begin() + h));
+    m.gap_median_mm = med * 1000;
+  }
+
+  // Body vertices poking through the garment where the garment covers them.
+  TriMesh garment{fitted, F};
+  const InsideTest garment_inside(garment);
+  std::vector<char> boundary;
+  std::vector<int> piece;
+  garment_topology(F, nv, boundary, piece);
+  const MatX3 normal = oriented_face_normals(fitted, F, piece, garment_inside);
+  int covered = 0, through = 0;
+  for (int v = 0; v < body.V.rows(); ++v) {
+    const Vec3 p = body.V.row(v);
+    const ClosestPoint cp = garment_inside.bvh().closest(p, kCoverRadius_m);
+    if (cp.triangle < 0 || !(cp.distance < kCoverRadius_m)) continue;
+    const int t = cp.triangle;
+    if (boundary[F(t, 0)] || boundary[F(t, 1)] || boundary[F(t, 2)]) continue;
+    ++covered;
+    through += (p - cp.point).dot(normal.row(t).transpose()) > kInsideTolerance_m;
+  }
+  m.body_covered_vertices = covered;
+  m.body_outside_garment = double(through) / std::max(1, covered);
+
+  // Distortion against the input garment.
+  const std::vector<Eigen::Vector2i> edges = mesh_edges(F);
+  std::vector<double> strain;
+  strain.reserve(edges.size());
+  for (const auto& e : edges) {
+    const double l0 = (rest.V.row(e[0]) - rest.V.row(e[1])).norm();
+    if (!(l0 > 1e-9)) continue;
+    strain.push_back(std::abs((fitted.row(e[0]) - fitted.row(e[1])).norm() / l0 - 1));
+  }
+  if (!strain.empty()) {
+    m.edge_strain_mean = std::accumulate(strain.begin(), strain.end(), 0.0) / double(strain.size());
+    m.edge_strain_p95 = percentile(strain, 95);
+  }
+  for (int f = 0; f < nf; ++f) {
+    const Vec3 a0 = rest.V.row(F(f, 0)), b0 = rest.V.row(F(f, 1)), c0 = rest.V.row(F(f, 2));
+    const Vec3 a1 = fitted.row(F(f, 0)), b1 = fitted.row(F(f, 1)), c1 = fitted.row(F(f, 2));
+    m.flipped_faces += (b0 - a0).cross(c0 - a0).dot((b1 - a1).cross(c1 - a1)) <= 0;
+  }
+  return m;
+}
+
+}  // namespace gf
