@@ -310,6 +310,7 @@ void Fitter::align() {
     if ((b - a).cross(c - a).dot(d - a) <= 0) ++inverted;
   }
   counts_["inverted_tets"] = inverted;
+  welded_result_ = aligned_;
   result_ = unweld(welded_, aligned_);
   done_ = 2;
 }
@@ -340,11 +341,14 @@ void Fitter::adjust() {
     std::vector<SurfaceConstraint> extra;
     for (const auto& g : girths_) {
       GirthReport r;
-      r.body_m = body_girth_m(body_, g.plane);
-      r.before_m = fit_girth_curve(garment_section(current, g.plane)).length_m;
-      r.target_m = g.kind == GirthTarget::length ? g.value_m
-                   : g.kind == GirthTarget::ease ? r.body_m + g.value_m
-                                                 : 0.0;
+      const auto section = garment_section(current, g.plane);
+      if (section.empty())
+        throw Error(Status::no_overlap, "a girth plane misses the garment");
+      // The body girth the ease is over: all body parts the garment loop wraps (both thighs
+      // inside a skirt), as the constraints measure it.
+      r.body_m = body_girth_inside_m(body_, g.plane, section);
+      r.before_m = fit_girth_curve(section).length_m;
+      r.target_m = girth_target_length_m(current, body_, g);
       const auto c = girth_constraints(current, body_, g);
       extra.insert(extra.end(), c.begin(), c.end());
       girth_reports_.push_back(r);
@@ -361,6 +365,7 @@ void Fitter::adjust() {
   counts_["penetration_iterations"] = adjust_report_.iterations;
   counts_["penetration_converged"] = adjust_report_.converged ? 1 : 0;
   counts_["loading_constraints"] = adjust_report_.loading_constraints;
+  welded_result_ = adjusted;
   result_ = unweld(welded_, adjusted);
   done_ = 3;
 }
@@ -390,13 +395,14 @@ void Fitter::run(Stage last) {
 
 GirthCurve Fitter::girth_curve(const Plane& plane, int control_points, double* garment_m,
                                double* body_m) {
-  if (result_.rows() != garment_.V.rows()) run(Stage::adjust);
-  const TriMesh current{result_, garment_.F};
+  if (done_ < 3) run(Stage::adjust);
+  // Section the welded garment, as girth_constraints does, so seams do not split the loop.
+  const TriMesh current{welded_result_, welded_.mesh.F};
   const auto section = garment_section(current, plane);
   if (section.empty()) throw Error(Status::no_overlap, "the girth plane misses the garment");
   GirthCurve curve = fit_girth_curve(section, control_points);
   if (garment_m) *garment_m = curve.length_m;
-  if (body_m) *body_m = body_girth_m(body_, plane);
+  if (body_m) *body_m = body_girth_inside_m(body_, plane, section);
   return curve;
 }
 

@@ -97,7 +97,7 @@ class Fitter {
   MatX3 support_normals_;
   VecX support_t_;
   Embedding embedding_;
-  MatX3 aligned_, result_;
+  MatX3 aligned_, welded_result_, result_;
   AdjustReport adjust_report_;
   FitMetrics metrics_;
   std::map<std::string, double> timings_ms_;

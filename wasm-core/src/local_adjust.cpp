@@ -91,40 +91,45 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
   if (solver_.info() != Eigen::Success)
     throw Error(Status::solver_failed, "could not analyse the local adjustment system");
 
-  // Open boundary vertices (an edge used by one face only) and connected pieces.
+  // Open boundary vertices (an edge used by one face only), and patches of faces joined by
+  // edges that both faces traverse in opposite directions (consistently oriented).
   boundary_.assign(n, 0);
+  const int nf = int(rest.F.rows());
+  std::vector<int> root(nf);
+  for (int f = 0; f < nf; ++f) root[f] = f;
   {
-    std::vector<Eigen::Vector2i> half;
-    half.reserve(3 * size_t(rest.F.rows()));
-    for (int f = 0; f < rest.F.rows(); ++f)
+    struct Half {
+      int lo, hi, face;
+      bool forward;
+    };
+    std::vector<Half> half;
+    half.reserve(3 * size_t(nf));
+    for (int f = 0; f < nf; ++f)
       for (int k = 0; k < 3; ++k) {
         const int i = rest.F(f, k), j = rest.F(f, (k + 1) % 3);
-        half.emplace_back(std::min(i, j), std::max(i, j));
+        half.push_back({std::min(i, j), std::max(i, j), f, i < j});
       }
-    std::sort(half.begin(), half.end(), [](const Eigen::Vector2i& a, const Eigen::Vector2i& b) {
-      return a[0] != b[0] ? a[0] < b[0] : a[1] < b[1];
+    std::sort(half.begin(), half.end(), [](const Half& a, const Half& b) {
+      return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi;
     });
     for (size_t s = 0; s < half.size();) {
       size_t e = s;
-      while (e < half.size() && half[e] == half[s]) ++e;
-      if (e - s == 1) boundary_[half[s][0]] = boundary_[half[s][1]] = 1;
+      while (e < half.size() && half[e].lo == half[s].lo && half[e].hi == half[s].hi) ++e;
+      if (e - s == 1) boundary_[half[s].lo] = boundary_[half[s].hi] = 1;
+      if (e - s == 2 && half[s].forward != half[s + 1].forward) {
+        const int a = find_root(root, half[s].face), b = find_root(root, half[s + 1].face);
+        if (a != b) root[a] = b;
+      }
       s = e;
     }
   }
-  std::vector<int> root(n);
-  for (int i = 0; i < n; ++i) root[i] = i;
-  for (int f = 0; f < rest.F.rows(); ++f)
-    for (int k = 1; k < 3; ++k) {
-      const int a = find_root(root, rest.F(f, 0)), b = find_root(root, rest.F(f, k));
-      if (a != b) root[a] = b;
-    }
-  piece_.assign(n, -1);
-  std::vector<int> id(n, -1);
-  pieces_ = 0;
-  for (int i = 0; i < n; ++i) {
-    const int r = find_root(root, i);
-    if (id[r] < 0) id[r] = pieces_++;
-    piece_[i] = id[r];
+  patch_.assign(nf, -1);
+  std::vector<int> id(nf, -1);
+  patches_ = 0;
+  for (int f = 0; f < nf; ++f) {
+    const int r = find_root(root, f);
+    if (id[r] < 0) id[r] = patches_++;
+    patch_[f] = id[r];
   }
   ready_ = true;
 }
@@ -181,24 +186,40 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   const TriangleBvh& body_bvh = body_inside.bvh();
   const int max_iterations = std::clamp(options.max_iterations, 1, 100);
 
-  // Outward side of each piece of G: away from the body. Area-weighted vote of its faces
-  // against the body normal at their closest body points.
-  std::vector<double> vote(pieces_, 0.0);
-  for (int f = 0; f < F_.rows(); ++f) {
+  // Outward side of G's faces: away from the body. Each consistently oriented patch by an
+  // area-weighted vote of its faces against the body normal at their closest body points; a
+  // face near the body that clearly disagrees with its patch (the upper layer of a folded
+  // collar or lapel, which faces the body) follows the body instead.
+  const int nf = int(F_.rows());
+  std::vector<double> vote(patches_, 0.0), face_cos(nf, 0.0);
+  std::vector<char> face_near(nf, 0);
+  for (int f = 0; f < nf; ++f) {
     const Vec3 a = start.row(F_(f, 0)), b = start.row(F_(f, 1)), c = start.row(F_(f, 2));
-    const Vec3 nf = (b - a).cross(c - a);   // 2 area
+    const Vec3 nf2 = (b - a).cross(c - a);   // 2 area
     const ClosestPoint cp = body_bvh.closest((a + b + c) / 3.0, 0.1);
     if (cp.triangle < 0) continue;
-    vote[piece_[F_(f, 0)]] += nf.dot(interpolated_normal(body.F, body_normals, cp.triangle, cp.bary));
+    const double cosang = nf2.dot(interpolated_normal(body.F, body_normals, cp.triangle, cp.bary));
+    vote[patch_[f]] += cosang;
+    face_cos[f] = nf2.norm() > 0 ? cosang / nf2.norm() : 0.0;
+    face_near[f] = cp.distance < options.cover_distance_m;
   }
-  std::vector<double> side(pieces_);
-  for (int p = 0; p < pieces_; ++p) side[p] = vote[p] < 0 ? -1.0 : 1.0;
+  std::vector<double> side(nf);
+  for (int f = 0; f < nf; ++f) {
+    side[f] = vote[patch_[f]] < 0 ? -1.0 : 1.0;
+    if (face_near[f] && std::abs(face_cos[f]) > 0.5) side[f] = face_cos[f] < 0 ? -1.0 : 1.0;
+  }
 
   // §5.2: matching pairs from the aligned garment, with normals of its smoothed copy; the
   // pairs in loading regions pull G onto the body (Eq. 8 weights), a little outside it.
   const TriMesh start_mesh{start, F_};
   MatX3 normals = smoothed_normals(start_mesh, 5, 2.0);
-  for (int i = 0; i < n_; ++i) normals.row(i) *= side[piece_[i]];
+  {
+    VecX vertex_side = VecX::Zero(n_);
+    for (int f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k) vertex_side[F_(f, k)] += side[f];
+    for (int i = 0; i < n_; ++i)
+      if (vertex_side[i] < 0) normals.row(i) *= -1.0;
+  }
   const MatchingPairs pairs = match_garment_to_body(start_mesh, normals, body, body_normals,
                                                     body_bvh, region_t, options.search_radius_m);
   std::vector<SurfaceConstraint> fixed = extra;
@@ -236,11 +257,11 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
                                             interpolated_normal(body.F, body_normals, cp.triangle, cp.bary)});
     }
     if (refit) garment_bvh.refit(X);
-    for (int f = 0; f < F_.rows(); ++f) {
+    for (int f = 0; f < nf; ++f) {
       const Vec3 a = X.row(F_(f, 0)), b = X.row(F_(f, 1)), c = X.row(F_(f, 2));
-      const Vec3 nf = (b - a).cross(c - a);
-      const double len = nf.norm();
-      const Vec3 u = len > 0 ? Vec3(side[piece_[F_(f, 0)]] * nf / len) : Vec3::Zero();
+      const Vec3 n2 = (b - a).cross(c - a);
+      const double len = n2.norm();
+      const Vec3 u = len > 0 ? Vec3(side[f] * n2 / len) : Vec3::Zero();
       face_normal.row(f) = u.transpose();
     }
     for (int bv : near_body) {
@@ -255,7 +276,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       // (not a finger beyond a cuff), where the body faces the same way (not a torso vertex
       // next to the inner side of a sleeve).
       const double out = (q - cp.point).dot(nout);
-      if (out > 0 && out >= 0.5 * cp.distance && nb_v.dot(nout) > 0)
+      if (getenv("LA_DEBUG2") && out > 0) fprintf(stderr, "OUT %.4f %.3f %.3f %d\n", out, out / cp.distance, nb_v.dot(nout), refit);
+      if (out > 0 && out >= 0.5 * cp.distance && nb_v.dot(nout) > 0.5)
         outside.push_back({bv, f, cp.bary, q + options.offset_m * nb_v});
     }
   };

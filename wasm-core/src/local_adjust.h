@@ -64,8 +64,8 @@ class LocalAdjuster {
   SparseMat K_;                 // K0_ plus this iteration's A^T Lambda A (same pattern)
   Eigen::SimplicialLDLT<SparseMat> solver_;
   std::vector<char> boundary_;  // vertices on an open boundary of G
-  std::vector<int> piece_;      // connected piece of each vertex
-  int pieces_ = 0;
+  std::vector<int> patch_;      // consistently oriented patch of each face (pieces of G split
+  int patches_ = 0;             // where neighbouring faces disagree on their winding)
   bool ready_ = false;
 };
 

@@ -71,6 +71,39 @@ Quat quaternion_mean(const std::vector<Quat>& q, const std::vector<double>& w) {
   return m;
 }
 
+// Jacobi-preconditioned conjugate gradients for A x = b, run on the three coordinate columns in
+// lockstep so that one sparse product per iteration serves all three. x holds the starting
+// guess. Returns the iterations; *error = the largest relative residual |r_j| / |b_j|.
+int conjugate_gradients(const SparseMat& A, const VecX& inverse_diagonal, const MatX3& b,
+                        MatX3& x, double* error) {
+  const Eigen::Array3d b_norm = b.colwise().norm().transpose().array().max(1e-300);
+  MatX3 r = b - A * x;
+  auto relative_residual = [&]() { return (r.colwise().norm().transpose().array() / b_norm).maxCoeff(); };
+  *error = relative_residual();
+  if (*error <= kSolveTolerance) return 0;
+  MatX3 z = inverse_diagonal.asDiagonal() * r;
+  MatX3 p = z;
+  Eigen::Array3d rz = (r.array() * z.array()).colwise().sum().transpose();
+  MatX3 Ap(x.rows(), 3);
+  int it = 0;
+  while (it < kMaxIterations) {
+    Ap.noalias() = A * p;
+    const Eigen::Array3d pAp = (p.array() * Ap.array()).colwise().sum().transpose();
+    const Eigen::Array3d alpha = (pAp > 0).select(rz / pAp, 0.0);
+    x += p * alpha.matrix().asDiagonal();
+    r -= Ap * alpha.matrix().asDiagonal();
+    ++it;
+    *error = relative_residual();
+    if (*error <= kSolveTolerance) break;
+    z = inverse_diagonal.asDiagonal() * r;
+    const Eigen::Array3d rz_next = (r.array() * z.array()).colwise().sum().transpose();
+    const Eigen::Array3d beta = (rz > 0).select(rz_next / rz, 0.0);
+    rz = rz_next;
+    p = z + p * beta.matrix().asDiagonal();
+  }
+  return it;
+}
+
 }  // namespace
 
 Quat BoneRotations::rotation(int bone, double s) const {
@@ -97,7 +130,6 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
 
   ready_ = false;
   ldlt_.reset();
-  cg_.reset();
   const int nb = garment_skeleton.size();
   bone_count_ = nb;
   garment_head_ = garment_skeleton.head;
@@ -322,10 +354,7 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     }
     system_ = SparseMat();
   } else {
-    cg_ = std::make_unique<Eigen::ConjugateGradient<SparseMat, Eigen::Lower | Eigen::Upper>>();
-    cg_->setTolerance(kSolveTolerance);
-    cg_->setMaxIterations(kMaxIterations);
-    cg_->compute(system_);
+    inverse_diagonal_ = system_.diagonal().cwiseInverse();
   }
   ready_ = true;
 }
@@ -430,11 +459,13 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     x = ldlt_->solve(rhs);
     last_iterations_ = 0;
   } else {
-    x = cg_->solveWithGuess(rhs, rigid);
-    last_iterations_ = int(cg_->iterations());
+    MatX3 xr = rigid;
+    double error = 0;
+    last_iterations_ = conjugate_gradients(system_, inverse_diagonal_, MatX3(rhs), xr, &error);
     // Not converged within the cap: still a usable alignment if the residual is small.
-    if (cg_->info() == Eigen::NumericalIssue || cg_->error() > kAcceptableError)
+    if (!(error <= kAcceptableError))
       throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
+    x = xr;
   }
   if (!x.allFinite()) throw Error(Status::solver_failed, "the skeleton deformation solve failed");
   return MatX3(x);

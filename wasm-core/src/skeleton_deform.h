@@ -2,7 +2,6 @@
 // of the tet volume into bones, bone samples mapped by length mapping, per-vertex rotations
 // slerped along each bone, and a sparse least-squares solve on the uniform graph Laplacian.
 #pragma once
-#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <memory>
 #include "laplacian.h"
@@ -88,9 +87,9 @@ class SkeletonDeformer {
   std::vector<int> free_vertices_;          // vertices of components with no constraint
   double lambda_ = 0, free_lambda_ = 0;
   bool ready_ = false;
-  SparseMat system_;  // kept: the conjugate-gradient solver refers to it
+  SparseMat system_;       // rotated_edges: K + lambda A^T A (+ pulls), solved iteratively
+  VecX inverse_diagonal_;  // its Jacobi preconditioner
   std::unique_ptr<Eigen::SimplicialLDLT<SparseMat>> ldlt_;  // laplacian_coordinates
-  std::unique_ptr<Eigen::ConjugateGradient<SparseMat, Eigen::Lower | Eigen::Upper>> cg_;
   mutable int last_iterations_ = 0;
 };
 

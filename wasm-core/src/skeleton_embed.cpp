@@ -67,6 +67,9 @@ JointGraph make_joint_graph(const Skeleton& guess, const Skeleton& body) {
 
 // Depth along the line of a joint: the nearest hit on each side when the joint lies between
 // hits, else the mean of all hits (§4.1). keep_inside leaves a joint between hits where it is.
+bool between_hits(const std::vector<RayHit>& hits) {
+  return !hits.empty() && hits.front().t <= 0 && hits.back().t >= 0;
+}
 double embedded_depth(const std::vector<RayHit>& hits, bool keep_inside) {
   double before = -std::numeric_limits<double>::infinity();
   double after = std::numeric_limits<double>::infinity();
@@ -184,7 +187,7 @@ Embedding embed_skeleton(const TriangleBvh& garment_bvh, const Skeleton& guess,
   for (int j = 0; j < nj; ++j) {
     const Vec3 p = guess_pos.row(j);
     garment_bvh.line_hits(p, dir, hits);
-    if (hits.empty()) continue;
+    if (hits.empty() || (options.require_inside && !between_hits(hits))) continue;
     garment_pos.row(j) = (p + embedded_depth(hits, options.keep_inside_depth) * dir).transpose();
     line_hit[size_t(j)] = placed[size_t(j)] = 1;
     ++n_hit;
@@ -402,13 +405,16 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   }
   // Keep the fit only where it clearly helps; a garment made on this body stays as it is.
   const double rms_fit = rms(samples_for(s, t, ox), s, t, ox);
-  const bool worth_it = rms_fit < 0.7 * rms_identity && rms_identity - rms_fit > 0.005;
+  const bool worth_it = rms_identity > 0.02 && rms_fit < 0.5 * rms_identity;
   if (!worth_it || (std::abs(s - 1) * height < 1e-3 && std::abs(t) < 1e-3)) {
     s = 1;
     t = 0;
     ox = 0;
   }
 
+#ifdef GF_DEBUG_AUTO
+  fprintf(stderr, "auto: s=%.4f t=%.4f ox=%.4f rms_identity=%.4f rms_fit=%.4f worth=%d\n", s, t, ox, rms_identity, rms_fit, int(worth_it));
+#endif
   Skeleton guess = body_skeleton;
   for (int b = 0; b < guess.size(); ++b) {
     guess.head.row(b) = place(body_skeleton.head.row(b).transpose(), s, t, ox).transpose();
@@ -416,6 +422,7 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   }
   EmbedOptions options;
   options.keep_inside_depth = true;
+  options.require_inside = true;
   return embed_skeleton(garment_bvh, guess, body_skeleton, front, options);
 }
 

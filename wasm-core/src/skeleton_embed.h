@@ -17,6 +17,9 @@ struct EmbedOptions {
   // when the guess comes from a body like the garment's (automatic skeleton), where mid-depth
   // would push spine joints several cm forward.
   bool keep_inside_depth = false;
+  // With require_inside, a joint is constrained only if it lies between two hits; a joint with
+  // hits on one side only (a wrist in front of a cuff) is free and follows its neighbours.
+  bool require_inside = false;
 };
 
 // \note Joints are bone heads; heads within 1 mm of each other (in guess and in body_skeleton)
@@ -41,8 +44,8 @@ Embedding embed_skeleton(const TriangleBvh& garment_bvh, const Skeleton& guess,
 // \note The placement is a uniform scale about the hit joints' centroid plus a translation in
 //       x, fitted (a few robust iterations, bounded) so that the joints whose front-view line hits
 //       G move to the centre of G's horizontal cross-section around them; it stays the identity
-//       when the fit is ill-posed or the gain is below a millimetre. The embedding keeps the
-//       depth of joints that already lie inside G.
+//       when the fit is ill-posed or does not clearly help. The embedding keeps the depth of
+//       joints that already lie inside G, and only those are constrained.
 Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
                                 const Skeleton& body_skeleton);
 

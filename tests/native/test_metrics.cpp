@@ -1,0 +1,187 @@
+// measure_fit() on tiny constructed fits whose metrics are known.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "metrics.h"
+
+namespace {
+
+using gf::Vec3;
+
+// UV sphere (watertight, CCW seen from outside).
+gf::TriMesh sphere(double radius, int rings, int segments) {
+  gf::TriMesh m;
+  const int nv = 2 + (rings - 1) * segments;
+  m.V.resize(nv, 3);
+  m.V.row(0) = Vec3(0, radius, 0);
+  m.V.row(nv - 1) = Vec3(0, -radius, 0);
+  for (int r = 1; r < rings; ++r) {
+    const double th = M_PI * r / rings;
+    for (int s = 0; s < segments; ++s) {
+      const double ph = 2 * M_PI * s / segments;
+      m.V.row(1 + (r - 1) * segments + s) =
+          radius * Vec3(std::sin(th) * std::cos(ph), std::cos(th), -std::sin(th) * std::sin(ph));
+    }
+  }
+  std::vector<Eigen::Vector3i> f;
+  auto id = [&](int r, int s) { return 1 + (r - 1) * segments + (s % segments); };
+  for (int s = 0; s < segments; ++s) f.emplace_back(0, id(1, s), id(1, s + 1));
+  for (int r = 1; r < rings - 1; ++r)
+    for (int s = 0; s < segments; ++s) {
+      f.emplace_back(id(r, s), id(r + 1, s), id(r + 1, s + 1));
+      f.emplace_back(id(r, s), id(r + 1, s + 1), id(r, s + 1));
+    }
+  for (int s = 0; s < segments; ++s) f.emplace_back(nv - 1, id(rings - 1, s + 1), id(rings - 1, s));
+  m.F.resize(int(f.size()), 3);
+  for (size_t i = 0; i < f.size(); ++i) m.F.row(int(i)) = f[i].transpose();
+  return m;
+}
+
+// The band of a sphere between two latitudes (an open tube, like a skirt), faces kept as they
+// are, unused vertices kept too.
+gf::TriMesh band(const gf::TriMesh& s, double y_min, double y_max) {
+  std::vector<int> keep;
+  for (int f = 0; f < s.F.rows(); ++f) {
+    const double y = (s.V(s.F(f, 0), 1) + s.V(s.F(f, 1), 1) + s.V(s.F(f, 2), 1)) / 3;
+    if (y > y_min && y < y_max) keep.push_back(f);
+  }
+  gf::TriMesh b;
+  b.V = s.V;
+  b.F.resize(int(keep.size()), 3);
+  for (size_t i = 0; i < keep.size(); ++i) b.F.row(int(i)) = s.F.row(keep[i]);
+  return b;
+}
+
+gf::TriMesh reversed(gf::TriMesh m) {
+  m.F.col(1).swap(m.F.col(2));
+  return m;
+}
+
+struct Body {
+  gf::TriMesh mesh = sphere(1.0, 48, 64);
+  gf::InsideTest inside{mesh};
+};
+
+const Body& body() {
+  static const Body b;
+  return b;
+}
+
+TEST(MeasureFit, ShellInsideTheBody) {
+  const gf::TriMesh g = sphere(0.97, 24, 32);
+  const gf::FitMetrics m = gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX());
+  EXPECT_DOUBLE_EQ(m.garment_inside_body, 1.0);
+  // Every body vertex is within 5 cm of the closed shell (no boundary) and 3 cm outside it.
+  EXPECT_EQ(m.body_covered_vertices, int(body().mesh.V.rows()));
+  EXPECT_DOUBLE_EQ(m.body_outside_garment, 1.0);
+  EXPECT_NEAR(m.gap_median_mm, 30, 2);
+  EXPECT_EQ(m.flipped_faces, 0);
+  EXPECT_DOUBLE_EQ(m.edge_strain_mean, 0);
+}
+
+TEST(MeasureFit, ShellOutsideTheBodyEitherOrientation) {
+  for (const gf::TriMesh& g : {sphere(1.02, 24, 32), reversed(sphere(1.02, 24, 32))}) {
+    const gf::FitMetrics m = gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX());
+    EXPECT_DOUBLE_EQ(m.garment_inside_body, 0.0);
+    EXPECT_EQ(m.body_covered_vertices, int(body().mesh.V.rows()));
+    // The garment's own winding number orients its normals outwards whatever its face order.
+    EXPECT_DOUBLE_EQ(m.body_outside_garment, 0.0);
+    EXPECT_NEAR(m.gap_median_mm, 20, 2);
+  }
+  // Inside-out fit of a reversed shell that sits inside the body: still all poke-through.
+  const gf::TriMesh g = reversed(sphere(0.97, 24, 32));
+  EXPECT_DOUBLE_EQ(gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX()).body_outside_garment, 1.0);
+}
+
+TEST(MeasureFit, OpenBandExcludesBoundaryAndOrientsOutwards) {
+  for (const gf::TriMesh& g : {band(sphere(0.98, 24, 32), -0.6, 0.6),
+                               reversed(band(sphere(0.98, 24, 32), -0.6, 0.6))}) {
+    const gf::FitMetrics m = gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX());
+    // Body vertices near the band's rims have a closest triangle touching the boundary.
+    int within = 0;
+    for (int v = 0; v < body().mesh.V.rows(); ++v) within += std::abs(body().mesh.V(v, 1)) < 0.55;
+    EXPECT_GT(m.body_covered_vertices, within / 2);
+    EXPECT_LT(m.body_covered_vertices, within);
+    EXPECT_DOUBLE_EQ(m.body_outside_garment, 1.0);   // the band is 2 cm inside the body
+  }
+  const gf::TriMesh loose = band(sphere(1.03, 24, 32), -0.6, 0.6);
+  const gf::FitMetrics m = gf::measure_fit(loose, loose.V, body().mesh, body().inside, gf::VecX());
+  EXPECT_GT(m.body_covered_vertices, 0);
+  EXPECT_DOUBLE_EQ(m.body_outside_garment, 0.0);
+}
+
+TEST(MeasureFit, ScaledRestGivesUniformStrain) {
+  gf::TriMesh rest = sphere(1.05, 12, 16);
+  const gf::MatX3 fitted = rest.V;
+  rest.V /= 1.1;   // fitted is the rest garment scaled by 1.1
+  const gf::FitMetrics m = gf::measure_fit(rest, fitted, body().mesh, body().inside, gf::VecX());
+  EXPECT_NEAR(m.edge_strain_mean, 0.1, 1e-12);
+  EXPECT_NEAR(m.edge_strain_p95, 0.1, 1e-12);
+  EXPECT_EQ(m.flipped_faces, 0);
+}
+
+TEST(MeasureFit, StrainPercentileInterpolatesLikeNumpy) {
+  gf::TriMesh rest;
+  rest.V.resize(3, 3);
+  rest.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  rest.F.resize(1, 3);
+  rest.F << 0, 1, 2;
+  gf::MatX3 fitted = rest.V;
+  fitted(1, 0) = 2;   // strains 1, 0 and sqrt(5/2) - 1
+  const gf::FitMetrics m = gf::measure_fit(rest, fitted, body().mesh, body().inside, gf::VecX());
+  const double s = std::sqrt(2.5) - 1;
+  EXPECT_NEAR(m.edge_strain_mean, (1 + s) / 3, 1e-12);
+  EXPECT_NEAR(m.edge_strain_p95, s + 0.9 * (1 - s), 1e-12);   // numpy.percentile(.., 95)
+}
+
+TEST(MeasureFit, FlippedTriangleCountsOnce) {
+  gf::TriMesh rest = sphere(1.05, 12, 16);
+  // A separate triangle, then mirrored across its first edge in the fit.
+  const int n = int(rest.V.rows());
+  rest.V.conservativeResize(n + 3, 3);
+  rest.V.row(n) = Vec3(0, 0, 2);
+  rest.V.row(n + 1) = Vec3(0.1, 0, 2);
+  rest.V.row(n + 2) = Vec3(0, 0.1, 2);
+  rest.F.conservativeResize(rest.F.rows() + 1, 3);
+  rest.F.row(rest.F.rows() - 1) = Eigen::Vector3i(n, n + 1, n + 2).transpose();
+  gf::MatX3 fitted = rest.V;
+  fitted.row(n + 2) = Vec3(0, -0.1, 2);
+  const gf::FitMetrics m = gf::measure_fit(rest, fitted, body().mesh, body().inside, gf::VecX());
+  EXPECT_EQ(m.flipped_faces, 1);
+  EXPECT_DOUBLE_EQ(m.edge_strain_mean, 0);
+}
+
+TEST(MeasureFit, LoadingRegionContact) {
+  const gf::TriMesh g = sphere(1.01, 24, 32);
+  gf::VecX t = gf::VecX::Zero(body().mesh.V.rows());
+  for (int v = 0; v < t.size(); ++v)
+    if (body().mesh.V(v, 1) > 0.5) t[v] = 0.5;
+  const gf::FitMetrics m = gf::measure_fit(g, g.V, body().mesh, body().inside, t);
+  int expected_min = 0, expected_max = 0;
+  for (int v = 0; v < g.V.rows(); ++v) {
+    expected_min += g.V(v, 1) > 0.55 * 1.01;
+    expected_max += g.V(v, 1) > 0.45 * 1.01;
+  }
+  EXPECT_GE(m.loading_vertices, expected_min);
+  EXPECT_LE(m.loading_vertices, expected_max);
+  EXPECT_NEAR(m.loading_contact_mm, 10, 1);
+  // No regions: nothing reported.
+  const gf::FitMetrics none = gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX());
+  EXPECT_EQ(none.loading_vertices, 0);
+  EXPECT_EQ(none.loading_contact_mm, 0);
+}
+
+TEST(MeasureFit, BadInputThrows) {
+  const gf::TriMesh g = sphere(1.02, 6, 8);
+  gf::MatX3 short_fit = g.V.topRows(3);
+  EXPECT_THROW(gf::measure_fit(g, short_fit, body().mesh, body().inside, gf::VecX()), gf::Error);
+  gf::MatX3 nan_fit = g.V;
+  nan_fit(2, 1) = std::nan("");
+  EXPECT_THROW(gf::measure_fit(g, nan_fit, body().mesh, body().inside, gf::VecX()), gf::Error);
+  EXPECT_THROW(gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX::Zero(3)), gf::Error);
+  const gf::InsideTest empty;
+  EXPECT_THROW(gf::measure_fit(g, g.V, body().mesh, empty, gf::VecX()), gf::Error);
+}
+
+}  // namespace
