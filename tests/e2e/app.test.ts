@@ -6,13 +6,14 @@ import validator from 'gltf-validator';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { readGltf } from '../../web/src/io/gltf';
 import { parseObj } from '../../web/src/io/obj';
-import { drag, hook, idle, maxDifference, OUT, startHarness, waitForStatus, type Harness } from './harness';
+import { countPngPixels, drag, hook, idle, maxDifference, OUT, startHarness, waitForStatus, type Harness } from './harness';
 
 let h: Harness;
 
 beforeAll(async () => {
   h = await startHarness();
   await h.page.goto(h.url);
+  await waitForStatus(h.page, ['done', 'error']);
 });
 
 afterAll(async () => {
@@ -42,6 +43,15 @@ describe('garment-fit app', () => {
     expect(px.garment / total).toBeGreaterThan(0.02);
     expect(px.skin / total).toBeGreaterThan(0.01);
     await h.page.screenshot({ path: join(OUT, 'demo-plain.png') });
+    // The same on a screenshot of the canvas as composited on screen.
+    const shot = await countPngPixels(h.page, await h.page.locator('canvas').screenshot());
+    expect(shot.garment / (shot.width * shot.height)).toBeGreaterThan(0.02);
+    expect(shot.skin / (shot.width * shot.height)).toBeGreaterThan(0.01);
+    // Without the garment there is no garment blue left.
+    await h.page.locator('#show-garment').uncheck();
+    const bare = await countPngPixels(h.page, await h.page.locator('canvas').screenshot());
+    expect(bare.garment).toBeLessThan(shot.garment / 20);
+    await h.page.locator('#show-garment').check();
     await h.page.locator('#show-heatmap').check();
   });
 
@@ -183,10 +193,21 @@ describe('garment-fit app', () => {
     const options = await h.page.locator('#demo-body option').evaluateAll((os) => os.map((o) => (o as HTMLOptionElement).value));
     const current = (await hook(h.page, (g) => g.state())).body?.demoId;
     const other = options.find((o) => o !== current)!;
-    // A new body is a full fit (about a second): long enough to cancel.
-    await h.page.locator('#demo-body').selectOption(other);
-    await waitForStatus(h.page, ['fitting']);
-    await h.page.locator('#cancel').click();
+    // A new body is a full fit (hundreds of ms at least); Cancel is clicked the moment the
+    // fit starts (in the page, so no round trip can miss it).
+    await h.page.evaluate((id) => new Promise<void>((resolve) => {
+      const html = document.documentElement;
+      const o = new MutationObserver(() => {
+        if (html.dataset.fitStatus !== 'fitting' || !window.__garmentFit.state().fitRunning) return;
+        o.disconnect();
+        (document.getElementById('cancel') as HTMLButtonElement).click();
+        resolve();
+      });
+      o.observe(html, { attributes: true, attributeFilter: ['data-fit-status'] });
+      const select = document.getElementById('demo-body') as HTMLSelectElement;
+      select.value = id;
+      select.dispatchEvent(new Event('change'));
+    }), other);
     await idle(h.page);
     const s = await hook(h.page, (g) => g.state());
     expect(s.workerStarts).toBe(starts + 1);

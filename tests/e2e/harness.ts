@@ -124,3 +124,31 @@ export function maxDifference(a: ArrayLike<number>, b: ArrayLike<number>): numbe
   for (let i = 0; i < Math.min(a.length, b.length); i++) m = Math.max(m, Math.abs(a[i] - b[i]));
   return m;
 }
+
+export interface PngPixelCounts {
+  width: number;
+  height: number;
+  /** Garment blue (the plain garment colour under the lights). */
+  garment: number;
+  /** Skin tones. */
+  skin: number;
+}
+
+/** Decodes a PNG (a screenshot) in the page and counts garment-blue and skin pixels. */
+export async function countPngPixels(page: Page, png: Buffer): Promise<PngPixelCounts> {
+  return page.evaluate(async (b64) => {
+    const bytes = Uint8Array.from(atob(b64), (c) => c.charCodeAt(0));
+    const bmp = await createImageBitmap(new Blob([bytes], { type: 'image/png' }));
+    const c = new OffscreenCanvas(bmp.width, bmp.height);
+    const ctx = c.getContext('2d')!;
+    ctx.drawImage(bmp, 0, 0);
+    const px = ctx.getImageData(0, 0, bmp.width, bmp.height).data;
+    let garment = 0, skin = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      const r = px[i], g = px[i + 1], b = px[i + 2];
+      if (b > r + 40 && b > g + 15) garment++;
+      else if (r > b + 30 && r > g + 5) skin++;
+    }
+    return { width: bmp.width, height: bmp.height, garment, skin };
+  }, png.toString('base64'));
+}

@@ -302,6 +302,26 @@ TEST(InsideTest, SphereWithHoleUsesWindingNumber) {
   EXPECT_GT(inside.signed_distance(Vec3(0, 1.3, 0)), 0);
 }
 
+TEST(InsideTest, SelfIntersectingUnionUsesWindingNearBuriedSheets) {
+  // Two overlapping spheres in one watertight mesh: the part of each inside the other is buried.
+  const gf::TriMesh a = make_sphere(1.0, 24, 32);
+  gf::TriMesh m;
+  m.V.resize(2 * a.V.rows(), 3);
+  m.V << a.V, a.V.rowwise() + Eigen::RowVector3d(1.2, 0, 0);
+  m.F.resize(2 * a.F.rows(), 3);
+  m.F << a.F, a.F.array() + int(a.V.rows());
+  const gf::InsideTest inside(m);
+  EXPECT_TRUE(inside.watertight());
+  EXPECT_GT(inside.buried_triangles(), 0);
+  EXPECT_EQ(gf::InsideTest(a).buried_triangles(), 0);
+  // Inside the first sphere, outside the second, nearest to the second's buried sheet.
+  EXPECT_NEAR(inside.signed_distance(Vec3(0.1, 0, 0)), -0.1, 0.01);
+  EXPECT_NEAR(inside.signed_distance(Vec3(0.1, 0.2, 0.1)), -(Vec3(0.1, 0.2, 0.1) - Vec3(1.2, 0, 0)).norm() + 1, 0.01);
+  EXPECT_LT(inside.signed_distance(Vec3(0.6, 0, 0)), 0);    // inside both
+  EXPECT_GT(inside.signed_distance(Vec3(0.6, 1.2, 0)), 0);  // outside both, above the overlap
+  EXPECT_GT(inside.signed_distance(Vec3(-1.1, 0, 0)), 0);
+}
+
 TEST(InsideTest, DegenerateFacesGiveNoNaN) {
   gf::TriMesh sphere = make_sphere(1.0, 8, 10);
   // Collapse one edge's worth: duplicate a vertex position into a neighbour.

@@ -48,8 +48,8 @@ TetVolume voxel_volume(const Vec3& origin, double h, const Eigen::Vector3i& dims
         for (const auto& p : perms) {
           const int c1 = 1 << p[0], c2 = c1 | (1 << p[1]);
           Eigen::Vector4i t(corner[0], corner[c1], corner[c2], corner[7]);
-          const Vec3 a = pos[t[1]] - pos[t[0]], b = pos[t[2]] - pos[t[0]], c = pos[t[3]] - pos[t[0]];
-          if (a.dot(b.cross(c)) < 0) std::swap(t[2], t[3]);
+          const Vec3 a = pos[t[1]] - pos[t[0]], b = pos[t[2]] - pos[t[0]];
+          if (a.dot(b.cross(pos[t[3]] - pos[t[0]])) < 0) std::swap(t[2], t[3]);
           tets.push_back(t);
         }
         ++vol.valid_voxels;
@@ -93,15 +93,15 @@ double min_tet_volume(const MatX3& V, const gf::MatX4i& T) {
   return m;
 }
 
-// Straight tube along +x around a 2-bone chain (0,0,0)-(0.3,0,0)-(0.6,0,0): radius 6.5 cm,
-// 2 cm voxels, 1.5 cm past both ends.
+// Straight tube along +x around a 2-bone chain (0,0,0)-(0.3,0,0)-(0.6,0,0): radius 5 cm (an
+// arm), 2 cm voxels, 1.5 cm past both ends.
 struct TubeCase {
   TetVolume vol;
   Skeleton skel;
   TubeCase() {
     const double h = 0.02;
     vol = voxel_volume(Vec3(-0.021, -0.09, -0.09), h, Eigen::Vector3i(32, 9, 9),
-                       tube(Vec3(-0.015, 0, 0), Vec3(0.615, 0, 0), 0.065));
+                       tube(Vec3(-0.015, 0, 0), Vec3(0.615, 0, 0), 0.05));
     skel = chain({Vec3(0, 0, 0), Vec3(0.3, 0, 0), Vec3(0.6, 0, 0)});
   }
 };
@@ -135,23 +135,26 @@ TEST(SkeletonDeform, RestSkeletonReturnsRestPositions) {
 
 TEST(SkeletonDeform, TranslationTranslatesVolumeIncludingDetachedParts) {
   // The tube plus a detached block (no bone inside it): both must follow a translated S_H.
-  const auto in_tube = tube(Vec3(-0.015, 0, 0), Vec3(0.615, 0, 0), 0.065);
+  const auto in_tube = tube(Vec3(-0.015, 0, 0), Vec3(0.615, 0, 0), 0.05);
   const TetVolume vol = voxel_volume(Vec3(-0.021, -0.09, -0.09), 0.02, Eigen::Vector3i(32, 15, 9),
                                      [&](const Vec3& p) {
                                        return in_tube(p) || (p.y() > 0.125 && p.x() > 0.2 &&
                                                              p.x() < 0.4);
                                      });
   const Skeleton skel = chain({Vec3(0, 0, 0), Vec3(0.3, 0, 0), Vec3(0.6, 0, 0)});
-  gf::SkeletonDeformer d;
-  d.precompute(vol, skel, 0.02);
   Skeleton moved = skel;
   const Vec3 offset(0.1, -0.25, 0.4);
   moved.head.rowwise() += offset.transpose();
   moved.tail.rowwise() += offset.transpose();
-  const MatX3 out = d.deform(moved);
   MatX3 expected = vol.V;
   expected.rowwise() += offset.transpose();
-  EXPECT_LT((out - expected).cwiseAbs().maxCoeff(), 1e-6);
+  // The direct solve (laplacian_coordinates) would fail if the block were left unpinned.
+  for (auto energy : {gf::AlignEnergy::rotated_edges, gf::AlignEnergy::laplacian_coordinates}) {
+    gf::SkeletonDeformer d;
+    d.set_energy(energy);
+    d.precompute(vol, skel, 0.02);
+    EXPECT_LT((d.deform(moved) - expected).cwiseAbs().maxCoeff(), 1e-6);
+  }
 }
 
 TEST(SkeletonDeform, StraightTubeSegmentsAtTheJointPlane) {
@@ -160,8 +163,11 @@ TEST(SkeletonDeform, StraightTubeSegmentsAtTheJointPlane) {
   d.precompute(c.vol, c.skel, 0.02);
   for (int i = 0; i < c.vol.V.rows(); ++i) {
     const double x = c.vol.V(i, 0);
-    if (x < 0.29) EXPECT_EQ(d.vertex_bone()[i], 0);
-    if (x > 0.31) EXPECT_EQ(d.vertex_bone()[i], 1);
+    if (x < 0.29) {
+      EXPECT_EQ(d.vertex_bone()[i], 0);
+    } else if (x > 0.31) {
+      EXPECT_EQ(d.vertex_bone()[i], 1);
+    }
   }
 }
 
@@ -197,25 +203,28 @@ TEST(SkeletonDeform, BendFollowsTheSkeleton) {
     const MatX3 out = d.deform(body);
     EXPECT_GT(min_tet_volume(out, c.vol.T), 0) << "inverted tet";
 
-    // Far from the elbow each part moves rigidly with its bone.
+    // Near their far ends both parts move rigidly with their bones. (Rotations blend from the
+    // joint to each bone's midpoint, so the half bones next to the elbow bend with it.)
     double err_upper = 0, err_lower = 0;
     for (int i = 0; i < c.vol.V.rows(); ++i) {
       const Vec3 p = c.vol.V.row(i), q = out.row(i);
-      if (p.x() < 0.12) err_upper = std::max(err_upper, (q - p).norm());
-      if (p.x() > 0.48) err_lower = std::max(err_lower, (q - (elbow + R * (p - elbow))).norm());
+      if (p.x() < 0.1) err_upper = std::max(err_upper, (q - p).norm());
+      if (p.x() > 0.5) err_lower = std::max(err_lower, (q - (elbow + R * (p - elbow))).norm());
     }
-    EXPECT_LT(err_upper, 0.01);
-    EXPECT_LT(err_lower, 0.01);
+    EXPECT_LT(err_upper, 0.008);
+    EXPECT_LT(err_lower, 0.008);
 
-    // Edge strain stays small away from the elbow.
-    double strain_far = 0;
+    // Edge strain stays small away from the elbow, large only next to it.
+    double strain_far = 0, strain_near = 0;
     for (const auto& e : gf::tet_edges(c.vol.T)) {
       const Vec3 a = c.vol.V.row(e[0]), b = c.vol.V.row(e[1]);
-      if (std::abs(a.x() - 0.3) < 0.1 || std::abs(b.x() - 0.3) < 0.1) continue;
       const double l0 = (a - b).norm(), l = (out.row(e[0]) - out.row(e[1])).norm();
-      strain_far = std::max(strain_far, std::abs(l / l0 - 1));
+      double& strain = std::abs(a.x() - 0.3) > 0.2 && std::abs(b.x() - 0.3) > 0.2 ? strain_far
+                                                                                  : strain_near;
+      strain = std::max(strain, std::abs(l / l0 - 1));
     }
-    EXPECT_LT(strain_far, 0.05);
+    EXPECT_LT(strain_far, 0.08);
+    EXPECT_GT(strain_near, 0.2);  // the bend happened
 
     // The far joint (bone tail) lands near its target: decode it from the deformed tets.
     int tet;
@@ -245,7 +254,8 @@ TEST(SkeletonDeform, LongerBodyBoneStretchesAlongIt) {
 
 TEST(SkeletonDeform, SlerpIsContinuousAcrossJoints) {
   TubeCase c;
-  const Skeleton garment = chain({Vec3(0, 0, 0), Vec3(0.2, 0, 0), Vec3(0.4, 0, 0), Vec3(0.6, 0, 0)});
+  const Skeleton garment =
+      chain({Vec3(0, 0, 0), Vec3(0.2, 0, 0), Vec3(0.4, 0, 0), Vec3(0.6, 0, 0)});
   const Skeleton body =
       chain({Vec3(0, 0, 0), Vec3(0.2, 0, 0), Vec3(0.2, 0.2, 0.05), Vec3(0.1, 0.3, 0.15)});
   gf::SkeletonDeformer d;
@@ -270,12 +280,12 @@ TEST(SkeletonDeform, SlerpIsContinuousAcrossJoints) {
 TEST(SkeletonDeform, BonesOutsideTheVolumeAreInactive) {
   TubeCase c;
   // Bones 0, 1: the tube's chain. 2: a "finger" leaving the tube's end. 3: a zero-length bone.
-  // 4: a bone far away. 5: a bone that only touches the tube with its head.
+  // 4: a bone far away. 5: a bone that only enters the tube's skin with its head.
   Skeleton s;
   s.parent = {-1, 0, 1, 1, -1, 0};
   s.head.resize(6, 3);
   s.tail.resize(6, 3);
-  s.head << 0, 0, 0, 0.3, 0, 0, 0.6, 0, 0, 0.6, 0, 0, 2, 2, 2, 0.3, 0, 0;
+  s.head << 0, 0, 0, 0.3, 0, 0, 0.6, 0, 0, 0.6, 0, 0, 2, 2, 2, 0.3, 0.04, 0;
   s.tail << 0.3, 0, 0, 0.6, 0, 0, 0.7, 0, 0, 0.6, 0, 0, 2.1, 2, 2, 0.3, 0.4, 0;
   gf::SkeletonDeformer d;
   d.precompute(c.vol, s, 0.02);

@@ -76,6 +76,43 @@ double solid_angle(const Vec3& q, const double* c) {
   return 2 * std::atan2(num, den);
 }
 
+// Whether two triangles (9 coordinates each) cross: one's edge passes through the other.
+// Coplanar touching is not a crossing. corner_t / corner_u: the corner each has at a vertex the
+// two share (-1 if none); crossings at that corner do not count.
+bool triangles_intersect(const double* t, const double* u, int corner_t, int corner_u) {
+  const Map3 a(t), b(t + 3), c(t + 6), d(u), e(u + 3), f(u + 6);
+  // Cheap rejection: one triangle strictly on one side of the other's plane (the shared corner,
+  // on the plane up to rounding, is left out).
+  const Vec3 n1 = (b - a).cross(c - a), n2 = (e - d).cross(f - d);
+  const double s[3] = {n1.dot(d - a), n1.dot(e - a), n1.dot(f - a)};
+  const double r[3] = {n2.dot(a - d), n2.dot(b - d), n2.dot(c - d)};
+  auto one_side = [](const double* x, int skip) {
+    bool pos = true, neg = true;
+    for (int k = 0; k < 3; ++k) {
+      if (k == skip) continue;
+      pos &= x[k] > 0;
+      neg &= x[k] < 0;
+    }
+    return pos || neg;
+  };
+  if (one_side(s, corner_u) || one_side(r, corner_t)) return false;
+  const bool shared = corner_t >= 0;
+  double x;
+  Vec3 bary;
+  const double lo = shared ? 1e-6 : 0.0, hi = 1 - lo;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 p = Map3(t + 3 * k), q = Map3(t + 3 * ((k + 1) % 3));
+    if (intersect_triangle(p, q - p, u, x, bary) && x >= lo && x <= hi &&
+        !(shared && bary.maxCoeff() > hi))
+      return true;
+    const Vec3 v = Map3(u + 3 * k), w = Map3(u + 3 * ((k + 1) % 3));
+    if (intersect_triangle(v, w - v, t, x, bary) && x >= lo && x <= hi &&
+        !(shared && bary.maxCoeff() > hi))
+      return true;
+  }
+  return false;
+}
+
 template <class N>
 Vec3 box_centre(const N& n) {
   return 0.5 * Vec3(double(n.lo[0]) + n.hi[0], double(n.lo[1]) + n.hi[1], double(n.lo[2]) + n.hi[2]);
@@ -83,9 +120,15 @@ Vec3 box_centre(const N& n) {
 
 }  // namespace
 
-double closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
-                                 Vec3& point, Vec3& bary) {
-  // Voronoi regions of the triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+namespace {
+
+// Voronoi regions of the triangle (Ericson, Real-Time Collision Detection, 5.1.5). Inlined into
+// the BVH's leaf loop, which is the hot path of every closest-point query.
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((always_inline))
+#endif
+inline double closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
+                                  Vec3& point, Vec3& bary) {
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) {
@@ -159,6 +202,13 @@ double closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, co
   return best;
 }
 
+}  // namespace
+
+double closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
+                                 Vec3& point, Vec3& bary) {
+  return closest_on_triangle(p, a, b, c, point, bary);
+}
+
 // ---------------------------------------------------------------------------------------------
 // TriangleBvh
 
@@ -188,6 +238,7 @@ double node_distance2(const N& n, const Vec3& p) {
   }
   return d2;
 }
+
 
 // Slab test of origin + t dir (inv_dir = 1/dir) against a node box, clipped to [t0, t1].
 template <class N>
@@ -387,7 +438,8 @@ bool TriangleBvh::empty() const { return nodes_.empty(); }
 ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance) const {
   ClosestPoint result;
   if (nodes_.empty() || !p.allFinite() || !(max_distance >= 0)) return result;
-  double best = max_distance * max_distance;
+  // Strict comparisons against a bound just above max_distance^2 keep max_distance inclusive.
+  double best = std::nextafter(max_distance * max_distance, std::numeric_limits<double>::infinity());
   int best_index = -1;
   Vec3 best_point = Vec3::Zero(), best_bary = Vec3::Zero(), q, bary;
 
@@ -397,34 +449,37 @@ ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance) const {
   };
   Entry stack[kStackSize];
   int sp = 0;
-  const double root_d2 = node_distance2(nodes_[0], p);
-  if (root_d2 > best) return result;
-  stack[sp++] = {root_d2, 0};
-  while (sp > 0) {
-    const Entry e = stack[--sp];
-    if (e.d2 > best || (e.d2 == best && best_index >= 0)) continue;
-    const Node& node = nodes_[e.node];
+  int current = 0;
+  if (!(node_distance2(nodes_[0], p) < best)) return result;
+  for (;;) {
+    const Node& node = nodes_[current];
     if (node.leaf()) {
       for (int t = node.index; t < node.index + node.count; ++t) {
         const double* c = &corners_[9 * size_t(t)];
-        const double d2 = closest_point_on_triangle(p, Map3(c), Map3(c + 3), Map3(c + 6), q, bary);
-        if (d2 < best || (best_index < 0 && d2 <= best)) {
+        const double d2 = closest_on_triangle(p, Map3(c), Map3(c + 3), Map3(c + 6), q, bary);
+        if (d2 < best) {
           best = d2;
           best_index = t;
           best_point = q;
           best_bary = bary;
         }
       }
-      continue;
+    } else {
+      // Descend into the nearer child at once (it tightens the bound first); keep the other.
+      const double dl = node_distance2(nodes_[node.index], p);
+      const double dr = node_distance2(nodes_[node.index + 1], p);
+      const bool left_first = dl <= dr;
+      const double near_d2 = left_first ? dl : dr, far_d2 = left_first ? dr : dl;
+      if (far_d2 < best) stack[sp++] = {far_d2, node.index + (left_first ? 1 : 0)};
+      if (near_d2 < best) {
+        current = node.index + (left_first ? 0 : 1);
+        continue;
+      }
     }
-    const double dl = node_distance2(nodes_[node.index], p);
-    const double dr = node_distance2(nodes_[node.index + 1], p);
-    // Nearer child on top of the stack, so it is searched first and tightens the bound.
-    const bool left_first = dl <= dr;
-    const Entry near{left_first ? dl : dr, node.index + (left_first ? 0 : 1)};
-    const Entry far{left_first ? dr : dl, node.index + (left_first ? 1 : 0)};
-    if (far.d2 <= best) stack[sp++] = far;
-    if (near.d2 <= best) stack[sp++] = near;
+    // Next kept node that can still hold something nearer.
+    while (sp > 0 && !(stack[sp - 1].d2 < best)) --sp;
+    if (sp == 0) break;
+    current = stack[--sp].node;
   }
   if (best_index < 0) return result;
   result.triangle = order_[best_index];
@@ -594,6 +649,7 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
   }
   edge_pseudo_normal_.setZero(3 * nf, 3);
   watertight_ = nf > 0;
+  std::vector<int> neighbour(3 * size_t(nf), -1);   // face across half-edge 3 f + k
   std::vector<int> group;
   for (int v = 0; v < nv; ++v) {
     const int b0 = bucket_start[v], b1 = bucket_start[v + 1];
@@ -620,6 +676,10 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
       // Two faces using the edge in opposite directions; a repeated vertex is never closed.
       if (group.size() != 2 || forward != 1 || other == v) watertight_ = false;
       for (int h : group) edge_pseudo_normal_.row(h) = sum;
+      if (group.size() == 2) {
+        neighbour[group[0]] = group[1] / 3;
+        neighbour[group[1]] = group[0] / 3;
+      }
     }
   }
 
@@ -665,6 +725,140 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
                           (r.centre - w.centre).norm() + r.radius);
     }
   }
+  buried_.assign(nf, 0);
+  if (watertight_) find_buried(neighbour);
+}
+
+// A watertight mesh that intersects itself (MakeHuman's toes and armpits, a seated body's thighs
+// and belly) has sheets inside other parts. The pseudo-normal of such a buried sheet says
+// "outside" for points that are inside the other part, so those points need the winding number.
+// Intersecting triangles cut each sheet into regions that are wholly buried or wholly exposed;
+// one winding number per region, just off its surface at the triangle farthest from any cut,
+// tells which.
+void InsideTest::find_buried(const std::vector<int>& neighbour) {
+  const auto& nodes = bvh_.nodes_;
+  const auto& corners = bvh_.corners_;
+  const auto& order = bvh_.order_;
+  const MatX3i& F = bvh_.F_;
+  const int nf = int(F.rows());
+  std::vector<char> cut(nf, 0);
+  // Candidate pairs by a simultaneous descent of the hierarchy against itself.
+  // Per triangle in leaf order: unit normal (as float) and bounds, for cheap rejections.
+  std::vector<float> unit(3 * size_t(nf)), tlo(3 * size_t(nf)), thi(3 * size_t(nf));
+  for (int i = 0; i < nf; ++i) {
+    const double* c = &corners[9 * size_t(i)];
+    const Vec3 n = face_normal_.row(order[i]);
+    for (int k = 0; k < 3; ++k) {
+      unit[3 * i + k] = float(n[k]);
+      tlo[3 * i + k] = round_down(std::min(c[k], std::min(c[3 + k], c[6 + k])));
+      thi[3 * i + k] = round_up(std::max(c[k], std::max(c[3 + k], c[6 + k])));
+    }
+  }
+  auto test_pair = [&](int i, int j) {
+    // Neighbours on one smooth sheet (normals within 25 degrees) are not two parts crossing:
+    // interpenetrating parts meet at a crease, facing each other. This skips most candidates.
+    const float* ni = &unit[3 * i];
+    const float* nj = &unit[3 * j];
+    if (ni[0] * nj[0] + ni[1] * nj[1] + ni[2] * nj[2] > 0.9f) return;
+    for (int k = 0; k < 3; ++k)
+      if (tlo[3 * j + k] > thi[3 * i + k] || thi[3 * j + k] < tlo[3 * i + k]) return;
+    const int fi = order[i], fj = order[j];
+    if (cut[fi] && cut[fj]) return;
+    int shared = 0, corner_i = -1, corner_j = -1;   // edge neighbours always touch
+    for (int x = 0; x < 3; ++x)
+      for (int y = 0; y < 3; ++y)
+        if (F(fi, x) == F(fj, y)) {
+          ++shared;
+          corner_i = x;
+          corner_j = y;
+        }
+    if (shared < 2 &&
+        triangles_intersect(&corners[9 * size_t(i)], &corners[9 * size_t(j)], corner_i, corner_j))
+      cut[fi] = cut[fj] = 1;
+  };
+  auto boxes_overlap = [](const TriangleBvh::Node& x, const TriangleBvh::Node& y) {
+    for (int k = 0; k < 3; ++k)
+      if (x.lo[k] > y.hi[k] || y.lo[k] > x.hi[k]) return false;
+    return true;
+  };
+  std::vector<std::pair<int, int>> pairs{{0, 0}};
+  while (!pairs.empty()) {
+    const auto [u, v] = pairs.back();
+    pairs.pop_back();
+    const auto& x = nodes[u];
+    const auto& y = nodes[v];
+    if (u == v) {
+      if (x.leaf()) {
+        for (int i = x.index; i < x.index + x.count; ++i)
+          for (int j = i + 1; j < x.index + x.count; ++j) test_pair(i, j);
+      } else {
+        pairs.push_back({x.index, x.index});
+        pairs.push_back({x.index + 1, x.index + 1});
+        pairs.push_back({x.index, x.index + 1});
+      }
+      continue;
+    }
+    if (!boxes_overlap(x, y)) continue;
+    if (x.leaf() && y.leaf()) {
+      for (int i = x.index; i < x.index + x.count; ++i)
+        for (int j = y.index; j < y.index + y.count; ++j) test_pair(i, j);
+    } else if (y.leaf() || (!x.leaf() && x.count == 0 && u < v)) {
+      pairs.push_back({x.index, v});   // descend the inner node that is higher in the tree
+      pairs.push_back({x.index + 1, v});
+    } else {
+      pairs.push_back({u, y.index});
+      pairs.push_back({u, y.index + 1});
+    }
+  }
+
+  // Regions: faces joined across edges, never through a cut face. Depth = steps from a cut.
+  std::vector<int> region(nf, -1), depth(nf, -1), queue;
+  queue.reserve(nf);
+  for (int f = 0; f < nf; ++f)
+    if (cut[f]) {
+      depth[f] = 0;
+      queue.push_back(f);
+    }
+  for (size_t q = 0; q < queue.size(); ++q)
+    for (int k = 0; k < 3; ++k) {
+      const int g = neighbour[3 * size_t(queue[q]) + k];
+      if (g >= 0 && depth[g] < 0) {
+        depth[g] = depth[queue[q]] + 1;
+        queue.push_back(g);
+      }
+    }
+  int regions = 0;
+  std::vector<int> members;
+  buried_count_ = 0;
+  for (int seed = 0; seed < nf; ++seed) {
+    if (cut[seed] || region[seed] >= 0) continue;
+    members.assign(1, seed);
+    region[seed] = regions;
+    int deepest = seed;
+    for (size_t q = 0; q < members.size(); ++q) {
+      const int f = members[q];
+      if (depth[f] > depth[deepest] ||
+          (depth[f] == depth[deepest] && face_normal_.row(deepest).squaredNorm() == 0))
+        deepest = f;
+      for (int k = 0; k < 3; ++k) {
+        const int g = neighbour[3 * size_t(f) + k];
+        if (g >= 0 && !cut[g] && region[g] < 0) {
+          region[g] = regions;
+          members.push_back(g);
+        }
+      }
+    }
+    ++regions;
+    const Vec3 c = (Vec3(bvh_.V_.row(F(deepest, 0))) + Vec3(bvh_.V_.row(F(deepest, 1))) +
+                    Vec3(bvh_.V_.row(F(deepest, 2)))) / 3.0;
+    const Vec3 probe = c + 1e-5 * bvh_.scale_ * Vec3(face_normal_.row(deepest).transpose());
+    if (winding_number(probe) > 0.5)
+      for (int f : members) buried_[f] = 1;
+  }
+  for (int f = 0; f < nf; ++f) {
+    buried_[f] |= cut[f];
+    buried_count_ += buried_[f];
+  }
 }
 
 double InsideTest::winding_number_exact(const Vec3& p) const {
@@ -678,8 +872,9 @@ double InsideTest::winding_number(const Vec3& p) const {
   const auto& nodes = bvh_.nodes_;
   const auto& corners = bvh_.corners_;
   if (nodes.empty() || !p.allFinite()) return 0;
-  // Nodes farther than beta radii are expanded to second order about their centre; beta = 2
-  // keeps the error near 1e-3 (Barill et al. 2018, §3.3).
+  // Nodes farther than beta radii are expanded to second order about their centre (Barill et
+  // al. 2018, §3.3); with beta = 2 the error is below about 0.05, under 0.01 on average near a
+  // body's surface, ample for the 0.5 threshold.
   constexpr double beta = 2.0;
   double sum = 0;   // times 4 pi
   int stack[kStackSize];
@@ -740,6 +935,9 @@ double InsideTest::signed_distance(const Vec3& p, ClosestPoint* closest,
       is_inside = s < 0;
     else
       is_inside = winding_number(p) > 0.5;   // zero-area feature: no usable normal
+    // Outside a buried sheet may still be inside the part that buries it. (Inside any sheet is
+    // inside the body: a closer exposed surface would lie between.)
+    if (!is_inside && buried_[f]) is_inside = winding_number(p) > 0.5;
   }
   return is_inside ? -c.distance : c.distance;
 }

@@ -94,6 +94,9 @@ class InsideTest {
   bool inside(const Vec3& p) const { return signed_distance(p) < 0; }
   // Every edge has exactly two faces, used once in each direction (pseudo-normal signs exact).
   bool watertight() const { return watertight_; }
+  // Triangles of a watertight mesh that lie inside another part of it (self-intersections:
+  // toes, armpits, seated thighs) or cross one; near them the sign comes from the winding number.
+  int buried_triangles() const { return buried_count_; }
 
  private:
   TriangleBvh bvh_;
@@ -101,6 +104,9 @@ class InsideTest {
   MatX3 vertex_pseudo_normal_;
   MatX3 edge_pseudo_normal_;     // row 3 f + k: edge F(f,k) -> F(f,(k+1)%3), sum of face normals
   bool watertight_ = false;
+  std::vector<char> buried_;     // per triangle (see buried_triangles())
+  int buried_count_ = 0;
+  void find_buried(const std::vector<int>& neighbour);
   // Per BVH node, for the far-field expansion of the winding number (Barill et al. 2018):
   // area-weighted normal N = sum a_t n_t, area-weighted centre c, radius r around c, and the
   // second-order moment C = sum a_t (centroid_t - c) n_t^T.

@@ -61,6 +61,7 @@ void append_json_number(std::ostringstream& out, double v) {
 
 void Fitter::set_body(TriMesh body) {
   check_mesh(body, "body");
+  warnings_.clear();
   body_ = std::move(body);
   support_ready_ = false;
   if (!regions_given_) region_t_.resize(0);
@@ -208,7 +209,13 @@ void Fitter::invalidate(Stage from) {
 const VecX& Fitter::region_t() {
   if (region_t_.size() != body_.V.rows()) {
     const auto t0 = Clock::now();
-    region_t_ = combine_regions(default_loading_regions(body_, body_skeleton_), int(body_.V.rows()));
+    try {
+      region_t_ = combine_regions(default_loading_regions(body_, body_skeleton_), int(body_.V.rows()));
+    } catch (const Error& e) {
+      // A skeleton without recognisable landmarks still fits: penetrations alone constrain.
+      region_t_ = VecX::Zero(body_.V.rows());
+      warnings_.push_back(std::string("no default loading regions: ") + e.what());
+    }
     timings_ms_["regions"] = ms_since(t0);
   }
   return region_t_;
@@ -445,7 +452,17 @@ std::string Fitter::report_json() const {
     }
     out << "]";
   }
-  out << ",\"stages_done\":" << done_ << "}";
+  out << ",\"warnings\":[";
+  for (size_t i = 0; i < warnings_.size(); ++i) {
+    out << (i ? "," : "") << '"';
+    for (const char ch : warnings_[i]) {
+      if (ch == '"' || ch == '\\') out << '\\';
+      if (ch >= 0 && ch < 0x20) continue;
+      out << ch;
+    }
+    out << '"';
+  }
+  out << "],\"stages_done\":" << done_ << "}";
   return out.str();
 }
 

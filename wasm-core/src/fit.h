@@ -102,6 +102,7 @@ class Fitter {
   FitMetrics metrics_;
   std::map<std::string, double> timings_ms_;
   std::map<std::string, double> counts_;
+  std::vector<std::string> warnings_;
 };
 
 }  // namespace gf

@@ -5,8 +5,6 @@
 #include <cmath>
 #include <limits>
 #include <queue>
-#include <cstdio>
-#include <cstdlib>
 
 #include "bvh.h"
 #include "laplacian.h"
@@ -482,7 +480,6 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
     }
   }
   auto is = [&](int i, Part p) { return part[nearest[i]] == p; };
-  if (getenv("LR_DEBUG2")) { gf::TriMesh rest; for (int i = 0; i < nv; ++i) fprintf(stderr, "V %d %s %.3f\n", i, skeleton.names.empty() ? "?" : skeleton.names[nearest[i]].c_str(), s[i]); }
 
   // Waist: the narrowest torso section between the hips and the chest (§5.1's waist band).
   // Sections are exact (edges of torso triangles crossing the level), their girth the convex
@@ -513,7 +510,6 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
         }
       if (pts.size() < 8 || !wraps_around(pts)) continue;   // open: the crease of a bent hip
       const double g = hull_perimeter(pts);
-      if (getenv("LR_DEBUG")) fprintf(stderr, "level %.3f girth %.3f n %zu\n", level, g, pts.size());
       if (g < best_girth) {
         best_girth = g;
         s_waist = level;

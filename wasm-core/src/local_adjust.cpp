@@ -1,24 +1,53 @@
 #include "local_adjust.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
+#include <limits>
+
 
 namespace gf {
 
 namespace {
 
-// Keeps the normal equations positive definite on pieces of G that carry no constraint (they
-// then stay where they are); far below the stiffness of any smooth mode of L^T L.
+// Least anchor: keeps the normal equations positive definite on pieces of G that carry no
+// constraint (they then stay where they are).
 constexpr double kRegularization = 1e-9;
-constexpr double kMaxPenetrationWeight = 1e3;
+constexpr double kMaxPenetrationWeight = 1e5;
+// A penetration that persists after a solve is pulled this much harder on the next.
+constexpr double kGrowth = 4.0;
+// Smoothed copy for the matching normals (§5.2): 5 implicit steps of 2 squared edge lengths.
+constexpr int kSmoothingIterations = 5;
+constexpr double kSmoothingStep = 2.0;
+// Body vertices up to this much beyond the cover distance of G are watched (G moves).
+constexpr double kCandidateMargin = 0.03;
+constexpr double kSlackMargin = 0.0005;
+// A penetrating patch moves out by its deepest part within this distance (§5.3, keeping folds).
+constexpr double kPatchRadius = 0.04;
+
+// Wall-clock laps into report fields (ms).
+struct Timer {
+  std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
+  void lap(double& into) {
+    const auto now = std::chrono::steady_clock::now();
+    into += std::chrono::duration<double, std::milli>(now - t).count();
+    t = now;
+  }
+};
 
 Vec3 interpolated_normal(const MatX3i& F, const MatX3& N, int f, const Vec3& bary) {
   Vec3 n = Vec3::Zero();
   for (int k = 0; k < 3; ++k) n += bary[k] * N.row(F(f, k)).transpose();
   const double len = n.norm();
   return len > 0 ? Vec3(n / len) : n;
+}
+
+// 1 up to full, smoothly down to 0 at none.
+double contact_fade(double d, double full, double none) {
+  if (d <= full) return 1.0;
+  if (d >= none) return 0.0;
+  const double x = (none - d) / (none - full);
+  return x * x * (3 - 2 * x);
 }
 
 int find_root(std::vector<int>& p, int x) {
@@ -30,7 +59,9 @@ int find_root(std::vector<int>& p, int x) {
 // out along the body normal.
 struct InsideHit {
   int vertex;
-  Vec3 target;
+  double depth;       // -signed distance (negative for a near miss outside)
+  Vec3 surface;       // closest body point, pushed out by the offset
+  Vec3 normal;        // body normal there
 };
 
 // A covered body vertex outside G (§5.3, second case): the point of G closest to it (Eq. 1,
@@ -40,6 +71,7 @@ struct CoverHit {
   int triangle;
   Vec3 bary;
   Vec3 target;
+  bool penetrating;
 };
 
 }  // namespace
@@ -81,15 +113,27 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
   for (int f = 0; f < rest.F.rows(); ++f)
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) trip.emplace_back(rest.F(f, a), rest.F(f, b), 0.0);
-  for (int i = 0; i < n; ++i) trip.emplace_back(i, i, kRegularization);
   SparseMat pattern(n, n);
   pattern.setFromTriplets(trip.begin(), trip.end());
   K0_ = SparseMat(L_.transpose() * L_) + pattern;
   K0_.makeCompressed();
   K_ = K0_;
+  diagonal_.resize(n);
+  for (int i = 0; i < n; ++i) diagonal_[i] = entry(i, i);
   solver_.analyzePattern(K_);
   if (solver_.info() != Eigen::Success)
     throw Error(Status::solver_failed, "could not analyse the local adjustment system");
+
+  // Vertex adjacency (CSR).
+  {
+    const auto edges = mesh_edges(rest.F);
+    adjacency_start_.assign(n + 1, 0);
+    for (const auto& e : edges) ++adjacency_start_[e[0] + 1], ++adjacency_start_[e[1] + 1];
+    for (int i = 0; i < n; ++i) adjacency_start_[i + 1] += adjacency_start_[i];
+    adjacency_.resize(adjacency_start_[n]);
+    std::vector<int> fill(adjacency_start_.begin(), adjacency_start_.end() - 1);
+    for (const auto& e : edges) adjacency_[fill[e[0]]++] = e[1], adjacency_[fill[e[1]]++] = e[0];
+  }
 
   // Open boundary vertices (an edge used by one face only), and patches of faces joined by
   // edges that both faces traverse in opposite directions (consistently oriented).
@@ -173,7 +217,10 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     throw Error(Status::invalid_argument,
                 "the loading coefficients must have one value per body vertex");
   if (!(options.offset_m >= 0) || !(options.search_radius_m >= 0) ||
-      !(options.cover_distance_m >= 0) || !(options.penetration_weight > 0))
+      !(options.cover_distance_m >= 0) || !(options.penetration_weight > 0) ||
+      !(options.anchor_weight >= 0) || !(options.laplacian_weight > 0) ||
+      !(options.loading_weight >= 0) || !(options.contact_full_m >= 0) ||
+      !(options.contact_none_m >= options.contact_full_m))
     throw Error(Status::invalid_argument, "local adjustment options must not be negative");
   for (const auto& c : extra)
     for (int k = 0; k < 3; ++k)
@@ -182,26 +229,68 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   AdjustReport local_report;
   AdjustReport& rep = report ? *report : local_report;
   rep = AdjustReport{};
+  Timer timer;
 
   const TriangleBvh& body_bvh = body_inside.bvh();
   const int max_iterations = std::clamp(options.max_iterations, 1, 100);
+  const int nf = int(F_.rows());
+
+  // Garment vertices inside the body (§5.3, first case). Signed distance is 1-Lipschitz, so a
+  // vertex found outside by s stays outside until it has moved by s: only the others are
+  // queried again.
+  VecX last_sd = VecX::Constant(n_, -1.0);
+  MatX3 last_x = start;
+  std::vector<ClosestPoint> start_closest(n_);
+  std::vector<InsideHit> inside;
+  // Near misses (within half the offset) are constrained too, so that neighbours pulled
+  // along do not sink in on the next solve.
+  const double margin = 0.5 * options.offset_m;
+  int inside_count = 0, outside_count = 0;
+  auto detect_inside = [&](const MatX3& X, bool first) {
+    inside.clear();
+    inside_count = 0;
+    for (int i = 0; i < n_; ++i) {
+      if (!first && last_sd[i] - margin > (X.row(i) - last_x.row(i)).norm()) continue;
+      ClosestPoint cp;
+      const double sd = body_inside.signed_distance(X.row(i), &cp);
+      last_sd[i] = sd;
+      last_x.row(i) = X.row(i);
+      if (first) start_closest[i] = cp;
+      if (sd < margin && cp.triangle >= 0) {
+        const Vec3 nh = interpolated_normal(body.F, body_normals, cp.triangle, cp.bary);
+        inside.push_back({i, -sd, cp.point + options.offset_m * nh, nh});
+        inside_count += sd < 0;
+      }
+    }
+  };
+  detect_inside(start, true);
+  timer.lap(rep.ms_detect);
 
   // Outward side of G's faces: away from the body. Each consistently oriented patch by an
-  // area-weighted vote of its faces against the body normal at their closest body points; a
-  // face near the body that clearly disagrees with its patch (the upper layer of a folded
-  // collar or lapel, which faces the body) follows the body instead.
-  const int nf = int(F_.rows());
+  // area-weighted vote of its faces against the body normal at their vertices' closest body
+  // points; a face near the body that clearly disagrees with its patch (the upper layer of a
+  // folded collar or lapel, which faces the body) follows the body instead.
+  MatX3 closest_normal = MatX3::Zero(n_, 3);
+  for (int i = 0; i < n_; ++i)
+    if (start_closest[i].triangle >= 0)
+      closest_normal.row(i) = interpolated_normal(body.F, body_normals, start_closest[i].triangle,
+                                                  start_closest[i].bary).transpose();
   std::vector<double> vote(patches_, 0.0), face_cos(nf, 0.0);
   std::vector<char> face_near(nf, 0);
   for (int f = 0; f < nf; ++f) {
     const Vec3 a = start.row(F_(f, 0)), b = start.row(F_(f, 1)), c = start.row(F_(f, 2));
-    const Vec3 nf2 = (b - a).cross(c - a);   // 2 area
-    const ClosestPoint cp = body_bvh.closest((a + b + c) / 3.0, 0.1);
-    if (cp.triangle < 0) continue;
-    const double cosang = nf2.dot(interpolated_normal(body.F, body_normals, cp.triangle, cp.bary));
-    vote[patch_[f]] += cosang;
-    face_cos[f] = nf2.norm() > 0 ? cosang / nf2.norm() : 0.0;
-    face_near[f] = cp.distance < options.cover_distance_m;
+    const Vec3 n2 = (b - a).cross(c - a);   // 2 area
+    Vec3 nh = Vec3::Zero();
+    double dmin = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 3; ++k) {
+      nh += closest_normal.row(F_(f, k)).transpose();
+      dmin = std::min(dmin, start_closest[F_(f, k)].distance);
+    }
+    const double w = n2.dot(nh);
+    vote[patch_[f]] += w;
+    const double len = n2.norm() * nh.norm();
+    face_cos[f] = len > 0 ? w / len : 0.0;
+    face_near[f] = dmin < options.cover_distance_m;
   }
   std::vector<double> side(nf);
   for (int f = 0; f < nf; ++f) {
@@ -209,10 +298,10 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     if (face_near[f] && std::abs(face_cos[f]) > 0.5) side[f] = face_cos[f] < 0 ? -1.0 : 1.0;
   }
 
-  // §5.2: matching pairs from the aligned garment, with normals of its smoothed copy; the
-  // pairs in loading regions pull G onto the body (Eq. 8 weights), a little outside it.
+  // §5.2: matching pairs from the aligned garment, with normals of its smoothed copy (turned
+  // outward); the pairs in loading regions pull G onto the body with the weights of Eq. 8.
   const TriMesh start_mesh{start, F_};
-  MatX3 normals = smoothed_normals(start_mesh, 5, 2.0);
+  MatX3 normals = smoothed_normals(start_mesh, kSmoothingIterations, kSmoothingStep);
   {
     VecX vertex_side = VecX::Zero(n_);
     for (int f = 0; f < nf; ++f)
@@ -220,114 +309,185 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     for (int i = 0; i < n_; ++i)
       if (vertex_side[i] < 0) normals.row(i) *= -1.0;
   }
+  timer.lap(rep.ms_match);
   const MatchingPairs pairs = match_garment_to_body(start_mesh, normals, body, body_normals,
                                                     body_bvh, region_t, options.search_radius_m);
   std::vector<SurfaceConstraint> fixed = extra;
   for (int i = 0; i < n_; ++i) {
     if (!(pairs.weight[i] > 0)) continue;
+    // §5.1 asks loading regions to be in contact; a garment designed to stand off the body
+    // there (a loose jacket) is left alone rather than shrunk onto it.
+    const double gap = (pairs.point.row(i) - start.row(i)).norm();
+    const double fade = contact_fade(gap, options.contact_full_m, options.contact_none_m);
+    if (!(fade > 0)) continue;
     const Vec3 nh = interpolated_normal(body.F, body_normals, pairs.triangle[i], pairs.bary.row(i));
-    fixed.push_back({Eigen::Vector3i(i, -1, -1), Vec3(1, 0, 0),
-                     Vec3(pairs.point.row(i).transpose() + options.offset_m * nh), pairs.weight[i]});
+    // Onto the body along its normal at p_i: the pair sets how far the vertex is from the
+    // body, not where it slides to (tangential pulls from neighbouring pairs stretch G).
+    const Vec3 v = start.row(i).transpose();
+    const Vec3 p = pairs.point.row(i).transpose() + options.offset_m * nh;
+    fixed.push_back({Eigen::Vector3i(i, -1, -1), Vec3(1, 0, 0), Vec3(v + (p - v).dot(nh) * nh),
+                     options.loading_weight * fade * pairs.weight[i]});
     ++rep.loading_constraints;
   }
+  timer.lap(rep.ms_match);
 
-  // Body vertices that G may cover: near G's bounding box at the start (G moves by millimetres
-  // to centimetres here).
-  Eigen::AlignedBox3d box;
-  for (int i = 0; i < n_; ++i) box.extend(Vec3(start.row(i).transpose()));
-  const double reach = options.cover_distance_m + 0.03;
-  box.min().array() -= reach;
-  box.max().array() += reach;
-  std::vector<int> near_body;
-  for (int b = 0; b < nb; ++b)
-    if (box.contains(Vec3(body.V.row(b).transpose()))) near_body.push_back(b);
-
+  // Covered body vertices outside G (§5.3, second case). Candidates: body vertices near G at
+  // the start; one that was found well inside G (or far from it) is checked again only once
+  // G has moved enough to change that.
   TriangleBvh garment_bvh(start_mesh);
-  std::vector<InsideHit> inside;
+  MatX3 face_normal(nf, 3);
+  std::vector<int> candidates;
+  {
+    Eigen::AlignedBox3d box;
+    for (int i = 0; i < n_; ++i) box.extend(Vec3(start.row(i).transpose()));
+    const double reach = options.cover_distance_m + kCandidateMargin;
+    box.min().array() -= reach;
+    box.max().array() += reach;
+    for (int b = 0; b < nb; ++b)
+      if (box.contains(Vec3(body.V.row(b).transpose()))) candidates.push_back(b);
+  }
+  std::vector<double> slack(nb, 0.0);   // how far G may move before b needs checking again
   std::vector<CoverHit> outside;
-  MatX3 face_normal(F_.rows(), 3);
-  auto detect = [&](const MatX3& X, bool refit) {
-    inside.clear();
+  auto detect_outside = [&](const MatX3& X, bool refit, double moved, bool exact) {
     outside.clear();
-    for (int i = 0; i < n_; ++i) {
-      ClosestPoint cp;
-      const double sd = body_inside.signed_distance(X.row(i), &cp);
-      if (sd < 0 && cp.triangle >= 0)
-        inside.push_back({i, cp.point + options.offset_m *
-                                            interpolated_normal(body.F, body_normals, cp.triangle, cp.bary)});
-    }
+    outside_count = 0;
     if (refit) garment_bvh.refit(X);
     for (int f = 0; f < nf; ++f) {
       const Vec3 a = X.row(F_(f, 0)), b = X.row(F_(f, 1)), c = X.row(F_(f, 2));
       const Vec3 n2 = (b - a).cross(c - a);
       const double len = n2.norm();
-      const Vec3 u = len > 0 ? Vec3(side[f] * n2 / len) : Vec3::Zero();
-      face_normal.row(f) = u.transpose();
+      face_normal.row(f) = (len > 0 ? Vec3(side[f] * n2 / len) : Vec3::Zero()).transpose();
     }
-    for (int bv : near_body) {
+    size_t kept = 0;
+    for (int bv : candidates) {
+      slack[bv] -= moved;
+      if (!exact && slack[bv] > 0) {
+        candidates[kept++] = bv;
+        continue;
+      }
       const Vec3 q = body.V.row(bv);
-      const ClosestPoint cp = garment_bvh.closest(q, options.cover_distance_m);
-      if (cp.triangle < 0) continue;
+      const ClosestPoint cp = garment_bvh.closest(q, options.cover_distance_m + kCandidateMargin);
+      candidates[kept++] = bv;
+      if (cp.triangle < 0) {   // out of reach until G moves by the margin
+        slack[bv] = kCandidateMargin;
+        continue;
+      }
       const int f = cp.triangle;
+      slack[bv] = 0.5 * (cp.distance - options.cover_distance_m);
+      if (cp.distance > options.cover_distance_m) continue;
       if (boundary_[F_(f, 0)] || boundary_[F_(f, 1)] || boundary_[F_(f, 2)]) continue;
       const Vec3 nout = face_normal.row(f);
-      const Vec3 nb_v = body_normals.row(bv);
+      const Vec3 nbv = body_normals.row(bv);
       // Outside G along its outward normal, in front of the face rather than beside its edge
       // (not a finger beyond a cuff), where the body faces the same way (not a torso vertex
-      // next to the inner side of a sleeve).
+      // next to the inner side of a sleeve), and not by more than a garment cuts into a body
+      // (a hand beyond a cuff, a neck above a collar).
       const double out = (q - cp.point).dot(nout);
-      if (getenv("LA_DEBUG2") && out > 0) fprintf(stderr, "OUT %.4f %.3f %.3f %d\n", out, out / cp.distance, nb_v.dot(nout), refit);
-      if (out > 0 && out >= 0.5 * cp.distance && nb_v.dot(nout) > 0.5)
-        outside.push_back({bv, f, cp.bary, q + options.offset_m * nb_v});
+      slack[bv] = std::max(slack[bv], -0.5 * (out + margin) - kSlackMargin);
+      if (out > -margin && out <= options.cover_depth_m && std::abs(out) >= 0.5 * cp.distance &&
+          nbv.dot(nout) > 0.5) {
+        outside.push_back({bv, f, cp.bary, q + options.offset_m * nbv, out > 0});
+        outside_count += out > 0;
+      }
     }
+    candidates.resize(kept);
+  };
+  detect_outside(start, false, 0.0, true);
+  rep.garment_inside_start = inside_count;
+  rep.body_outside_start = outside_count;
+  timer.lap(rep.ms_detect);
+
+  // For each hit: (deepest depth among hits of its patch within kPatchRadius) - own depth.
+  std::vector<int> hit_of(n_, -1), seen(n_, -1), queue;
+  auto patch_shift = [&](const std::vector<InsideHit>& hits, const MatX3& X) {
+    for (size_t h = 0; h < hits.size(); ++h) hit_of[hits[h].vertex] = int(h);
+    std::vector<double> out(hits.size(), 0.0);
+    for (size_t h = 0; h < hits.size(); ++h) {
+      const int v0 = hits[h].vertex;
+      double deepest = hits[h].depth;
+      queue.assign(1, v0);
+      seen[v0] = int(h);
+      for (size_t q = 0; q < queue.size(); ++q) {
+        const int v = queue[q];
+        deepest = std::max(deepest, hits[hit_of[v]].depth);
+        for (int a = adjacency_start_[v]; a < adjacency_start_[v + 1]; ++a) {
+          const int w = adjacency_[a];
+          if (hit_of[w] < 0 || seen[w] == int(h) ||
+              (X.row(w) - X.row(v0)).squaredNorm() > kPatchRadius * kPatchRadius)
+            continue;
+          seen[w] = int(h);
+          queue.push_back(w);
+        }
+      }
+      out[h] = deepest - hits[h].depth;
+    }
+    for (const auto& hit : hits) hit_of[hit.vertex] = -1, seen[hit.vertex] = -1;
+    for (int v : queue) seen[v] = -1;
+    return out;
   };
 
   std::vector<int> pen_of(n_, -1), cover_of(nb, -1);
+  VecX vertex_shift = VecX::Zero(n_);
   std::vector<SurfaceConstraint> pen, cover;
   MatX3 X = start;
-  detect(X, false);
-  rep.garment_inside_start = int(inside.size());
-  rep.body_outside_start = int(outside.size());
   bool detected_current = true;
   for (int it = 0; it < max_iterations; ++it) {
-    if (it > 0) {
-      detect(X, true);
+    if (inside_count == 0 && outside_count == 0 && !detected_current) {
+      // Nothing found on a pass that skipped settled body vertices: confirm exactly.
+      detect_outside(X, false, 0.0, true);
+      timer.lap(rep.ms_detect);
       detected_current = true;
     }
-    if (inside.empty() && outside.empty() && (it > 0 || fixed.empty())) {
-      rep.converged = true;
-      break;
-    }
+    if (inside_count == 0 && outside_count == 0 && (it > 0 || fixed.empty())) break;
     // §5.3: new penetrations get a constraint; ones that persist are pulled harder. Earlier
-    // constraints stay, so that what was fixed stays fixed.
-    for (const auto& h : inside) {
-      int& k = pen_of[h.vertex];
+    // constraints stay, so that what was fixed stays fixed (no oscillation).
+    // A penetrating patch of G moves out as a whole, by the depth of its deepest part nearby:
+    // each vertex goes to its closest body point plus that difference, so that folds and
+    // ruffles cutting into the body keep their shape instead of being flattened onto it.
+    const std::vector<double> shift = patch_shift(inside, X);
+    for (size_t h = 0; h < inside.size(); ++h) vertex_shift[inside[h].vertex] = shift[h];
+    for (size_t h = 0; h < inside.size(); ++h) {
+      const InsideHit& hit = inside[h];
+      const Vec3 target = hit.surface + shift[h] * hit.normal;
+      int& k = pen_of[hit.vertex];
       if (k < 0) {
         k = int(pen.size());
-        pen.push_back({Eigen::Vector3i(h.vertex, -1, -1), Vec3(1, 0, 0), h.target,
+        pen.push_back({Eigen::Vector3i(hit.vertex, -1, -1), Vec3(1, 0, 0), target,
                        options.penetration_weight});
       } else {
-        pen[k].target = h.target;
-        pen[k].lambda = std::min(2.0 * pen[k].lambda, kMaxPenetrationWeight);
+        pen[k].target = target;
+        pen[k].lambda = std::min(kGrowth * pen[k].lambda, kMaxPenetrationWeight);
       }
     }
     for (const auto& h : outside) {
       int& k = cover_of[h.body_vertex];
-      const SurfaceConstraint c{Eigen::Vector3i(F_(h.triangle, 0), F_(h.triangle, 1), F_(h.triangle, 2)),
-                                h.bary, h.target, options.penetration_weight};
+      // Where that point of G belongs to a patch moving out, it moves out with it.
+      double patch = 0;
+      for (int j = 0; j < 3; ++j) patch += h.bary[j] * vertex_shift[F_(h.triangle, j)];
+      const SurfaceConstraint c{
+          Eigen::Vector3i(F_(h.triangle, 0), F_(h.triangle, 1), F_(h.triangle, 2)), h.bary,
+          h.target + patch * Vec3(body_normals.row(h.body_vertex).transpose()),
+          options.penetration_weight};
       if (k < 0) {
         k = int(cover.size());
         cover.push_back(c);
       } else {
-        const double lambda = std::min(2.0 * cover[k].lambda, kMaxPenetrationWeight);
+        const double lambda = std::min(kGrowth * cover[k].lambda, kMaxPenetrationWeight);
         cover[k] = c;
         cover[k].lambda = lambda;
       }
     }
+    for (const auto& hit : inside) vertex_shift[hit.vertex] = 0;
 
-    // Normal equations of ||L x - L start||^2 + sum lambda ||A x - b||^2 (Eq. 4 with T_i = I),
-    // solved for the displacement u = x - start: (L^T L + A^T Lambda A) u = A^T Lambda (b - A start).
-    std::copy(K0_.valuePtr(), K0_.valuePtr() + K0_.nonZeros(), K_.valuePtr());
+    // Normal equations of beta ||L x - L start||^2 + mu ||x - start||^2 + sum lambda ||A x - b||^2
+    // (Eq. 4 with T_i = I), for the displacement u = x - start:
+    // (beta L^T L + mu I + A^T Lambda A) u = A^T Lambda (b - A start). Same pattern every time:
+    // numeric factorization only.
+    const double beta = options.laplacian_weight;
+    std::transform(K0_.valuePtr(), K0_.valuePtr() + K0_.nonZeros(), K_.valuePtr(),
+                   [beta](double v) { return beta * v; });
+    const double anchor = std::max(options.anchor_weight, kRegularization);
+    for (int i = 0; i < n_; ++i) K_.valuePtr()[diagonal_[i]] += anchor;
     MatX3 rhs = MatX3::Zero(n_, 3);
     auto add = [&](const SurfaceConstraint& c) {
       add_constraint_terms(c);
@@ -337,14 +497,6 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       for (int k = 0; k < 3; ++k)
         if (c.vertex[k] >= 0) rhs.row(c.vertex[k]) += (c.lambda * c.weight[k] * r).transpose();
     };
-    if (getenv("LA_DEBUG")) {
-      for (const auto& c : cover) { Vec3 p = Vec3::Zero(); for (int k = 0; k < 3; ++k) p += c.weight[k] * start.row(c.vertex[k]).transpose();
-        fprintf(stderr, "cover it%d p %.3f %.3f %.3f -> %.3f %.3f %.3f d %.3f lam %.1f\n", it, p.x(), p.y(), p.z(), c.target.x(), c.target.y(), c.target.z(), (p - c.target).norm(), c.lambda); }
-      for (const auto& c : fixed) { Vec3 p = start.row(c.vertex[0]).transpose();
-        if ((p - c.target).norm() > 0.02) fprintf(stderr, "load v%d %.3f %.3f %.3f -> %.3f %.3f %.3f d %.3f lam %.2f\n", c.vertex[0], p.x(), p.y(), p.z(), c.target.x(), c.target.y(), c.target.z(), (p - c.target).norm(), c.lambda); }
-      for (const auto& c : pen) { Vec3 p = start.row(c.vertex[0]).transpose();
-        if ((p - c.target).norm() > 0.01) fprintf(stderr, "pen v%d %.3f %.3f %.3f -> %.3f %.3f %.3f d %.3f lam %.2f\n", c.vertex[0], p.x(), p.y(), p.z(), c.target.x(), c.target.y(), c.target.z(), (p - c.target).norm(), c.lambda); }
-    }
     for (const auto& c : fixed) add(c);
     for (const auto& c : pen) add(c);
     for (const auto& c : cover) add(c);
@@ -354,16 +506,26 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     const MatX3 u = solver_.solve(rhs);
     if (!u.allFinite())
       throw Error(Status::solver_failed, "the local adjustment solve gave non-finite positions");
+    const double moved = (u - (X - start)).rowwise().norm().maxCoeff();
     X = start + u;
     rep.iterations = it + 1;
-    detected_current = false;
+    timer.lap(rep.ms_solve);
+
+    // Detect on the new positions (the last pass is exact: it decides convergence).
+    const bool last = it + 1 == max_iterations;
+    detect_inside(X, false);
+    timer.lap(rep.ms_detect);
+    detect_outside(X, true, moved, last);
+    timer.lap(rep.ms_detect);
+    detected_current = last;
   }
   if (!detected_current) {
-    detect(X, true);
-    rep.converged = inside.empty() && outside.empty();
+    detect_outside(X, false, 0.0, true);
+    timer.lap(rep.ms_detect);
   }
-  rep.garment_inside = int(inside.size());
-  rep.body_outside = int(outside.size());
+  rep.converged = inside_count == 0 && outside_count == 0;
+  rep.garment_inside = inside_count;
+  rep.body_outside = outside_count;
   rep.penetration_constraints = int(pen.size());
   rep.cover_constraints = int(cover.size());
   return X;

@@ -23,8 +23,21 @@ struct AdjustOptions {
   double offset_m = 0.002;         // how far outside the body penetrating vertices are put
   double search_radius_m = 0.05;
   double cover_distance_m = 0.05;  // a body vertex this near G (off its boundary) is covered
-  double penetration_weight = 2.0; // first lambda of a penetration constraint (doubles while
-                                   // the penetration persists)
+  double cover_depth_m = 0.015;    // ... and pulls G over it when at most this far outside: a
+                                   // hand beyond a cuff or a neck above a collar is farther
+  double penetration_weight = 6.0; // first lambda of a penetration constraint (x4 while the
+                                   // penetration persists)
+  double loading_weight = 2.0;     // scale of Eq. 8's lambda (at most e) for loading pairs
+  double contact_full_m = 0.01;    // loading pairs up to this far pull with their full weight,
+  double contact_none_m = 0.03;    // fading to none at this distance: the ease of a loose
+                                   // garment (a jacket 3 cm off the chest) is kept
+  double laplacian_weight = 1000;   // weight of the detail term ||L x - delta||^2 against the
+                                   // constraints (Eq. 8's lambda <= e): each fix spreads
+                                   // smoothly over its neighbourhood instead of denting G
+  double anchor_weight = 0.1;      // every vertex weakly kept where alignment put it, so that a
+                                   // fix fades over ~(laplacian_weight / anchor_weight)^(1/4)
+                                   // = 10 edge lengths instead of moving all of G (it never
+                                   // pulls G towards the body)
 };
 
 struct AdjustReport {
@@ -37,6 +50,9 @@ struct AdjustReport {
   int cover_constraints = 0;       // body vertices that pulled G over them (all iterations)
   int garment_inside_start = 0;    // before the first solve
   int body_outside_start = 0;
+  double ms_match = 0;             // smoothed normals, matching pairs, loading constraints
+  double ms_detect = 0;            // penetration tests, both directions, all iterations
+  double ms_solve = 0;             // assembly, numeric factorization and solves
 };
 
 class LocalAdjuster {
@@ -60,10 +76,12 @@ class LocalAdjuster {
   int n_ = 0;
   MatX3i F_;
   SparseMat L_;                 // row-normalised cotangent Laplacian of the rest garment (Eq. 3)
-  SparseMat K0_;                // L^T L + eps I, with the face pairs' pattern
+  SparseMat K0_;                // L^T L, with the face pairs' pattern (explicit zeros)
   SparseMat K_;                 // K0_ plus this iteration's A^T Lambda A (same pattern)
+  std::vector<int> diagonal_;   // index of entry (i, i) in K_'s values
   Eigen::SimplicialLDLT<SparseMat> solver_;
   std::vector<char> boundary_;  // vertices on an open boundary of G
+  std::vector<int> adjacency_start_, adjacency_;   // vertex neighbours (CSR)
   std::vector<int> patch_;      // consistently oriented patch of each face (pieces of G split
   int patches_ = 0;             // where neighbouring faces disagree on their winding)
   bool ready_ = false;

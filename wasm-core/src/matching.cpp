@@ -83,23 +83,21 @@ MatX3 smoothed_normals(const TriMesh& garment, int iterations, double step) {
   const auto edges = mesh_edges(garment.F);
   for (const auto& e : edges) h += (V.row(e[0]) - V.row(e[1])).norm();
   h = edges.empty() ? 0 : h / double(edges.size());
-  // Implicit mean-curvature flow (Desbrun et al. 1999): (M - dt C) V' = M V, C the cotangent
-  // matrix of the current shape. dt in units of the squared mean edge length, so that each
-  // step smooths over about sqrt(step) edge rings whatever the garment's resolution.
+  // Implicit curvature flow (Desbrun et al. 1999): (M - dt C) V' = M V, C the cotangent
+  // matrix. dt in units of the squared mean edge length, so that each step smooths over about
+  // sqrt(step) edge rings whatever the garment's resolution. C and M are kept from the input
+  // shape (Desbrun's linearised flow): one factorization serves all steps.
   const double dt = step * h * h;
-  Eigen::SimplicialLDLT<SparseMat> solver;
-  bool analyzed = false;
+  const SparseMat C = cotangent_matrix(V, garment.F);
+  const VecX area = vertex_areas(V, garment.F);
+  SparseMat A = -dt * C;
+  for (int i = 0; i < n; ++i) A.coeffRef(i, i) += std::max(area[i], 1e-12 * h * h) + 1e-12;
+  Eigen::SimplicialLDLT<SparseMat> solver(A);
+  if (solver.info() != Eigen::Success) return vertex_normals(V, garment.F);
   for (int it = 0; it < iterations; ++it) {
-    const SparseMat C = cotangent_matrix(V, garment.F);
-    const VecX area = vertex_areas(V, garment.F);
-    SparseMat A = -dt * C;
-    for (int i = 0; i < n; ++i) A.coeffRef(i, i) += std::max(area[i], 1e-12 * h * h) + 1e-12;
-    if (!analyzed) solver.analyzePattern(A), analyzed = true;
-    solver.factorize(A);
-    if (solver.info() != Eigen::Success) break;   // keep the last good copy
     const MatX3 rhs = area.asDiagonal() * V;
     MatX3 next = solver.solve(rhs);
-    if (!next.allFinite()) break;
+    if (!next.allFinite()) break;   // keep the last good copy
     V = next;
   }
   return vertex_normals(V, garment.F);

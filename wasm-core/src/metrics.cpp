@@ -13,7 +13,8 @@ namespace {
 constexpr double kInsideTolerance_m = 0.001;    // 1 mm, both penetration directions
 constexpr double kCoverRadius_m = 0.05;         // body vertices farther from G are not covered
 constexpr double kSideOffset_m = 0.002;         // where each side of a face is probed
-constexpr int kMaxOrientationSamples = 2000;    // faces probed per connected piece (see below)
+constexpr int kOrientationSamples = 1000;       // faces probed in all (see below)
+constexpr int kMinPieceSamples = 64;            // but at least this many per piece
 
 // Faces around each undirected edge, bucketed by the edge's smaller vertex (counting sort).
 struct EdgeFaces {
@@ -78,9 +79,10 @@ void garment_topology(const MatX3i& F, int nv, std::vector<char>& boundary,
 // Unit face normals of G flipped, per connected piece, to point out of the garment: the side of
 // a face where G's own winding number is larger in magnitude is its inside (where the body
 // belongs), as eval/metrics.py decides it.
-// \note Only the sign of the per-piece sum matters, so a piece of more than
-//       kMaxOrientationSamples faces is probed on an even stride of that many faces (two
-//       winding numbers per probed face are the metric's dominant cost otherwise).
+// \note Only the sign of the per-piece sum matters, so the sum runs over an even stride of
+//       each piece's faces: kOrientationSamples in all, shared by face count, at least
+//       kMinPieceSamples per piece (two winding numbers per probed face would otherwise be the
+//       metric's dominant cost).
 MatX3 oriented_face_normals(const MatX3& V, const MatX3i& F, const std::vector<int>& piece,
                             const InsideTest& garment) {
   const int nf = int(F.rows());
@@ -95,7 +97,8 @@ MatX3 oriented_face_normals(const MatX3& V, const MatX3i& F, const std::vector<i
   for (const std::vector<int>& faces : faces_of) {
     if (faces.empty()) continue;
     const size_t count = faces.size();
-    const size_t samples = std::min(count, size_t(kMaxOrientationSamples));
+    const size_t share = size_t(kOrientationSamples) * count / size_t(nf);
+    const size_t samples = std::min(count, std::max(share, size_t(kMinPieceSamples)));
     double balance = 0;   // sum over faces of |w_in| - |w_out|
     for (size_t s = 0; s < samples; ++s) {
       const int f = faces[s * count / samples];

@@ -21,7 +21,7 @@ constexpr double kConstraintWeight = 10.0;
 constexpr double kFreeWeight = 1e-2;
 // Conjugate gradients (rotated_edges): relative residual, iteration cap, and the residual
 // still accepted when the cap is hit.
-constexpr double kSolveTolerance = 1e-7;
+constexpr double kSolveTolerance = 1e-6;
 constexpr int kMaxIterations = 2000;
 constexpr double kAcceptableError = 1e-4;
 
@@ -51,6 +51,11 @@ struct UnionFind {
   void unite(int a, int b) { up[find(a)] = find(b); }
 };
 
+// Number of pieces of at most `spacing` that a length splits into, within [at_least, cap].
+int piece_count(double length, double spacing, int at_least) {
+  return int(std::clamp(std::ceil(length / spacing), double(at_least), double(kMaxSamplesPerBone)));
+}
+
 // Parameter in [0,1] of the point of segment ab nearest to p.
 double segment_param(const Vec3& p, const Vec3& a, const Vec3& b) {
   const Vec3 d = b - a;
@@ -76,32 +81,79 @@ Quat quaternion_mean(const std::vector<Quat>& q, const std::vector<double>& w) {
 // guess. Returns the iterations; *error = the largest relative residual |r_j| / |b_j|.
 int conjugate_gradients(const SparseMat& A, const VecX& inverse_diagonal, const MatX3& b,
                         MatX3& x, double* error) {
-  const Eigen::Array3d b_norm = b.colwise().norm().transpose().array().max(1e-300);
+  const int n = int(b.rows());
+  Eigen::Array3d b_norm2 = b.colwise().squaredNorm().transpose().array().max(1e-300);
   MatX3 r = b - A * x;
-  auto relative_residual = [&]() { return (r.colwise().norm().transpose().array() / b_norm).maxCoeff(); };
-  *error = relative_residual();
-  if (*error <= kSolveTolerance) return 0;
   MatX3 z = inverse_diagonal.asDiagonal() * r;
   MatX3 p = z;
-  Eigen::Array3d rz = (r.array() * z.array()).colwise().sum().transpose();
-  MatX3 Ap(x.rows(), 3);
+  MatX3 Ap(n, 3);
+  Eigen::Array3d rz = Eigen::Array3d::Zero(), rr = Eigen::Array3d::Zero();
+  for (int i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) rz[c] += r(i, c) * z(i, c), rr[c] += r(i, c) * r(i, c);
+  *error = std::sqrt((rr / b_norm2).maxCoeff());
   int it = 0;
-  while (it < kMaxIterations) {
+  while (*error > kSolveTolerance && it < kMaxIterations) {
     Ap.noalias() = A * p;
-    const Eigen::Array3d pAp = (p.array() * Ap.array()).colwise().sum().transpose();
+    Eigen::Array3d pAp = Eigen::Array3d::Zero();
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) pAp[c] += p(i, c) * Ap(i, c);
     const Eigen::Array3d alpha = (pAp > 0).select(rz / pAp, 0.0);
-    x += p * alpha.matrix().asDiagonal();
-    r -= Ap * alpha.matrix().asDiagonal();
-    ++it;
-    *error = relative_residual();
-    if (*error <= kSolveTolerance) break;
-    z = inverse_diagonal.asDiagonal() * r;
-    const Eigen::Array3d rz_next = (r.array() * z.array()).colwise().sum().transpose();
+    // One pass: x += alpha p, r -= alpha Ap, z = D^-1 r, and the new dot products.
+    Eigen::Array3d rz_next = Eigen::Array3d::Zero();
+    rr.setZero();
+    for (int i = 0; i < n; ++i) {
+      const double d = inverse_diagonal[i];
+      for (int c = 0; c < 3; ++c) {
+        x(i, c) += alpha[c] * p(i, c);
+        const double ri = r(i, c) -= alpha[c] * Ap(i, c);
+        z(i, c) = d * ri;
+        rz_next[c] += ri * z(i, c);
+        rr[c] += ri * ri;
+      }
+    }
     const Eigen::Array3d beta = (rz > 0).select(rz_next / rz, 0.0);
     rz = rz_next;
-    p = z + p * beta.matrix().asDiagonal();
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) p(i, c) = z(i, c) + beta[c] * p(i, c);
+    ++it;
+    *error = std::sqrt((rr / b_norm2).maxCoeff());
   }
   return it;
+}
+
+// Graph Laplacian K = D - Adj of the tet mesh (K_ij = -1 per edge, K_ii = degree), and its
+// edges (i < j). Built straight from the tets: the copies of an edge that neighbouring tets
+// share merge in setFromTriplets, then the values are reset. Same edges as tet_edges(), without
+// its comparison sort, which on 100k tets cost as much as the whole solve.
+SparseMat tet_graph_laplacian(const MatX4i& T, int n, std::vector<Eigen::Vector2i>& edges) {
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(size_t(T.rows()) * 12 + n);
+  for (int i = 0; i < n; ++i) trip.emplace_back(i, i, 0.0);
+  for (int t = 0; t < T.rows(); ++t)
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) {
+        trip.emplace_back(T(t, a), T(t, b), -1.0);
+        trip.emplace_back(T(t, b), T(t, a), -1.0);
+      }
+  SparseMat K(n, n);
+  K.setFromTriplets(trip.begin(), trip.end());
+  edges.clear();
+  edges.reserve(size_t(K.nonZeros() - n) / 2);
+  for (int j = 0; j < n; ++j) {
+    double* diagonal = nullptr;
+    int degree = 0;
+    for (SparseMat::InnerIterator it(K, j); it; ++it) {
+      if (it.row() == j) {
+        diagonal = &it.valueRef();
+        continue;
+      }
+      it.valueRef() = -1.0;
+      ++degree;
+      if (it.row() < j) edges.emplace_back(int(it.row()), j);
+    }
+    *diagonal = degree;
+  }
+  return K;
 }
 
 }  // namespace
@@ -137,8 +189,8 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   rest_ = volume.V;
 
   // Active bones: those the volume surrounds. A bone counts when enough of its length lies
-  // inside (half of it, or two sample spacings), measured at the midpoints of equal pieces, so
-  // that a hand bone whose wrist end pokes into a cuff stays out of the fit.
+  // inside (half of it, or two sample spacings), measured at the midpoints of pieces a quarter
+  // spacing long, so that a hand bone whose wrist end pokes into a cuff stays out of the fit.
   active_.assign(nb, 0);
   inside_length_m_.assign(nb, 0.0);
   active_bones_.clear();
@@ -146,7 +198,7 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
     const double len = (t - h).norm();
     if (len < kMinBoneLength_m) continue;
-    const int pieces = std::clamp(int(std::ceil(len / sample_spacing_m)), 2, kMaxSamplesPerBone);
+    const int pieces = piece_count(len, 0.25 * sample_spacing_m, 8);
     int inside = 0;
     for (int k = 0; k < pieces; ++k) {
       int tet;
@@ -160,7 +212,8 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     }
   }
   if (active_bones_.empty())
-    throw Error(Status::no_overlap, "no bone of the garment skeleton lies inside the garment volume");
+    throw Error(Status::no_overlap,
+                "no bone of the garment skeleton lies inside the garment volume");
 
   // Joints: bone ends that coincide along the hierarchy (a child's head at its parent's tail,
   // siblings at one head); zero-length bones pass their joint through.
@@ -180,7 +233,7 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     std::vector<int> roots;
     for (int b = 0; b < nb; ++b)
       if (garment_skeleton.parent[b] < 0) roots.push_back(b);
-    for (size_t i = 0; i < roots.size() && roots.size() < 64; ++i)
+    for (size_t i = 0; i < roots.size(); ++i)
       for (size_t j = i + 1; j < roots.size(); ++j)
         if ((garment_head_.row(roots[i]) - garment_head_.row(roots[j])).norm() < kJointTolerance_m)
           uf.unite(2 * roots[i], 2 * roots[j]);
@@ -278,8 +331,7 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   }
   for (int b : active_bones_) {
     const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
-    const int pieces =
-        std::clamp(int(std::ceil((t - h).norm() / sample_spacing_m)), 1, kMaxSamplesPerBone);
+    const int pieces = piece_count((t - h).norm(), sample_spacing_m, 1);
     for (int k = 1; k < pieces; ++k) {
       const double s = double(k) / pieces;
       add_constraint(h + s * (t - h), {{b, s, 1.0}});
@@ -294,15 +346,23 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   constraint_matrix_t_.resize(n, constraint_count_);
   constraint_matrix_t_.setFromTriplets(at_trip.begin(), at_trip.end());
 
-  // Smoothness term. Both forms are Eq. 4 with fixed rotations (Eq. 5); their costs differ:
-  //  - laplacian_coordinates: |L v' - T d|^2 -> L^T L, a two-ring stencil (~4x the non-zeros
-  //    of L) whose factorization fills far more;
-  //  - rotated_edges: sum over tet edges |(v'_i - v'_j) - T_ij e_ij|^2 -> the graph Laplacian
-  //    K = D - Adj itself, the same stencil as L.
-  // Measured natively (g++ -O2, SimplicialLDLT/AMD) on solid voxel volumes:
-  // see the numbers in the report of this file's tests; rotated_edges is the default.
-  edges_ = tet_edges(volume.T);
-  SparseMat smooth;
+  // Smoothness term: Eq. 4 with the rotations fixed first (Eq. 5), in one of two forms.
+  //  - laplacian_coordinates: sum_i |L v'_i - T_i d_i|^2, normal equations with L^T L, a
+  //    two-ring stencil (4x the non-zeros of L) that fills badly: only a direct solve works
+  //    (its condition number is that of L squared).
+  //  - rotated_edges (default): sum over tet edges |(v'_i - v'_j) - T_ij (v_i - v_j)|^2 with
+  //    T_ij = (T_i + T_j) / 2: the matrix is the graph Laplacian K = D - Adj itself, well
+  //    conditioned enough for Jacobi-preconditioned conjugate gradients started from the
+  //    rigidly carried volume, so precompute() factorizes nothing.
+  // Measured natively (g++ -O2, busy 2-core machine, CPU ms) on MakeHuman garments:
+  //   tet vertices           4.0k   6.0k   8.3k   13.7k
+  //   L^T L, LDLT factor      351    849   1843    4950
+  //   K, LDLT factor           76      -    339     956
+  //   K, CG precompute+solve    -     43     68     114   (75-100 iterations, error 1e-6)
+  // Quality on the same fits: rotated_edges gives lower garment strain (t-shirt to arms-up:
+  // p95 0.24 vs 0.31) and fewer inverted tets in the seated pose; laplacian_coordinates
+  // lands joints closer (0.4 vs 1.2 mm), and is kept for comparison.
+  SparseMat smooth = tet_graph_laplacian(volume.T, n, edges_);
   if (energy_ == AlignEnergy::laplacian_coordinates) {
     laplacian_ = uniform_laplacian(n, edges_);
     laplacian_coords_ = laplacian_ * rest_;
@@ -310,16 +370,6 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   } else {
     laplacian_.resize(0, 0);
     laplacian_coords_.resize(0, 3);
-    std::vector<Eigen::Triplet<double>> trip;
-    trip.reserve(4 * edges_.size());
-    for (const auto& e : edges_) {
-      trip.emplace_back(e[0], e[0], 1.0);
-      trip.emplace_back(e[1], e[1], 1.0);
-      trip.emplace_back(e[0], e[1], -1.0);
-      trip.emplace_back(e[1], e[0], -1.0);
-    }
-    smooth.resize(n, n);
-    smooth.setFromTriplets(trip.begin(), trip.end());
   }
   const double mean_diag = smooth.diagonal().mean();
   lambda_ = kConstraintWeight * mean_diag;
@@ -332,13 +382,14 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     for (const auto& e : edges_) uf.unite(e[0], e[1]);
     std::vector<char> held(n, 0);
     for (int k = 0; k < constraint_matrix_t_.outerSize(); ++k)
-      for (SparseMat::InnerIterator it(constraint_matrix_t_, k); it; ++it) held[uf.find(it.row())] = 1;
+      for (SparseMat::InnerIterator it(constraint_matrix_t_, k); it; ++it)
+        held[uf.find(int(it.row()))] = 1;
     for (int i = 0; i < n; ++i)
       if (!held[uf.find(i)]) free_vertices_.push_back(i);
   }
 
   system_ = smooth + lambda_ * SparseMat(constraint_matrix_t_ *
-                                                  SparseMat(constraint_matrix_t_.transpose()));
+                                         SparseMat(constraint_matrix_t_.transpose()));
   if (!free_vertices_.empty()) {
     std::vector<Eigen::Triplet<double>> trip;
     for (int i : free_vertices_) trip.emplace_back(i, i, free_lambda_);
@@ -422,7 +473,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
   auto body_point = [&](int b, double s) -> Vec3 {
     return body_skeleton.head.row(b) + s * (body_skeleton.tail.row(b) - body_skeleton.head.row(b));
   };
-  Eigen::MatrixXd targets(constraint_count_, 3);
+  MatX3 targets(constraint_count_, 3);
   for (int c = 0; c < constraint_count_; ++c) {
     Vec3 p = Vec3::Zero();
     for (int k = target_begin_[c]; k < target_begin_[c + 1]; ++k)
@@ -430,10 +481,11 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     targets.row(c) = p;
   }
 
-  Eigen::MatrixXd rhs = lambda_ * (constraint_matrix_t_ * targets);
+  MatX3 rhs = lambda_ * (constraint_matrix_t_ * targets);
   if (energy_ == AlignEnergy::laplacian_coordinates) {
-    Eigen::MatrixXd delta(n, 3);
-    for (int i = 0; i < n; ++i) delta.row(i) = (T[i] * laplacian_coords_.row(i).transpose()).transpose();
+    MatX3 delta(n, 3);
+    for (int i = 0; i < n; ++i)
+      delta.row(i) = (T[i] * laplacian_coords_.row(i).transpose()).transpose();
     rhs += laplacian_.transpose() * delta;
   } else {
     for (const auto& e : edges_) {
@@ -445,7 +497,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
   }
   // Each vertex carried rigidly by its bone: the pull target of detached components and the
   // starting point of the iterative solve (exact where the skeleton moves rigidly).
-  Eigen::MatrixXd rigid(n, 3);
+  MatX3 rigid(n, 3);
   for (int i = 0; i < n; ++i) {
     const int b = vertex_bone_[i];
     const double s = vertex_s_[i];
@@ -454,21 +506,20 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
   }
   for (int i : free_vertices_) rhs.row(i) += free_lambda_ * rigid.row(i);
 
-  Eigen::MatrixXd x;
+  MatX3 x;
   if (ldlt_) {
-    x = ldlt_->solve(rhs);
+    x = MatX3(ldlt_->solve(Eigen::MatrixXd(rhs)));
     last_iterations_ = 0;
   } else {
-    MatX3 xr = rigid;
+    x = rigid;
     double error = 0;
-    last_iterations_ = conjugate_gradients(system_, inverse_diagonal_, MatX3(rhs), xr, &error);
+    last_iterations_ = conjugate_gradients(system_, inverse_diagonal_, rhs, x, &error);
     // Not converged within the cap: still a usable alignment if the residual is small.
     if (!(error <= kAcceptableError))
       throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
-    x = xr;
   }
   if (!x.allFinite()) throw Error(Status::solver_failed, "the skeleton deformation solve failed");
-  return MatX3(x);
+  return x;
 }
 
 }  // namespace gf

@@ -30,22 +30,28 @@ enum class AlignEnergy {
 class SkeletonDeformer {
  public:
   // Segments the volume by the garment skeleton S_G, places constraints (joints and bone
-  // samples every sample_spacing_m that lie inside the volume), and factorizes the system.
-  // Bones that the volume does not surround (fingers, face...) are left out.
+  // samples every sample_spacing_m that lie inside the volume), and assembles the system
+  // (factorized only for laplacian_coordinates; rotated_edges is solved iteratively).
+  // Bones that the volume does not surround (fingers, face...) are left out: a bone is active
+  // when half its length, or two sample spacings of it, lie inside the volume.
   // Throws Error(invalid_argument) for malformed input, Error(degenerate_input) for an empty
   // volume, Error(no_overlap) when no bone lies inside the volume, Error(solver_failed).
   void precompute(const TetVolume& volume, const Skeleton& garment_skeleton,
                   double sample_spacing_m);
-  // Deformed tet vertex positions for the body skeleton S_H (same joints as S_G).
+  // Deformed tet vertex positions for the body skeleton S_H (same joints as S_G). Only the
+  // right-hand side depends on S_H, so a new body skeleton costs one solve.
   // Throws Error(not_ready) before precompute(), Error(invalid_argument) for a skeleton of
-  // another size or with non-finite positions.
+  // another size or with non-finite positions, Error(solver_failed) if the solve diverges.
   MatX3 deform(const Skeleton& body_skeleton) const;
 
   // Per-bone rotations for S_H as deform() uses them (exposed for tests and the viewer).
   BoneRotations bone_rotations(const Skeleton& body_skeleton) const;
 
-  // Choose the energy before precompute(); default rotated_edges.
-  void set_energy(AlignEnergy energy) { energy_ = energy; }
+  // Chooses the energy (default rotated_edges); precompute() must follow.
+  void set_energy(AlignEnergy energy) {
+    energy_ = energy;
+    ready_ = false;
+  }
 
   const std::vector<int>& vertex_bone() const { return vertex_bone_; }  // -1: none
   const std::vector<double>& vertex_bone_param() const { return vertex_s_; }  // s in [0,1]

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 
 namespace gf {
 
@@ -65,11 +67,13 @@ JointGraph make_joint_graph(const Skeleton& guess, const Skeleton& body) {
   return g;
 }
 
-// Depth along the line of a joint: the nearest hit on each side when the joint lies between
-// hits, else the mean of all hits (§4.1). keep_inside leaves a joint between hits where it is.
+// The joint lies inside G along its line: hits on both sides (hits are sorted by t).
 bool between_hits(const std::vector<RayHit>& hits) {
   return !hits.empty() && hits.front().t <= 0 && hits.back().t >= 0;
 }
+
+// Depth along the line of a joint: the nearest hit on each side when the joint lies between
+// hits, else the mean of all hits (§4.1). keep_inside leaves a joint between hits where it is.
 double embedded_depth(const std::vector<RayHit>& hits, bool keep_inside) {
   double before = -std::numeric_limits<double>::infinity();
   double after = std::numeric_limits<double>::infinity();
@@ -108,53 +112,85 @@ Eigen::Matrix3d rotation_between(const Vec3& a, const Vec3& b) {
   return Eigen::Matrix3d::Identity() + k + k * k / (1.0 + d);
 }
 
-// Horizontal cross-section of G at height y: the x-interval around x of the points (x', y)
-// whose front-view line hits G, from the triangles that cross the plane at y.
-bool cross_section_at(const TriMesh& g, double x, double y, double& lo, double& hi) {
-  std::vector<std::pair<double, double>> spans;
-  for (int f = 0; f < g.F.rows(); ++f) {
-    double a = std::numeric_limits<double>::infinity(), b = -a;
-    int points = 0;
-    for (int k = 0; k < 3; ++k) {
-      const Vec3 p = g.V.row(g.F(f, k)), q = g.V.row(g.F(f, (k + 1) % 3));
-      if ((p.y() - y) * (q.y() - y) > 0 || p.y() == q.y()) {
+// Horizontal cross-sections of G: the x-interval around x of the points (x', y) whose
+// front-view line hits G, from the triangles that cross the plane at y. Triangles are bucketed
+// in horizontal slabs so that a query visits only those near its height.
+class CrossSections {
+ public:
+  explicit CrossSections(const TriMesh& g) : g_(g) {
+    y0_ = g.V.col(1).minCoeff();
+    const double extent = g.V.col(1).maxCoeff() - y0_;
+    slabs_ = std::clamp(int(std::sqrt(double(g.F.rows()))), 1, 256);
+    dy_ = std::max(extent, 1e-9) / slabs_;
+    start_.assign(size_t(slabs_) + 1, 0);
+    auto range = [&](int f, int& a, int& b) {
+      double lo = g.V(g.F(f, 0), 1), hi = lo;
+      for (int k = 1; k < 3; ++k) {
+        lo = std::min(lo, g.V(g.F(f, k), 1));
+        hi = std::max(hi, g.V(g.F(f, k), 1));
+      }
+      a = slab(lo);
+      b = slab(hi);
+    };
+    for (int f = 0, a, b; f < g.F.rows(); ++f) {
+      range(f, a, b);
+      for (int k = a; k <= b; ++k) ++start_[size_t(k) + 1];
+    }
+    for (int k = 0; k < slabs_; ++k) start_[size_t(k) + 1] += start_[size_t(k)];
+    faces_.resize(size_t(start_.back()));
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (int f = 0, a, b; f < g.F.rows(); ++f) {
+      range(f, a, b);
+      for (int k = a; k <= b; ++k) faces_[size_t(fill[size_t(k)]++)] = f;
+    }
+  }
+
+  bool around(double x, double y, double& lo, double& hi) const {
+    if (y < y0_ || y > y0_ + dy_ * slabs_) return false;
+    const int k = slab(y);
+    spans_.clear();
+    for (int i = start_[size_t(k)]; i < start_[size_t(k) + 1]; ++i) {
+      const int f = faces_[size_t(i)];
+      double a = std::numeric_limits<double>::infinity(), b = -a;
+      for (int e = 0; e < 3; ++e) {
+        const Vec3 p = g_.V.row(g_.F(f, e)), q = g_.V.row(g_.F(f, (e + 1) % 3));
         if (p.y() == y) {
           a = std::min(a, p.x());
           b = std::max(b, p.x());
-          ++points;
+        } else if ((p.y() - y) * (q.y() - y) < 0) {
+          const double xc = p.x() + (y - p.y()) / (q.y() - p.y()) * (q.x() - p.x());
+          a = std::min(a, xc);
+          b = std::max(b, xc);
         }
-        continue;
       }
-      const double t = (y - p.y()) / (q.y() - p.y());
-      const double xc = p.x() + t * (q.x() - p.x());
-      a = std::min(a, xc);
-      b = std::max(b, xc);
-      ++points;
+      if (a <= b) spans_.emplace_back(a, b);
     }
-    if (points > 0) spans.emplace_back(a, b);
+    std::sort(spans_.begin(), spans_.end());
+    // Merge into intervals; keep the one holding x.
+    const double tol = 1e-6;
+    size_t i = 0;
+    while (i < spans_.size()) {
+      const double cur_lo = spans_[i].first;
+      double cur_hi = spans_[i].second;
+      for (++i; i < spans_.size() && spans_[i].first <= cur_hi + tol; ++i)
+        cur_hi = std::max(cur_hi, spans_[i].second);
+      if (cur_lo - tol <= x && x <= cur_hi + tol) {
+        lo = cur_lo;
+        hi = cur_hi;
+        return true;
+      }
+    }
+    return false;
   }
-  if (spans.empty()) return false;
-  std::sort(spans.begin(), spans.end());
-  // Merge into intervals; keep the one holding x.
-  const double tol = 1e-6;
-  double cur_lo = spans[0].first, cur_hi = spans[0].second;
-  for (size_t i = 1; i <= spans.size(); ++i) {
-    if (i < spans.size() && spans[i].first <= cur_hi + tol) {
-      cur_hi = std::max(cur_hi, spans[i].second);
-      continue;
-    }
-    if (cur_lo - tol <= x && x <= cur_hi + tol) {
-      lo = cur_lo;
-      hi = cur_hi;
-      return true;
-    }
-    if (i < spans.size()) {
-      cur_lo = spans[i].first;
-      cur_hi = spans[i].second;
-    }
-  }
-  return false;
-}
+
+ private:
+  int slab(double y) const { return std::clamp(int((y - y0_) / dy_), 0, slabs_ - 1); }
+  const TriMesh& g_;
+  double y0_ = 0, dy_ = 1;
+  int slabs_ = 1;
+  std::vector<int> start_, faces_;
+  mutable std::vector<std::pair<double, double>> spans_;
+};
 
 }  // namespace
 
@@ -306,10 +342,10 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
     throw Error(Status::degenerate_input, "the garment has no faces");
   const Vec3 front(0, 0, -1);  // looking at the body's front, which faces +Z
+  EmbedOptions options;
+  options.keep_inside_depth = true;
+  options.require_inside = true;
 
-  // Placement p' = o + s (p - o) + (t, 0, 0), o = (centroid x of the sample joints, floor):
-  // bodies stand on their lowest joint's level, so a garment made for a taller body is found
-  // by its widths (the sleeves and legs) at the joints' heights.
   const JointGraph graph = make_joint_graph(body_skeleton, body_skeleton);
   const int nj = graph.size();
   MatX3 joints(nj, 3);
@@ -318,53 +354,61 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   const double floor_y = joints.col(1).minCoeff();
   const double height = std::max(1e-3, joints.col(1).maxCoeff() - floor_y);
 
-  // Joints whose bones run within 50 degrees of vertical in the front view: their horizontal
-  // cross-section is a slice through a tube around them (torso, sleeve, leg).
+  // Sample joints: those whose bones run within 50 degrees of vertical in the front view, so
+  // that their horizontal cross-section is a slice through a tube around them (torso, sleeve,
+  // leg), and that lie inside G along their front-view line.
   const double kCos50 = 0.6427876096865394;
-  std::vector<char> upright(size_t(nj), 1);
+  std::vector<int> sample_joints;
+  std::vector<RayHit> hits;
   for (int j = 0; j < nj; ++j) {
     int bones = 0;
+    bool upright = true;
     auto check = [&](int a, int b) {
       const Eigen::Vector2d d(joints(b, 0) - joints(a, 0), joints(b, 1) - joints(a, 1));
       if (d.norm() < 0.02) return;
       ++bones;
-      if (std::abs(d.y()) < kCos50 * d.norm()) upright[size_t(j)] = 0;
+      if (std::abs(d.y()) < kCos50 * d.norm()) upright = false;
     };
     for (int p : graph.parents[size_t(j)]) check(p, j);
     for (int c : graph.children[size_t(j)]) check(j, c);
-    if (bones == 0) upright[size_t(j)] = 0;
+    if (bones > 0 && upright) sample_joints.push_back(j);
   }
 
-  double s = 1, t = 0, ox = 0;
-  auto place = [&](const Vec3& p, double s_, double t_, double ox_) {
-    return Vec3(ox_ + s_ * (p.x() - ox_) + t_, floor_y + s_ * (p.y() - floor_y), p.z());
+  // Placement p' = (ox + s (x - ox) + t, floor + s (y - floor), z): a uniform scale about the
+  // feet (bodies stand on their lowest joint) and a sideways shift.
+  const CrossSections sections(garment);
+  auto place = [&](const Vec3& p, double s, double t, double ox) {
+    return Vec3(ox + s * (p.x() - ox) + t, floor_y + s * (p.y() - floor_y), p.z());
   };
   struct Sample {
-    double x, y, target, width;
+    double x, target, width;
   };
-  auto samples_for = [&](double s_, double t_, double ox_) {
+  // Each sample's target: the centre of G's horizontal cross-section around it.
+  auto samples_at = [&](double s, double t, double ox, int* inside_count) {
     std::vector<Sample> out;
-    std::vector<RayHit> hits;
-    for (int j = 0; j < nj; ++j) {
-      if (!upright[size_t(j)]) continue;
-      const Vec3 p = place(joints.row(j).transpose(), s_, t_, ox_);
+    int inside = 0;
+    for (int j : sample_joints) {
+      const Vec3 p = place(joints.row(j).transpose(), s, t, ox);
       garment_bvh.line_hits(p, front, hits);
+      if (!between_hits(hits)) continue;
+      ++inside;
       double lo, hi;
-      if (hits.empty() || !cross_section_at(garment, p.x(), p.y(), lo, hi)) continue;
-      out.push_back({joints(j, 0), joints(j, 1), 0.5 * (lo + hi), hi - lo});
+      if (sections.around(p.x(), p.y(), lo, hi))
+        out.push_back({joints(j, 0), 0.5 * (lo + hi), hi - lo});
     }
+    if (inside_count) *inside_count = inside;
     return out;
   };
-  // Robust residual: samples far from their section's centre (a shoulder whose section spans
-  // the chest and both sleeves) are left out.
+  // Robust residuals: a sample far from its section's centre (a shoulder whose section spans
+  // the chest and both sleeves) is left out.
   auto accepted = [](const Sample& q, double xp) {
     return std::abs(q.target - xp) < std::max(0.03, 0.25 * q.width);
   };
-  auto rms = [&](const std::vector<Sample>& samples, double s_, double t_, double ox_) {
+  auto rms = [&](const std::vector<Sample>& samples, double s, double t, double ox) {
     double sum = 0;
     int n = 0;
     for (const Sample& q : samples) {
-      const double xp = ox_ + s_ * (q.x - ox_) + t_;
+      const double xp = ox + s * (q.x - ox) + t;
       if (!accepted(q, xp)) continue;
       sum += (q.target - xp) * (q.target - xp);
       ++n;
@@ -372,15 +416,16 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
     return n > 0 ? std::sqrt(sum / n) : 0.0;
   };
 
-  const std::vector<Sample> start = samples_for(1, 0, 0);
-  const double rms_identity = rms(start, 1, 0, 0);
+  int inside_identity = 0;
+  const double rms_identity = rms(samples_at(1, 0, 0, &inside_identity), 1, 0, 0);
+  double s = 1, t = 0, ox = 0;
   for (int iter = 0; iter < 5; ++iter) {
-    const std::vector<Sample> samples = samples_for(s, t, ox);
     std::vector<const Sample*> use;
+    const std::vector<Sample> samples = samples_at(s, t, ox, nullptr);
     for (const Sample& q : samples)
       if (accepted(q, ox + s * (q.x - ox) + t)) use.push_back(&q);
     if (use.size() < 3) break;
-    // Least squares for x' = o + s (x - o) + t, o the mean x (decouples s and t).
+    // Least squares for x' = o + s (x - o) + t with o the samples' mean x (decouples s, t).
     double mx = 0, mc = 0;
     for (const Sample* q : use) {
       mx += q->x;
@@ -393,9 +438,9 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
       sxx += (q->x - mx) * (q->x - mx);
       sxc += (q->x - mx) * (q->target - mc);
     }
-    // A scale needs samples spread sideways (sleeves or legs, not only the spine).
-    const double ns =
-        sxx > double(use.size()) * 0.05 * 0.05 ? std::clamp(sxc / sxx, 0.85, 1.2) : 1.0;
+    // A scale needs samples spread sideways (sleeves or legs), not only the spine.
+    const bool spread = sxx > double(use.size()) * 0.05 * 0.05;
+    const double ns = spread ? std::clamp(sxc / sxx, 0.85, 1.2) : 1.0;
     const double nt = std::clamp(mc - mx, -0.05, 0.05);
     const bool converged = std::abs(ns - s) * height < 5e-4 && std::abs(nt - t) < 5e-4;
     s = ns;
@@ -403,26 +448,23 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
     ox = mx;
     if (converged) break;
   }
-  // Keep the fit only where it clearly helps; a garment made on this body stays as it is.
-  const double rms_fit = rms(samples_for(s, t, ox), s, t, ox);
-  const bool worth_it = rms_identity > 0.02 && rms_fit < 0.5 * rms_identity;
-  if (!worth_it || (std::abs(s - 1) * height < 1e-3 && std::abs(t) < 1e-3)) {
+  // A garment made on this body keeps the body's skeleton: the fit is used only when the body's
+  // joints are clearly off-centre (> 2 cm rms), it halves that, and no joint leaves G.
+  int inside_fit = 0;
+  const double rms_fit = rms(samples_at(s, t, ox, &inside_fit), s, t, ox);
+  const bool worth_it =
+      rms_identity > 0.02 && rms_fit < 0.5 * rms_identity && inside_fit >= inside_identity;
+  if (!worth_it) {
     s = 1;
     t = 0;
     ox = 0;
   }
 
-#ifdef GF_DEBUG_AUTO
-  fprintf(stderr, "auto: s=%.4f t=%.4f ox=%.4f rms_identity=%.4f rms_fit=%.4f worth=%d\n", s, t, ox, rms_identity, rms_fit, int(worth_it));
-#endif
   Skeleton guess = body_skeleton;
   for (int b = 0; b < guess.size(); ++b) {
     guess.head.row(b) = place(body_skeleton.head.row(b).transpose(), s, t, ox).transpose();
     guess.tail.row(b) = place(body_skeleton.tail.row(b).transpose(), s, t, ox).transpose();
   }
-  EmbedOptions options;
-  options.keep_inside_depth = true;
-  options.require_inside = true;
   return embed_skeleton(garment_bvh, guess, body_skeleton, front, options);
 }
 

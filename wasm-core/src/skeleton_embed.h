@@ -41,11 +41,14 @@ Embedding embed_skeleton(const TriangleBvh& garment_bvh, const Skeleton& guess,
 // Automatic garment skeleton: scales and places a copy of body_skeleton to the garment's
 // extent, then embeds it from the front view (-Z). Good when the garment's pose is close to
 // the body's.
-// \note The placement is a uniform scale about the hit joints' centroid plus a translation in
-//       x, fitted (a few robust iterations, bounded) so that the joints whose front-view line hits
-//       G move to the centre of G's horizontal cross-section around them; it stays the identity
-//       when the fit is ill-posed or does not clearly help. The embedding keeps the depth of
-//       joints that already lie inside G, and only those are constrained.
+// \note The copy is placed by a uniform scale about the feet (the lowest joint) and a sideways
+//       shift, fitted (a few robust iterations, bounded to +-15 % and +-5 cm) so that the joints
+//       whose front-view line passes through G move to the centre of G's horizontal
+//       cross-section around them. The fit is kept only when those joints are clearly
+//       off-centre (> 2 cm rms) and it halves that; otherwise the copy is S_H itself. The
+//       embedding then keeps the depth of joints that lie inside G, and only those are
+//       constrained. A garment made on a body of another height is not recognised as such
+//       (the cross-sections say nothing about height): drag the joints.
 Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
                                 const Skeleton& body_skeleton);
 

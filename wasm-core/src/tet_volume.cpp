@@ -163,28 +163,21 @@ void check_garment(const TriMesh& g, double h) {
     throw Error(Status::invalid_argument, "the voxel size must be a positive number of metres");
 }
 
-double mean_edge(const TriMesh& g) {
-  double sum = 0;
-  for (int f = 0; f < g.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) sum += (g.V.row(g.F(f, k)) - g.V.row(g.F(f, (k + 1) % 3))).norm();
-  return sum / (3.0 * g.F.rows());
-}
-
 }  // namespace
 
 std::vector<std::vector<int>> boundary_loops(const MatX3i& F) {
   // A boundary edge is an undirected edge used by one face; it keeps that face's direction.
   // Half-edges are bucketed by their smaller vertex, so duplicates are found in tiny buckets.
   const int n = F.rows() > 0 ? F.maxCoeff() + 1 : 0;
-  std::vector<int> start(size_t(n) + 1, 0);
+  std::vector<int> first(size_t(n) + 1, 0);
   for (int f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int a = F(f, k), b = F(f, (k + 1) % 3);
-      if (a != b) ++start[size_t(std::min(a, b)) + 1];
+      if (a != b) ++first[size_t(std::min(a, b)) + 1];
     }
-  for (int v = 0; v < n; ++v) start[size_t(v) + 1] += start[size_t(v)];
-  std::vector<std::pair<int, int>> bucket(static_cast<size_t>(start[size_t(n)]));  // (from, to)
-  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int v = 0; v < n; ++v) first[size_t(v) + 1] += first[size_t(v)];
+  std::vector<std::pair<int, int>> bucket(static_cast<size_t>(first[size_t(n)]));  // (from, to)
+  std::vector<int> fill(first.begin(), first.end() - 1);
   for (int f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int a = F(f, k), b = F(f, (k + 1) % 3);
@@ -192,10 +185,10 @@ std::vector<std::vector<int>> boundary_loops(const MatX3i& F) {
     }
   std::vector<std::pair<int, int>> edges;  // boundary edges (from, to)
   for (int v = 0; v < n; ++v)
-    for (int i = start[size_t(v)]; i < start[size_t(v) + 1]; ++i) {
+    for (int i = first[size_t(v)]; i < first[size_t(v) + 1]; ++i) {
       const int other = std::max(bucket[size_t(i)].first, bucket[size_t(i)].second);
       int uses = 0;
-      for (int j = start[size_t(v)]; j < start[size_t(v) + 1]; ++j)
+      for (int j = first[size_t(v)]; j < first[size_t(v) + 1]; ++j)
         uses += std::max(bucket[size_t(j)].first, bucket[size_t(j)].second) == other;
       if (uses == 1) edges.push_back(bucket[size_t(i)]);
     }
@@ -253,64 +246,88 @@ std::vector<std::vector<int>> boundary_loops(const MatX3i& F) {
   return loops;
 }
 
-TetVolume build_tet_volume(const TriMesh& garment, double voxel_size_m, int max_voxels) {
-  check_garment(garment, voxel_size_m);
-  const double h = voxel_size_m;
-  TetVolume vol;
-  vol.voxel_size_m = h;
+namespace {
 
-  // §4.2 step 1: cap every boundary loop (a fan from its centroid).
-  std::vector<Vec3> cap_centroid;
-  std::vector<std::vector<int>> loops = boundary_loops(garment.F);
-  for (auto& loop : loops) {
-    if (loop.size() < 3) continue;
-    Vec3 c = Vec3::Zero();
-    for (int v : loop) c += garment.V.row(v).transpose();
-    cap_centroid.push_back(c / double(loop.size()));
-    vol.cap_triangles += int(loop.size());
-    ++vol.boundary_loop_count;
-  }
+// Voxels of G classified by §4.2 steps 1-3: touched (by G or a cap), outside, or inside.
+struct Classified {
+  std::vector<uint8_t> state;
+  int loops_capped = 0, cap_triangles = 0;
+};
 
-  // §4.2 step 2: the grid over G's bounding box (caps lie inside it), padded by one voxel so
-  // that the flood fill starts from a layer outside everything.
+// §4.2 step 2: the grid over G's bounding box (caps lie inside it), padded by one voxel so that
+// the flood fill starts from a layer outside everything.
+Grid make_grid(const TriMesh& garment, double h, int max_voxels) {
   const Eigen::Array3d lo = garment.V.colwise().minCoeff().transpose().array();
   const Eigen::Array3d hi = garment.V.colwise().maxCoeff().transpose().array();
-  const Eigen::Array3d n_real = (hi - lo) / h + 2.0;
-  if (double(n_real.ceil().prod()) > double(max_voxels))
+  const double n_voxels_real = ((hi - lo) / h + 3.0).prod();
+  if (!(n_voxels_real <= double(max_voxels)))
     throw Error(Status::degenerate_input,
-                "the voxel size is too small for this garment: its bounding box would need " +
-                    std::to_string(int64_t(n_real.ceil().prod())) + " voxels (at most " +
-                    std::to_string(max_voxels) + ")");
+                "the voxel size is too small for this garment: its bounding box would need "
+                "about " + std::to_string(int64_t(std::min(n_voxels_real, 1e18))) +
+                    " voxels (at most " + std::to_string(max_voxels) + ")");
   Grid g;
   g.h = h;
   g.origin = (lo - h).matrix();
   for (int k = 0; k < 3; ++k) g.dims[k] = std::max(1, int(std::ceil((hi[k] - lo[k]) / h))) + 2;
-  vol.origin = g.origin;
-  vol.dims = g.dims;
-  const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
-  const int n_voxels = nx * ny * nz;
+  return g;
+}
 
-  std::vector<uint8_t> state(size_t(n_voxels), kUnknown);
+Classified classify_voxels(const TriMesh& garment, const Grid& g) {
+  Classified out;
+  // §4.2 step 1: cap every boundary loop (a fan from its centroid).
+  std::vector<std::vector<int>> loops = boundary_loops(garment.F);
+  std::vector<Vec3> cap_centroid(loops.size(), Vec3::Zero());
+  for (size_t l = 0; l < loops.size(); ++l) {
+    if (loops[l].size() < 3) continue;
+    for (int v : loops[l]) cap_centroid[l] += garment.V.row(v).transpose();
+    cap_centroid[l] /= double(loops[l].size());
+    out.cap_triangles += int(loops[l].size());
+    ++out.loops_capped;
+  }
+  out.state.assign(size_t(g.dims.prod()), kUnknown);
+  std::vector<uint8_t>& state = out.state;
   for (int f = 0; f < garment.F.rows(); ++f)
     rasterize_triangle(g, garment.V.row(garment.F(f, 0)), garment.V.row(garment.F(f, 1)),
                        garment.V.row(garment.F(f, 2)), state);
-  for (size_t l = 0, c = 0; l < loops.size(); ++l) {
+  for (size_t l = 0; l < loops.size(); ++l) {
     const auto& loop = loops[l];
     if (loop.size() < 3) continue;
-    const Vec3 centre = cap_centroid[c++];
     for (size_t i = 0; i < loop.size(); ++i)
-      rasterize_triangle(g, centre, garment.V.row(loop[i]),
+      rasterize_triangle(g, cap_centroid[l], garment.V.row(loop[i]),
                          garment.V.row(loop[(i + 1) % loop.size()]), state);
   }
   // Every garment vertex (isolated ones too) must lie in a valid voxel.
   for (int v = 0; v < garment.V.rows(); ++v) {
-    const Vec3 q = (garment.V.row(v).transpose() - g.origin) / h;
+    const Vec3 q = (garment.V.row(v).transpose() - g.origin) / g.h;
     state[g.index(g.cell(q.x(), 0), g.cell(q.y(), 1), g.cell(q.z(), 2))] = kTouched;
   }
-
+  // §4.2 step 3.
   flood_fill_outside(g, state);
+  return out;
+}
 
-  // §4.2 step 4: 6 Kuhn tets per valid voxel; corners shared by neighbouring voxels are one node.
+// Number of distinct voxel corners of the valid voxels (the tet vertex count).
+int count_nodes(const Grid& g, const Classified& c) {
+  const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
+  std::vector<uint8_t> used(size_t(nx + 1) * (ny + 1) * (nz + 1), 0);
+  int nodes = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        if (c.state[size_t(g.index(i, j, k))] == kOutside) continue;
+        for (int q = 0; q < 8; ++q) {
+          uint8_t& u = used[size_t((i + (q & 1)) +
+                                   (nx + 1) * ((j + ((q >> 1) & 1)) + (ny + 1) * (k + (q >> 2))))];
+          nodes += !u;
+          u = 1;
+        }
+      }
+  return nodes;
+}
+
+// The paper's volume: every valid voxel once; corners shared by position.
+void tetrahedralize_voxels(const Grid& g, const std::vector<uint8_t>& state, TetVolume& vol) {
+  const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
   std::vector<int> corner_node(size_t(nx + 1) * (ny + 1) * (nz + 1), -1);
   auto corner_index = [&](int i, int j, int k) { return i + (nx + 1) * (j + (ny + 1) * k); };
   int n_valid = 0;
@@ -320,7 +337,7 @@ TetVolume build_tet_volume(const TriMesh& garment, double voxel_size_m, int max_
   }
   vol.valid_voxels = n_valid;
   vol.T.resize(6 * n_valid, 4);
-  vol.voxel_first_tet.assign(size_t(n_voxels), -1);
+  vol.voxel_first_tet.assign(state.size(), -1);
   std::vector<Eigen::Vector3i> node_cell;
   node_cell.reserve(size_t(n_valid) * 2);
   const auto& tets = kuhn_tets();
@@ -329,18 +346,18 @@ TetVolume build_tet_volume(const TriMesh& garment, double voxel_size_m, int max_
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i) {
         const int v = g.index(i, j, k);
-        if (state[v] == kOutside) continue;
+        if (state[size_t(v)] == kOutside) continue;
         int node[8];
         for (int c = 0; c < 8; ++c) {
           const int ci = i + (c & 1), cj = j + ((c >> 1) & 1), ck = k + ((c >> 2) & 1);
-          int& id = corner_node[corner_index(ci, cj, ck)];
+          int& id = corner_node[size_t(corner_index(ci, cj, ck))];
           if (id < 0) {
             id = int(node_cell.size());
             node_cell.emplace_back(ci, cj, ck);
           }
           node[c] = id;
         }
-        vol.voxel_first_tet[v] = t;
+        vol.voxel_first_tet[size_t(v)] = t;
         for (const LocalTet& lt : tets) {
           for (int c = 0; c < 4; ++c) vol.T(t, c) = node[lt.corner[c]];
           ++t;
@@ -348,7 +365,23 @@ TetVolume build_tet_volume(const TriMesh& garment, double voxel_size_m, int max_
       }
   vol.V.resize(int(node_cell.size()), 3);
   for (int n = 0; n < int(node_cell.size()); ++n)
-    vol.V.row(n) = (g.origin + h * node_cell[n].cast<double>()).transpose();
+    vol.V.row(n) = (g.origin + g.h * node_cell[size_t(n)].cast<double>()).transpose();
+}
+
+}  // namespace
+
+TetVolume build_tet_volume(const TriMesh& garment, double voxel_size_m, int max_voxels) {
+  check_garment(garment, voxel_size_m);
+  const double h = voxel_size_m;
+  const Grid g = make_grid(garment, h, max_voxels);
+  const Classified c = classify_voxels(garment, g);  // §4.2 steps 1-3
+  TetVolume vol;
+  vol.voxel_size_m = h;
+  vol.origin = g.origin;
+  vol.dims = g.dims;
+  vol.boundary_loop_count = c.loops_capped;
+  vol.cap_triangles = c.cap_triangles;
+  tetrahedralize_voxels(g, c.state, vol);  // §4.2 step 4
 
   // §4.2 step 5: encode every garment vertex in its tet (Eq. 2).
   vol.garment_tet.resize(garment.V.rows());
@@ -397,7 +430,26 @@ bool TetVolume::locate(const Vec3& p, int& tet, Vec4& bary) const {
 
 double default_voxel_size(const TriMesh& garment) {
   check_garment(garment, 1.0);
-  return mean_edge(garment);
+  // Measured on the MakeHuman garments (A pose, 1.2-8.4k vertices): no garment vertex shares a
+  // tet node with one more than 15 cm away along the surface (arm and torso, the two legs) for
+  // voxels of 1.5-3 cm; more than 8 cm away (across a sleeve or thigh): none at 2 cm, about 1 %
+  // at 2.5 cm, 7-10 % at 3 cm. Tet vertex counts fall with about h^-2.5 (t-shirt 5.5k nodes at
+  // 2 cm, 3.2k at 2.5 cm; the 8.4k-vertex shirt+jeans 15k and 8.6k) and the graph Laplacian
+  // factorization of the alignment grows faster than that. So: the size that gives about
+  // kNodeBudget nodes, from one trial count at 2 cm, kept within [1 cm, 2.5 cm].
+  const double kNodeBudget = 6000, kExponent = 2.5, kTrial = 0.02, kMin = 0.01, kMax = 0.025;
+  // Never a grid beyond 2M voxels (a garment in the wrong units would otherwise throw).
+  const Eigen::Array3d ext =
+      (garment.V.colwise().maxCoeff() - garment.V.colwise().minCoeff()).transpose().array();
+  auto voxels_at = [&](double h) { return ((ext / h) + 3.0).prod(); };
+  double floor_h = 1e-6;
+  while (voxels_at(floor_h) > 2e6) floor_h *= 1.25;
+  const double trial = std::max(kTrial, floor_h);
+  const Grid grid = make_grid(garment, trial, 4000000);
+  const int nodes = count_nodes(grid, classify_voxels(garment, grid));
+  double h = trial * std::pow(std::max(nodes, 1) / kNodeBudget, 1.0 / kExponent);
+  h = std::clamp(h, kMin, kMax);
+  return std::max(h, floor_h);
 }
 
 MatX3 decode_garment(const TetVolume& vol, const MatX3& tet_vertices) {

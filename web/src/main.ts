@@ -9,7 +9,7 @@ import { byId } from './ui/dom';
 const app = new App(byId('view'));
 try {
   new PerformanceObserver((list) => {
-    for (const e of list.getEntries()) app.perf.longTasks.push({ start: e.startTime, duration: e.duration, fitting: app.status === 'fitting' });
+    for (const e of list.getEntries()) app.perf.longTasks.push({ start: e.startTime, duration: e.duration });
   }).observe({ type: 'longtask', buffered: true });
 } catch {
   // No long-task timing in this browser: only the measurements miss it.

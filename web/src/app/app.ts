@@ -14,11 +14,11 @@ import { byId, download } from '../ui/dom';
 import { renderMetrics } from '../ui/metrics_panel';
 import { jointsToShow } from '../viewer/skeleton_view';
 import { Viewer } from '../viewer/viewer';
-import { FitClient } from '../worker/fit_client';
+import { CancelledError, FitClient } from '../worker/fit_client';
 import type { FitOutput } from '../worker/protocol';
 import { Autosave } from './autosave';
 import { DemoLibrary } from './demo';
-import { FitRunner } from './fit_runner';
+import { FitRunner, type FitOutcome } from './fit_runner';
 import { GirthController } from './girth_controller';
 import { snapshot, restore, type LoadedWork } from './project';
 
@@ -40,8 +40,10 @@ export interface PagePerf {
   editToResult_ms: number[];
   /** Each fit: wall time from request to result in the page (ms). */
   fitWall_ms: number[];
-  /** Long tasks on the main thread (PerformanceObserver 'longtask'). */
-  longTasks: { start: number; duration: number; fitting: boolean }[];
+  /** Long tasks on the main thread (PerformanceObserver 'longtask'; start in performance.now() time). */
+  longTasks: { start: number; duration: number }[];
+  /** When fits ran: from the request to the worker until the result arrived. */
+  fitIntervals: { start: number; end: number }[];
 }
 
 export class App {
@@ -55,26 +57,39 @@ export class App {
   readonly joints: JointDragControls;
   readonly paint: RegionPaintControls;
   readonly girths: GirthController;
-  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], fitWall_ms: [], longTasks: [] };
+  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], fitWall_ms: [], longTasks: [], fitIntervals: [] };
   status: FitStatus = 'loading';
   tool: ToolName = 'view';
   lastFit: FitOutput | null = null;
   lastError: string | null = null;
+  /** Message of the last failed fit. */
+  lastFailure = '';
+  private previousNotes: App['notes'] = { body: [], garment: [] };
   fits = 0;
   /** The core's default loading regions for the current body. */
   defaultRegions: Float64Array | null = null;
+  /** What the readers noted about the current inputs (units converted, faces dropped…). */
+  notes: { body: string[]; garment: string[] } = { body: [], garment: [] };
   /** Joints with a handle (face, hands, feet and joints far from the garment are hidden). */
   shownJoints: number[] = [];
   private editReleased: number | null = null;
+  private fitStarted = 0;
+  private elapsedTimer = 0;
   private readonly listeners = new Set<() => void>();
 
   constructor(container: HTMLElement) {
     this.viewer = new Viewer(container);
     this.runner = new FitRunner(this.client, {
-      start: () => this.setStatus('fitting'),
+      start: () => {
+        this.setStatus('fitting');
+        this.fitStarted = performance.now();
+        byId('progress-time').textContent = '';
+        this.elapsedTimer = window.setInterval(() => this.showElapsed(), 500);
+      },
       progress: (stage, i, n) => this.showProgress(`${STAGE_TEXT[stage]}… (${i + 1}/${n})`, (i + 0.5) / n),
       result: (out, wall) => this.showResult(out, wall),
       failure: (e) => {
+        this.lastFailure = e.message;
         this.showError(`The fit failed: ${e.message}`);
         this.setStatus('error', `Fit failed: ${e.message}`);
       },
@@ -84,6 +99,7 @@ export class App {
         else this.setStatus('error', 'Fit cancelled. Press Fit to run it.');
       },
       idle: () => {
+        clearInterval(this.elapsedTimer);
         this.showProgress(null, 0);
         this.changed();
       },
@@ -115,11 +131,16 @@ export class App {
     this.setStatus('loading', 'Loading the fitting core and the demo…');
     const saved = await this.autosave.load();
     if (saved) {
+      let w: LoadedWork | null = null;
       try {
-        await this.setWork(restore(saved), 'Restored your last work.');
-        return;
+        w = restore(saved);
       } catch (e) {
-        this.showError(`Your autosaved work could not be restored (${(e as Error).message}); showing the demo instead.`);
+        this.showError(`Your autosaved work could not be read (${errorText(e)}); showing the demo instead.`);
+      }
+      if (w) {
+        await this.setWork(w, 'Restored your last work.');
+        if (this.status !== 'error') return;
+        this.showError(`Your autosaved work could not be fitted again (${this.lastError}); showing the demo instead.`);
       }
     }
     await this.loadDemo();
@@ -128,50 +149,77 @@ export class App {
   /** The demo: default body (or `bodyId`) and the demo dress. */
   async loadDemo(bodyId?: string): Promise<void> {
     this.setStatus('loading', 'Loading the demo…');
+    this.notes = { body: [], garment: [] };
     try {
       const index = await this.demo.list();
       const [body, garment] = await Promise.all([this.demo.body(bodyId ?? index.default), this.demo.garment()]);
       await this.setWork({ body, garment, garmentSkeleton: null, regions: null, girths: [] }, 'Demo loaded.');
     } catch (e) {
-      this.failLoad(e, 'The demo could not be loaded');
+      if (this.lastFit) this.showError(`The demo could not be loaded: ${errorText(e)}`);
+      else this.failLoad(`The demo could not be loaded: ${errorText(e)}`);
     }
   }
 
-  /** Replaces everything (a project, the autosave, the demo) and fits. */
-  async setWork(w: LoadedWork, message: string): Promise<void> {
+  /**
+   * Replaces everything (a project, the autosave, the demo, a new body or garment) and fits.
+   * When the new inputs are refused or cannot be fitted, the previous work comes back.
+   */
+  async setWork(w: LoadedWork, message: string, what = 'the new input'): Promise<void> {
+    const prev = this.work.body && this.work.garment && this.lastFit ? { work: this.currentWork(), notes: this.previousNotes } : null;
     this.setStatus('loading', 'Sending the inputs to the fitting core…');
-    const prev = { body: this.work.body, garment: this.work.garment };
     try {
-      Object.assign(this.work, w);
-      this.history.clear();
-      this.girths.reset();
-      this.showInputs();
-      const sent = [
-        this.client.setBody(w.body.mesh, w.body.skeleton),
-        this.client.setGarment(w.garment.mesh),
-        this.client.setRegions(w.regions),
-      ];
-      const skeleton = w.garmentSkeleton
-        ? this.client.setGarmentSkeleton(w.garmentSkeleton.heads, w.garmentSkeleton.tails).then(() => w.garmentSkeleton!)
-        : this.client.autoSkeleton();
-      const defaults = this.client.regions();
-      await Promise.all(sent);
-      this.work.garmentSkeleton = await skeleton;
-      this.defaultRegions = null;
-      this.defaultRegions = await this.defaultsFor(defaults);
-      this.girths.sync();
-      this.showGarmentSkeleton();
-      this.viewer.setRegionValues(this.regionValues());
-      this.setStatus('fitting', message);
-      this.runner.request();
+      await this.sendWork(w);
     } catch (e) {
-      // Keep whatever was shown before (a broken project must not empty the page).
-      if (prev.body && prev.garment && (prev.body !== w.body || prev.garment !== w.garment)) {
-        this.work.body = prev.body;
-        this.work.garment = prev.garment;
-        this.showInputs();
-      }
-      this.failLoad(e, 'The work could not be loaded');
+      await this.revert(prev, `${capitalize(what)} was refused: ${sentence(errorText(e))}`);
+      return;
+    }
+    this.setStatus('fitting', message);
+    const outcome = await this.refitAndWait();
+    if (outcome === 'failed') await this.revert(prev, `${capitalize(what)} could not be fitted: ${sentence(this.lastFailure)}`);
+    else this.previousNotes = { ...this.notes };
+  }
+
+  private currentWork(): LoadedWork {
+    const { body, garment, garmentSkeleton, regions, girths } = this.work;
+    return { body: body!, garment: garment!, garmentSkeleton, regions, girths };
+  }
+
+  private async sendWork(w: LoadedWork): Promise<void> {
+    Object.assign(this.work, w);
+    this.history.clear();
+    this.girths.reset();
+    this.showInputs();
+    const sent = [
+      this.client.setBody(w.body.mesh, w.body.skeleton),
+      this.client.setGarment(w.garment.mesh),
+      this.client.setRegions(w.regions),
+    ];
+    const skeleton = w.garmentSkeleton
+      ? this.client.setGarmentSkeleton(w.garmentSkeleton.heads, w.garmentSkeleton.tails).then(() => w.garmentSkeleton!)
+      : this.client.autoSkeleton();
+    const defaults = this.client.regions().catch(() => null);
+    await Promise.all(sent);
+    this.work.garmentSkeleton = await skeleton;
+    this.defaultRegions = await defaults;
+    this.girths.sync();
+    this.showGarmentSkeleton();
+    this.viewer.setRegionValues(this.regionValues());
+  }
+
+  // Puts the previous work back (inputs re-sent, re-fitted), or reports the failure when there is none.
+  private async revert(prev: { work: LoadedWork; notes: App['notes'] } | null, reason: string): Promise<void> {
+    if (!prev) {
+      this.failLoad(reason);
+      return;
+    }
+    this.showError(`${reason} The previous body and garment are back.`);
+    this.notes = prev.notes;
+    try {
+      await this.sendWork(prev.work);
+      this.setStatus('fitting', 'Fitting the previous work again…');
+      await this.refitAndWait();
+    } catch (e) {
+      this.failLoad(`The previous work could not be restored either: ${errorText(e)}`);
     }
   }
 
@@ -179,14 +227,17 @@ export class App {
   async setBody(body: BodyInput, warnings: string[] = []): Promise<void> {
     const garment = this.work.garment;
     if (!garment) {
+      this.notes.body = warnings;
       this.work.body = body;
       this.showInputs();
       return;
     }
     const sameVertices = this.work.body?.mesh.positions.length === body.mesh.positions.length;
+    this.notes.body = warnings;
     await this.setWork(
       { body, garment, garmentSkeleton: null, regions: sameVertices ? this.work.regions : null, girths: this.girths.measuresOnly() },
-      [`Body ${body.name} loaded.`, ...warnings].join(' '),
+      `Body ${body.name} loaded.`,
+      `body ${body.name}`,
     );
   }
 
@@ -194,26 +245,18 @@ export class App {
   async setGarment(garment: GarmentInput, warnings: string[] = []): Promise<void> {
     const body = this.work.body;
     if (!body) {
+      this.notes.garment = warnings;
       this.work.garment = garment;
       this.showInputs();
       return;
     }
-    await this.setWork({ body, garment, garmentSkeleton: null, regions: this.work.regions, girths: [] }, [`Garment ${garment.name} loaded.`, ...warnings].join(' '));
+    this.notes.garment = warnings;
+    await this.setWork({ body, garment, garmentSkeleton: null, regions: this.work.regions, girths: [] }, `Garment ${garment.name} loaded.`, `garment ${garment.name}`);
   }
 
-  private async defaultsFor(p: Promise<Float64Array>): Promise<Float64Array | null> {
-    try {
-      return await p;
-    } catch {
-      return null;
-    }
-  }
-
-  private failLoad(e: unknown, what: string): void {
-    const msg = e instanceof Error ? e.message : String(e);
-    this.showError(`${what}: ${msg}`);
-    if (this.lastFit && this.work.body && this.work.garment) this.setStatus('done', `${what}. The previous work is still here.`);
-    else this.setStatus('error', `${what}: ${msg}`);
+  private failLoad(message: string): void {
+    this.showError(message);
+    this.setStatus('error', message);
   }
 
   // ---------------------------------------------------------------- edits
@@ -245,7 +288,9 @@ export class App {
 
   /** Re-sends one edited input to the worker (the core re-runs only what depends on it). */
   private sync(slice: EditSlice): void {
-    const onError = (e: Error) => this.showError(e.message);
+    const onError = (e: Error) => {
+      if (!(e instanceof CancelledError)) this.showError(e.message);
+    };
     switch (slice) {
       case 'garmentSkeleton': {
         const s = this.work.garmentSkeleton;
@@ -267,8 +312,21 @@ export class App {
         }
         break;
     }
-    this.runner.request();
+    this.refit();
     this.scheduleAutosave();
+  }
+
+  /**
+   * Fits once the edit's own frame is on screen: the user sees the edit at once, and the
+   * main thread stays free while the worker fits (a frame can take long in software WebGL).
+   */
+  private refit(): void {
+    void this.refitAndWait();
+  }
+
+  private async refitAndWait(): Promise<FitOutcome> {
+    await this.viewer.afterFrame();
+    return this.runner.request();
   }
 
   private async jointMoved(heads: Float64Array, tails: Float64Array, view: [number, number, number]): Promise<void> {
@@ -278,10 +336,10 @@ export class App {
       const after = await this.client.embedSkeleton(heads, tails, view);
       this.history.execute(new EditCommand('Move joint', 'garmentSkeleton', before, after));
       this.showGarmentSkeleton();
-      this.runner.request();
+      this.refit();
       this.scheduleAutosave();
     } catch (e) {
-      this.showError(`The joint could not be placed: ${(e as Error).message}`);
+      if (!(e instanceof CancelledError)) this.showError(`The joint could not be placed: ${errorText(e)}`);
       this.showGarmentSkeleton();
     }
   }
@@ -294,10 +352,10 @@ export class App {
       const after = await this.client.autoSkeleton();
       this.history.execute(new EditCommand('Automatic skeleton', 'garmentSkeleton', before, after));
       this.showGarmentSkeleton();
-      this.runner.request();
+      this.refit();
       this.scheduleAutosave();
     } catch (e) {
-      this.showError(`The automatic skeleton failed: ${(e as Error).message}`);
+      if (!(e instanceof CancelledError)) this.showError(`The automatic skeleton failed: ${errorText(e)}`);
     }
   }
 
@@ -403,13 +461,14 @@ export class App {
     this.fits++;
     this.viewer.setResult(out.positions, out.distance, out.distanceCap_m);
     this.perf.fitWall_ms.push(wall_ms);
+    this.perf.fitIntervals.push({ start: performance.now() - wall_ms, end: performance.now() });
     if (this.perf.firstFit_ms === null) this.perf.firstFit_ms = performance.now();
     if (this.editReleased !== null) {
       this.perf.editToResult_ms.push(performance.now() - this.editReleased);
       this.editReleased = null;
     }
     this.girths.remeasure();
-    renderMetrics(byId<HTMLTableElement>('metrics'), out.report, out.worker_ms);
+    renderMetrics(byId<HTMLTableElement>('metrics'), out.report, out.worker_ms, this.girths.targetNames());
     this.setStatus('done', fitSummary(this.work, out.report, wall_ms));
     this.scheduleAutosave();
   }
@@ -434,6 +493,12 @@ export class App {
     byId('error').hidden = true;
   }
 
+  // A long fit says how long it has been running, so that Cancel is an informed choice.
+  private showElapsed(): void {
+    const s = (performance.now() - this.fitStarted) / 1000;
+    byId('progress-time').textContent = s >= 2 ? `${s.toFixed(0)} s — Cancel stops it` : '';
+  }
+
   private showProgress(label: string | null, fraction: number): void {
     const box = byId('progress');
     box.hidden = label === null;
@@ -442,6 +507,19 @@ export class App {
       byId('progress-fill').style.width = `${Math.round(100 * fraction)}%`;
     }
   }
+}
+
+function capitalize(s: string): string {
+  return s.charAt(0).toUpperCase() + s.slice(1);
+}
+
+/** A message as a sentence (ends with a full stop). */
+function sentence(s: string): string {
+  return /[.!?]$/.test(s.trim()) ? s.trim() : `${s.trim()}.`;
+}
+
+function errorText(e: unknown): string {
+  return e instanceof Error ? e.message : String(e);
 }
 
 export function boxOf(p: ArrayLike<number>): THREE.Box3 {

@@ -15,10 +15,13 @@ export interface FitRunnerEvents {
   idle(): void;
 }
 
+export type FitOutcome = 'done' | 'failed' | 'cancelled';
+
 export class FitRunner {
   private running = false;
   private again = false;
   private generation = 0;
+  private waiters: ((o: FitOutcome) => void)[] = [];
 
   constructor(private readonly client: FitClient, private readonly on: FitRunnerEvents) {}
 
@@ -26,13 +29,12 @@ export class FitRunner {
     return this.running;
   }
 
-  /** Fits now, or right after the fit in progress. */
-  request(): void {
-    if (this.running) {
-      this.again = true;
-      return;
-    }
-    void this.loop();
+  /** Fits now, or right after the fit in progress; resolves when no fit is left to run. */
+  request(): Promise<FitOutcome> {
+    const p = new Promise<FitOutcome>((resolve) => this.waiters.push(resolve));
+    if (this.running) this.again = true;
+    else void this.loop();
+    return p;
   }
 
   cancel(): void {
@@ -45,6 +47,7 @@ export class FitRunner {
   private async loop(): Promise<void> {
     this.running = true;
     const generation = this.generation;
+    let outcome: FitOutcome = 'done';
     this.on.start();
     try {
       do {
@@ -53,14 +56,18 @@ export class FitRunner {
         const out = await this.client.fit('metrics', (stage, phase) => {
           if (phase === 'start') this.on.progress(stage, STAGES.indexOf(stage), STAGES.length);
         });
-        if (generation !== this.generation) return;
+        if (generation !== this.generation) throw new CancelledError();
         this.on.result(out, performance.now() - t0);
       } while (this.again);
     } catch (e) {
+      outcome = e instanceof CancelledError ? 'cancelled' : 'failed';
       if (e instanceof CancelledError) this.on.cancelled();
       else this.on.failure(e as Error);
     } finally {
       this.running = false;
+      const waiters = this.waiters;
+      this.waiters = [];
+      for (const w of waiters) w(outcome);
       this.on.idle();
     }
   }

@@ -8,6 +8,7 @@ import type { Girth, GirthMeasure } from '../editor/work';
 import { closedBSplineLength, tiltedNormal } from '../tools/bspline';
 import { GirthEditControls } from '../tools/girth_edit';
 import { GIRTH_COLORS, GirthView } from '../viewer/girth_view';
+import { CancelledError } from '../worker/fit_client';
 import type { App, ToolName } from './app';
 
 export interface GirthRow {
@@ -128,8 +129,11 @@ export class GirthController {
     if (changed) {
       this.sentKey = key;
       this.app.client.setGirths(targets).catch((e: Error) => this.app.showError(`The girth targets were refused: ${e.message}`));
+    } else {
+      // With new targets the re-fit that follows measures; measuring now would make the core
+      // run the stale stages inside the query.
+      void this.remeasure();
     }
-    void this.remeasure();
     this.app.viewer.requestRender();
     return changed;
   }
@@ -138,6 +142,11 @@ export class GirthController {
     return this.list
       .filter((g) => g.target)
       .map((g) => ({ plane: g.plane, kind: 'control_points' as const, control: g.target! }));
+  }
+
+  /** Display names of the girths sent as targets, in the order of targets(). */
+  targetNames(): string[] {
+    return this.list.flatMap((g, i) => (g.target ? [`Girth ${i + 1}`] : []));
   }
 
   /** Measures every girth on the current result (after each fit). */
@@ -183,7 +192,7 @@ export class GirthController {
     try {
       await this.app.client.girthCurve(plane);
     } catch (e) {
-      this.app.showError(`No girth here: ${(e as Error).message}`);
+      if (!(e instanceof CancelledError)) this.app.showError(`No girth here: ${(e as Error).message}`);
       return;
     }
     const id = Math.max(0, ...this.list.map((g) => g.id)) + 1;

@@ -14,7 +14,7 @@ const TOOLS: { name: ToolName; label: string; key: string; hint: string }[] = [
   { name: 'view', label: 'View', key: 'V', hint: 'Drag to turn the view, right-drag to pan, scroll to zoom. Colours on the garment: red = inside the body, green = touching, blue = room (ease).' },
   { name: 'skeleton', label: 'Skeleton', key: 'S', hint: 'Orange dots are the garment’s joints. Drag one to where the garment’s body would have it; it moves across the screen and is centred in depth on release. Grey dots found no garment and follow their neighbours.' },
   { name: 'paint', label: 'Regions', key: 'R', hint: 'Paint where the garment rests on the body (orange = fully, skin = not at all). Drag on the body to paint; choose Erase to remove. The garment is hidden while you paint.' },
-  { name: 'girth', label: 'Girths', key: 'G', hint: 'Click the garment to measure a girth there. Drag the dots of the selected girth to reshape it, or use −1 cm / +1 cm; the garment is re-fitted to it.' },
+  { name: 'girth', label: 'Girths', key: 'G', hint: 'Click the garment to measure a girth there (turn the view to look from above). Drag the dots of the selected girth to reshape it, or use −1 cm / +1 cm: the garment is re-fitted to the new girth.' },
 ];
 
 const DISPLAY: { key: keyof DisplayOptions; label: string; title: string }[] = [
@@ -122,7 +122,8 @@ async function loadProject(app: App, file: File): Promise<void> {
   try {
     const w = parseProject(await file.text(), file.name);
     app.clearError();
-    await app.setWork(w, `Opened the project ${file.name}.`);
+    app.notes = { body: [], garment: [] };
+    await app.setWork(w, `Opened the project ${file.name}.`, `project ${file.name}`);
   } catch (e) {
     app.showError(message(e, file.name));
   }
@@ -237,6 +238,7 @@ function renderGirths(app: App, list: HTMLElement, detail: HTMLElement): void {
       button('+1 cm', () => app.girths.ease(g.id, 0.01), { id: 'girth-loosen', title: 'Loosen this girth by 1 cm' }),
       button('Reset', () => app.girths.clearTarget(g.id), { id: 'girth-reset', title: 'Drop the edits of this girth' }),
       button('Remove', () => app.girths.remove(g.id), { id: 'girth-remove' }),
+      button('Look from above', () => app.viewer.lookFromAbove(g.plane.point), { id: 'girth-look', title: 'Turn the view to look down on this girth' }),
     ),
   );
 }
@@ -385,6 +387,7 @@ function refresh(app: App): void {
   byId('inputs-info').replaceChildren(
     el('div', {}, `Body: ${body ? `${body.name} — ${n(body.mesh.positions.length / 3)} vertices, ${body.skeleton.names.length} joints` : 'none'}`),
     el('div', {}, `Garment: ${garment ? `${garment.name} — ${n(garment.mesh.positions.length / 3)} vertices` : 'none'}`),
+    ...[...app.notes.body, ...app.notes.garment].map((note) => el('div', { class: 'note' }, `Note: ${note}`)),
   );
   byId('status-detail').textContent = app.tool === 'skeleton' ? `${app.shownJoints.length} joints shown (fingers, face and far joints hidden)` : '';
 }

@@ -10,7 +10,7 @@ export interface GarmentFitHook {
   result(): number[] | null;
   regions(): number[] | null;
   pixelStats(): ReturnType<App['viewer']['pixelStats']>;
-  perf(): App['perf'];
+  perf(): App['perf'] & { frames: { start: number; duration: number }[] };
   project(): string;
   exportFile(format: 'glb' | 'obj'): { name: string; base64: string };
   /** Client (CSS pixel) coordinates of a scene point. */
@@ -42,6 +42,8 @@ export interface HookState {
   report: unknown;
   history: { undo: string | null; redo: string | null };
   workerStarts: number;
+  fitRunning: boolean;
+  inFlight: string[];
   autosaves: number;
   renders: number;
 }
@@ -71,6 +73,8 @@ export function installTestHook(app: App): void {
         report: app.lastFit?.report ?? null,
         history: { undo: app.history.undoLabel, redo: app.history.redoLabel },
         workerStarts: app.client.starts,
+        fitRunning: app.runner.busy,
+        inFlight: app.client.inFlight,
         autosaves: app.autosave.saves,
         renders: app.viewer.renders,
       };
@@ -81,7 +85,7 @@ export function installTestHook(app: App): void {
       return t ? Array.from(t) : null;
     },
     pixelStats: () => app.viewer.pixelStats(),
-    perf: () => app.perf,
+    perf: () => ({ ...app.perf, frames: app.viewer.frames }),
     project: () => projectJson(app.work),
     exportFile: (format) => {
       const f = app.exportBytes(format);

@@ -40,6 +40,8 @@ export interface FitReport {
     loading_vertices: number;
   };
   girths?: { body_cm: number; before_cm: number; after_cm: number; target_cm: number }[];
+  /** Things the user should know that did not stop the fit (e.g. no default regions). */
+  warnings: string[];
   stages_done: number;
 }
 

@@ -3,10 +3,17 @@
 import type { FitReport } from '../core/core';
 import { el } from './dom';
 
+// The core's timing keys (fit.cpp), in pipeline order.
 const STAGE_LABELS: Record<string, string> = {
-  prepare: 'Prepare (volume, trees)',
-  align: 'Skeleton alignment',
-  adjust: 'Local adjustment',
+  weld: 'Weld seams',
+  tet_volume: 'Garment volume (tets)',
+  garment_bvh: 'Garment search tree',
+  align_precompute: 'Alignment set-up',
+  align_solve: 'Skeleton alignment',
+  regions: 'Loading regions',
+  adjust_precompute: 'Adjustment set-up',
+  adjust: 'Contact and penetrations',
+  ease: 'Girths (ease)',
   metrics: 'Measure',
   total: 'Total in the core',
 };
@@ -14,7 +21,8 @@ const STAGE_LABELS: Record<string, string> = {
 const pct = (x: number) => `${(100 * x).toFixed(1)} %`;
 const mm = (x: number) => `${x.toFixed(1)} mm`;
 
-export function renderMetrics(table: HTMLTableElement, report: FitReport | null, worker_ms: number | null): void {
+/** `girthNames` names the report's girths (the core's targets, in order). */
+export function renderMetrics(table: HTMLTableElement, report: FitReport | null, worker_ms: number | null, girthNames: string[] = []): void {
   table.replaceChildren();
   const section = (title: string) => table.append(el('tr', { class: 'section' }, el('td', { colspan: '2' }, title)));
   const row = (label: string, value: string, title = '', bad = false) =>
@@ -35,12 +43,14 @@ export function renderMetrics(table: HTMLTableElement, report: FitReport | null,
     if (m.flipped_faces) row('Flipped faces', String(m.flipped_faces), 'Triangles turned inside out by the fit', true);
   }
   if (report.girths?.length) {
-    section('Girths');
+    section('Edited girths (fitted / target)');
     report.girths.forEach((g, i) =>
-      row(`Girth ${i + 1}`, `${g.after_cm.toFixed(1)} cm`, `before ${g.before_cm.toFixed(1)} cm, body ${g.body_cm.toFixed(1)} cm, target ${g.target_cm.toFixed(1)} cm`),
+      row(girthNames[i] ?? `Girth ${i + 1}`, `${g.after_cm.toFixed(1)} / ${g.target_cm.toFixed(1)} cm`, `before the edit ${g.before_cm.toFixed(1)} cm, body ${g.body_cm.toFixed(1)} cm`),
     );
   }
   section('Time');
-  for (const [k, v] of Object.entries(report.timings_ms ?? {})) row(STAGE_LABELS[k] ?? k, `${v.toFixed(0)} ms`);
+  const t = report.timings_ms ?? {};
+  const keys = [...Object.keys(STAGE_LABELS).filter((k) => k in t), ...Object.keys(t).filter((k) => !(k in STAGE_LABELS))];
+  for (const k of keys) row(STAGE_LABELS[k] ?? k, `${t[k].toFixed(0)} ms`, k === 'total' ? 'Time the core spent in this run (stages that were up to date are skipped)' : '');
   if (worker_ms !== null) row('This run (worker)', `${worker_ms.toFixed(0)} ms`, 'Wall time of the last run in the worker, cached stages skipped');
 }

@@ -43,13 +43,16 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   readonly overlay = new THREE.Group();
   display: DisplayOptions = { body: true, garment: true, original: false, skeletons: false, wireframe: false, heatmap: true, regions: false };
   renders = 0;
+  /** The last frames drawn: when (performance.now()) and how long render() took (ms). */
+  readonly frames: { start: number; duration: number }[] = [];
   private scheduled = 0;
+  private readonly scratchSize = new THREE.Vector2();
   private hasHeat = false;
   private readonly resizeObserver: ResizeObserver;
 
   constructor(readonly container: HTMLElement) {
     super();
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
+    this.renderer = createRenderer();
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.renderer.domElement.className = 'view-canvas';
     container.appendChild(this.renderer.domElement);
@@ -76,9 +79,10 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     );
     this.original = new THREE.Mesh(
       new THREE.BufferGeometry(),
-      new THREE.MeshBasicMaterial({ color: 0x9a4fd6, wireframe: true, transparent: true, opacity: 0.25, depthWrite: false }),
+      new THREE.MeshBasicMaterial({ color: 0x9a4fd6, wireframe: true, transparent: true, opacity: 0.14, depthWrite: false }),
     );
     this.scene.add(this.body, this.garment, this.original, this.bodySkeleton, this.garmentSkeleton, this.overlay);
+    this.garmentSkeleton.visible = false; // shown by the skeleton tool
 
     this.camera.position.set(0, 1.2, 3.6);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
@@ -163,6 +167,21 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.requestRender();
   }
 
+  /** Turns the camera to look down at `point` from `elevation_deg` above, keeping its distance and heading. */
+  lookFromAbove(point: [number, number, number], elevation_deg = 40): void {
+    const dist = this.camera.position.distanceTo(this.controls.target);
+    const heading = Math.atan2(this.camera.position.x - this.controls.target.x, this.camera.position.z - this.controls.target.z);
+    const e = THREE.MathUtils.degToRad(elevation_deg);
+    this.controls.target.fromArray(point);
+    this.camera.position.set(
+      point[0] + dist * Math.cos(e) * Math.sin(heading),
+      point[1] + dist * Math.sin(e),
+      point[2] + dist * Math.cos(e) * Math.cos(heading),
+    );
+    this.controls.update();
+    this.requestRender();
+  }
+
   /** Unit direction the camera looks along (from the eye into the scene). */
   viewDirection(target = new THREE.Vector3()): THREE.Vector3 {
     return this.camera.getWorldDirection(target);
@@ -182,9 +201,24 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     });
   }
 
+  /** Resolves in the task after the pending frame (at once when none is pending). */
+  afterFrame(): Promise<void> {
+    if (!this.scheduled) return Promise.resolve();
+    return new Promise((resolve) => {
+      const done = () => {
+        this.removeEventListener('render', done);
+        setTimeout(resolve, 0);
+      };
+      this.addEventListener('render', done);
+    });
+  }
+
   render(): void {
+    const t0 = performance.now();
     this.renderer.render(this.scene, this.camera);
     this.renders++;
+    this.frames.push({ start: t0, duration: performance.now() - t0 });
+    if (this.frames.length > 500) this.frames.splice(0, 100);
     this.dispatchEvent({ type: 'render' });
   }
 
@@ -227,11 +261,26 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
 
   private resize(): void {
     const w = Math.max(this.container.clientWidth, 1), h = Math.max(this.container.clientHeight, 1);
+    const size = this.renderer.getSize(this.scratchSize);
+    if (size.x === w && size.y === h) return;
     this.renderer.setSize(w, h, false);
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
     this.requestRender();
   }
+}
+
+// Antialiasing is cheap on a GPU but costs a software renderer (SwiftShader, as in headless
+// test browsers) several times the frame: there it is left off.
+function createRenderer(): THREE.WebGLRenderer {
+  const r = new THREE.WebGLRenderer({ antialias: true });
+  const gl = r.getContext();
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : '';
+  if (!/swiftshader|llvmpipe|software/i.test(name)) return r;
+  r.dispose();
+  r.forceContextLoss();
+  return new THREE.WebGLRenderer({ antialias: false });
 }
 
 function setVertexColors(m: THREE.MeshStandardMaterial, on: boolean, base: number): void {

@@ -78,17 +78,25 @@ class FitWorkerHost {
 
   private fit(s: FitSession, id: number, last: Stage, transfer: Transferable[]): FitOutput {
     const t0 = performance.now();
+    // One run() per stage, for progress; each run reports only its own stages' timings.
+    const timings: Record<string, number> = {};
+    let total = 0;
     for (const stage of STAGES.slice(0, STAGES.indexOf(last) + 1)) {
-      const ts = performance.now();
-      this.post({ id, kind: 'progress', stage, phase: 'start', ms: ts - t0 });
+      this.post({ id, kind: 'progress', stage, phase: 'start', ms: performance.now() - t0 });
       s.run(stage);
+      for (const [k, v] of Object.entries(s.report().timings_ms ?? {})) {
+        if (k === 'total') total += v;
+        else timings[k] = v;
+      }
       this.post({ id, kind: 'progress', stage, phase: 'end', ms: performance.now() - t0 });
     }
     const positions = s.result();
     if (!this.field && this.body) this.field = new BodyDistanceField(this.body.positions, this.body.indices);
     const distance = this.field ? this.field.signedDistances(positions) : new Float32Array(positions.length / 3);
     transfer.push(positions.buffer, distance.buffer);
-    return { positions, distance, distanceCap_m: this.field?.cap_m ?? 0.05, report: s.report(), worker_ms: performance.now() - t0 };
+    const report = s.report();
+    report.timings_ms = { ...timings, total };
+    return { positions, distance, distanceCap_m: this.field?.cap_m ?? 0.05, report, worker_ms: performance.now() - t0 };
   }
 }
 

@@ -25,6 +25,7 @@ export class WorkerError extends Error {
 }
 
 interface Pending {
+  op: string;
   resolve: (v: unknown) => void;
   reject: (e: Error) => void;
   progress?: ProgressListener;
@@ -48,6 +49,11 @@ export class FitClient {
 
   get busy(): boolean {
     return this.pending.size > 0;
+  }
+
+  /** Operations of the requests in flight, oldest first (for the test hook). */
+  get inFlight(): string[] {
+    return [...this.pending.values()].map((p) => p.op);
   }
 
   setBody(mesh: MeshData, skeleton: SkeletonData): Promise<null> {
@@ -115,7 +121,7 @@ export class FitClient {
   private post(body: FitRequestBody, progress?: ProgressListener): Promise<unknown> {
     const id = this.nextId++;
     return new Promise((resolve, reject) => {
-      this.pending.set(id, { resolve, reject, progress });
+      this.pending.set(id, { op: body.op, resolve, reject, progress });
       // Inputs are cloned, not transferred: the mirror keeps them for a restart.
       this.worker.postMessage({ ...body, id });
     });

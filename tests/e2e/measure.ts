@@ -1,0 +1,106 @@
+// Speed of the app in headless Chromium (records, does not assert): time from page load to
+// the demo's first fit, main-thread long tasks during fits, and edit -> re-fit latency for
+// each kind of edit. Run after `npm run build`:  npx tsx tests/e2e/measure.ts [runs]
+// Writes out/e2e/measure.json. Software WebGL (SwiftShader) makes every frame cost tens of
+// ms on the main thread here; frames are drawn on demand, so only edits and results draw.
+import { writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { drag, idle, OUT, startHarness, waitForStatus } from './harness';
+import type { GarmentFitHook } from '../../web/src/app/test_hook';
+
+declare const window: { __garmentFit: GarmentFitHook };
+
+interface Run {
+  firstFit_ms: number;
+  firstFitWall_ms: number;
+  firstFitCore: Record<string, number>;
+  longTasksDuringFit_ms: number[];
+  /** Of those, the ones that drew a frame (software WebGL), and the rest. */
+  longTasksDuringFitDrawing_ms: number[];
+  longTasksDuringFitNotDrawing_ms: number[];
+  frame_ms: { median: number; max: number; count: number };
+  longTasksOther_ms: number[];
+  edits: { kind: string; editToResult_ms: number; core_ms: number }[];
+  raw: { longTasks: { start: number; duration: number }[]; fitIntervals: { start: number; end: number }[]; frames: { start: number; duration: number }[] };
+}
+
+async function once(): Promise<Run> {
+  const h = await startHarness();
+  const page = h.page;
+  try {
+    await page.goto(h.url);
+    await waitForStatus(page, ['done']);
+    await idle(page);
+    const first = await page.evaluate(() => ({ perf: window.__garmentFit.perf(), report: window.__garmentFit.state().report as { timings_ms: Record<string, number> } }));
+    const edits: Run['edits'] = [];
+    const record = async (kind: string, act: () => Promise<void>) => {
+      const n = (await page.evaluate(() => window.__garmentFit.perf().editToResult_ms.length));
+      await act();
+      await page.waitForFunction((k) => window.__garmentFit.perf().editToResult_ms.length > k, n, { timeout: 30_000 });
+      await idle(page);
+      const r = await page.evaluate(() => ({ perf: window.__garmentFit.perf(), report: window.__garmentFit.state().report as { timings_ms: Record<string, number> } }));
+      edits.push({ kind, editToResult_ms: r.perf.editToResult_ms.at(-1)!, core_ms: r.report.timings_ms.total });
+    };
+
+    await page.evaluate(() => window.__garmentFit.setTool('paint'));
+    for (let k = 0; k < 3; k++) {
+      const p = await page.evaluate((y) => window.__garmentFit.frontPoint('body', y), 1.0 + 0.05 * k);
+      await record('paint stroke', () => drag(page, { x: p!.x - 15, y: p!.y }, { x: p!.x + 15, y: p!.y }, 6));
+    }
+    await page.evaluate(() => window.__garmentFit.setTool('skeleton'));
+    for (let k = 0; k < 3; k++) {
+      const j = await page.evaluate(() => window.__garmentFit.jointScreen('spine03') ?? window.__garmentFit.jointScreen('spine02'));
+      const dx = k % 2 ? -12 : 12;
+      await record('joint drag', () => drag(page, j!, { x: j!.x + dx, y: j!.y }, 6));
+    }
+    await page.evaluate(() => window.__garmentFit.setTool('girth'));
+    const g = await page.evaluate(() => window.__garmentFit.frontPoint('garment', 1.0));
+    await page.mouse.click(g!.x, g!.y);
+    await page.waitForFunction(() => window.__garmentFit.state().girths.some((x) => x.garment_m !== null), null, { timeout: 20_000 });
+    for (let k = 0; k < 3; k++) await record('girth +1 cm', () => page.locator('#girth-loosen').click());
+    await page.locator('#girth-reset').click();
+    await idle(page);
+    for (let k = 0; k < 2; k++) await record('undo', () => page.keyboard.press('Control+z'));
+
+    const perf = await page.evaluate(() => window.__garmentFit.perf());
+    return {
+      firstFit_ms: first.perf.firstFit_ms!,
+      firstFitWall_ms: first.perf.fitWall_ms[0],
+      firstFitCore: first.report.timings_ms,
+      longTasksDuringFit_ms: perf.longTasks.filter((t) => duringFit(t, perf.fitIntervals)).map((t) => Math.round(t.duration)),
+      longTasksOther_ms: perf.longTasks.filter((t) => !duringFit(t, perf.fitIntervals)).map((t) => Math.round(t.duration)),
+      longTasksDuringFitDrawing_ms: perf.longTasks.filter((t) => duringFit(t, perf.fitIntervals) && drew(t, perf.frames)).map((t) => Math.round(t.duration)),
+      longTasksDuringFitNotDrawing_ms: perf.longTasks.filter((t) => duringFit(t, perf.fitIntervals) && !drew(t, perf.frames)).map((t) => Math.round(t.duration)),
+      frame_ms: stats(perf.frames.map((f) => f.duration)),
+      edits,
+      raw: { longTasks: perf.longTasks, fitIntervals: perf.fitIntervals, frames: perf.frames },
+    };
+  } finally {
+    await h.close();
+  }
+}
+
+// A task overlaps a fit when it starts before the fit's result arrived and ends after its request.
+function duringFit(t: { start: number; duration: number }, fits: { start: number; end: number }[]): boolean {
+  return fits.some((f) => t.start < f.end && t.start + t.duration > f.start);
+}
+
+function drew(t: { start: number; duration: number }, frames: { start: number }[]): boolean {
+  return frames.some((f) => f.start >= t.start - 1 && f.start <= t.start + t.duration);
+}
+
+function stats(x: number[]): { median: number; max: number; count: number } {
+  const s = [...x].sort((a, b) => a - b);
+  return { median: Math.round(s[Math.floor(s.length / 2)] ?? 0), max: Math.round(s.at(-1) ?? 0), count: s.length };
+}
+
+const runs = Number(process.argv[2] ?? 1);
+const results: Run[] = [];
+for (let i = 0; i < runs; i++) results.push(await once());
+writeFileSync(join(OUT, 'measure.json'), JSON.stringify(results, null, 2));
+for (const [i, r] of results.entries()) {
+  console.log(`run ${i + 1}: demo fitted ${Math.round(r.firstFit_ms)} ms after navigation start (fit itself ${Math.round(r.firstFitWall_ms)} ms, core ${Math.round(r.firstFitCore.total)} ms)`);
+  console.log(`  long tasks during fits: ${r.longTasksDuringFit_ms.length} (drawing a frame: ${r.longTasksDuringFitDrawing_ms.join(', ') || 'none'}; not drawing: ${r.longTasksDuringFitNotDrawing_ms.join(', ') || 'none'} ms)`);
+  console.log(`  frames: ${r.frame_ms.count}, render() median ${r.frame_ms.median} ms, max ${r.frame_ms.max} ms; long tasks outside fits: ${r.longTasksOther_ms.length}, max ${Math.max(0, ...r.longTasksOther_ms)} ms`);
+  for (const e of r.edits) console.log(`  ${e.kind.padEnd(14)} edit -> result ${Math.round(e.editToResult_ms)} ms (core ${Math.round(e.core_ms)} ms)`);
+}
