@@ -76,8 +76,7 @@ describe('garment-fit fit', () => {
     const out = join(dir, 'cm.obj');
     const r = run(...base(), '--garment', g, '--out', out);
     expect(r.code).toBe(0);
-    expect(r.stderr.split('\n')).toHaveLength(1);
-    expect(r.stderr).toMatch(/centimetres|cm/);
+    expect(r.stderr.split('\n').filter((l) => /centimetres/.test(l))).toHaveLength(1);
   });
 
   const badCases: [string, () => string[], RegExp][] = [
@@ -86,7 +85,7 @@ describe('garment-fit fit', () => {
     ['NaN coordinates', () => ['--garment', file('nan.obj', 'v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n')], /line 2|non-finite|NaN/i],
     ['infinite coordinates', () => ['--garment', file('inf.obj', 'v 0 0 0\nv 1 inf 0\nv 0 1 0\nf 1 2 3\n')], /line 2|non-finite|inf/i],
     ['face indices out of range', () => ['--garment', file('range.obj', 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n')], /line 4|range/],
-    ['zero-area faces only', () => ['--garment', file('flat.obj', 'v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n')], /zero-area/],
+    ['zero-area faces only', () => ['--garment', file('flat.obj', 'v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n')], /zero.area/],
     ['an unknown extension', () => ['--garment', file('garment.stl', 'solid')], /unknown extension/],
     ['a garment 50 m from the body', () => ['--garment', file('far.obj', writeObj({ ...cylinderGarment(() => 0.16), positions: cylinderGarment(() => 0.16).positions.map((x, i) => (i % 3 === 0 ? x + 50 : x)) }, 'far'))], /does not overlap/],
     ['a garment skeleton whose joints differ', () => ['--garment', join(dir, 'garment.obj'), '--garment-skeleton', file('gs.json', skeletonJson({ ...spineSkeleton(), names: ['a', 'b'] }))], /joint/],

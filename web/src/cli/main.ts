@@ -142,6 +142,7 @@ async function fitCommand(argv: string[]): Promise<void> {
     session.run(stages === 'align' ? 'align' : 'metrics');
     const fitted: MeshData = { ...garment.mesh, positions: session.result() };
     const report = session.report();
+    for (const w of report.warnings) console.error(`garment-fit: warning: ${w}`);
     report.timings_ms.read_inputs = readMs;
     if (autoMs) report.timings_ms.auto_skeleton = autoMs;
     writeAtomic(outPath, outExt === '.obj'

@@ -4,6 +4,9 @@
 // The sign comes from the vertex normals interpolated at the closest point: cheap, and right
 // wherever the garment is close enough for the colour to matter.
 
+// Cell size in mean body edges: measured on a 13k-vertex body, 3.5k garment vertices.
+const CELL_EDGES = 2;
+
 export class BodyDistanceField {
   private readonly cell: number;
   private readonly origin: [number, number, number];
@@ -11,6 +14,8 @@ export class BodyDistanceField {
   private readonly cellStart: Uint32Array;
   private readonly cellTriangles: Uint32Array;
   private readonly normals: Float32Array;
+  /** Per triangle: min xyz, max xyz, for a cheap reject before the exact closest point. */
+  private readonly boxes: Float32Array;
   private readonly stamp: Uint32Array;
   private stampValue = 0;
 
@@ -33,7 +38,7 @@ export class BodyDistanceField {
       edge += Math.hypot(positions[a] - positions[b], positions[a + 1] - positions[b + 1], positions[a + 2] - positions[b + 2]);
     }
     edge /= Math.max(m, 1);
-    this.cell = Math.max(2 * edge, 0.01, Math.cbrt(((x1 - x0 + 1e-6) * (y1 - y0 + 1e-6) * (z1 - z0 + 1e-6)) / 2e6));
+    this.cell = Math.max(CELL_EDGES * edge, 0.005, Math.cbrt(((x1 - x0 + 1e-6) * (y1 - y0 + 1e-6) * (z1 - z0 + 1e-6)) / 2e6));
     this.origin = [x0 - this.cell, y0 - this.cell, z0 - this.cell];
     this.dims = [
       Math.ceil((x1 - x0) / this.cell) + 3,
@@ -50,6 +55,14 @@ export class BodyDistanceField {
     const fill = counts.slice(0, cells);
     this.forTriangleCells(m, (c, t) => (this.cellTriangles[fill[c]++] = t));
     this.normals = vertexNormals(positions, indices);
+    this.boxes = new Float32Array(6 * m);
+    for (let t = 0; t < m; t++) {
+      const a = 3 * indices[3 * t], b = 3 * indices[3 * t + 1], c = 3 * indices[3 * t + 2];
+      for (let k = 0; k < 3; k++) {
+        this.boxes[6 * t + k] = Math.min(positions[a + k], positions[b + k], positions[c + k]);
+        this.boxes[6 * t + 3 + k] = Math.max(positions[a + k], positions[b + k], positions[c + k]);
+      }
+    }
     this.stamp = new Uint32Array(m);
   }
 
@@ -64,12 +77,20 @@ export class BodyDistanceField {
     const h = this.cell, [ox, oy, oz] = this.origin, [nx, ny, nz] = this.dims;
     const ci = Math.floor((px - ox) / h), cj = Math.floor((py - oy) / h), ck = Math.floor((pz - oz) / h);
     const maxRing = Math.ceil(this.cap_m / h) + 1;
-    let best = Infinity, bestT = -1, bu = 0, bv = 0, bw = 0;
+    // Distance from p to the faces of its own cell: ring r lies at least (r - 1) h + edge away.
+    const fx = (px - ox) / h - ci, fy = (py - oy) / h - cj, fz = (pz - oz) / h - ck;
+    const edge = h * Math.min(fx, 1 - fx, fy, 1 - fy, fz, 1 - fz);
+    const cap2 = this.cap_m * this.cap_m;
+    let best = cap2, bestT = -1, bu = 0, bv = 0, bw = 0;
+    const B = this.boxes;
     if (++this.stampValue === 0xffffffff) { this.stamp.fill(0); this.stampValue = 1; }
     const s = this.stampValue;
     for (let r = 0; r <= maxRing; r++) {
-      // Every point of ring r is at least (r - 1) * h away: stop once the best is closer.
-      if (r > 0 && (r - 1) * h > Math.sqrt(best)) break;
+      // Every point of ring r is at least (r - 1) h + edge away: stop once the best is closer.
+      if (r > 0) {
+        const lower = (r - 1) * h + edge;
+        if (lower * lower >= best) break;
+      }
       for (let i = ci - r; i <= ci + r; i++) {
         if (i < 0 || i >= nx) continue;
         for (let j = cj - r; j <= cj + r; j++) {
@@ -82,6 +103,10 @@ export class BodyDistanceField {
               const t = this.cellTriangles[e];
               if (this.stamp[t] === s) continue;
               this.stamp[t] = s;
+              const ex = Math.max(B[6 * t] - px, 0, px - B[6 * t + 3]);
+              const ey = Math.max(B[6 * t + 1] - py, 0, py - B[6 * t + 4]);
+              const ez = Math.max(B[6 * t + 2] - pz, 0, pz - B[6 * t + 5]);
+              if (ex * ex + ey * ey + ez * ez >= best) continue;
               const d2 = this.closestOnTriangle(t, px, py, pz, q);
               if (d2 < best) { best = d2; bestT = t; bu = q[1]; bv = q[2]; bw = q[3]; }
             }
