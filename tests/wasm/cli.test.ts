@@ -52,8 +52,9 @@ describe('garment-fit fit', () => {
   it('fits and writes the OBJ and the report', () => {
     const out = join(dir, 'out.obj'), report = join(dir, 'report.json');
     const r = run(...base(), '--garment', join(dir, 'garment.obj'), '--out', out, '--report', report);
-    expect(r.stderr).toBe('');
     expect(r.code).toBe(0);
+    // The procedural cylinder's skeleton has no shoulders or hips: said, not fatal.
+    expect(r.stderr).toMatch(/^garment-fit: warning: no default loading regions/);
     const rep = JSON.parse(readFileSync(report, 'utf8'));
     expect(rep.timings_ms.total).toBeGreaterThan(0);
     expect(rep.counts.garment_vertices).toBe(cylinderGarment(() => 0.16).positions.length / 3);

@@ -23,7 +23,7 @@ constexpr double kSmoothingStep = 2.0;
 constexpr double kCandidateMargin = 0.03;
 constexpr double kSlackMargin = 0.0005;
 // A penetrating patch moves out by its deepest part within this distance (§5.3, keeping folds).
-constexpr double kPatchRadius = 0.04;
+constexpr double kPatchRadius = 0.03;
 
 // Wall-clock laps into report fields (ms).
 struct Timer {
