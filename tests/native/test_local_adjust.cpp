@@ -238,7 +238,7 @@ TEST(LocalAdjust, ExtraConstraintsAreHonouredAndChecked) {
   const int a = 6 * 18, b = 6 * 18 + 1;
   const Vec3 mid = 0.5 * (garment.V.row(a) + garment.V.row(b)).transpose();
   const Vec3 out = Vec3(mid.x(), 0, mid.z()).normalized();
-  gf::SurfaceConstraint c{Eigen::Vector3i(a, b, -1), Vec3(0.5, 0.5, 0), mid + 0.02 * out, 5.0 * 300};
+  gf::SurfaceConstraint c{Eigen::Vector3i(a, b, -1), Vec3(0.5, 0.5, 0), mid + 0.02 * out, 5.0};
   gf::AdjustReport report;
   const MatX3 X = run(garment, body, gf::VecX(), &report, {c});
   const Vec3 moved = 0.5 * (X.row(a) + X.row(b)).transpose();

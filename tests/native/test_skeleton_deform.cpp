@@ -201,7 +201,9 @@ TEST(SkeletonDeform, BendFollowsTheSkeleton) {
     d.set_energy(energy);
     d.precompute(c.vol, c.skel, 0.02);
     const MatX3 out = d.deform(body);
-    if (energy == gf::AlignEnergy::rotated_edges) EXPECT_GT(d.solve_iterations(), 0);
+    if (energy == gf::AlignEnergy::rotated_edges) {
+      EXPECT_GT(d.solve_iterations(), 0);
+    }
     EXPECT_GT(min_tet_volume(out, c.vol.T), 0) << "inverted tet";
 
     // Near their far ends both parts move rigidly with their bones. (Rotations blend from the

@@ -80,14 +80,11 @@ bool is_upper_leg(const std::string& b) {
   return contains(b, "upperleg") || contains(b, "upleg") || contains(b, "thigh");
 }
 
-// The joints that place the regions: hip joints, shoulder joints (upper-arm heads), neck base,
-// and the spine chain between them.
+// The joints that place the regions: hip joints, shoulder joints (upper-arm heads), neck base.
 struct Landmarks {
   int hip[2] = {-1, -1};        // bone whose head is the hip joint (0 left = +X, 1 right)
   int shoulder[2] = {-1, -1};   // bone whose head is the shoulder joint
   int neck = -1;                // bone whose head is the neck base
-  std::vector<int> spine;       // bones strictly between the legs' common ancestor and neck,
-                                // bottom to top
   bool ok() const {
     return hip[0] >= 0 && hip[1] >= 0 && shoulder[0] >= 0 && shoulder[1] >= 0 && neck >= 0;
   }
@@ -106,14 +103,12 @@ int common_ancestor(const Skeleton& s, int a, int b) {
   return -1;
 }
 
-// Fills spine from neck and the hips; false when they are not in one tree.
-bool fill_spine(const Skeleton& s, Landmarks& lm) {
+// Hips, shoulders and neck in one tree, the neck above the hips' common ancestor.
+bool connected(const Skeleton& s, const Landmarks& lm) {
   const int base = common_ancestor(s, lm.hip[0], lm.neck);
-  if (base < 0 || base == lm.neck || common_ancestor(s, lm.hip[1], lm.neck) < 0) return false;
-  lm.spine.clear();
-  for (int b = s.parent[lm.neck]; b >= 0 && b != base; b = s.parent[b]) lm.spine.push_back(b);
-  std::reverse(lm.spine.begin(), lm.spine.end());
-  return true;
+  return base >= 0 && base != lm.neck && common_ancestor(s, lm.hip[1], lm.neck) >= 0 &&
+         common_ancestor(s, lm.shoulder[0], lm.neck) >= 0 &&
+         common_ancestor(s, lm.shoulder[1], lm.neck) >= 0;
 }
 
 Landmarks landmarks_from_names(const Skeleton& s) {
@@ -128,7 +123,7 @@ Landmarks landmarks_from_names(const Skeleton& s) {
     else if (is_upper_leg(n.base) && lm.hip[k] < 0) lm.hip[k] = b;
     else if (n.side == Side::none && contains(n.base, "neck") && lm.neck < 0) lm.neck = b;
   }
-  if (!lm.ok() || !fill_spine(s, lm)) return Landmarks{};
+  if (!lm.ok() || !connected(s, lm)) return Landmarks{};
   return lm;
 }
 
@@ -194,39 +189,23 @@ Landmarks landmarks_from_geometry(const Skeleton& s) {
       }
     }
   }
-  if (!lm.ok() || !fill_spine(s, lm)) return Landmarks{};
+  if (!lm.ok() || !connected(s, lm)) return Landmarks{};
   return lm;
 }
 
-// Spine as a polyline from the hip-joint midpoint up to the neck base, extended beyond both
-// ends. project() gives arclength s (0 at the hips, negative below) and the local direction.
-struct SpineCurve {
-  std::vector<Vec3> p;
-  std::vector<double> s0;   // arclength at p[i]
+// Torso axis: the straight line from the hip-joint midpoint to the neck base. project()
+// gives the height s along it (0 at the hips, negative below, unbounded) and the foot point.
+struct TorsoAxis {
+  Vec3 origin, up;
+  double length = 0;
 
-  double length() const { return s0.back(); }
-
-  // Closest point parameters for q: arclength, segment index, foot point.
-  void project(const Vec3& q, double& s, int& seg, Vec3& foot) const {
-    double best = std::numeric_limits<double>::infinity();
-    const int m = int(p.size()) - 1;
-    for (int i = 0; i < m; ++i) {
-      const Vec3 d = p[i + 1] - p[i];
-      const double len2 = d.squaredNorm();
-      double t = len2 > 0 ? (q - p[i]).dot(d) / len2 : 0.0;
-      if (i > 0) t = std::max(t, 0.0);
-      if (i < m - 1) t = std::min(t, 1.0);
-      const Vec3 f = p[i] + t * d;
-      const double dist = (q - f).squaredNorm();
-      if (dist < best) {
-        best = dist;
-        s = s0[i] + t * std::sqrt(len2);
-        seg = i;
-        foot = f;
-      }
-    }
+  TorsoAxis(const Vec3& hips, const Vec3& neck)
+      : origin(hips), up((neck - hips).normalized()), length((neck - hips).norm()) {}
+  double project(const Vec3& q, Vec3& foot) const {
+    const double s = (q - origin).dot(up);
+    foot = origin + s * up;
+    return s;
   }
-  Vec3 direction(int seg) const { return (p[seg + 1] - p[seg]).normalized(); }
 };
 
 Vec3 closest_on_segment(const Vec3& q, const Vec3& a, const Vec3& b) {
@@ -382,12 +361,10 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
   // Torso axis: a straight line from the hip-joint midpoint to the neck base. The spine's own
   // joints follow the lumbar curve, whose tilt would slant the bands; the bands are level
   // sections of the torso.
-  SpineCurve spine;
-  spine.p = {0.5 * (hip_l + hip_r), neck};
-  spine.s0 = {0.0, (neck - spine.p[0]).norm()};
-  const double torso_len = spine.length();
-  if (!(torso_len > 1e-6))
+  if (!((neck - 0.5 * (hip_l + hip_r)).norm() > 1e-6))
     throw Error(Status::degenerate_input, "the body skeleton's neck base coincides with its hips");
+  const TorsoAxis axis(0.5 * (hip_l + hip_r), neck);
+  const double torso_len = axis.length;
   const double k = torso_len / kBaseTorsoLength;   // metres on the base body -> this body
 
   // Lateral axis: the body's left, from the shoulder joints (across the chest).
@@ -399,15 +376,13 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
   // Shoulder level: fixed below the neck base (the shoulder joints rise and fall with the
   // arms: raising them by 40° lifts them by 3 cm), lateral extent from the shoulder joints.
   const double s_sh = torso_len * (1.0 - kShoulderBelowNeck);
+  const Vec3 lateral = lateral_axis(axis.up);
   double x_sh = 0;
   {
-    int seg = 0;
-    const Vec3 a = lateral_axis(spine.direction(seg));
-    double sl, sr;
     Vec3 fl, fr;
-    spine.project(sh_l, sl, seg, fl);
-    spine.project(sh_r, sr, seg, fr);
-    x_sh = 0.5 * (std::abs((sh_l - fl).dot(a)) + std::abs((sh_r - fr).dot(a)));
+    axis.project(sh_l, fl);
+    axis.project(sh_r, fr);
+    x_sh = 0.5 * (std::abs((sh_l - fl).dot(lateral)) + std::abs((sh_r - fr).dot(lateral)));
   }
 
   // Thigh directions (hip joint towards the knee), for leg vertices near the hips.
@@ -423,11 +398,19 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
     thigh_dir[side] = (far - hip).norm() > 1e-9 ? Vec3((far - hip).normalized()) : Vec3(-Vec3::UnitY());
   }
 
-  // Per vertex: nearest bone, spine arclength, local frame coordinates.
+  std::vector<Vec3> bone_head(nb), bone_tail(nb), bone_centre(nb);
+  std::vector<double> bone_radius(nb);
+  for (int b = 0; b < nb; ++b) {
+    bone_head[b] = skeleton.head.row(b);
+    bone_tail[b] = skeleton.tail.row(b);
+    bone_centre[b] = 0.5 * (bone_head[b] + bone_tail[b]);
+    bone_radius[b] = 0.5 * (bone_tail[b] - bone_head[b]).norm();
+  }
+
+  // Per vertex: nearest bone, height along the torso axis, coordinates across it.
   const MatX3 N = vertex_normals(body.V, body.F);
   std::vector<int> nearest(nv, 0);
   VecX s(nv), s_axis(nv), lat(nv), up_dot(nv), fwd(nv);
-  std::vector<int> seg_of(nv);
   for (int i = 0; i < nv; ++i) {
     const Vec3 q = body.V.row(i);
     // Nearest bone per limb (torso, head, each arm, each leg) among the bones the vertex faces
@@ -442,10 +425,13 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
     std::fill(best, best + kLimbs, std::numeric_limits<double>::infinity());
     std::fill(bone, bone + kLimbs, -1);
     for (int b = 0; b < nb; ++b) {
-      const Vec3 foot = closest_on_segment(q, skeleton.head.row(b), skeleton.tail.row(b));
+      const int g = limb[b];
+      // Bound by the bone's enclosing sphere first (most bones are far from most vertices).
+      const double lower = std::max(0.0, (q - bone_centre[b]).norm() - bone_radius[b]);
+      if (lower * lower >= best[g] && lower * lower >= best_any) continue;
+      const Vec3 foot = closest_on_segment(q, bone_head[b], bone_tail[b]);
       const double d = (q - foot).squaredNorm();
       if (d < best_any) best_any = d, any = b;
-      const int g = limb[b];
       if (d < best[g] && n.dot(q - foot) > -0.2 * std::sqrt(d)) best[g] = d, bone[g] = b, foot_of[g] = foot;
     }
     int order[kLimbs];
@@ -465,12 +451,10 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
       }
     }
     Vec3 foot;
-    spine.project(q, s[i], seg_of[i], foot);
-    const Vec3 u = spine.direction(seg_of[i]);
-    const Vec3 a = lateral_axis(u);
-    lat[i] = (q - foot).dot(a);
-    fwd[i] = (q - foot).dot(a.cross(u));
-    up_dot[i] = N.row(i).dot(u);
+    s[i] = axis.project(q, foot);
+    lat[i] = (q - foot).dot(lateral);
+    fwd[i] = (q - foot).dot(lateral.cross(axis.up));
+    up_dot[i] = N.row(i).dot(axis.up);
     s_axis[i] = s[i];
     const Part p = part[nearest[i]];
     if (p == Part::leg) {

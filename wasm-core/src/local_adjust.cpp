@@ -5,7 +5,6 @@
 #include <cmath>
 #include <limits>
 
-
 namespace gf {
 
 namespace {
@@ -312,7 +311,10 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   timer.lap(rep.ms_match);
   const MatchingPairs pairs = match_garment_to_body(start_mesh, normals, body, body_normals,
                                                     body_bvh, region_t, options.search_radius_m);
+  // Extra constraints (girth targets, §5.4) come with the paper's lambda, relative to a unit
+  // detail term.
   std::vector<SurfaceConstraint> fixed = extra;
+  for (auto& c : fixed) c.lambda *= options.laplacian_weight;
   for (int i = 0; i < n_; ++i) {
     if (!(pairs.weight[i] > 0)) continue;
     // §5.1 asks loading regions to be in contact; a garment designed to stand off the body
@@ -441,6 +443,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     if (inside_count == 0 && outside_count == 0 && (it > 0 || fixed.empty())) break;
     // §5.3: new penetrations get a constraint; ones that persist are pulled harder. Earlier
     // constraints stay, so that what was fixed stays fixed (no oscillation).
+    //
     // A penetrating patch of G moves out as a whole, by the depth of its deepest part nearby:
     // each vertex goes to its closest body point plus that difference, so that folds and
     // ruffles cutting into the body keep their shape instead of being flattened onto it.
@@ -456,7 +459,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
                        options.penetration_weight});
       } else {
         pen[k].target = target;
-        pen[k].lambda = std::min(kGrowth * pen[k].lambda, kMaxPenetrationWeight);
+        if (hit.depth > 0) pen[k].lambda = std::min(kGrowth * pen[k].lambda, kMaxPenetrationWeight);
       }
     }
     for (const auto& h : outside) {
@@ -472,7 +475,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
         k = int(cover.size());
         cover.push_back(c);
       } else {
-        const double lambda = std::min(kGrowth * cover[k].lambda, kMaxPenetrationWeight);
+        const double lambda = h.penetrating ? std::min(kGrowth * cover[k].lambda, kMaxPenetrationWeight)
+                                            : cover[k].lambda;
         cover[k] = c;
         cover[k].lambda = lambda;
       }

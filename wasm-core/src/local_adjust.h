@@ -1,6 +1,21 @@
 // Local adjustment of the garment surface (paper §5.1-5.3): cotangent Laplacian deformation
 // with T_i = I, constrained by matching pairs in loading regions and by penetration fixes in
 // both directions, iterated until nothing penetrates. Keeps the symbolic factorization.
+//
+// Energy (Eq. 4 on the surface):
+//   beta ||L x - L start||^2 + mu ||x - start||^2 + sum_c lambda_c ||sum_k w_ck x_k - b_c||^2
+// L: row-normalised cotangent Laplacian with the weights of the rest garment (precompute).
+// Its coordinates delta = L start are taken from the aligned garment `start`, not the rest
+// one: Laplacian coordinates are not rotation invariant, and the aligned garment already
+// carries the body's pose (§5: the local rotations left are small, T_i = I); its wrinkles,
+// ruffles and ease are the detail kept. mu is a weak anchor to `start` so that a fix fades
+// out over some ten edge lengths instead of sliding all of G (it never pulls G to the body).
+// Constraints: loading pairs (§5.2, Eq. 8 weights) pull G onto the body along the body normal;
+// garment vertices inside the body go to their closest body point plus the offset, a
+// penetrating patch moving out as a whole (§5.3, case 1); covered body vertices outside G pull
+// their closest point on G (barycentric, Eq. 1) over them (§5.3, case 2). Penetration
+// constraints accumulate over iterations (weights grow while a penetration persists), so the
+// iteration converges instead of oscillating.
 #pragma once
 #include <Eigen/SparseCholesky>
 #include "bvh.h"
@@ -60,7 +75,11 @@ class LocalAdjuster {
   // @param[in] rest    G as given (its cotangent Laplacian coordinates are kept: detail)
   void precompute(const TriMesh& rest);
   // Runs matching + penetration iterations from `start` (the aligned garment). `extra` adds
-  // constraints (girth targets, §5.4) kept through all iterations.
+  // constraints (girth targets, §5.4) kept through all iterations; their lambda is in the
+  // paper's units (Eq. 4 with a unit detail term: 5 is hard-ish) and is scaled by
+  // options.laplacian_weight here. region_t may be empty (no loading regions).
+  // \note Throws not_ready before precompute, invalid_argument for mismatched sizes, NaN or
+  //       a constraint whose vertices share no face of G, solver_failed if a solve fails.
   MatX3 adjust(const MatX3& start, const TriMesh& body, const InsideTest& body_inside,
                const MatX3& body_normals, const VecX& region_t, const AdjustOptions& options,
                const std::vector<SurfaceConstraint>& extra, AdjustReport* report);

@@ -6,7 +6,9 @@ import { bindPanels } from './app/panels';
 import { installTestHook } from './app/test_hook';
 import { byId } from './ui/dom';
 
+performance.mark('gf:script-start');
 const app = new App(byId('view'));
+performance.mark('gf:app-created');
 try {
   new PerformanceObserver((list) => {
     for (const e of list.getEntries()) app.perf.longTasks.push({ start: e.startTime, duration: e.duration });

@@ -153,6 +153,7 @@ export class App {
     try {
       const index = await this.demo.list();
       const [body, garment] = await Promise.all([this.demo.body(bodyId ?? index.default), this.demo.garment()]);
+      performance.mark('gf:demo-ready');
       await this.setWork({ body, garment, garmentSkeleton: null, regions: null, girths: [] }, 'Demo loaded.');
     } catch (e) {
       if (this.lastFit) this.showError(`The demo could not be loaded: ${errorText(e)}`);
@@ -174,7 +175,9 @@ export class App {
       return;
     }
     this.setStatus('fitting', message);
-    const outcome = await this.refitAndWait();
+    // New inputs fit at once (not after the frame, as edits do): the first frame draws while
+    // the worker prepares.
+    const outcome = await this.runner.request();
     if (outcome === 'failed') await this.revert(prev, `${capitalize(what)} could not be fitted: ${sentence(this.lastFailure)}`);
     else this.previousNotes = { ...this.notes };
   }
@@ -188,7 +191,7 @@ export class App {
     Object.assign(this.work, w);
     this.history.clear();
     this.girths.reset();
-    this.showInputs();
+    // Inputs go to the worker first: it works while the page draws them.
     const sent = [
       this.client.setBody(w.body.mesh, w.body.skeleton),
       this.client.setGarment(w.garment.mesh),
@@ -198,9 +201,13 @@ export class App {
       ? this.client.setGarmentSkeleton(w.garmentSkeleton.heads, w.garmentSkeleton.tails).then(() => w.garmentSkeleton!)
       : this.client.autoSkeleton();
     const defaults = this.client.regions().catch(() => null);
+    performance.mark('gf:inputs-sent');
+    this.showInputs();
     await Promise.all(sent);
+    performance.mark('gf:inputs-accepted');
     this.work.garmentSkeleton = await skeleton;
     this.defaultRegions = await defaults;
+    performance.mark('gf:skeleton-ready');
     this.girths.sync();
     this.showGarmentSkeleton();
     this.viewer.setRegionValues(this.regionValues());

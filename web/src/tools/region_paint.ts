@@ -46,16 +46,19 @@ export class RegionPaintControls extends ViewTool<RegionPaintEventMap> {
   private readonly last = new THREE.Vector3();
   private readonly point = new THREE.Vector3();
   private readonly step = new THREE.Vector3();
+  private readonly normal = new THREE.Vector3();
+  private static readonly Z = new THREE.Vector3(0, 0, 1);
   private hoverQueued: PointerEvent | null = null;
 
   constructor(viewer: Viewer, private readonly regions: () => Float64Array | null) {
     super(viewer);
+    // A ring on the surface, drawn on top: visible on any region colour.
     this.cursor = new THREE.Mesh(
-      new THREE.SphereGeometry(1, 24, 16),
-      new THREE.MeshBasicMaterial({ color: 0xff6a00, transparent: true, opacity: 0.18, depthWrite: false }),
+      new THREE.RingGeometry(0.9, 1, 48),
+      new THREE.MeshBasicMaterial({ color: 0x202020, transparent: true, opacity: 0.85, depthTest: false, depthWrite: false, side: THREE.DoubleSide }),
     );
     this.cursor.visible = false;
-    this.cursor.renderOrder = 5;
+    this.cursor.renderOrder = 14;
     viewer.overlay.add(this.cursor);
   }
 
@@ -65,6 +68,7 @@ export class RegionPaintControls extends ViewTool<RegionPaintEventMap> {
     const hits = this.aim(e).intersectObject(body, false);
     if (!hits.length) return false;
     target.copy(hits[0].point);
+    if (hits[0].face) this.normal.copy(hits[0].face.normal);
     return true;
   }
 
@@ -130,8 +134,9 @@ export class RegionPaintControls extends ViewTool<RegionPaintEventMap> {
 
   private placeCursor(p: THREE.Vector3): void {
     this.cursor.position.copy(p);
+    this.cursor.quaternion.setFromUnitVectors(RegionPaintControls.Z, this.normal);
     this.cursor.scale.setScalar(this.brush.radius_m);
-    (this.cursor.material as THREE.MeshBasicMaterial).color.set(this.brush.erase ? 0x3070ff : 0xff6a00);
+    (this.cursor.material as THREE.MeshBasicMaterial).color.set(this.brush.erase ? 0x1d4ed8 : 0x202020);
     this.cursor.visible = true;
   }
 

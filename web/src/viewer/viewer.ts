@@ -91,9 +91,32 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.controls.addEventListener('change', () => this.requestRender());
     this.controls.update();
 
+    this.precompile();
     this.resizeObserver = new ResizeObserver(() => this.resize());
     this.resizeObserver.observe(container);
     this.resize();
+  }
+
+  // Compiles the shader variants the first frames need (lit body and garment, with and without
+  // vertex colours) while the inputs load: with KHR_parallel_shader_compile this does not block
+  // the main thread, and the first frame with the meshes only draws.
+  private precompile(): void {
+    const tri = new THREE.BufferGeometry();
+    tri.setAttribute('position', new THREE.BufferAttribute(new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0]), 3));
+    tri.setAttribute('normal', new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1]), 3));
+    tri.setAttribute('color', new THREE.BufferAttribute(new Float32Array(9), 3));
+    const warm = new THREE.Group();
+    for (const m of [this.body.material, this.garment.material]) {
+      for (const vertexColors of [false, true]) {
+        const c = m.clone();
+        c.vertexColors = vertexColors;
+        warm.add(new THREE.Mesh(tri, c));
+      }
+    }
+    // The clones stay alive: disposing them would release the programs just compiled.
+    const done = () => tri.dispose();
+    // Lights come from the scene (targetScene), so the programs match the real ones.
+    this.renderer.compileAsync(warm, this.camera, this.scene).then(done, done);
   }
 
   setBody(mesh: MeshData): void {
