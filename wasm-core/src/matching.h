@@ -5,8 +5,13 @@
 
 namespace gf {
 
-// Normals of G taken from a copy smoothed by mean-curvature flow (Desbrun et al. 1999), so
-// that wrinkles and ruffles do not disturb matching.
+// Normals of G taken from a copy smoothed by curvature flow (Desbrun et al. 1999, implicit
+// steps (M - dt C) V' = M V with the cotangent matrix C and vertex areas M of G), so that
+// wrinkles and ruffles do not disturb matching (§5.2).
+// @param[in] iterations  implicit steps (0..1000; 0 gives G's own vertex normals)
+// @param[in] step        dt of each step in units of G's squared mean edge length: a step
+//                        smooths over about sqrt(step) edge rings, whatever the resolution
+// \note Normals follow G's face orientation (unit length; zero for isolated vertices).
 MatX3 smoothed_normals(const TriMesh& garment, int iterations = 5, double step = 0.5);
 
 struct MatchingPairs {
@@ -18,11 +23,18 @@ struct MatchingPairs {
   VecX weight;      // lambda_i (Eq. 8); 0 outside loading regions
 };
 
+// Eq. 6: for each garment vertex v, among the closest points of the body triangles near it,
+// the one minimising |p - v| exp(|1 - n_H(p) . n_G(v)|), n_H interpolated from body_normals.
+// No triangle farther than the plain closest point's score can win, so the search is exact.
+// Eq. 7: c_i = |r_i - (r_i . u_i) u_i|, r_i = p_i - v_i, u_i the direction of the mean of the
+// neighbours' r_j. Eq. 8: weight = t(p_i) exp(1 - c_i / mean c) (mean over matched vertices),
+// 0 where t(p_i) = 0 or nothing lies within the search radius (then triangle = -1 and point
+// is the plain closest point).
 // @param[in] garment         G (current positions)
-// @param[in] garment_normals from smoothed_normals()
+// @param[in] garment_normals from smoothed_normals(), turned to face away from the body
 // @param[in] body            H; body_normals its vertex normals
 // @param[in] body_bvh        BVH over H
-// @param[in] region_t        per body vertex loading coefficient
+// @param[in] region_t        per body vertex loading coefficient (may be empty: all 0)
 // @param[in] search_radius_m candidates within this distance (the paper's 5 cm leaves)
 MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment_normals,
                                     const TriMesh& body, const MatX3& body_normals,

@@ -16,6 +16,11 @@ constexpr double kMaxStretch = 2.0;         // axial stretch of T_i is clamped t
 // that joints land within a few mm of their targets, small enough that the rotated edges, not
 // the sparse samples, shape the volume between them.
 constexpr double kConstraintWeight = 10.0;
+// Near a joint where two active bones meet, the body skeleton has a corner that the garment
+// should round, not copy: constraint weights ramp from kJointWeight at such a joint to 1 at
+// kJointRamp of the bone's length from it (a sharp corner folds the inside of a bend).
+constexpr double kJointWeight = 0.1;
+constexpr double kJointRamp = 0.35;
 // Components of the volume that hold no constraint (a detached pocket) follow their bones
 // rigidly through a weak pull of every vertex; it only fixes their translation.
 constexpr double kFreeWeight = 1e-2;
@@ -308,11 +313,13 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   std::vector<Vec3> rest_points;
   target_begin_.assign(1, 0);
   target_terms_.clear();
-  auto add_constraint = [&](const Vec3& p, const std::vector<TargetTerm>& terms) {
+  std::vector<double> weights;
+  auto add_constraint = [&](const Vec3& p, const std::vector<TargetTerm>& terms, double w) {
     int tet;
     Vec4 bary;
     if (!volume.locate(p, tet, bary)) return;
     const int c = int(rest_points.size());
+    weights.push_back(w);
     for (int k = 0; k < 4; ++k)
       if (bary[k] != 0) at_trip.emplace_back(volume.T(tet, k), c, bary[k]);
     rest_points.push_back(p);
@@ -327,14 +334,22 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
       p += end_position(e) / double(ends.size());
       terms.push_back({e / 2, double(e % 2), 1.0 / ends.size()});
     }
-    add_constraint(p, terms);
+    add_constraint(p, terms, ends.size() >= 2 ? kJointWeight : 1.0);
   }
+  // 1 far from shared joints, kJointWeight at one (smoothstep in between).
+  auto sample_weight = [&](int b, double s) {
+    double d = 1.0;
+    if (joint_ends_[end_joint_[2 * b]].size() >= 2) d = std::min(d, s);
+    if (joint_ends_[end_joint_[2 * b + 1]].size() >= 2) d = std::min(d, 1 - s);
+    const double x = std::clamp(d / kJointRamp, 0.0, 1.0);
+    return kJointWeight + (1 - kJointWeight) * x * x * (3 - 2 * x);
+  };
   for (int b : active_bones_) {
     const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
     const int pieces = piece_count((t - h).norm(), sample_spacing_m, 1);
     for (int k = 1; k < pieces; ++k) {
       const double s = double(k) / pieces;
-      add_constraint(h + s * (t - h), {{b, s, 1.0}});
+      add_constraint(h + s * (t - h), {{b, s, 1.0}}, sample_weight(b, s));
     }
   }
   constraint_count_ = int(rest_points.size());
@@ -345,6 +360,7 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
                                     "the garment volume");
   constraint_matrix_t_.resize(n, constraint_count_);
   constraint_matrix_t_.setFromTriplets(at_trip.begin(), at_trip.end());
+  constraint_weight_ = Eigen::Map<const VecX>(weights.data(), Eigen::Index(weights.size()));
 
   // Smoothness term: Eq. 4 with the rotations fixed first (Eq. 5), in one of two forms.
   //  - laplacian_coordinates: sum_i |L v'_i - T_i d_i|^2, normal equations with L^T L, a
@@ -388,7 +404,7 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
       if (!held[uf.find(i)]) free_vertices_.push_back(i);
   }
 
-  system_ = smooth + lambda_ * SparseMat(constraint_matrix_t_ *
+  system_ = smooth + lambda_ * SparseMat(constraint_matrix_t_ * constraint_weight_.asDiagonal() *
                                          SparseMat(constraint_matrix_t_.transpose()));
   if (!free_vertices_.empty()) {
     std::vector<Eigen::Triplet<double>> trip;
@@ -481,7 +497,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     targets.row(c) = p;
   }
 
-  MatX3 rhs = lambda_ * (constraint_matrix_t_ * targets);
+  MatX3 rhs = lambda_ * (constraint_matrix_t_ * (constraint_weight_.asDiagonal() * targets));
   if (energy_ == AlignEnergy::laplacian_coordinates) {
     MatX3 delta(n, 3);
     for (int i = 0; i < n; ++i)

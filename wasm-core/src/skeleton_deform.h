@@ -78,6 +78,7 @@ class SkeletonDeformer {
   int bone_count_ = 0;
   std::vector<char> active_;
   std::vector<double> inside_length_m_;  // per bone: length inside the volume (joint weights)
+  VecX constraint_weight_;               // per constraint, in (0, 1]: low near bending joints
   std::vector<int> end_joint_;           // per bone end (2 b + 0 head, 2 b + 1 tail): joint id
   std::vector<std::vector<int>> joint_ends_;  // per joint: active bone ends that meet there
   MatX3 garment_head_, garment_tail_;

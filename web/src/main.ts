@@ -1,14 +1,16 @@
-// Entry point of the page: records main-thread long tasks from the start, builds the app,
-// wires the panels, exposes the test hook and loads the autosave or the demo.
+// Entry point of the page: starts the fit worker (it loads the WASM core while the page sets
+// up), records main-thread long tasks from the start, builds the app, wires the panels,
+// exposes the test hook and loads the autosave or the demo.
 import './ui/style.css';
 import { App } from './app/app';
 import { bindPanels } from './app/panels';
 import { installTestHook } from './app/test_hook';
 import { byId } from './ui/dom';
+import { createFitWorker } from './worker/fit_client';
 
-performance.mark('gf:script-start');
-const app = new App(byId('view'));
-performance.mark('gf:app-created');
+const worker = createFitWorker();
+performance.mark('gf:worker-started');
+const app = new App(byId('view'), worker);
 try {
   new PerformanceObserver((list) => {
     for (const e of list.getEntries()) app.perf.longTasks.push({ start: e.startTime, duration: e.duration });
@@ -16,6 +18,7 @@ try {
 } catch {
   // No long-task timing in this browser: only the measurements miss it.
 }
+performance.mark('gf:app-created');
 bindPanels(app);
 installTestHook(app);
 window.addEventListener('beforeunload', () => void app.autosave.flush());

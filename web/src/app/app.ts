@@ -50,7 +50,7 @@ export class App {
   readonly work: Work = emptyWork();
   readonly history = new History(this.work);
   readonly viewer: Viewer;
-  readonly client = new FitClient();
+  readonly client: FitClient;
   readonly runner: FitRunner;
   readonly demo = new DemoLibrary();
   readonly autosave = new Autosave();
@@ -74,10 +74,14 @@ export class App {
   shownJoints: number[] = [];
   private editReleased: number | null = null;
   private fitStarted = 0;
+  private refitsWaiting = 0;
+  private jointsEmbedding = 0;
   private elapsedTimer = 0;
   private readonly listeners = new Set<() => void>();
 
-  constructor(container: HTMLElement) {
+  /** `worker`: the fit worker if the page started it already (it loads the core meanwhile). */
+  constructor(container: HTMLElement, worker?: Worker) {
+    this.client = new FitClient(worker);
     this.viewer = new Viewer(container);
     this.runner = new FitRunner(this.client, {
       start: () => {
@@ -332,13 +336,24 @@ export class App {
   }
 
   private async refitAndWait(): Promise<FitOutcome> {
-    await this.viewer.afterFrame();
+    this.refitsWaiting++;
+    try {
+      await this.viewer.afterFrame();
+    } finally {
+      this.refitsWaiting--;
+    }
     return this.runner.request();
+  }
+
+  /** True while anything is in flight: a fit, a worker request, or a fit about to start. */
+  get busy(): boolean {
+    return this.runner.busy || this.client.busy || this.refitsWaiting > 0 || this.jointsEmbedding > 0;
   }
 
   private async jointMoved(heads: Float64Array, tails: Float64Array, view: [number, number, number]): Promise<void> {
     const before = this.work.garmentSkeleton;
     this.editReleased = performance.now();
+    this.jointsEmbedding++;
     try {
       const after = await this.client.embedSkeleton(heads, tails, view);
       this.history.execute(new EditCommand('Move joint', 'garmentSkeleton', before, after));
@@ -348,6 +363,8 @@ export class App {
     } catch (e) {
       if (!(e instanceof CancelledError)) this.showError(`The joint could not be placed: ${errorText(e)}`);
       this.showGarmentSkeleton();
+    } finally {
+      this.jointsEmbedding--;
     }
   }
 

@@ -128,7 +128,9 @@ export class GirthController {
     const changed = key !== this.sentKey;
     if (changed) {
       this.sentKey = key;
-      this.app.client.setGirths(targets).catch((e: Error) => this.app.showError(`The girth targets were refused: ${e.message}`));
+      this.app.client.setGirths(targets).catch((e: Error) => {
+        if (!(e instanceof CancelledError)) this.app.showError(`The girth targets were refused: ${e.message}`);
+      });
     } else {
       // With new targets the re-fit that follows measures; measuring now would make the core
       // run the stale stages inside the query.
@@ -199,6 +201,10 @@ export class GirthController {
     const girth: Girth = { id, plane, tilt_deg: [0, 0], target: null };
     this.selected = id;
     this.app.execute(new EditCommand('Add girth', 'girths', this.list, [...this.list, girth]));
+    // Seen edge-on a girth is a line: turn the view to look down on it.
+    const cam = this.app.viewer.camera.position;
+    const elevation = Math.atan2(cam.y - point[1], Math.hypot(cam.x - point[0], cam.z - point[2]));
+    if (Math.abs(elevation) < (15 * Math.PI) / 180) this.app.viewer.lookFromAbove(point, 35);
   }
 
   remove(id: number): void {

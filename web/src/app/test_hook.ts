@@ -126,7 +126,7 @@ export function installTestHook(app: App): void {
     setTool: (t) => app.setTool(t),
     idle: async () => {
       for (let i = 0; i < 600; i++) {
-        if (!app.runner.busy && !app.client.busy) return;
+        if (!app.busy) return;
         await new Promise((r) => setTimeout(r, 25));
       }
       throw new Error('the app did not become idle within 15 s');

@@ -43,8 +43,9 @@ export class FitClient {
   /** Number of worker (re)starts, for the test hook. */
   starts = 0;
 
-  constructor(private readonly createWorker: () => Worker = defaultWorker) {
-    this.start();
+  /** `first`: an already started worker to use first (restarts create new ones). */
+  constructor(first?: Worker, private readonly createWorker: () => Worker = createFitWorker) {
+    this.start(first);
   }
 
   get busy(): boolean {
@@ -127,8 +128,8 @@ export class FitClient {
     });
   }
 
-  private start(): void {
-    this.worker = this.createWorker();
+  private start(worker?: Worker): void {
+    this.worker = worker ?? this.createWorker();
     this.starts++;
     this.worker.onmessage = (e: MessageEvent<FitResponse>) => this.receive(e.data);
     this.worker.onerror = (e: ErrorEvent) => {
@@ -152,6 +153,7 @@ export class FitClient {
   }
 }
 
-function defaultWorker(): Worker {
+/** Starts a fit worker: it begins loading the WASM core at once. */
+export function createFitWorker(): Worker {
   return new Worker(new URL('./fit.worker.ts', import.meta.url), { type: 'module' });
 }
