@@ -13,6 +13,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Weight of girth-target constraints (§5.4). The paper's 5 is for its own scaling; against our
+// detail term and the anchor to the aligned garment, 5 leaves a +4 cm target 0.6 cm short and
+// 40 meets +2/+4/+8 cm targets within 0.4 mm on the procedural cylinder, while still bowing to penetration fixes.
+constexpr double kGirthLambda = 40.0;
+
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -356,7 +361,7 @@ void Fitter::adjust() {
       r.body_m = body_girth_inside_m(body_, g.plane, section);
       r.before_m = fit_girth_curve(section).length_m;
       r.target_m = girth_target_length_m(current, body_, g);
-      const auto c = girth_constraints(current, body_, g);
+      const auto c = girth_constraints(current, body_, g, kGirthLambda);
       extra.insert(extra.end(), c.begin(), c.end());
       girth_reports_.push_back(r);
     }
