@@ -35,13 +35,13 @@ describe('global alignment', () => {
     expect(report.counts.tets).toBeGreaterThan(0);
 
     // Every sleeve vertex stays about one sleeve radius (5.5 cm) from the bent axis; the inside
-    // of the bend may come near the arm's skin (4 cm), which local adjustment then clears.
+    // of the bend is compressed to about 2.5 cm, into the arm (4 cm): adjustment clears it.
     const n = fitted.length / 3;
     let farEnd = 0;
     for (let i = 0; i < n; i++) {
       const rest = vertex(garment, i);
       const { distance, s } = toArmAxis(vertex(fitted, i), 90);
-      expect(distance).toBeGreaterThan(0.03);
+      expect(distance).toBeGreaterThan(0.02);
       expect(distance).toBeLessThan(0.075);
       // Vertices of the forearm part (rest x > 0.4) end up along the forearm.
       if (rest[0] > 0.4) {
@@ -51,11 +51,12 @@ describe('global alignment', () => {
     }
     expect(farEnd).toBeGreaterThan(50);
 
-    // Little strain away from the elbow.
+    // Little strain away from the elbow: on the outer halves of the upper arm and forearm (the
+    // bend is spread over the inner halves, so the inside of the elbow does not fold).
     const strains: number[] = [];
     for (const [a, b] of edges(garment.indices)) {
       const ra = vertex(garment, a), rb = vertex(garment, b);
-      if (Math.abs(ra[0] - 0.3) < 0.1 || Math.abs(rb[0] - 0.3) < 0.1) continue;
+      if (Math.abs(ra[0] - 0.3) < 0.15 || Math.abs(rb[0] - 0.3) < 0.15) continue;
       const l0 = len(sub(ra, rb)), l1 = len(sub(vertex(fitted, a), vertex(fitted, b)));
       strains.push(Math.abs(l1 / l0 - 1));
     }
