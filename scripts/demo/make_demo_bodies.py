@@ -10,9 +10,9 @@ never imported (it would pull PyTorch).
 
 Rerun (deterministic: the same inputs give byte-identical files):
 
-    python3 -m venv /tmp/anny-venv
-    /tmp/anny-venv/bin/pip install --no-deps -r scripts/demo/requirements.txt
-    /tmp/anny-venv/bin/python scripts/demo/make_demo_bodies.py            # writes public/demo/
+    python3 -m venv .venv-demo
+    .venv-demo/bin/pip install --no-deps -r scripts/demo/requirements.txt
+    .venv-demo/bin/python scripts/demo/make_demo_bodies.py            # writes public/demo/
     # options: --mpfb2 DIR (an unpacked anny/data/mpfb2), --out DIR
 
 What each GLB holds (glTF 2.0, binary):

@@ -1,10 +1,10 @@
 // Checks of web/src/io against the shared CC0 data set (bodies as rigged GLB and as OBJ).
-// Development-only: skipped when the data folder is absent (CI has no data files).
+// Skipped when ../shared/data is absent beside the checkout (or GARMENT_FIT_DATA points elsewhere).
 import { existsSync, readFileSync, readdirSync } from 'node:fs';
 import { describe, expect, it } from 'vitest';
 import { checkMesh, detectUnits, matchSkeletons, parseObj, parseSkeletonJson, readGltf } from '../../web/src/io/index';
 
-const DATA = process.env.GARMENT_FIT_DATA ?? '/work/shared/data';
+const DATA = process.env.GARMENT_FIT_DATA ?? new URL('../../../shared/data', import.meta.url).pathname;
 const BODIES = `${DATA}/bodies`;
 const hasData = existsSync(BODIES);
 const why = hasData ? '' : ` (skipped: no data folder at ${DATA})`;
