@@ -2,6 +2,7 @@
 //   --mode align   every garment aligned to every posed body, distance to MakeHuman's posed fit
 //   --mode fit     every garment fitted onto every body (default), against the bounds of issue 3
 //   --garments a,b --bodies x,y   restrict;   --out DIR   also write the fitted OBJs there
+//   --option=name=value           a core option (FitSession.setOption), repeatable
 // Skips cleanly (exit 0) when ../shared/data is absent.
 import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -77,6 +78,10 @@ async function main() {
       try {
         session.setGarment(garment);
         session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
+        for (const o of process.argv.filter((a) => a.startsWith('--option='))) {
+          const [name, value] = o.slice('--option='.length).split('=');
+          session.setOption(name, Number(value));
+        }
         session.run(mode === 'align' ? 'align' : 'metrics');
         report = session.report();
         fitted = session.result();

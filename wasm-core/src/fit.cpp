@@ -192,6 +192,9 @@ void Fitter::set_option(const std::string& name, double value) {
   } else if (name == "penetration_offset_m") {
     options_.penetration_offset_m = std::clamp(value, 0.0, 0.05);
     invalidate(Stage::adjust);
+  } else if (name == "cover_depth_m") {
+    options_.cover_depth_m = std::clamp(value, 0.0, 0.1);
+    invalidate(Stage::adjust);
   } else if (name == "weld_tolerance_m") {
     options_.weld_tolerance_m = std::clamp(value, 0.0, 0.01);
     invalidate(Stage::prepare);
@@ -340,6 +343,7 @@ void Fitter::adjust() {
   AdjustOptions opts;
   opts.max_iterations = options_.max_penetration_iterations;
   opts.offset_m = options_.penetration_offset_m;
+  opts.cover_depth_m = options_.cover_depth_m;
   MatX3 adjusted = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
                                      support_t_, opts, {}, &adjust_report_);
   timings_ms_["adjust"] = ms_since(t0);

@@ -23,6 +23,7 @@ struct FitOptions {
   int max_penetration_iterations = 8;
   double penetration_offset_m = 0.002;
   double weld_tolerance_m = 1e-5;
+  double cover_depth_m = AdjustOptions().cover_depth_m;  // see local_adjust.h
   double max_body_distance_m = 1.0;  // a garment farther than this from the body is refused
 };
 
