@@ -89,6 +89,7 @@ void Fitter::set_body_skeleton(Skeleton skeleton) {
     garment_skeleton_set_ = false;
   }
   if (!regions_given_) region_t_.resize(0);
+  support_t_ready_ = false;
   invalidate(Stage::prepare);
 }
 
@@ -167,7 +168,7 @@ void Fitter::set_regions(VecX t) {
     region_t_ = std::move(t);
     regions_given_ = true;
   }
-  support_ready_ = false;
+  support_t_ready_ = false;
   invalidate(Stage::adjust);
 }
 
@@ -176,7 +177,10 @@ void Fitter::set_girths(std::vector<GirthTarget> girths) {
     if (!g.plane.point.allFinite() || !g.plane.normal.allFinite() || g.plane.normal.norm() < 1e-12)
       throw Error(Status::invalid_argument, "girth plane needs a finite point and a non-zero normal");
   girths_ = std::move(girths);
+  // The penetration-free fit without girths stays valid: only the ease pass re-runs.
+  const bool keep = plain_adjusted_ready_;
   invalidate(Stage::adjust);
+  plain_adjusted_ready_ = keep;
 }
 
 void Fitter::set_option(const std::string& name, double value) {
@@ -211,6 +215,7 @@ void Fitter::require_inputs() const {
 
 void Fitter::invalidate(Stage from) {
   done_ = std::min(done_, int(from));
+  if (from <= Stage::adjust) plain_adjusted_ready_ = false;
   if (from <= Stage::prepare) deformer_ready_ = adjuster_ready_ = false;
 }
 
@@ -230,37 +235,45 @@ const VecX& Fitter::region_t() {
 }
 
 const TriMesh& Fitter::support() {
-  if (support_ready_) return support_;
-  const VecX& t = region_t();
-  // The body plus the under layers (§6): one surface the garment must stay outside of.
-  int nv = int(body_.V.rows()), nf = int(body_.F.rows());
-  for (const auto& u : under_) nv += int(u.V.rows()), nf += int(u.F.rows());
-  support_.V.resize(nv, 3);
-  support_.F.resize(nf, 3);
-  support_t_.resize(nv);
-  support_.V.topRows(body_.V.rows()) = body_.V;
-  support_.F.topRows(body_.F.rows()) = body_.F;
-  support_t_.head(body_.V.rows()) = t;
-  int v0 = int(body_.V.rows()), f0 = int(body_.F.rows());
-  TriangleBvh body_bvh;
-  if (!under_.empty()) body_bvh = TriangleBvh(body_);
-  for (const auto& u : under_) {
-    support_.V.middleRows(v0, u.V.rows()) = u.V;
-    support_.F.middleRows(f0, u.F.rows()) = u.F.array() + v0;
-    // A layer carries the loading coefficient of the body under it.
-    for (int i = 0; i < u.V.rows(); ++i) {
-      const ClosestPoint c = body_bvh.closest(u.V.row(i));
+  if (!support_ready_) {
+    // The body plus the under layers (§6): one surface the garment must stay outside of.
+    int nv = int(body_.V.rows()), nf = int(body_.F.rows());
+    for (const auto& u : under_) nv += int(u.V.rows()), nf += int(u.F.rows());
+    support_.V.resize(nv, 3);
+    support_.F.resize(nf, 3);
+    support_.V.topRows(body_.V.rows()) = body_.V;
+    support_.F.topRows(body_.F.rows()) = body_.F;
+    layer_anchor_.clear();
+    int v0 = int(body_.V.rows()), f0 = int(body_.F.rows());
+    TriangleBvh body_bvh;
+    if (!under_.empty()) body_bvh = TriangleBvh(body_);
+    for (const auto& u : under_) {
+      support_.V.middleRows(v0, u.V.rows()) = u.V;
+      support_.F.middleRows(f0, u.F.rows()) = u.F.array() + v0;
+      // A layer vertex takes its loading coefficient from the body point under it.
+      for (int i = 0; i < u.V.rows(); ++i) layer_anchor_.push_back(body_bvh.closest(u.V.row(i)));
+      v0 += int(u.V.rows());
+      f0 += int(u.F.rows());
+    }
+    // Built once per body and layers: region edits do not touch these.
+    support_inside_ = std::make_unique<InsideTest>(support_);
+    support_normals_ = vertex_normals(support_.V, support_.F);
+    support_ready_ = true;
+    support_t_ready_ = false;
+  }
+  if (!support_t_ready_) {
+    const VecX& t = region_t();
+    support_t_.resize(support_.V.rows());
+    support_t_.head(body_.V.rows()) = t;
+    for (size_t i = 0; i < layer_anchor_.size(); ++i) {
+      const ClosestPoint& c = layer_anchor_[i];
       double ti = 0;
       if (c.triangle >= 0)
         for (int k = 0; k < 3; ++k) ti += c.bary[k] * t[body_.F(c.triangle, k)];
-      support_t_[v0 + i] = ti;
+      support_t_[body_.V.rows() + Eigen::Index(i)] = ti;
     }
-    v0 += int(u.V.rows());
-    f0 += int(u.F.rows());
+    support_t_ready_ = true;
   }
-  support_inside_ = std::make_unique<InsideTest>(support_);
-  support_normals_ = vertex_normals(support_.V, support_.F);
-  support_ready_ = true;
   return support_;
 }
 
@@ -344,14 +357,23 @@ void Fitter::adjust() {
   opts.max_iterations = options_.max_penetration_iterations;
   opts.offset_m = options_.penetration_offset_m;
   opts.cover_depth_m = options_.cover_depth_m;
-  MatX3 adjusted = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
-                                     support_t_, opts, {}, &adjust_report_);
-  timings_ms_["adjust"] = ms_since(t0);
+  if (!plain_adjusted_ready_) {
+    plain_adjusted_ = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
+                                        support_t_, opts, {}, &adjust_report_);
+    plain_adjusted_ready_ = true;
+    plain_report_ = adjust_report_;
+    timings_ms_["adjust"] = ms_since(t0);
+    timings_ms_["adjust_match"] = adjust_report_.ms_match;
+    timings_ms_["adjust_detect"] = adjust_report_.ms_detect;
+    timings_ms_["adjust_solve"] = adjust_report_.ms_solve;
+  }
+  MatX3 adjusted = plain_adjusted_;
+  adjust_report_ = plain_report_;
 
   girth_reports_.clear();
   if (!girths_.empty()) {
     // §5.4: girth targets are set on the penetration-free result; the solve then honours
-    // them (lambda 5) together with the contact constraints.
+    // them (kGirthLambda) together with the contact constraints.
     t0 = Clock::now();
     const TriMesh current{adjusted, welded_.mesh.F};
     std::vector<SurfaceConstraint> extra;
@@ -400,7 +422,8 @@ void Fitter::run(Stage last) {
   require_inputs();
   const auto t0 = Clock::now();
   for (const auto key : {"weld", "tet_volume", "garment_bvh", "align_precompute", "align_solve",
-                         "regions", "adjust_precompute", "adjust", "ease", "metrics"})
+                         "regions", "adjust_precompute", "adjust", "adjust_match", "adjust_detect",
+                         "adjust_solve", "ease", "metrics"})
     timings_ms_.erase(key);
   if (done_ < 1) prepare();
   if (last >= Stage::align && done_ < 2) align();

@@ -93,12 +93,17 @@ class Fitter {
   std::unique_ptr<LocalAdjuster> adjuster_;
   bool adjuster_ready_ = false;
   TriMesh support_;
-  bool support_ready_ = false;
+  bool support_ready_ = false;     // geometry: mesh, inside test, normals
+  bool support_t_ready_ = false;   // loading coefficients of body and layers
+  std::vector<ClosestPoint> layer_anchor_;  // body point under each layer vertex
   std::unique_ptr<InsideTest> support_inside_;
   MatX3 support_normals_;
   VecX support_t_;
   Embedding embedding_;
   MatX3 aligned_, welded_result_, result_;
+  MatX3 plain_adjusted_;               // adjusted without girth targets (welded order)
+  bool plain_adjusted_ready_ = false;
+  AdjustReport plain_report_;
   AdjustReport adjust_report_;
   FitMetrics metrics_;
   std::map<std::string, double> timings_ms_;
