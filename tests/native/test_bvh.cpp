@@ -6,39 +6,12 @@
 #include <random>
 
 #include "bvh.h"
+#include "test_meshes.h"
 
 namespace {
 
 using gf::Vec3;
 
-// UV sphere (watertight, CCW seen from outside).
-gf::TriMesh make_sphere(double radius, int rings, int segments) {
-  gf::TriMesh m;
-  const int nv = 2 + (rings - 1) * segments;
-  m.V.resize(nv, 3);
-  m.V.row(0) = Vec3(0, radius, 0);
-  m.V.row(nv - 1) = Vec3(0, -radius, 0);
-  for (int r = 1; r < rings; ++r) {
-    const double th = M_PI * r / rings;
-    for (int s = 0; s < segments; ++s) {
-      const double ph = 2 * M_PI * s / segments;
-      m.V.row(1 + (r - 1) * segments + s) =
-          radius * Vec3(std::sin(th) * std::cos(ph), std::cos(th), -std::sin(th) * std::sin(ph));
-    }
-  }
-  std::vector<Eigen::Vector3i> f;
-  auto id = [&](int r, int s) { return 1 + (r - 1) * segments + (s % segments); };
-  for (int s = 0; s < segments; ++s) f.emplace_back(0, id(1, s), id(1, s + 1));
-  for (int r = 1; r < rings - 1; ++r)
-    for (int s = 0; s < segments; ++s) {
-      f.emplace_back(id(r, s), id(r + 1, s), id(r + 1, s + 1));
-      f.emplace_back(id(r, s), id(r + 1, s + 1), id(r, s + 1));
-    }
-  for (int s = 0; s < segments; ++s) f.emplace_back(nv - 1, id(rings - 1, s + 1), id(rings - 1, s));
-  m.F.resize(int(f.size()), 3);
-  for (size_t i = 0; i < f.size(); ++i) m.F.row(int(i)) = f[i].transpose();
-  return m;
-}
 
 // Random triangle soup with a few degenerate (zero-area) triangles mixed in.
 gf::TriMesh make_soup(int n, std::mt19937& rng) {
@@ -186,7 +159,7 @@ TEST(TriangleBvh, RaycastAndLineHitsMatchBruteForce) {
 }
 
 TEST(TriangleBvh, LineThroughSharedEdgeCountsOnce) {
-  const gf::TriMesh sphere = make_sphere(1.0, 12, 16);
+  const gf::TriMesh sphere = gf::test::uv_sphere(1.0, 12, 16);
   const gf::TriangleBvh bvh(sphere);
   std::vector<gf::RayHit> hits;
   // Through the poles: every hit is at a vertex shared by 16 triangles.
@@ -241,7 +214,7 @@ TEST(TriangleBvh, BadInputThrowsAndEmptyIsEmpty) {
 }
 
 TEST(InsideTest, WatertightSphereSignedDistance) {
-  const gf::TriMesh sphere = make_sphere(1.0, 24, 32);
+  const gf::TriMesh sphere = gf::test::uv_sphere(1.0, 24, 32);
   const gf::InsideTest inside(sphere);
   EXPECT_TRUE(inside.watertight());
   std::mt19937 rng(2);
@@ -271,7 +244,7 @@ TEST(InsideTest, WatertightSphereSignedDistance) {
 }
 
 TEST(InsideTest, SphereWithHoleUsesWindingNumber) {
-  gf::TriMesh sphere = make_sphere(1.0, 24, 32);
+  gf::TriMesh sphere = gf::test::uv_sphere(1.0, 24, 32);
   // Cut out the triangles around the north pole: a hole of about 15 degrees.
   std::vector<int> keep;
   for (int f = 0; f < sphere.F.rows(); ++f) {
@@ -304,7 +277,7 @@ TEST(InsideTest, SphereWithHoleUsesWindingNumber) {
 
 TEST(InsideTest, SelfIntersectingUnionUsesWindingNearBuriedSheets) {
   // Two overlapping spheres in one watertight mesh: the part of each inside the other is buried.
-  const gf::TriMesh a = make_sphere(1.0, 24, 32);
+  const gf::TriMesh a = gf::test::uv_sphere(1.0, 24, 32);
   gf::TriMesh m;
   m.V.resize(2 * a.V.rows(), 3);
   m.V << a.V, a.V.rowwise() + Eigen::RowVector3d(1.2, 0, 0);
@@ -323,7 +296,7 @@ TEST(InsideTest, SelfIntersectingUnionUsesWindingNearBuriedSheets) {
 }
 
 TEST(InsideTest, DegenerateFacesGiveNoNaN) {
-  gf::TriMesh sphere = make_sphere(1.0, 8, 10);
+  gf::TriMesh sphere = gf::test::uv_sphere(1.0, 8, 10);
   // Collapse one edge's worth: duplicate a vertex position into a neighbour.
   sphere.V.row(sphere.F(5, 1)) = sphere.V.row(sphere.F(5, 0));
   const gf::InsideTest inside(sphere);

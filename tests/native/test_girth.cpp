@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "girth.h"
+#include "test_meshes.h"
 
 namespace {
 
@@ -35,14 +36,6 @@ TriMesh tube(double radius, int n, int rings, double y0, double y1, double x_off
   return m;
 }
 
-TriMesh concat(const TriMesh& a, const TriMesh& b) {
-  TriMesh m;
-  m.V.resize(a.V.rows() + b.V.rows(), 3);
-  m.V << a.V, b.V;
-  m.F.resize(a.F.rows() + b.F.rows(), 3);
-  m.F << a.F, (b.F.array() + int(a.V.rows())).matrix();
-  return m;
-}
 
 double polygon_length(const std::vector<Vec3>& p) {
   double l = 0;
@@ -95,7 +88,7 @@ TEST(Girth, TiltedPlanePointsLieInThePlane) {
 }
 
 TEST(Girth, SectionPicksTheLoopAroundThePlanePoint) {
-  const TriMesh g = concat(tube(0.1, 32, 5, 0, 1, -0.5), tube(0.1, 32, 5, 0, 1, 0.5));
+  const TriMesh g = gf::test::concat(tube(0.1, 32, 5, 0, 1, -0.5), tube(0.1, 32, 5, 0, 1, 0.5));
   EXPECT_EQ(gf::plane_sections(g, horizontal(0.3)).size(), 2u);
   for (double x : {-0.5, 0.5, 0.3}) {
     const auto sec = gf::garment_section(g, horizontal(0.3, x));
@@ -229,7 +222,7 @@ TEST(Girth, EditedControlPointsMoveTheTargets) {
 TEST(Girth, EaseMeasuresEverythingTheGarmentWraps) {
   // A skirt around two legs: the tape goes around both thighs, not one.
   const double r = 0.08;
-  const TriMesh legs = concat(tube(r, 64, 5, 0, 1, -0.1), tube(r, 64, 5, 0, 1, 0.1));
+  const TriMesh legs = gf::test::concat(tube(r, 64, 5, 0, 1, -0.1), tube(r, 64, 5, 0, 1, 0.1));
   const TriMesh skirt = tube(0.25, 64, 5, 0, 1);
   const Plane plane = horizontal(0.6);
   const double both = 2 * kPi * r + 2 * 0.2;

@@ -4,39 +4,12 @@
 #include <cmath>
 
 #include "metrics.h"
+#include "test_meshes.h"
 
 namespace {
 
 using gf::Vec3;
 
-// UV sphere (watertight, CCW seen from outside).
-gf::TriMesh sphere(double radius, int rings, int segments) {
-  gf::TriMesh m;
-  const int nv = 2 + (rings - 1) * segments;
-  m.V.resize(nv, 3);
-  m.V.row(0) = Vec3(0, radius, 0);
-  m.V.row(nv - 1) = Vec3(0, -radius, 0);
-  for (int r = 1; r < rings; ++r) {
-    const double th = M_PI * r / rings;
-    for (int s = 0; s < segments; ++s) {
-      const double ph = 2 * M_PI * s / segments;
-      m.V.row(1 + (r - 1) * segments + s) =
-          radius * Vec3(std::sin(th) * std::cos(ph), std::cos(th), -std::sin(th) * std::sin(ph));
-    }
-  }
-  std::vector<Eigen::Vector3i> f;
-  auto id = [&](int r, int s) { return 1 + (r - 1) * segments + (s % segments); };
-  for (int s = 0; s < segments; ++s) f.emplace_back(0, id(1, s), id(1, s + 1));
-  for (int r = 1; r < rings - 1; ++r)
-    for (int s = 0; s < segments; ++s) {
-      f.emplace_back(id(r, s), id(r + 1, s), id(r + 1, s + 1));
-      f.emplace_back(id(r, s), id(r + 1, s + 1), id(r, s + 1));
-    }
-  for (int s = 0; s < segments; ++s) f.emplace_back(nv - 1, id(rings - 1, s + 1), id(rings - 1, s));
-  m.F.resize(int(f.size()), 3);
-  for (size_t i = 0; i < f.size(); ++i) m.F.row(int(i)) = f[i].transpose();
-  return m;
-}
 
 // The band of a sphere between two latitudes (an open tube, like a skirt), faces kept as they
 // are, unused vertices kept too.
@@ -59,7 +32,7 @@ gf::TriMesh reversed(gf::TriMesh m) {
 }
 
 struct Body {
-  gf::TriMesh mesh = sphere(1.0, 48, 64);
+  gf::TriMesh mesh = gf::test::uv_sphere(1.0, 48, 64);
   gf::InsideTest inside{mesh};
 };
 
@@ -69,7 +42,7 @@ const Body& body() {
 }
 
 TEST(MeasureFit, ShellInsideTheBody) {
-  const gf::TriMesh g = sphere(0.97, 24, 32);
+  const gf::TriMesh g = gf::test::uv_sphere(0.97, 24, 32);
   const gf::FitMetrics m = gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX());
   EXPECT_DOUBLE_EQ(m.garment_inside_body, 1.0);
   // Every body vertex is within 5 cm of the closed shell (no boundary) and 3 cm outside it.
@@ -81,7 +54,7 @@ TEST(MeasureFit, ShellInsideTheBody) {
 }
 
 TEST(MeasureFit, ShellOutsideTheBodyEitherOrientation) {
-  for (const gf::TriMesh& g : {sphere(1.02, 24, 32), reversed(sphere(1.02, 24, 32))}) {
+  for (const gf::TriMesh& g : {gf::test::uv_sphere(1.02, 24, 32), reversed(gf::test::uv_sphere(1.02, 24, 32))}) {
     const gf::FitMetrics m = gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX());
     EXPECT_DOUBLE_EQ(m.garment_inside_body, 0.0);
     EXPECT_EQ(m.body_covered_vertices, int(body().mesh.V.rows()));
@@ -90,13 +63,13 @@ TEST(MeasureFit, ShellOutsideTheBodyEitherOrientation) {
     EXPECT_NEAR(m.gap_median_mm, 20, 2);
   }
   // Inside-out fit of a reversed shell that sits inside the body: still all poke-through.
-  const gf::TriMesh g = reversed(sphere(0.97, 24, 32));
+  const gf::TriMesh g = reversed(gf::test::uv_sphere(0.97, 24, 32));
   EXPECT_DOUBLE_EQ(gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX()).body_outside_garment, 1.0);
 }
 
 TEST(MeasureFit, OpenBandExcludesBoundaryAndOrientsOutwards) {
-  for (const gf::TriMesh& g : {band(sphere(0.98, 24, 32), -0.6, 0.6),
-                               reversed(band(sphere(0.98, 24, 32), -0.6, 0.6))}) {
+  for (const gf::TriMesh& g : {band(gf::test::uv_sphere(0.98, 24, 32), -0.6, 0.6),
+                               reversed(band(gf::test::uv_sphere(0.98, 24, 32), -0.6, 0.6))}) {
     const gf::FitMetrics m = gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX());
     // Body vertices near the band's rims have a closest triangle touching the boundary.
     int within = 0;
@@ -105,14 +78,14 @@ TEST(MeasureFit, OpenBandExcludesBoundaryAndOrientsOutwards) {
     EXPECT_LT(m.body_covered_vertices, within);
     EXPECT_DOUBLE_EQ(m.body_outside_garment, 1.0);   // the band is 2 cm inside the body
   }
-  const gf::TriMesh loose = band(sphere(1.03, 24, 32), -0.6, 0.6);
+  const gf::TriMesh loose = band(gf::test::uv_sphere(1.03, 24, 32), -0.6, 0.6);
   const gf::FitMetrics m = gf::measure_fit(loose, loose.V, body().mesh, body().inside, gf::VecX());
   EXPECT_GT(m.body_covered_vertices, 0);
   EXPECT_DOUBLE_EQ(m.body_outside_garment, 0.0);
 }
 
 TEST(MeasureFit, ScaledRestGivesUniformStrain) {
-  gf::TriMesh rest = sphere(1.05, 12, 16);
+  gf::TriMesh rest = gf::test::uv_sphere(1.05, 12, 16);
   const gf::MatX3 fitted = rest.V;
   rest.V /= 1.1;   // fitted is the rest garment scaled by 1.1
   const gf::FitMetrics m = gf::measure_fit(rest, fitted, body().mesh, body().inside, gf::VecX());
@@ -136,7 +109,7 @@ TEST(MeasureFit, StrainPercentileInterpolatesLikeNumpy) {
 }
 
 TEST(MeasureFit, FlippedTriangleCountsOnce) {
-  gf::TriMesh rest = sphere(1.05, 12, 16);
+  gf::TriMesh rest = gf::test::uv_sphere(1.05, 12, 16);
   // A separate triangle, then mirrored across its first edge in the fit.
   const int n = int(rest.V.rows());
   rest.V.conservativeResize(n + 3, 3);
@@ -153,7 +126,7 @@ TEST(MeasureFit, FlippedTriangleCountsOnce) {
 }
 
 TEST(MeasureFit, LoadingRegionContact) {
-  const gf::TriMesh g = sphere(1.01, 24, 32);
+  const gf::TriMesh g = gf::test::uv_sphere(1.01, 24, 32);
   gf::VecX t = gf::VecX::Zero(body().mesh.V.rows());
   for (int v = 0; v < t.size(); ++v)
     if (body().mesh.V(v, 1) > 0.5) t[v] = 0.5;
@@ -173,7 +146,7 @@ TEST(MeasureFit, LoadingRegionContact) {
 }
 
 TEST(MeasureFit, BadInputThrows) {
-  const gf::TriMesh g = sphere(1.02, 6, 8);
+  const gf::TriMesh g = gf::test::uv_sphere(1.02, 6, 8);
   gf::MatX3 short_fit = g.V.topRows(3);
   EXPECT_THROW(gf::measure_fit(g, short_fit, body().mesh, body().inside, gf::VecX()), gf::Error);
   gf::MatX3 nan_fit = g.V;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "skeleton_embed.h"
+#include "test_meshes.h"
 
 namespace {
 
@@ -40,14 +41,6 @@ TriMesh tube(double radius, double length, const Vec3& centre, bool along_x, int
   return m;
 }
 
-TriMesh merge(const TriMesh& a, const TriMesh& b) {
-  TriMesh m;
-  m.V.resize(a.V.rows() + b.V.rows(), 3);
-  m.V << a.V, b.V;
-  m.F.resize(a.F.rows() + b.F.rows(), 3);
-  m.F << a.F, (b.F.array() + int(a.V.rows())).matrix();
-  return m;
-}
 
 // A skeleton from heads and parents; a bone's tail is its first child's head, a leaf's tail
 // its head plus leaf_offset.
@@ -205,7 +198,7 @@ TEST(SkeletonEmbed, CoincidentHeadsStayTogether) {
 TEST(SkeletonEmbed, NearestLayerAroundTheJointGivesItsDepth) {
   // Two nested tubes, the inner one off-centre in depth: the joint takes the mid-depth of the
   // layer around it, not of all four hits.
-  const TriMesh garment = merge(tube(0.08, 0.4, Vec3(0, 0, 0.03), true),
+  const TriMesh garment = gf::test::concat(tube(0.08, 0.4, Vec3(0, 0, 0.03), true),
                                 tube(0.2, 0.4, Vec3::Zero(), true));
   const gf::TriangleBvh bvh(garment);
   const Skeleton body = make_skeleton({Vec3(-0.1, 0, 0.05), Vec3(0.1, 0, 0.05)}, {-1, 0});

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "tet_volume.h"
+#include "test_meshes.h"
 
 namespace {
 
@@ -72,14 +73,6 @@ TriMesh sphere(double radius, int stacks, int slices, Vec3 centre = Vec3::Zero()
   return m;
 }
 
-TriMesh merge(const TriMesh& a, const TriMesh& b) {
-  TriMesh m;
-  m.V.resize(a.V.rows() + b.V.rows(), 3);
-  m.V << a.V, b.V;
-  m.F.resize(a.F.rows() + b.F.rows(), 3);
-  m.F << a.F, (b.F.array() + int(a.V.rows())).matrix();
-  return m;
-}
 
 double signed_volume(const gf::TetVolume& vol, int t) {
   const Vec3 a = vol.V.row(vol.T(t, 0)), b = vol.V.row(vol.T(t, 1));
@@ -206,7 +199,7 @@ TEST(TetVolume, OpenTubeIsCappedAndFilled) {
 TEST(TetVolume, SeparateSpheresStaySeparate) {
   const double h = 0.02;
   const TriMesh g =
-      merge(sphere(0.1, 16, 24, Vec3(-0.2, 0, 0)), sphere(0.1, 16, 24, Vec3(0.2, 0, 0)));
+      gf::test::concat(sphere(0.1, 16, 24, Vec3(-0.2, 0, 0)), sphere(0.1, 16, 24, Vec3(0.2, 0, 0)));
   const gf::TetVolume vol = gf::build_tet_volume(g, h);
   expect_valid_volume(g, vol);
   int tet;

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "weld.h"
+#include "test_meshes.h"
 
 namespace {
 
@@ -35,14 +36,6 @@ TriMesh tube_strip(int n, int rings, int c0, int c1, double x_offset = 0) {
   return m;
 }
 
-TriMesh concat(const TriMesh& a, const TriMesh& b) {
-  TriMesh m;
-  m.V.resize(a.V.rows() + b.V.rows(), 3);
-  m.V << a.V, b.V;
-  m.F.resize(a.F.rows() + b.F.rows(), 3);
-  m.F << a.F, (b.F.array() + int(a.V.rows())).matrix();
-  return m;
-}
 
 // Edge -> number of faces using it.
 std::map<std::pair<int, int>, int> edge_use(const gf::MatX3i& F) {
@@ -57,7 +50,7 @@ std::map<std::pair<int, int>, int> edge_use(const gf::MatX3i& F) {
 
 TEST(Weld, SplitTubeClosesIntoATube) {
   const int n = 32, rings = 6;
-  const TriMesh g = concat(tube_strip(n, rings, 0, n / 2), tube_strip(n, rings, n / 2, n));
+  const TriMesh g = gf::test::concat(tube_strip(n, rings, 0, n / 2), tube_strip(n, rings, n / 2, n));
   const gf::Welded w = gf::weld_boundaries(g);
   EXPECT_EQ(w.seams, 2 * rings);
   ASSERT_EQ(w.mesh.V.rows(), n * rings);
@@ -92,11 +85,11 @@ TEST(Weld, SplitTubeClosesIntoATube) {
 }
 
 TEST(Weld, SeparatePiecesGetNoSeams) {
-  const TriMesh g = concat(tube_strip(16, 4, 0, 16, -1.0), tube_strip(16, 4, 0, 16, 1.0));
+  const TriMesh g = gf::test::concat(tube_strip(16, 4, 0, 16, -1.0), tube_strip(16, 4, 0, 16, 1.0));
   const gf::Welded w = gf::weld_boundaries(g);
   // Each strip closes on itself (column 16 = column 0): those are seams of one piece.
   EXPECT_EQ(w.seams, 2 * 4);
-  const TriMesh h = concat(tube_strip(16, 4, 0, 15, -1.0), tube_strip(16, 4, 0, 15, 1.0));
+  const TriMesh h = gf::test::concat(tube_strip(16, 4, 0, 15, -1.0), tube_strip(16, 4, 0, 15, 1.0));
   const gf::Welded wh = gf::weld_boundaries(h);
   EXPECT_EQ(wh.seams, 0);
   EXPECT_EQ(wh.mesh.V, h.V);
@@ -107,9 +100,9 @@ TEST(Weld, ToleranceDecides) {
   const TriMesh a = tube_strip(32, 4, 0, 16), b0 = tube_strip(32, 4, 16, 32);
   TriMesh b = b0;
   b.V.col(1).array() += 2e-5;   // farther than the default 1e-5 m
-  EXPECT_EQ(gf::weld_boundaries(concat(a, b)).seams, 0);
+  EXPECT_EQ(gf::weld_boundaries(gf::test::concat(a, b)).seams, 0);
   b.V.col(1) = b0.V.col(1).array() + 4e-6;   // within it
-  const gf::Welded w = gf::weld_boundaries(concat(a, b));
+  const gf::Welded w = gf::weld_boundaries(gf::test::concat(a, b));
   EXPECT_EQ(w.seams, 8);
   EXPECT_THROW(gf::weld_boundaries(a, 0.0), gf::Error);
 }
@@ -124,7 +117,7 @@ TEST(Weld, InteriorVerticesAreNotWelded) {
   tri.V.row(2) = tri.V.row(0) + Eigen::RowVector3d(0.3, 0, 0.3);
   tri.F.resize(1, 3);
   tri.F << 0, 1, 2;
-  EXPECT_EQ(gf::weld_boundaries(concat(strip, tri)).seams, 0);
+  EXPECT_EQ(gf::weld_boundaries(gf::test::concat(strip, tri)).seams, 0);
 }
 
 TEST(Weld, CollapsedFacesAreDropped) {
