@@ -411,9 +411,8 @@ void Fitter::adjust() {
 void Fitter::measure() {
   support();
   const auto t0 = Clock::now();
-  // Metrics are measured against the body itself (layers are the next garment's concern).
-  const InsideTest& inside = *support_inside_;
-  metrics_ = measure_fit(garment_, result_, support_, inside, support_t_);
+  // Measured against what the garment must stay outside of: the body and its under layers.
+  metrics_ = measure_fit(garment_, result_, support_, *support_inside_, support_t_);
   timings_ms_["metrics"] = ms_since(t0);
   done_ = 4;
 }
