@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "local_adjust.h"
+#include "test_meshes.h"
 
 namespace {
 
@@ -54,32 +55,6 @@ gf::TriMesh cylinder_body(double r, double y0, double y1, int rings, int segment
   return m;
 }
 
-// UV sphere, outward.
-gf::TriMesh sphere(double r, int rings, int segments) {
-  gf::TriMesh m;
-  const int nv = (rings - 1) * segments + 2;
-  m.V.resize(nv, 3);
-  m.V.row(0) << 0, r, 0;
-  for (int i = 1; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const double th = M_PI * i / rings, ph = 2 * M_PI * j / segments;
-      m.V.row(1 + (i - 1) * segments + j) << r * std::sin(th) * std::cos(ph), r * std::cos(th),
-          -r * std::sin(th) * std::sin(ph);
-    }
-  m.V.row(nv - 1) << 0, -r, 0;
-  std::vector<Eigen::Vector3i> F;
-  auto id = [&](int i, int j) { return 1 + (i - 1) * segments + (j % segments); };
-  for (int j = 0; j < segments; ++j) F.emplace_back(0, id(1, j), id(1, j + 1));
-  for (int i = 1; i < rings - 1; ++i)
-    for (int j = 0; j < segments; ++j) {
-      F.emplace_back(id(i, j), id(i + 1, j), id(i + 1, j + 1));
-      F.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
-    }
-  for (int j = 0; j < segments; ++j) F.emplace_back(nv - 1, id(rings - 1, j + 1), id(rings - 1, j));
-  m.F.resize(F.size(), 3);
-  for (size_t i = 0; i < F.size(); ++i) m.F.row(i) = F[i].transpose();
-  return m;
-}
 
 struct Body {
   gf::TriMesh mesh;
@@ -166,8 +141,8 @@ TEST(LocalAdjust, RuffleKeepsItsAmplitude) {
 TEST(LocalAdjust, CoarseGarmentCoversTheBodyVerticesPokingThrough) {
   // A coarse closed polyhedron whose vertices lie 4 mm off a fine sphere: its flat faces cut
   // into the sphere, and the sphere's vertices between the garment's poke through.
-  const Body body(sphere(0.1, 40, 60));
-  const gf::TriMesh garment = sphere(0.104, 8, 10);
+  const Body body(gf::test::uv_sphere(0.1, 40, 60));
+  const gf::TriMesh garment = gf::test::uv_sphere(0.104, 8, 10);
   auto poking = [&](const MatX3& X) {
     // Garment is convex: a body vertex is outside it when outside any face plane.
     int count = 0;

@@ -6,39 +6,13 @@
 
 #include "laplacian.h"
 #include "matching.h"
+#include "test_meshes.h"
 
 namespace {
 
 using gf::MatX3;
 using gf::Vec3;
 
-// UV sphere of radius r (outward, counter-clockwise), rings x segments.
-gf::TriMesh sphere(double r, int rings, int segments, const Vec3& centre = Vec3::Zero()) {
-  gf::TriMesh m;
-  const int nv = (rings - 1) * segments + 2;
-  m.V.resize(nv, 3);
-  m.V.row(0) = (centre + Vec3(0, r, 0)).transpose();
-  for (int i = 1; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const double th = M_PI * i / rings, ph = 2 * M_PI * j / segments;
-      m.V.row(1 + (i - 1) * segments + j) =
-          (centre + r * Vec3(std::sin(th) * std::cos(ph), std::cos(th), -std::sin(th) * std::sin(ph)))
-              .transpose();
-    }
-  m.V.row(nv - 1) = (centre + Vec3(0, -r, 0)).transpose();
-  std::vector<Eigen::Vector3i> F;
-  auto id = [&](int i, int j) { return 1 + (i - 1) * segments + (j % segments); };
-  for (int j = 0; j < segments; ++j) F.emplace_back(0, id(1, j), id(1, j + 1));
-  for (int i = 1; i < rings - 1; ++i)
-    for (int j = 0; j < segments; ++j) {
-      F.emplace_back(id(i, j), id(i + 1, j), id(i + 1, j + 1));
-      F.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
-    }
-  for (int j = 0; j < segments; ++j) F.emplace_back(nv - 1, id(rings - 1, j + 1), id(rings - 1, j));
-  m.F.resize(F.size(), 3);
-  for (size_t i = 0; i < F.size(); ++i) m.F.row(i) = F[i].transpose();
-  return m;
-}
 
 // A flat sheet in the xz plane (normal +Y) with a sinusoidal ruffle of the given amplitude.
 gf::TriMesh ruffled_sheet(int n, double size, double amplitude, double wavelength) {
@@ -95,15 +69,6 @@ TEST(Matching, SmoothedNormalsIgnoreRuffles) {
   for (int i = 0; i < smooth.rows(); ++i) EXPECT_NEAR(smooth.row(i).norm(), 1.0, 1e-9);
 }
 
-// Appends mesh b to a.
-gf::TriMesh join(const gf::TriMesh& a, const gf::TriMesh& b) {
-  gf::TriMesh m;
-  m.V.resize(a.V.rows() + b.V.rows(), 3);
-  m.V << a.V, b.V;
-  m.F.resize(a.F.rows() + b.F.rows(), 3);
-  m.F << a.F, (b.F.array() + int(a.V.rows())).matrix();
-  return m;
-}
 
 // Eq. 6 by brute force: the closest point of every triangle within the radius, scored.
 double best_score(const gf::TriMesh& body, const MatX3& bn, const Vec3& v, const Vec3& ng,
@@ -124,7 +89,7 @@ double best_score(const gf::TriMesh& body, const MatX3& bn, const Vec3& v, const
 
 TEST(Matching, Eq6PrefersTheSurfaceFacingLikeTheGarment) {
   // An "arm" (sphere B) next to a "torso" (sphere A); garment vertices in the gap, nearer A.
-  const gf::TriMesh body = join(sphere(0.1, 12, 16), sphere(0.1, 12, 16, Vec3(0.25, 0, 0)));
+  const gf::TriMesh body = gf::test::concat(gf::test::uv_sphere(0.1, 12, 16), gf::test::uv_sphere(0.1, 12, 16, Vec3(0.25, 0, 0)));
   const MatX3 bn = gf::vertex_normals(body.V, body.F);
   const gf::TriangleBvh bvh(body);
   gf::TriMesh garment;
@@ -160,10 +125,10 @@ TEST(Matching, Eq6PrefersTheSurfaceFacingLikeTheGarment) {
 }
 
 TEST(Matching, Eq6MatchesBruteForceOnASphere) {
-  const gf::TriMesh body = sphere(0.1, 10, 14);
+  const gf::TriMesh body = gf::test::uv_sphere(0.1, 10, 14);
   const MatX3 bn = gf::vertex_normals(body.V, body.F);
   const gf::TriangleBvh bvh(body);
-  const gf::TriMesh garment = sphere(0.115, 5, 7);
+  const gf::TriMesh garment = gf::test::uv_sphere(0.115, 5, 7);
   MatX3 gn(garment.V.rows(), 3);
   for (int i = 0; i < garment.V.rows(); ++i) {
     const Vec3 radial = garment.V.row(i).normalized();
@@ -185,12 +150,12 @@ TEST(Matching, CorrectnessFlagsAnInconsistentPair) {
   // Garment shell 1 cm off a sphere: every pair points radially inwards. One vertex faces
   // sideways, towards a small ball beside it, and is matched to it: its pair points across
   // its neighbours' (Eq. 7).
-  const gf::TriMesh torso = sphere(0.1, 24, 32);
-  const gf::TriMesh garment = sphere(0.11, 10, 12);
+  const gf::TriMesh torso = gf::test::uv_sphere(0.1, 24, 32);
+  const gf::TriMesh garment = gf::test::uv_sphere(0.11, 10, 12);
   const int odd = 30;
   const Vec3 v = garment.V.row(odd);
   const Vec3 tangent = v.normalized().cross(Vec3::UnitY()).normalized();
-  const gf::TriMesh body = join(torso, sphere(0.01, 8, 10, v + 0.025 * tangent));
+  const gf::TriMesh body = gf::test::concat(torso, gf::test::uv_sphere(0.01, 8, 10, v + 0.025 * tangent));
   const MatX3 bn = gf::vertex_normals(body.V, body.F);
   const gf::TriangleBvh bvh(body);
   MatX3 gn = gf::vertex_normals(garment.V, garment.F);
@@ -215,10 +180,10 @@ TEST(Matching, CorrectnessFlagsAnInconsistentPair) {
 }
 
 TEST(Matching, WeightsFollowTheLoadingCoefficientAndTheSearchRadius) {
-  const gf::TriMesh body = sphere(0.1, 16, 24);
+  const gf::TriMesh body = gf::test::uv_sphere(0.1, 16, 24);
   const MatX3 bn = gf::vertex_normals(body.V, body.F);
   const gf::TriangleBvh bvh(body);
-  gf::TriMesh garment = sphere(0.12, 8, 10);
+  gf::TriMesh garment = gf::test::uv_sphere(0.12, 8, 10);
   garment.V.row(0) = Vec3(0, 0.3, 0).transpose();   // far above the body: no candidate
   const MatX3 gn = gf::vertex_normals(garment.V, garment.F);
   gf::VecX t = gf::VecX::Zero(body.V.rows());
@@ -244,10 +209,10 @@ TEST(Matching, WeightsFollowTheLoadingCoefficientAndTheSearchRadius) {
 }
 
 TEST(Matching, RejectsMismatchedInput) {
-  const gf::TriMesh body = sphere(0.1, 8, 8);
+  const gf::TriMesh body = gf::test::uv_sphere(0.1, 8, 8);
   const MatX3 bn = gf::vertex_normals(body.V, body.F);
   const gf::TriangleBvh bvh(body);
-  const gf::TriMesh garment = sphere(0.12, 6, 6);
+  const gf::TriMesh garment = gf::test::uv_sphere(0.12, 6, 6);
   const MatX3 gn = gf::vertex_normals(garment.V, garment.F);
   const gf::VecX t = gf::VecX::Ones(body.V.rows());
   EXPECT_THROW(gf::match_garment_to_body(garment, gn.topRows(3), body, bn, bvh, t), gf::Error);

@@ -7,8 +7,8 @@
 
 namespace gf::test {
 
-// UV sphere about the origin: watertight, counter-clockwise seen from outside.
-inline TriMesh uv_sphere(double radius, int rings, int segments) {
+// UV sphere: watertight, counter-clockwise seen from outside.
+inline TriMesh uv_sphere(double radius, int rings, int segments, const Vec3& centre = Vec3::Zero()) {
   TriMesh m;
   const int nv = 2 + (rings - 1) * segments;
   m.V.resize(nv, 3);
@@ -33,6 +33,7 @@ inline TriMesh uv_sphere(double radius, int rings, int segments) {
   for (int s = 0; s < segments; ++s) f.emplace_back(nv - 1, id(rings - 1, s + 1), id(rings - 1, s));
   m.F.resize(int(f.size()), 3);
   for (size_t i = 0; i < f.size(); ++i) m.F.row(int(i)) = f[i].transpose();
+  m.V.rowwise() += centre.transpose();
   return m;
 }
 

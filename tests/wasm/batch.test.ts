@@ -6,18 +6,11 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { beforeAll, describe, expect, it } from 'vitest';
 import { writeObj } from '../../web/src/io/obj';
+import { skeletonToJson } from '../../web/src/io/skeleton';
 import { cylinderBody, cylinderGarment, spineSkeleton } from './fixtures';
 
 const BIN = new URL('../../web/bin/garment-fit.mjs', import.meta.url).pathname;
 let dir: string;
-
-function skeletonJson(): string {
-  const s = spineSkeleton();
-  return JSON.stringify({
-    units: 'm',
-    joints: s.names.map((name, i) => ({ name, parent: s.parents[i], position: Array.from(s.heads.slice(3 * i, 3 * i + 3)), tail: Array.from(s.tails.slice(3 * i, 3 * i + 3)) })),
-  });
-}
 
 const batch = (out: string, ...extra: string[]) =>
   ['batch', '--garments', join(dir, 'garments'), '--bodies', join(dir, 'bodies'), '--out', out, ...extra];
@@ -37,7 +30,7 @@ beforeAll(() => {
   writeFileSync(join(dir, 'garments/tube17.obj'), writeObj(cylinderGarment(() => 0.17, 0.3, 0.7, 21, 30), 'tube'));
   for (const [name, r] of [['slim', 0.14], ['wide', 0.155]] as const) {
     writeFileSync(join(dir, `bodies/${name}.obj`), writeObj(cylinderBody(r), name));
-    writeFileSync(join(dir, `bodies/${name}.skeleton.json`), skeletonJson());
+    writeFileSync(join(dir, `bodies/${name}.skeleton.json`), skeletonToJson(spineSkeleton()));
   }
 });
 

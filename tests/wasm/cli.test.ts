@@ -6,23 +6,12 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { beforeAll, describe, expect, it } from 'vitest';
 import { writeObj } from '../../web/src/io/obj';
-import type { MeshData, SkeletonData } from '../../web/src/io/types';
+import { skeletonToJson } from '../../web/src/io/skeleton';
+import type { MeshData } from '../../web/src/io/types';
 import { cylinderBody, cylinderGarment, spineSkeleton } from './fixtures';
 
 const BIN = new URL('../../web/bin/garment-fit.mjs', import.meta.url).pathname;
 let dir: string;
-
-function skeletonJson(s: SkeletonData, units = 'm', scale = 1): string {
-  return JSON.stringify({
-    units,
-    joints: s.names.map((name, i) => ({
-      name,
-      parent: s.parents[i],
-      position: Array.from(s.heads.slice(3 * i, 3 * i + 3), (x) => x * scale),
-      tail: Array.from(s.tails.slice(3 * i, 3 * i + 3), (x) => x * scale),
-    })),
-  });
-}
 
 function scaled(m: MeshData, s: number): MeshData {
   return { ...m, positions: m.positions.map((x) => x * s) };
@@ -42,7 +31,7 @@ function file(name: string, content: string | Uint8Array): string {
 beforeAll(() => {
   dir = mkdtempSync(join(tmpdir(), 'gf-cli-'));
   file('body.obj', writeObj(cylinderBody(), 'body'));
-  file('body.skeleton.json', skeletonJson(spineSkeleton()));
+  file('body.skeleton.json', skeletonToJson(spineSkeleton()));
   file('garment.obj', writeObj(cylinderGarment(() => 0.16), 'garment'));
 });
 
@@ -89,7 +78,7 @@ describe('garment-fit fit', () => {
     ['zero-area faces only', () => ['--garment', file('flat.obj', 'v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n')], /zero.area/],
     ['an unknown extension', () => ['--garment', file('garment.stl', 'solid')], /unknown extension/],
     ['a garment 50 m from the body', () => ['--garment', file('far.obj', writeObj({ ...cylinderGarment(() => 0.16), positions: cylinderGarment(() => 0.16).positions.map((x, i) => (i % 3 === 0 ? x + 50 : x)) }, 'far'))], /does not overlap/],
-    ['a garment skeleton whose joints differ', () => ['--garment', join(dir, 'garment.obj'), '--garment-skeleton', file('gs.json', skeletonJson({ ...spineSkeleton(), names: ['a', 'b'] }))], /joint/],
+    ['a garment skeleton whose joints differ', () => ['--garment', join(dir, 'garment.obj'), '--garment-skeleton', file('gs.json', skeletonToJson({ ...spineSkeleton(), names: ['a', 'b'] }))], /joint/],
   ];
   for (const [what, extra, message] of badCases) {
     it(`refuses ${what}`, () => {

@@ -4,6 +4,8 @@
 // The sign comes from the vertex normals interpolated at the closest point: cheap, and right
 // wherever the garment is close enough for the colour to matter.
 
+import { vertexNormals } from '../io/gltf';
+
 // Cell size in mean body edges: measured on a 13k-vertex body, 3.5k garment vertices.
 const CELL_EDGES = 2;
 
@@ -54,7 +56,7 @@ export class BodyDistanceField {
     this.cellTriangles = new Uint32Array(counts[cells]);
     const fill = counts.slice(0, cells);
     this.forTriangleCells(m, (c, t) => (this.cellTriangles[fill[c]++] = t));
-    this.normals = vertexNormals(positions, indices);
+    this.normals = vertexNormals({ positions, indices });
     this.boxes = new Float32Array(6 * m);
     for (let t = 0; t < m; t++) {
       const a = 3 * indices[3 * t], b = 3 * indices[3 * t + 1], c = 3 * indices[3 * t + 2];
@@ -171,22 +173,4 @@ export class BodyDistanceField {
       for (let i = i0; i <= i1; i++) for (let j = j0; j <= j1; j++) for (let k = k0; k <= k1; k++) f((i * ny + j) * nz + k, t);
     }
   }
-}
-
-/** Area-weighted vertex normals (unit), 3 per vertex. */
-export function vertexNormals(positions: ArrayLike<number>, indices: Uint32Array): Float32Array {
-  const N = new Float32Array(positions.length);
-  const P = positions;
-  for (let t = 0; t < indices.length; t += 3) {
-    const a = 3 * indices[t], b = 3 * indices[t + 1], c = 3 * indices[t + 2];
-    const ux = P[b] - P[a], uy = P[b + 1] - P[a + 1], uz = P[b + 2] - P[a + 2];
-    const vx = P[c] - P[a], vy = P[c + 1] - P[a + 1], vz = P[c + 2] - P[a + 2];
-    const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
-    for (const v of [a, b, c]) { N[v] += nx; N[v + 1] += ny; N[v + 2] += nz; }
-  }
-  for (let i = 0; i < N.length; i += 3) {
-    const l = Math.hypot(N[i], N[i + 1], N[i + 2]) || 1;
-    N[i] /= l; N[i + 1] /= l; N[i + 2] /= l;
-  }
-  return N;
 }
