@@ -6,12 +6,11 @@ import type { FitReport, GirthTarget } from '../core/core';
 import { loadCoreNode } from '../core/node';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
 import { readGltf, writeGlb } from '../io/gltf';
-import { checkMesh } from '../io/mesh_check';
 import { parseObj, writeObj } from '../io/obj';
-import { matchSkeletons, parseSkeletonJson } from '../io/skeleton';
+import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
+import { fitMeshes } from '../lib/fit_meshes';
 import { UsageError } from './args';
-import { normaliseUnits } from './units';
 
 export interface FitJob {
   garment: string;
@@ -67,59 +66,30 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     bodySkeleton = parseSkeletonJson(text(readFileChecked(job.bodySkeleton, 'body skeleton')), `body skeleton ${basename(job.bodySkeleton)}`);
   if (!bodySkeleton) throw new InputError(`body ${basename(job.body)} has no skeleton: give --body-skeleton S.json or a rigged glTF body`);
 
-  checkMesh(body.mesh, `body ${basename(job.body)}`);
-  checkMesh(garment.mesh, `garment ${basename(job.garment)}`);
-  // Metres everywhere inside; a garment in other units than the body is converted, with a note.
-  const units = normaliseUnits(body.mesh, bodySkeleton, garment.mesh, `body ${basename(job.body)}`, `garment ${basename(job.garment)}`);
-  for (const note of units.notes) log(`note: ${note}`);
-
-  let garmentSkeleton: SkeletonData | undefined;
-  if (job.garmentSkeleton) {
-    garmentSkeleton = parseSkeletonJson(text(readFileChecked(job.garmentSkeleton, 'garment skeleton')), `garment skeleton ${basename(job.garmentSkeleton)}`);
-    matchSkeletons(garmentSkeleton, bodySkeleton);
-  }
-  const underMeshes = (job.under ?? []).map((p) => {
-    const m = loadMeshFile(p, 'under layer').mesh;
-    checkMesh(m, `under layer ${basename(p)}`);
-    return m;
-  });
+  const garmentSkeleton: SkeletonData | 'auto' | 'body' = job.garmentSkeleton
+    ? parseSkeletonJson(text(readFileChecked(job.garmentSkeleton, 'garment skeleton')), `garment skeleton ${basename(job.garmentSkeleton)}`)
+    : job.autoSkeleton ? 'auto' : 'body';
+  const under = (job.under ?? []).map((p) => ({ mesh: loadMeshFile(p, 'under layer').mesh, name: `under layer ${basename(p)}` }));
   const regions = job.regions
-    ? parseRegionsJson(readFileChecked(job.regions, 'regions'), units.body.positions.length / 3, `regions ${basename(job.regions)}`)
+    ? parseRegionsJson(readFileChecked(job.regions, 'regions'), body.mesh.positions.length / 3, `regions ${basename(job.regions)}`)
     : null;
   const girths: GirthTarget[] = job.ease ? parseEaseJson(readFileChecked(job.ease, 'ease'), `ease ${basename(job.ease)}`) : [];
   const readMs = performance.now() - t0;
 
-  const core = await loadCoreNode();
-  const session = core.createSession();
-  try {
-    session.setBody(units.body);
-    session.setBodySkeleton(bodySkeleton);
-    session.setGarment(units.garment);
-    if (job.voxelSize !== undefined) session.setOption('voxel_size_m', job.voxelSize);
-    for (const u of underMeshes) session.addUnderLayer(u);
-    if (regions) session.setRegions(regions);
-    if (girths.length) session.setGirths(girths);
-    let autoMs = 0;
-    if (garmentSkeleton) session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
-    else if (job.autoSkeleton) {
-      const t = performance.now();
-      session.autoGarmentSkeleton();
-      autoMs = performance.now() - t;
-    }
-    session.run(job.stages === 'align' ? 'align' : 'metrics');
-    const fitted: MeshData = { ...units.garment, positions: session.result() };
-    const report = session.report();
-    for (const w of report.warnings) log(`warning: ${w}`);
-    report.timings_ms.read_inputs = readMs;
-    if (autoMs) report.timings_ms.auto_skeleton = autoMs;
-    writeAtomic(job.out, outExt === '.obj'
-      ? new TextEncoder().encode(writeObj(units.toGarmentUnits(fitted), `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`))
-      : writeGlb(fitted, { name: basename(job.garment, extname(job.garment)) }));
-    if (job.report) writeAtomic(job.report, new TextEncoder().encode(JSON.stringify(report, null, 2) + '\n'));
-    return report;
-  } finally {
-    session.dispose();
-  }
+  const { fitted, toGarmentUnits, report } = fitMeshes(await loadCoreNode(), {
+    body: { mesh: body.mesh, name: `body ${basename(job.body)}` },
+    bodySkeleton,
+    garment: { mesh: garment.mesh, name: `garment ${basename(job.garment)}` },
+    garmentSkeleton, regions, girths, under,
+    stages: job.stages,
+    coreOptions: job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {},
+  }, log);
+  report.timings_ms.read_inputs = readMs;
+  writeAtomic(job.out, outExt === '.obj'
+    ? new TextEncoder().encode(writeObj(toGarmentUnits(fitted), `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`))
+    : writeGlb(fitted, { name: basename(job.garment, extname(job.garment)) }));
+  if (job.report) writeAtomic(job.report, new TextEncoder().encode(JSON.stringify(report, null, 2) + '\n'));
+  return report;
 }
 
 /** Writes to a temporary file beside the target and renames it: never a half-written output. */

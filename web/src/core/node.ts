@@ -7,16 +7,19 @@ import { GarmentFitCore } from './core';
 
 let core: Promise<GarmentFitCore> | undefined;
 
-export function loadCoreNode(): Promise<GarmentFitCore> {
-  core ??= (async () => {
-    const url = new URL('./wasm/garment_fit_core.wasm', import.meta.url);
-    let wasmBinary: Uint8Array;
-    try {
-      wasmBinary = readFileSync(fileURLToPath(url));
-    } catch {
-      throw new Error(`the WASM core is not built (${fileURLToPath(url)} is missing): run npm run build:wasm`);
-    }
-    return new GarmentFitCore(await createGarmentFitCore({ wasmBinary }));
-  })();
+/** The core with the .wasm built into web/src/core/wasm/, or with the one at `wasm` (a file URL). */
+export function loadCoreNode(wasm?: URL): Promise<GarmentFitCore> {
+  if (wasm) return loadCoreFrom(wasm);
+  core ??= loadCoreFrom(new URL('./wasm/garment_fit_core.wasm', import.meta.url));
   return core;
+}
+
+async function loadCoreFrom(url: URL): Promise<GarmentFitCore> {
+  let wasmBinary: Uint8Array;
+  try {
+    wasmBinary = readFileSync(fileURLToPath(url));
+  } catch {
+    throw new Error(`the WASM core is not built (${fileURLToPath(url)} is missing): run npm run build:wasm`);
+  }
+  return new GarmentFitCore(await createGarmentFitCore({ wasmBinary }));
 }

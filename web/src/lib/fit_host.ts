@@ -1,0 +1,122 @@
+// The worker's side of fitGarment(), the same in a Web Worker and in a worker_threads thread:
+// fetch and parse the inputs, fit them (fit_meshes.ts), answer with typed arrays as transfers.
+// The environment supplies the two things that differ: how the core loads and how bytes are read.
+import { CoreError, type GarmentFitCore } from '../core/core';
+import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
+import { gltfExternalUris } from '../io/gltf';
+import { readMesh } from '../io/read_mesh';
+import { parseSkeletonJson } from '../io/skeleton';
+import { InputError, type FileInput, type MeshData, type SkeletonData } from '../io/types';
+import { fitMeshes, type NamedMesh } from './fit_meshes';
+import type { FitWorkerMessage, FitWorkerRequest, WireFile, WireMesh } from './protocol';
+
+export interface FitHostEnvironment {
+  loadCore(wasmUrl: string | undefined): Promise<GarmentFitCore>;
+  /** The bytes at an absolute URL; throws InputError when they cannot be read. */
+  readBytes(url: string): Promise<Uint8Array>;
+}
+
+type Post = (message: FitWorkerMessage, transfer: ArrayBuffer[]) => void;
+
+/** Runs one request and posts progress, then exactly one `done` or `error`. */
+export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironment, post: Post): Promise<void> {
+  const t0 = performance.now();
+  const progress = (stage: Extract<FitWorkerMessage, { kind: 'progress' }>['stage'], phase: 'start' | 'end') =>
+    post({ kind: 'progress', stage, phase, ms: performance.now() - t0 }, []);
+  try {
+    progress('load', 'start');
+    // The core compiles while the files download.
+    const [core, body, garment, under, bodySkeleton, garmentSkeleton, regionsFile, girths] = await Promise.all([
+      env.loadCore(req.wasmUrl),
+      readMeshInput(req.body, env),
+      readMeshInput(req.garment, env),
+      Promise.all(req.under.map((u) => readMeshInput(u, env))),
+      req.bodySkeleton && readSkeleton(req.bodySkeleton, env),
+      typeof req.garmentSkeleton === 'string' ? req.garmentSkeleton : readSkeleton(req.garmentSkeleton, env),
+      req.regions && (req.regions.kind === 'values' ? req.regions : readFile(req.regions, env)),
+      req.ease && (req.ease.kind === 'girths' ? req.ease.girths : readFile(req.ease, env).then((f) => parseEaseJson(f.input, f.name))),
+    ]);
+    const skeleton = bodySkeleton ?? body.skeleton;
+    if (!skeleton) throw new InputError(`${body.name} has no skeleton: give a rigged glTF body or a body skeleton`);
+    const bodyVertices = body.mesh.positions.length / 3;
+    let regions: Float64Array | null = null;
+    if (regionsFile && 'input' in regionsFile) regions = parseRegionsJson(regionsFile.input, bodyVertices, regionsFile.name);
+    else if (regionsFile) {
+      if (regionsFile.t.length !== bodyVertices) throw new InputError(`${regionsFile.name} has ${regionsFile.t.length} values, the body has ${bodyVertices} vertices`);
+      regions = regionsFile.t;
+    }
+    const loadMs = performance.now() - t0;
+    progress('load', 'end');
+
+    const notes: string[] = [];
+    const { fitted, report } = fitMeshes(core, {
+      body, bodySkeleton: skeleton, garment, garmentSkeleton, regions, girths: girths || [], under,
+      stages: req.stages, coreOptions: req.coreOptions,
+    }, (line) => notes.push(line), (stage, phase) => progress(stage, phase));
+    report.timings_ms.load_inputs = loadMs;
+    const positions = fitted.positions, indices = Uint32Array.from(fitted.indices);
+    const transfer: ArrayBuffer[] = [positions.buffer as ArrayBuffer, indices.buffer as ArrayBuffer];
+    let bodyOut: MeshData | undefined;
+    if (req.includeBody) {
+      // The body in metres, as the core saw it (fitMeshes converted it in place if needed).
+      bodyOut = { positions: Float64Array.from(body.mesh.positions), indices: Uint32Array.from(body.mesh.indices) };
+      transfer.push(bodyOut.positions.buffer as ArrayBuffer, bodyOut.indices.buffer as ArrayBuffer);
+    }
+    post({ kind: 'done', positions, indices, body: bodyOut, report, notes }, transfer);
+  } catch (e) {
+    const status = e instanceof CoreError ? e.status : e instanceof InputError ? 'invalid_argument' : 'internal';
+    post({ kind: 'error', message: e instanceof Error ? e.message : String(e), status }, []);
+  }
+}
+
+async function readFile(f: WireFile, env: FitHostEnvironment): Promise<{ input: FileInput; name: string }> {
+  if (f.kind === 'text') return { input: f.text, name: f.name };
+  if (f.kind === 'bytes') return { input: f.bytes, name: f.name };
+  return { input: await env.readBytes(f.url), name: f.name };
+}
+
+async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<NamedMesh & { skeleton?: SkeletonData }> {
+  if (m.kind === 'mesh') return { mesh: m.mesh, skeleton: m.skeleton, name: m.name };
+  const { input, name } = await readFile(m, env);
+  // A .gltf fetched from a URL brings its buffers from beside it.
+  let externalBuffers: Record<string, Uint8Array> | undefined;
+  if (m.kind === 'url' && /\.gltf$/i.test(new URL(m.url).pathname)) {
+    const uris = gltfExternalUris(input, name);
+    const bytes = await Promise.all(uris.map((u) => env.readBytes(new URL(u, m.url).href)));
+    externalBuffers = Object.fromEntries(uris.map((u, i) => [u, bytes[i]]));
+  }
+  const r = readMesh(withFormat(name, input), input, { externalBuffers });
+  return { mesh: r.mesh, skeleton: r.skeleton, name };
+}
+
+const GLB_MAGIC = [0x67, 0x6c, 0x54, 0x46]; // "glTF"
+
+// Bytes or a URL without a mesh extension (a blob: URL, an API route): the format from the content.
+function withFormat(name: string, input: FileInput): string {
+  if (/\.(obj|glb|gltf)$/i.test(name)) return name;
+  const head = typeof input === 'string' ? new TextEncoder().encode(input.slice(0, 64)) : new Uint8Array(input instanceof Uint8Array ? input.subarray(0, 64) : input.slice(0, 64));
+  if (GLB_MAGIC.every((b, i) => head[i] === b)) return `${name}.glb`;
+  const first = new TextDecoder().decode(head).trimStart()[0];
+  return first === '{' ? `${name}.gltf` : `${name}.obj`;
+}
+
+async function readSkeleton(s: WireFile | { kind: 'skeleton'; skeleton: SkeletonData; name: string }, env: FitHostEnvironment): Promise<SkeletonData> {
+  if (s.kind === 'skeleton') return s.skeleton;
+  const { input, name } = await readFile(s, env);
+  return parseSkeletonJson(typeof input === 'string' ? input : new TextDecoder().decode(input), name);
+}
+
+/** Reads a URL with fetch(); a failure names the file and the reason in one line. */
+export async function fetchBytes(url: string): Promise<Uint8Array> {
+  const name = new URL(url).protocol === 'blob:' ? 'a blob URL' : url;
+  let r: Response;
+  try {
+    r = await fetch(url);
+  } catch (e) {
+    throw new InputError(`could not load ${name} (${e instanceof Error ? e.message : String(e)})`);
+  }
+  if (!r.ok) throw new InputError(`could not load ${name} (HTTP ${r.status})`);
+  const bytes = new Uint8Array(await r.arrayBuffer());
+  if (bytes.length === 0) throw new InputError(`${name} is empty`);
+  return bytes;
+}

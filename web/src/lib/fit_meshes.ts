@@ -1,0 +1,97 @@
+// One fit of parsed inputs through a FitSession: checks, units, skeletons, side inputs, the run.
+// Shared by the CLI (files in, files out) and the library's workers (bytes or URLs in, typed
+// arrays out), so that both fit the same way.
+import type { FitReport, GarmentFitCore, GirthTarget, Stage } from '../core/core';
+import { STAGES } from '../core/core';
+import { checkMesh } from '../io/mesh_check';
+import { matchSkeletons } from '../io/skeleton';
+import type { MeshData, SkeletonData } from '../io/types';
+import { normaliseUnits } from '../cli/units';
+
+/** A mesh with the name used in messages ("garment dress.obj"). */
+export interface NamedMesh {
+  mesh: MeshData;
+  name: string;
+}
+
+export interface FitMeshesInput {
+  body: NamedMesh;
+  bodySkeleton: SkeletonData;
+  garment: NamedMesh;
+  /** The garment skeleton S_G: given, 'auto' (placed from the body's, §4.1) or 'body' (a copy of S_H). */
+  garmentSkeleton: SkeletonData | 'auto' | 'body';
+  /** Per-body-vertex loading coefficients (§5.1); absent: the defaults from the skeleton. */
+  regions?: Float64Array | null;
+  girths?: GirthTarget[];
+  /** Already fitted garments that become part of the body (§6). */
+  under?: NamedMesh[];
+  /** 'align' stops after global alignment. */
+  stages?: 'align' | 'all';
+  /** Core options by name (e.g. voxel_size_m). */
+  coreOptions?: Record<string, number>;
+}
+
+export interface FitMeshesOutput {
+  /** The fitted garment in metres, the input's vertex order and triangles. */
+  fitted: MeshData;
+  /** Converts a garment mesh in metres back to the garment input's own units. */
+  toGarmentUnits(m: MeshData): MeshData;
+  report: FitReport;
+}
+
+/** Called as each stage starts and ends (a fit run stage by stage, for progress bars). */
+export type StageListener = (stage: Stage, phase: 'start' | 'end') => void;
+
+/**
+ * Fits `input.garment` onto `input.body`; `log` gets unit notes and core warnings, one line each.
+ * With `onStage`, stages run one at a time and the report's timings are their sum.
+ */
+export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (line: string) => void, onStage?: StageListener): FitMeshesOutput {
+  const { body, garment, bodySkeleton } = input;
+  checkMesh(body.mesh, body.name);
+  checkMesh(garment.mesh, garment.name);
+  for (const u of input.under ?? []) checkMesh(u.mesh, u.name);
+  // Metres everywhere inside; inputs in other units are converted, with a note.
+  const units = normaliseUnits(body.mesh, bodySkeleton, garment.mesh, body.name, garment.name);
+  for (const note of units.notes) log(`note: ${note}`);
+  const garmentSkeleton = input.garmentSkeleton;
+  if (typeof garmentSkeleton === 'object') matchSkeletons(garmentSkeleton, bodySkeleton);
+
+  const session = core.createSession();
+  try {
+    session.setBody(units.body);
+    session.setBodySkeleton(bodySkeleton);
+    session.setGarment(units.garment);
+    for (const [name, value] of Object.entries(input.coreOptions ?? {})) session.setOption(name, value);
+    for (const u of input.under ?? []) session.addUnderLayer(u.mesh);
+    if (input.regions) session.setRegions(input.regions);
+    if (input.girths?.length) session.setGirths(input.girths);
+    let autoMs = 0;
+    if (typeof garmentSkeleton === 'object') session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
+    else if (garmentSkeleton === 'auto') {
+      const t = performance.now();
+      session.autoGarmentSkeleton();
+      autoMs = performance.now() - t;
+    }
+    const last: Stage = input.stages === 'align' ? 'align' : 'metrics';
+    let timings: Record<string, number> | undefined;
+    if (onStage) {
+      // Each run() reports only the timings of the stages it ran: sum them.
+      timings = { total: 0 };
+      for (const stage of STAGES.slice(0, STAGES.indexOf(last) + 1)) {
+        onStage(stage, 'start');
+        session.run(stage);
+        for (const [k, v] of Object.entries(session.report().timings_ms ?? {})) timings[k] = k === 'total' ? timings.total + v : v;
+        onStage(stage, 'end');
+      }
+    } else session.run(last);
+    const fitted: MeshData = { ...units.garment, positions: session.result() };
+    const report = session.report();
+    if (timings) report.timings_ms = timings;
+    if (autoMs) report.timings_ms.auto_skeleton = autoMs;
+    for (const w of report.warnings) log(`warning: ${w}`);
+    return { fitted, toGarmentUnits: units.toGarmentUnits, report };
+  } finally {
+    session.dispose();
+  }
+}

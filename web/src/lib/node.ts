@@ -1,0 +1,44 @@
+// The library in Node: fitGarment() runs each fit in a worker_threads thread; relative paths
+// and URLs are taken relative to the working directory; file: URLs and http(s) URLs are read.
+import { resolve } from 'node:path';
+import { pathToFileURL } from 'node:url';
+import { Worker } from 'node:worker_threads';
+import { fitGarmentIn, type FitEnvironment, type FitGarmentOptions, type FitGarmentResult, type MeshSource } from './fit_garment';
+import type { FitWorkerMessage } from './protocol';
+
+export * from './fit_garment';
+
+const node: FitEnvironment = {
+  startWorker() {
+    // node_worker.mjs loads the TypeScript worker through tsx, as the package's bin does.
+    const worker = new Worker(new URL('./node_worker.mjs', import.meta.url));
+    let answered = false;
+    return {
+      post: (request) => worker.postMessage(request),
+      listen(onMessage, onCrash) {
+        worker.on('message', (m: FitWorkerMessage) => {
+          if (m.kind !== 'progress') answered = true;
+          onMessage(m);
+        });
+        worker.on('error', (e) => onCrash(e.message));
+        worker.on('exit', (code) => {
+          if (!answered) onCrash(`it exited with code ${code}`);
+        });
+      },
+      terminate() {
+        answered = true;
+        void worker.terminate();
+      },
+    };
+  },
+  absoluteUrl(url) {
+    if (url instanceof URL) return url.href;
+    // A scheme of two letters or more (file:, https:, blob:); a Windows drive letter is a path.
+    return /^[a-z][a-z0-9+.-]+:/i.test(url) ? new URL(url).href : pathToFileURL(resolve(url)).href;
+  },
+};
+
+/** Fits `garment` onto `body` in a worker thread: the fitted mesh and its report. */
+export function fitGarment(garment: MeshSource, body: MeshSource, options?: FitGarmentOptions): Promise<FitGarmentResult> {
+  return fitGarmentIn(node, garment, body, options);
+}
