@@ -98,6 +98,13 @@ async function main() {
         row.to_ref_mm = +(meanDistance(fitted, ref.positions) * 1000).toFixed(1);
         row.unfitted_to_ref_mm = +(meanDistance(garment.positions, ref.positions) * 1000).toFixed(1);
         row.ref_strain_p95 = +edgeStrainP95(garment.positions, ref.positions, garment.indices).toFixed(4);
+        if (mode !== 'align') {
+          // MakeHuman's own fit of the case, on the same metrics (the issue's yardstick).
+          const m = session.measure(ref.positions);
+          row.ref_inside = +m.garment_inside_body.toFixed(4);
+          row.ref_outside = +m.body_outside_garment.toFixed(4);
+          row.ref_flipped = m.flipped_faces;
+        }
       }
       row.strain_p95 = +edgeStrainP95(garment.positions, fitted, garment.indices).toFixed(4);
       row.inverted_tets = report.counts.inverted_tets ?? -1;
@@ -147,8 +154,14 @@ function summarize(mode: string, rows: Record<string, string | number>[]) {
       `(${((100 * pass.length) / rows.length).toFixed(1)}%); median to_ref ${median(ok.map((r) => r.to_ref_mm as number))} mm, ` +
       `unfitted ${median(ok.map((r) => r.unfitted_to_ref_mm as number))} mm`);
   } else {
-    const pass = ok.filter((r) => (r.inside as number) <= 0.005 && (r.outside as number) <= 0.005 && (r.flipped as number) <= 5);
+    const meets = (inside: number, outside: number, flipped: number) => inside <= 0.005 && outside <= 0.005 && flipped <= 5;
+    const pass = ok.filter((r) => meets(r.inside as number, r.outside as number, r.flipped as number));
     const withRef = ok.filter((r) => r.ref_strain_p95 !== undefined);
+    const refPass = withRef.filter((r) => meets(r.ref_inside as number, r.ref_outside as number, r.ref_flipped as number));
+    const oursOnRef = withRef.filter((r) => meets(r.inside as number, r.outside as number, r.flipped as number));
+    console.log(`MakeHuman's own fits meet the same bounds in ${refPass.length}/${withRef.length} of the cases it has ` +
+      `(ours: ${oursOnRef.length}/${withRef.length}); median outside: MakeHuman ${median(withRef.map((r) => r.ref_outside as number))}, ` +
+      `ours ${median(withRef.map((r) => r.outside as number))}`);
     console.log(`fit: ${pass.length}/${rows.length} cases meet inside <= 0.5%, outside <= 0.5%, <= 5 flips ` +
       `(${((100 * pass.length) / rows.length).toFixed(1)}%); median strain p95 ${median(ok.map((r) => r.strain_p95 as number))} ` +
       `vs MakeHuman's ${median(withRef.map((r) => r.ref_strain_p95 as number))} (same cases with a reference: ours ${median(withRef.map((r) => r.strain_p95 as number))}); ` +

@@ -37,6 +37,21 @@ describe('local adjustment', () => {
     session.dispose();
   });
 
+  it('measures any garment positions on the scale of its report', () => {
+    const garment = cylinderGarment(() => BODY_R - 0.02);
+    const { session, fitted } = fitOnCylinder(garment);
+    const report = session.report().metrics!;
+    const again = session.measure(fitted);
+    expect(again.garment_inside_body).toBe(report.garment_inside_body);
+    expect(again.edge_strain_p95).toBeCloseTo(report.edge_strain_p95, 9);
+    // The garment as given sits 2 cm inside the body: every vertex counts, nothing is strained.
+    const designed = session.measure(Float64Array.from(garment.positions));
+    expect(designed.garment_inside_body).toBe(1);
+    expect(designed.edge_strain_p95).toBe(0);
+    expect(() => session.measure(fitted.subarray(0, fitted.length - 3))).toThrow(/vertices/);
+    session.dispose();
+  });
+
   it('keeps the amplitude of a ruffled hem within 10%', () => {
     const amp = 0.012, waves = 10;
     // Snug at the waist (touching the body), flaring into a ruffle towards the hem at y = 0.2.

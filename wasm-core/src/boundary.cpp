@@ -22,6 +22,7 @@ namespace {
 std::vector<std::unique_ptr<gf::Fitter>> g_sessions;  // handle h is g_sessions[h - 1]
 std::string g_last_error;
 std::string g_report;
+std::string g_measured;
 
 gf::Fitter& session(int h) {
   if (h <= 0 || h > int(g_sessions.size()) || !g_sessions[h - 1])
@@ -241,6 +242,14 @@ GF_EXPORT int gf_get_result(int h, double* V, int nv) {
     Eigen::Map<gf::MatX3>(V, nv, 3) = r;
   });
 }
+
+// DESIGN.md's metrics of garment positions V (input vertex order) on the session's body;
+// gf_measured_json() then gives them as JSON, valid until the next call.
+GF_EXPORT int gf_measure(int h, const double* V, int nv) {
+  return guarded([&] { g_measured = session(h).measure_json(positions(V, nv)); });
+}
+
+GF_EXPORT const char* gf_measured_json() { return g_measured.c_str(); }
 
 // JSON report of the session (timings_ms, counts, metrics); valid until the next call.
 GF_EXPORT const char* gf_report_json(int h) {

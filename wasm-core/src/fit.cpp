@@ -11,6 +11,18 @@ namespace gf {
 
 namespace {
 
+void append_metrics_json(std::ostream& out, const FitMetrics& m) {
+  out << "{\"garment_inside_body\":" << m.garment_inside_body
+      << ",\"body_outside_garment\":" << m.body_outside_garment
+      << ",\"body_covered_vertices\":" << m.body_covered_vertices
+      << ",\"edge_strain_mean\":" << m.edge_strain_mean
+      << ",\"edge_strain_p95\":" << m.edge_strain_p95
+      << ",\"flipped_faces\":" << m.flipped_faces << ",\"gap_median_mm\":" << m.gap_median_mm
+      << ",\"loading_contact_mm\":" << m.loading_contact_mm
+      << ",\"loading_vertices\":" << m.loading_vertices << "}";
+}
+
+
 using Clock = std::chrono::steady_clock;
 
 // Weight of girth-target constraints (§5.4). The paper's 5 is for its own scaling; against our
@@ -199,6 +211,9 @@ void Fitter::set_option(const std::string& name, double value) {
   } else if (name == "cover_depth_m") {
     options_.cover_depth_m = std::clamp(value, 0.0, 0.1);
     invalidate(Stage::adjust);
+  } else if (name == "rigidity_passes") {
+    options_.rigidity_passes = std::clamp(int(value), 0, 50);
+    invalidate(Stage::align);
   } else if (name == "weld_tolerance_m") {
     options_.weld_tolerance_m = std::clamp(value, 0.0, 0.01);
     invalidate(Stage::prepare);
@@ -327,6 +342,7 @@ void Fitter::align() {
     counts_["skeleton_constraints"] = deformer_->constraint_count();
   }
   const auto t0 = Clock::now();
+  deformer_->set_rigidity_passes(options_.rigidity_passes);
   const MatX3 tet_positions = deformer_->deform(body_skeleton_);
   aligned_ = decode_garment(volume_, tet_positions);
   timings_ms_["align_solve"] = ms_since(t0);
@@ -444,6 +460,21 @@ GirthCurve Fitter::girth_curve(const Plane& plane, int control_points, double* g
   return curve;
 }
 
+std::string Fitter::measure_json(const MatX3& positions) {
+  require_inputs();
+  if (positions.rows() != garment_.V.rows())
+    throw Error(Status::invalid_argument, "the positions to measure have " +
+                                              std::to_string(positions.rows()) + " vertices, the garment " +
+                                              std::to_string(garment_.V.rows()));
+  if (!positions.allFinite())
+    throw Error(Status::invalid_argument, "the positions to measure are not finite");
+  support();
+  std::ostringstream out;
+  out.precision(6);
+  append_metrics_json(out, measure_fit(garment_, positions, support_, *support_inside_, support_t_));
+  return out.str();
+}
+
 std::string Fitter::report_json() const {
   std::ostringstream out;
   out.precision(6);
@@ -463,15 +494,8 @@ std::string Fitter::report_json() const {
   }
   out << "}";
   if (done_ >= 4) {
-    const FitMetrics& m = metrics_;
-    out << ",\"metrics\":{\"garment_inside_body\":" << m.garment_inside_body
-        << ",\"body_outside_garment\":" << m.body_outside_garment
-        << ",\"body_covered_vertices\":" << m.body_covered_vertices
-        << ",\"edge_strain_mean\":" << m.edge_strain_mean
-        << ",\"edge_strain_p95\":" << m.edge_strain_p95
-        << ",\"flipped_faces\":" << m.flipped_faces << ",\"gap_median_mm\":" << m.gap_median_mm
-        << ",\"loading_contact_mm\":" << m.loading_contact_mm
-        << ",\"loading_vertices\":" << m.loading_vertices << "}";
+    out << ",\"metrics\":";
+    append_metrics_json(out, metrics_);
   }
   if (!girth_reports_.empty()) {
     out << ",\"girths\":[";

@@ -25,6 +25,7 @@ struct FitOptions {
   double weld_tolerance_m = 1e-5;
   double cover_depth_m = AdjustOptions().cover_depth_m;  // see local_adjust.h
   double max_body_distance_m = 1.0;  // a garment farther than this from the body is refused
+  int rigidity_passes = 0;            // as-rigid-as-possible passes of the alignment
 };
 
 struct GirthReport {
@@ -63,6 +64,9 @@ class Fitter {
   // the garment and body girth lengths.
   GirthCurve girth_curve(const Plane& plane, int control_points, double* garment_m, double* body_m);
   std::string report_json() const;
+  // DESIGN.md's metrics of any positions of the garment (input vertex order) on the body and
+  // its under layers: the garment as designed, another tool's fit. JSON like the report's.
+  std::string measure_json(const MatX3& positions);
 
  private:
   void require_inputs() const;

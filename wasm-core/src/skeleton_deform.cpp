@@ -475,14 +475,13 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
   // T_i (Eq. 5): the rotation at the vertex's nearest point on its bone, times the bone's axial
   // stretch |B^H|/|B^G| (the length mapping of the constraints, applied to the local frames so
   // that rotated edges and mapped samples agree on a longer or shorter bone).
-  std::vector<Eigen::Matrix3d> T(n);
+  std::vector<Eigen::Matrix3d> T(n), stretch(n);
   for (int i = 0; i < n; ++i) {
     const int b = vertex_bone_[i];
     const double s = vertex_s_[i];
     const Vec3 a = (garment_tail_.row(b) - garment_head_.row(b)).normalized().transpose();
-    const Eigen::Matrix3d stretch =
-        Eigen::Matrix3d::Identity() + (rot.scale(b, s) - 1) * a * a.transpose();
-    T[i] = rot.rotation(b, s).toRotationMatrix() * stretch;
+    stretch[i] = Eigen::Matrix3d::Identity() + (rot.scale(b, s) - 1) * a * a.transpose();
+    T[i] = rot.rotation(b, s).toRotationMatrix() * stretch[i];
   }
 
   // Targets p' of the constraints by length mapping.
@@ -498,6 +497,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
   }
 
   MatX3 rhs = lambda_ * (constraint_matrix_t_ * (constraint_weight_.asDiagonal() * targets));
+  MatX3 edge_rhs = MatX3::Zero(n, 3);
   if (energy_ == AlignEnergy::laplacian_coordinates) {
     MatX3 delta(n, 3);
     for (int i = 0; i < n; ++i)
@@ -507,9 +507,10 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     for (const auto& e : edges_) {
       const Vec3 rest_edge = rest_.row(e[0]) - rest_.row(e[1]);
       const Vec3 r = 0.5 * (T[e[0]] + T[e[1]]) * rest_edge;
-      rhs.row(e[0]) += r.transpose();
-      rhs.row(e[1]) -= r.transpose();
+      edge_rhs.row(e[0]) += r.transpose();
+      edge_rhs.row(e[1]) -= r.transpose();
     }
+    rhs += edge_rhs;
   }
   // Each vertex carried rigidly by its bone: the pull target of detached components and the
   // starting point of the iterative solve (exact where the skeleton moves rigidly).
@@ -521,6 +522,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     rigid.row(i) = body_point(b, s) + T[i] * (Vec3(rest_.row(i)) - on_bone);
   }
   for (int i : free_vertices_) rhs.row(i) += free_lambda_ * rigid.row(i);
+  const MatX3 base_rhs = rhs - edge_rhs;   // the constraints' part, kept by refinement passes
 
   MatX3 x;
   if (ldlt_) {
@@ -533,6 +535,36 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     // Not converged within the cap: still a usable alignment if the residual is small.
     if (!(error <= kAcceptableError))
       throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
+    // As-rigid-as-possible refinement: each vertex's frame becomes the rotation that best
+    // maps its rest edges (stretched by its bone) onto the solved ones, and the same system is
+    // solved again from there. Where two bones bend the volume against itself (the front of a
+    // hip in a seated pose) the skeleton's frames disagree and fold tets over; frames fitted
+    // to the solved shape unfold them, while far from joints they stay the bone's rotation.
+    for (int pass = 0; pass < rigidity_passes_; ++pass) {
+      std::vector<Eigen::Matrix3d> cov(n, Eigen::Matrix3d::Zero());
+      for (const auto& e : edges_) {
+        const Vec3 now = x.row(e[0]) - x.row(e[1]);
+        const Vec3 rest_edge = rest_.row(e[0]) - rest_.row(e[1]);
+        cov[e[0]] += now * (stretch[e[0]] * rest_edge).transpose();
+        cov[e[1]] += now * (stretch[e[1]] * rest_edge).transpose();
+      }
+      for (int i = 0; i < n; ++i) {
+        const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov[i], Eigen::ComputeFullU | Eigen::ComputeFullV);
+        Eigen::Matrix3d u = svd.matrixU();
+        if ((u * svd.matrixV().transpose()).determinant() < 0) u.col(2) *= -1;
+        if (svd.singularValues()[0] > 0) T[i] = u * svd.matrixV().transpose() * stretch[i];
+      }
+      MatX3 pass_rhs = base_rhs;
+      for (const auto& e : edges_) {
+        const Vec3 rest_edge = rest_.row(e[0]) - rest_.row(e[1]);
+        const Vec3 r = 0.5 * (T[e[0]] + T[e[1]]) * rest_edge;
+        pass_rhs.row(e[0]) += r.transpose();
+        pass_rhs.row(e[1]) -= r.transpose();
+      }
+      last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, pass_rhs, x, &error);
+      if (!(error <= kAcceptableError))
+        throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
+    }
   }
   if (!x.allFinite()) throw Error(Status::solver_failed, "the skeleton deformation solve failed");
   return x;

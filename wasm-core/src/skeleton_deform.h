@@ -3,6 +3,7 @@
 // slerped along each bone, and a sparse least-squares solve on the uniform graph Laplacian.
 #pragma once
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <memory>
 #include "laplacian.h"
 #include "tet_volume.h"
@@ -53,6 +54,10 @@ class SkeletonDeformer {
     ready_ = false;
   }
 
+  // As-rigid-as-possible passes after the skeleton-driven solve (rotated_edges only; 0: the
+  // paper's linear solve alone).
+  void set_rigidity_passes(int passes) { rigidity_passes_ = std::clamp(passes, 0, 50); }
+
   const std::vector<int>& vertex_bone() const { return vertex_bone_; }  // -1: none
   const std::vector<double>& vertex_bone_param() const { return vertex_s_; }  // s in [0,1]
   const std::vector<int>& active_bones() const { return active_bones_; }
@@ -98,6 +103,7 @@ class SkeletonDeformer {
   VecX inverse_diagonal_;  // its Jacobi preconditioner
   std::unique_ptr<Eigen::SimplicialLDLT<SparseMat>> ldlt_;  // laplacian_coordinates
   mutable int last_iterations_ = 0;
+  int rigidity_passes_ = 0;
 };
 
 }  // namespace gf

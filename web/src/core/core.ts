@@ -218,6 +218,14 @@ export class FitSession {
     return out;
   }
 
+  /** DESIGN.md's metrics of any positions of the garment (input vertex order) on the body,
+   *  e.g. the garment as designed or another tool's fit, on the same scale as report().metrics. */
+  measure(positions: Float64Array | Float32Array): NonNullable<FitReport['metrics']> {
+    if (positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');
+    this.call((a) => this.m._gf_measure(this.handle, a.put(f64(positions)), positions.length / 3));
+    return JSON.parse(this.m.UTF8ToString(this.m._gf_measured_json())) as NonNullable<FitReport['metrics']>;
+  }
+
   report(): FitReport {
     return JSON.parse(this.m.UTF8ToString(this.m._gf_report_json(this.handle))) as FitReport;
   }

@@ -28,6 +28,8 @@ export interface GarmentFitModule {
   _gf_garment_vertex_count(h: number): number;
   _gf_get_result(h: number, V: number, nv: number): number;
   _gf_report_json(h: number): number;
+  _gf_measure(h: number, V: number, nv: number): number;
+  _gf_measured_json(): number;
 }
 export interface ModuleOptions {
   wasmBinary?: ArrayBuffer | Uint8Array;
