@@ -20,7 +20,11 @@ interface Run {
   longTasksDuringFitNotDrawing_ms: number[];
   frame_ms: { median: number; max: number; count: number };
   longTasksOther_ms: number[];
-  edits: { kind: string; editToResult_ms: number; core_ms: number }[];
+  /**
+   * core_ms: core time of the fit shown (metrics, measured after it is shown, not included);
+   * metrics_ms: that measuring; cached: a fit kept from before was shown (undo, redo).
+   */
+  edits: { kind: string; editToResult_ms: number; core_ms: number; metrics_ms: number; worker_ms: number; cached: boolean; timings_ms: Record<string, number> }[];
   raw: { longTasks: { start: number; duration: number }[]; fitIntervals: { start: number; end: number }[]; frames: { start: number; duration: number }[] };
 }
 
@@ -39,7 +43,9 @@ async function once(): Promise<Run> {
       await page.waitForFunction((k) => window.__garmentFit.perf().editToResult_ms.length > k, n, { timeout: 30_000 });
       await idle(page);
       const r = await page.evaluate(() => ({ perf: window.__garmentFit.perf(), report: window.__garmentFit.state().report as { timings_ms: Record<string, number> } }));
-      edits.push({ kind, editToResult_ms: r.perf.editToResult_ms.at(-1)!, core_ms: r.report.timings_ms.total });
+      const e = r.perf.edits.at(-1)!;
+      const t = r.report.timings_ms;
+      edits.push({ kind, editToResult_ms: e.editToResult_ms, core_ms: e.core_ms, metrics_ms: e.cached ? 0 : t.metrics ?? 0, worker_ms: e.worker_ms, cached: e.cached, timings_ms: t });
     };
 
     await page.evaluate(() => window.__garmentFit.setTool('paint'));
@@ -102,5 +108,19 @@ for (const [i, r] of results.entries()) {
   console.log(`run ${i + 1}: demo fitted ${Math.round(r.firstFit_ms)} ms after navigation start (fit itself ${Math.round(r.firstFitWall_ms)} ms, core ${Math.round(r.firstFitCore.total)} ms)`);
   console.log(`  long tasks during fits: ${r.longTasksDuringFit_ms.length} (drawing a frame: ${r.longTasksDuringFitDrawing_ms.join(', ') || 'none'}; not drawing: ${r.longTasksDuringFitNotDrawing_ms.join(', ') || 'none'} ms)`);
   console.log(`  frames: ${r.frame_ms.count}, render() median ${r.frame_ms.median} ms, max ${r.frame_ms.max} ms; long tasks outside fits: ${r.longTasksOther_ms.length}, max ${Math.max(0, ...r.longTasksOther_ms)} ms`);
-  for (const e of r.edits) console.log(`  ${e.kind.padEnd(14)} edit -> result ${Math.round(e.editToResult_ms)} ms (core ${Math.round(e.core_ms)} ms)`);
+  for (const e of r.edits) {
+    const core = e.cached ? 'kept fit shown' : `core ${Math.round(e.core_ms)} ms + metrics after ${Math.round(e.metrics_ms)} ms, worker ${Math.round(e.worker_ms)} ms`;
+    console.log(`  ${e.kind.padEnd(14)} edit -> result ${Math.round(e.editToResult_ms)} ms (${core})`);
+  }
+}
+if (results.length > 1) {
+  const med = (x: number[]) => {
+    const s = [...x].sort((a, b) => a - b);
+    return s.length ? Math.round(s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2) : NaN;
+  };
+  console.log(`medians over ${results.length} runs: demo fitted ${med(results.map((r) => r.firstFit_ms))} ms; longest task during fits ${med(results.map((r) => Math.max(0, ...r.longTasksDuringFit_ms)))} ms; longest other task ${med(results.map((r) => Math.max(0, ...r.longTasksOther_ms)))} ms`);
+  for (const kind of [...new Set(results.flatMap((r) => r.edits.map((e) => e.kind)))]) {
+    const es = results.flatMap((r) => r.edits.filter((e) => e.kind === kind));
+    console.log(`  ${kind.padEnd(14)} edit -> result ${med(es.map((e) => e.editToResult_ms))} ms, core ${med(es.map((e) => e.core_ms))} ms, metrics after ${med(es.map((e) => e.metrics_ms))} ms (${es.length} edits)`);
+  }
 }

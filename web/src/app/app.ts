@@ -1,6 +1,7 @@
 // The application: owns the work (inputs and edits), the history, the viewer, the fit worker
 // and the tools, and keeps them in step. Every edit goes: gesture -> command (history) ->
-// only the changed input re-sent to the worker -> re-fit (cached stages reused) -> result shown.
+// only the changed input re-sent to the worker -> re-fit (cached stages reused) -> result shown,
+// then measured. A state fitted before (undo, redo) shows its kept fit at once.
 import * as THREE from 'three';
 import type { FitReport, Stage } from '../core/core';
 import { EditCommand, History } from '../editor/history';
@@ -21,6 +22,7 @@ import { DemoLibrary } from './demo';
 import { FitRunner, type FitOutcome } from './fit_runner';
 import { GirthController } from './girth_controller';
 import { snapshot, restore, type LoadedWork } from './project';
+import { ResultCache } from './result_cache';
 
 export type FitStatus = 'loading' | 'fitting' | 'done' | 'error';
 export type ToolName = 'view' | 'skeleton' | 'paint' | 'girth';
@@ -38,6 +40,8 @@ export interface PagePerf {
   firstFit_ms: number | null;
   /** Edit released -> its re-fit shown, per edit (ms). */
   editToResult_ms: number[];
+  /** The same edits: core time of the fit shown (ms, 0 when kept from before), worker wall time. */
+  edits: { editToResult_ms: number; core_ms: number; worker_ms: number; cached: boolean }[];
   /** Each fit: wall time from request to result in the page (ms). */
   fitWall_ms: number[];
   /** Long tasks on the main thread (PerformanceObserver 'longtask'; start in performance.now() time). */
@@ -57,7 +61,7 @@ export class App {
   readonly joints: JointDragControls;
   readonly paint: RegionPaintControls;
   readonly girths: GirthController;
-  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], fitWall_ms: [], longTasks: [], fitIntervals: [] };
+  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], edits: [], fitWall_ms: [], longTasks: [], fitIntervals: [] };
   status: FitStatus = 'loading';
   tool: ToolName = 'view';
   lastFit: FitOutput | null = null;
@@ -74,8 +78,17 @@ export class App {
   shownJoints: number[] = [];
   private editReleased: number | null = null;
   private fitStarted = 0;
-  private refitsWaiting = 0;
   private jointsEmbedding = 0;
+  private readonly results = new ResultCache();
+  /** Edit state of the fit on screen (editKey()). */
+  private shownKey = '';
+  /** Bumped when the inputs change: fits of other inputs never match a key. */
+  private inputsGeneration = 0;
+  private readonly ids = new WeakMap<object, number>();
+  private nextId = 1;
+  private resultWaiters: (() => void)[] = [];
+  /** Wall time of the fit on screen (ms), null when it was kept from before. */
+  private lastWall_ms: number | null = null;
   private elapsedTimer = 0;
   private readonly listeners = new Set<() => void>();
 
@@ -91,7 +104,9 @@ export class App {
         this.elapsedTimer = window.setInterval(() => this.showElapsed(), 500);
       },
       progress: (stage, i, n) => this.showProgress(`${STAGE_TEXT[stage]}… (${i + 1}/${n})`, (i + 0.5) / n),
-      result: (out, wall) => this.showResult(out, wall),
+      key: () => this.editKey(),
+      result: (out, wall, key) => this.fitArrived(out, wall, key),
+      metrics: (report, key) => this.metricsArrived(report, key),
       failure: (e) => {
         this.lastFailure = e.message;
         this.showError(`The fit failed: ${e.message}`);
@@ -105,6 +120,9 @@ export class App {
       idle: () => {
         clearInterval(this.elapsedTimer);
         this.showProgress(null, 0);
+        this.flushResultWaiters();
+        // The last fit was superseded by a kept one (undo during a fit): that one is final.
+        if (this.status === 'fitting' && this.lastFit && this.shownKey === this.editKey()) this.setStatus('done', fitSummary(this.work, this.lastFit.report, this.lastWall_ms));
         this.changed();
       },
     });
@@ -179,9 +197,7 @@ export class App {
       return;
     }
     this.setStatus('fitting', message);
-    // New inputs fit at once (not after the frame, as edits do): the first frame draws while
-    // the worker prepares.
-    const outcome = await this.runner.request();
+    const outcome = await this.refitAndWait();
     if (outcome === 'failed') await this.revert(prev, `${capitalize(what)} could not be fitted: ${sentence(this.lastFailure)}`);
     else this.previousNotes = { ...this.notes };
   }
@@ -195,6 +211,8 @@ export class App {
     Object.assign(this.work, w);
     this.history.clear();
     this.girths.reset();
+    this.results.clear();
+    this.inputsGeneration++;
     // Inputs go to the worker first: it works while the page draws them.
     const sent = [
       this.client.setBody(w.body.mesh, w.body.skeleton),
@@ -323,31 +341,60 @@ export class App {
         }
         break;
     }
-    this.refit();
+    // The core still gets the input (it re-runs lazily when next asked), but a state fitted
+    // before needs no new fit.
+    if (!this.showKept()) this.refit();
     this.scheduleAutosave();
   }
 
+  /** Shows the kept fit of the current edit state, if there is a measured one. */
+  private showKept(): boolean {
+    const key = this.editKey();
+    const out = this.results.get(key);
+    if (!out?.report.metrics) return false;
+    this.showResult(out, key, null);
+    return true;
+  }
+
   /**
-   * Fits once the edit's own frame is on screen: the user sees the edit at once, and the
-   * main thread stays free while the worker fits (a frame can take long in software WebGL).
+   * Fits at once: the worker fits while the page draws the edit (where frames are drawn in
+   * software, the edit's frame waits for the result instead: see Viewer.deferFrames).
    */
   private refit(): void {
     void this.refitAndWait();
   }
 
-  private async refitAndWait(): Promise<FitOutcome> {
-    this.refitsWaiting++;
-    try {
-      await this.viewer.afterFrame();
-    } finally {
-      this.refitsWaiting--;
-    }
-    return this.runner.request();
+  private refitAndWait(): Promise<FitOutcome> {
+    const outcome = this.runner.request();
+    this.viewer.deferFrames(new Promise<void>((resolve) => this.resultWaiters.push(resolve)));
+    return outcome;
   }
 
-  /** True while anything is in flight: a fit, a worker request, or a fit about to start. */
+  private flushResultWaiters(): void {
+    const w = this.resultWaiters;
+    this.resultWaiters = [];
+    for (const f of w) f();
+  }
+
+  /**
+   * Names the state of the edits a fit depends on: the garment skeleton and regions (by
+   * identity: edits replace them, never mutate) and the girth targets (by value).
+   */
+  editKey(): string {
+    const w = this.work;
+    return `${this.inputsGeneration}|${this.idOf(w.garmentSkeleton)}|${this.idOf(w.regions)}|${this.girths.targetsKey()}`;
+  }
+
+  private idOf(o: object | null): number {
+    if (!o) return 0;
+    let id = this.ids.get(o);
+    if (!id) this.ids.set(o, (id = this.nextId++));
+    return id;
+  }
+
+  /** True while anything is in flight: a fit, a worker request, or a joint being placed. */
   get busy(): boolean {
-    return this.runner.busy || this.client.busy || this.refitsWaiting > 0 || this.jointsEmbedding > 0;
+    return this.runner.busy || this.client.busy || this.jointsEmbedding > 0;
   }
 
   private async jointMoved(heads: Float64Array, tails: Float64Array, view: [number, number, number]): Promise<void> {
@@ -393,7 +440,7 @@ export class App {
       this.showError('Load a body and a garment first.');
       return;
     }
-    this.runner.request();
+    this.refit();
   }
 
   cancel(): void {
@@ -464,7 +511,8 @@ export class App {
     const box = this.work.garment ? boxOf(this.work.garment.mesh.positions) : null;
     this.shownJoints = jointsToShow(b.skeleton.names, s.heads, box);
     this.viewer.garmentSkeleton.setSkeleton(s.heads, s.tails, this.shownJoints, s.constrained);
-    this.viewer.requestRender();
+    // Hidden outside the skeleton tool: then nothing on screen changed.
+    if (this.viewer.garmentSkeleton.visible) this.viewer.requestRender();
     this.changed();
   }
 
@@ -480,20 +528,48 @@ export class App {
     this.changed();
   }
 
-  private showResult(out: FitOutput, wall_ms: number): void {
-    this.lastFit = out;
-    this.fits++;
-    this.viewer.setResult(out.positions, out.distance, out.distanceCap_m);
+  // A fit from the worker: kept for undo; shown if the edits are still in the state it fits.
+  private fitArrived(out: FitOutput, wall_ms: number, key: string): void {
     this.perf.fitWall_ms.push(wall_ms);
     this.perf.fitIntervals.push({ start: performance.now() - wall_ms, end: performance.now() });
+    this.results.set(key, out);
+    if (key === this.editKey()) this.showResult(out, key, wall_ms);
+  }
+
+  // The metrics of a fit, measured after it was shown.
+  private metricsArrived(m: FitReport, key: string): void {
+    const out = this.results.get(key);
+    if (!out) return;
+    const t = out.report.timings_ms;
+    const report: FitReport = { ...m, timings_ms: { ...t, metrics: m.timings_ms.metrics ?? 0, total: (t.total ?? 0) + (m.timings_ms.total ?? 0) } };
+    const measured = { ...out, report };
+    this.results.set(key, measured);
+    if (key !== this.shownKey || !this.lastFit) return;
+    this.lastFit = measured;
+    renderMetrics(byId<HTMLTableElement>('metrics'), report, out.worker_ms, this.girths.targetNames());
+    this.setStatus('done', fitSummary(this.work, report, this.lastWall_ms));
+  }
+
+  /** Shows a fit; `wall_ms` null for a kept one (shown again, not fitted now). */
+  private showResult(out: FitOutput, key: string, wall_ms: number | null): void {
+    this.lastFit = out;
+    this.shownKey = key;
+    this.lastWall_ms = wall_ms;
+    this.fits++;
+    this.viewer.setResult(out.positions, out.distance, out.distanceCap_m);
     if (this.perf.firstFit_ms === null) this.perf.firstFit_ms = performance.now();
     if (this.editReleased !== null) {
-      this.perf.editToResult_ms.push(performance.now() - this.editReleased);
+      const ms = performance.now() - this.editReleased;
+      this.perf.editToResult_ms.push(ms);
+      this.perf.edits.push({ editToResult_ms: ms, core_ms: wall_ms === null ? 0 : out.report.timings_ms.total ?? 0, worker_ms: wall_ms === null ? 0 : out.worker_ms, cached: wall_ms === null });
       this.editReleased = null;
     }
-    this.girths.remeasure();
-    renderMetrics(byId<HTMLTableElement>('metrics'), out.report, out.worker_ms, this.girths.targetNames());
-    this.setStatus('done', fitSummary(this.work, out.report, wall_ms));
+    this.flushResultWaiters();
+    void this.girths.remeasure();
+    renderMetrics(byId<HTMLTableElement>('metrics'), out.report, wall_ms === null ? null : out.worker_ms, this.girths.targetNames());
+    // Done once measured: a fresh fit's metrics follow (the status says so meanwhile).
+    if (out.report.metrics) this.setStatus('done', fitSummary(this.work, out.report, wall_ms));
+    else this.setStatus('fitting', fitSummary(this.work, out.report, wall_ms));
     this.scheduleAutosave();
   }
 
@@ -553,9 +629,11 @@ export function boxOf(p: ArrayLike<number>): THREE.Box3 {
   return b;
 }
 
-function fitSummary(w: Work, report: FitReport, wall_ms: number): string {
+function fitSummary(w: Work, report: FitReport, wall_ms: number | null): string {
   const m = report.metrics;
-  const parts = [`Fitted ${w.garment?.name ?? 'the garment'} to ${w.body?.name ?? 'the body'} in ${Math.round(wall_ms)} ms.`];
+  const what = `${w.garment?.name ?? 'the garment'} to ${w.body?.name ?? 'the body'}`;
+  const parts = [wall_ms === null ? `Fitted ${what} (kept from before).` : `Fitted ${what} in ${Math.round(wall_ms)} ms.`];
   if (m) parts.push(`${(100 * m.garment_inside_body).toFixed(1)} % inside the body, stretch p95 ${(100 * m.edge_strain_p95).toFixed(1)} %.`);
+  else parts.push('Measuring…');
   return parts.join(' ');
 }

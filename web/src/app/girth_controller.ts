@@ -124,7 +124,7 @@ export class GirthController {
     if (this.selected >= 0 && !this.find(this.selected)) this.selected = -1;
     this.updateSelection();
     const targets = this.targets();
-    const key = JSON.stringify(targets, (_k, v) => (v instanceof Float64Array ? Array.from(v) : v));
+    const key = this.targetsKey(targets);
     const changed = key !== this.sentKey;
     if (changed) {
       this.sentKey = key;
@@ -144,6 +144,11 @@ export class GirthController {
     return this.list
       .filter((g) => g.target)
       .map((g) => ({ plane: g.plane, kind: 'control_points' as const, control: g.target! }));
+  }
+
+  /** The targets as text: equal texts, equal targets (part of the app's edit key). */
+  targetsKey(targets = this.targets()): string {
+    return JSON.stringify(targets, (_k, v) => (v instanceof Float64Array ? Array.from(v) : v));
   }
 
   /** Display names of the girths sent as targets, in the order of targets(). */

@@ -45,14 +45,24 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   renders = 0;
   /** The last frames drawn: when (performance.now()) and how long render() took (ms). */
   readonly frames: { start: number; duration: number }[] = [];
+  /**
+   * True when WebGL draws in software (SwiftShader, llvmpipe): a frame then blocks the main
+   * thread for tens of ms (the canvas is read back when the page composites), like a fit stage.
+   */
+  readonly softwareFrames: boolean;
   private scheduled = 0;
   private readonly scratchSize = new THREE.Vector2();
   private hasHeat = false;
   private readonly resizeObserver: ResizeObserver;
+  private readonly holds = new Set<object>();
+  private heldFrame = false;
+  private readonly releaseOnInput = () => this.releaseFrames();
 
   constructor(readonly container: HTMLElement) {
     super();
-    this.renderer = createRenderer();
+    const { renderer, software } = createRenderer();
+    this.renderer = renderer;
+    this.softwareFrames = software;
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.renderer.domElement.className = 'view-canvas';
     container.appendChild(this.renderer.domElement);
@@ -92,19 +102,27 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.controls.update();
 
     this.precompile();
+    // Input ends any wait for a result (deferFrames): what the user does shows at once.
+    window.addEventListener('pointerdown', this.releaseOnInput, { capture: true, passive: true });
+    window.addEventListener('keydown', this.releaseOnInput, { capture: true, passive: true });
+    this.renderer.domElement.addEventListener('pointermove', this.releaseOnInput, { passive: true });
+    this.renderer.domElement.addEventListener('wheel', this.releaseOnInput, { passive: true });
     this.resizeObserver = new ResizeObserver(() => this.resize());
     this.resizeObserver.observe(container);
     this.resize();
   }
 
   // Compiles the shader variants the first frames need (lit body and garment, with and without
-  // vertex colours) while the inputs load: with KHR_parallel_shader_compile this does not block
-  // the main thread, and the first frame with the meshes only draws.
+  // vertex colours; the ghost) while the inputs load: with KHR_parallel_shader_compile this
+  // does not block the main thread. Then draws them once into a small off-screen target: a
+  // software renderer (SwiftShader) compiles its pipelines at the first draw, and off screen
+  // that happens in the GPU process without the page waiting, not in the first real frame.
   private precompile(): void {
     const tri = new THREE.BufferGeometry();
     tri.setAttribute('position', new THREE.BufferAttribute(new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0]), 3));
     tri.setAttribute('normal', new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1]), 3));
     tri.setAttribute('color', new THREE.BufferAttribute(new Float32Array(9), 3));
+    tri.setIndex([0, 1, 2]);
     const warm = new THREE.Group();
     for (const m of [this.body.material, this.garment.material]) {
       for (const vertexColors of [false, true]) {
@@ -113,10 +131,30 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
         warm.add(new THREE.Mesh(tri, c));
       }
     }
+    warm.add(new THREE.Mesh(tri, this.original.material));
     // The clones stay alive: disposing them would release the programs just compiled.
     const done = () => tri.dispose();
     // Lights come from the scene (targetScene), so the programs match the real ones.
-    this.renderer.compileAsync(warm, this.camera, this.scene).then(done, done);
+    this.renderer.compileAsync(warm, this.camera, this.scene).then(() => this.drawOffscreen(warm), () => undefined).then(done, done);
+  }
+
+  // Draws `objects` with the scene's lights into a throw-away 16 x 16 target (no read-back).
+  private drawOffscreen(objects: THREE.Object3D): void {
+    const target = new THREE.WebGLRenderTarget(16, 16, { depthBuffer: true });
+    const scene = new THREE.Scene();
+    scene.add(objects);
+    for (const l of this.scene.children) if (l instanceof THREE.Light) scene.add(l.clone());
+    const camera = this.camera.clone();
+    for (const l of this.camera.children) if (l instanceof THREE.Light) camera.add(l.clone());
+    scene.add(camera);
+    camera.position.set(0.3, 0.3, 2);
+    camera.lookAt(0.3, 0.3, 0);
+    camera.updateMatrixWorld();
+    const previous = this.renderer.getRenderTarget();
+    this.renderer.setRenderTarget(target);
+    this.renderer.render(scene, camera);
+    this.renderer.setRenderTarget(previous);
+    target.dispose();
   }
 
   setBody(mesh: MeshData): void {
@@ -144,7 +182,14 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     g.computeBoundingSphere();
     g.computeBoundingBox();
     if (distance) {
-      g.setAttribute('color', new THREE.BufferAttribute(heatColors(distance, cap_m), 3));
+      // In place when the garment is the same: no new GPU buffer per edit.
+      const colors = g.getAttribute('color') as THREE.BufferAttribute | undefined;
+      if (colors && colors.count === attr.count) {
+        heatColors(distance, cap_m, colors.array as Float32Array<ArrayBuffer>);
+        colors.needsUpdate = true;
+      } else {
+        g.setAttribute('color', new THREE.BufferAttribute(heatColors(distance, cap_m), 3));
+      }
       this.hasHeat = true;
     }
     this.applyDisplay();
@@ -167,7 +212,8 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
         g.setAttribute('color', new THREE.BufferAttribute(regionColors(t), 3));
       }
     }
-    this.applyDisplay();
+    // Hidden region colours change nothing on screen: no frame.
+    if (this.display.regions) this.applyDisplay();
   }
 
   setDisplay(d: Partial<DisplayOptions>): void {
@@ -217,16 +263,51 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   }
 
   requestRender(): void {
+    if (this.holds.size) {
+      this.heldFrame = true;
+      return;
+    }
     if (this.scheduled) return;
     this.scheduled = requestAnimationFrame(() => {
       this.scheduled = 0;
-      this.render();
+      if (this.holds.size) this.heldFrame = true;
+      else this.render();
     });
+  }
+
+  /**
+   * Where frames are drawn in software, frames asked for while `work` runs (a fit) wait for it,
+   * at most `max_ms`, and are drawn once with its result: each would block the main thread as
+   * long as a fit stage. Pointer, wheel or key input ends the wait at once. No-op on a GPU.
+   */
+  deferFrames(work: Promise<unknown>, max_ms = 500): void {
+    if (!this.softwareFrames) return;
+    const hold = {};
+    this.holds.add(hold);
+    const release = () => {
+      clearTimeout(timer);
+      if (this.holds.delete(hold) && !this.holds.size) this.drawHeld();
+    };
+    const timer = setTimeout(release, max_ms);
+    work.then(release, release);
+  }
+
+  /** Ends every wait of deferFrames; a frame asked for meanwhile is drawn. */
+  releaseFrames(): void {
+    if (!this.holds.size) return;
+    this.holds.clear();
+    this.drawHeld();
+  }
+
+  private drawHeld(): void {
+    if (!this.heldFrame) return;
+    this.heldFrame = false;
+    this.requestRender();
   }
 
   /** Resolves in the task after the pending frame (at once when none is pending). */
   afterFrame(): Promise<void> {
-    if (!this.scheduled) return Promise.resolve();
+    if (!this.scheduled && !this.heldFrame) return Promise.resolve();
     return new Promise((resolve) => {
       const done = () => {
         this.removeEventListener('render', done);
@@ -263,6 +344,8 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   }
 
   dispose(): void {
+    window.removeEventListener('pointerdown', this.releaseOnInput, { capture: true });
+    window.removeEventListener('keydown', this.releaseOnInput, { capture: true });
     this.resizeObserver.disconnect();
     this.controls.dispose();
     this.renderer.dispose();
@@ -295,15 +378,15 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
 
 // Antialiasing is cheap on a GPU but costs a software renderer (SwiftShader, as in headless
 // test browsers) several times the frame: there it is left off.
-function createRenderer(): THREE.WebGLRenderer {
+function createRenderer(): { renderer: THREE.WebGLRenderer; software: boolean } {
   const r = new THREE.WebGLRenderer({ antialias: true });
   const gl = r.getContext();
   const info = gl.getExtension('WEBGL_debug_renderer_info');
   const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : '';
-  if (!/swiftshader|llvmpipe|software/i.test(name)) return r;
+  if (!/swiftshader|llvmpipe|software/i.test(name)) return { renderer: r, software: false };
   r.dispose();
   r.forceContextLoss();
-  return new THREE.WebGLRenderer({ antialias: false });
+  return { renderer: new THREE.WebGLRenderer({ antialias: false }), software: true };
 }
 
 function setVertexColors(m: THREE.MeshStandardMaterial, on: boolean, base: number): void {

@@ -2,7 +2,7 @@
 // factorizations between edits), driven by the messages of protocol.ts. Requests run one at a
 // time in arrival order; a fit reports each stage as it starts and ends.
 import { loadCoreBrowser } from '../core/browser';
-import { CoreError, STAGES, type FitSession, type Stage } from '../core/core';
+import { CoreError, STAGES, type FitReport, type FitSession, type Stage } from '../core/core';
 import { InputError } from '../io/types';
 import { BodyDistanceField } from './body_distance';
 import type { FitOutput, FitRequest, FitResponse } from './protocol';
@@ -73,6 +73,8 @@ class FitWorkerHost {
       }
       case 'fit':
         return this.fit(s, req.id, req.stage, transfer);
+      case 'metrics':
+        return this.metrics(s, req.id);
     }
   }
 
@@ -91,12 +93,22 @@ class FitWorkerHost {
       this.post({ id, kind: 'progress', stage, phase: 'end', ms: performance.now() - t0 });
     }
     const positions = s.result();
-    if (!this.field && this.body) this.field = new BodyDistanceField(this.body.positions, this.body.indices);
+    this.field ??= this.body ? new BodyDistanceField(this.body.positions, this.body.indices) : null;
     const distance = this.field ? this.field.signedDistances(positions) : new Float32Array(positions.length / 3);
     transfer.push(positions.buffer, distance.buffer);
     const report = s.report();
     report.timings_ms = { ...timings, total };
     return { positions, distance, distanceCap_m: this.field?.cap_m ?? 0.05, report, worker_ms: performance.now() - t0 };
+  }
+
+  // The metrics stage on its own: the page shows a fit first and measures it after, so an
+  // edit's result does not wait for numbers only the panel reads.
+  private metrics(s: FitSession, id: number): FitReport {
+    const t0 = performance.now();
+    this.post({ id, kind: 'progress', stage: 'metrics', phase: 'start', ms: 0 });
+    s.run('metrics');
+    this.post({ id, kind: 'progress', stage: 'metrics', phase: 'end', ms: performance.now() - t0 });
+    return s.report();
   }
 }
 

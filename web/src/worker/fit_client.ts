@@ -2,7 +2,7 @@
 // cancel = terminate + restart with the latest inputs re-sent (the only way to stop a WASM
 // call mid-way). Inputs are mirrored here for that restart, so callers must treat the arrays
 // they send as immutable; outputs arrive as transferred buffers.
-import type { EmbeddedSkeleton, GirthTarget, Plane, Stage } from '../core/core';
+import type { EmbeddedSkeleton, FitReport, GirthTarget, Plane, Stage } from '../core/core';
 import type { MeshData, SkeletonData } from '../io/types';
 import type { FitOutput, FitReplies, FitRequestBody, FitResponse } from './protocol';
 
@@ -93,6 +93,10 @@ export class FitClient {
   }
   fit(stage: Stage = 'metrics', progress?: ProgressListener): Promise<FitOutput> {
     return this.send({ op: 'fit', stage }, progress);
+  }
+  /** Runs the metrics stage on the last fit; resolves to the report with them. */
+  metrics(progress?: ProgressListener): Promise<FitReport> {
+    return this.send({ op: 'metrics' }, progress);
   }
 
   /** Drops every request in flight (they reject with CancelledError) and restarts the worker. */

@@ -14,7 +14,9 @@ export type FitRequestBody =
   | { op: 'regions' }
   | { op: 'setGirths'; girths: GirthTarget[] }
   | { op: 'girthCurve'; plane: Plane }
-  | { op: 'fit'; stage: Stage };
+  | { op: 'fit'; stage: Stage }
+  /** The metrics stage alone, on the last fit (run after its result is shown). */
+  | { op: 'metrics' };
 
 export type FitRequest = FitRequestBody & { id: number };
 
@@ -42,6 +44,7 @@ export interface FitReplies {
   setGirths: null;
   girthCurve: GirthCurve;
   fit: FitOutput;
+  metrics: FitReport;
 }
 
 export type FitResponse =
