@@ -9,5 +9,7 @@ npx tsc --noEmit -p tsconfig.json
 npx vitest run --config tests/vitest.config.ts
 if [ -d tests/e2e ] && ls tests/e2e/*.test.ts >/dev/null 2>&1; then
   npx vite build --config web/vite.config.ts
+  bash scripts/build-lib.sh
+  node scripts/sizes.mjs   # the shop page's size budgets (issue 5)
   npx vitest run --config tests/e2e/vitest.config.ts
 fi

@@ -40,13 +40,18 @@ function freePort(): Promise<number> {
   });
 }
 
-export async function startHarness(viewport = { width: 1280, height: 800 }): Promise<Harness> {
+export interface HarnessOptions {
+  /** Response headers for every file served (e.g. a Content-Security-Policy). */
+  headers?: Record<string, string>;
+}
+
+export async function startHarness(viewport = { width: 1280, height: 800 }, options: HarnessOptions = {}): Promise<Harness> {
   if (!existsSync(join(ROOT, 'dist', 'index.html'))) throw new Error('dist/ is not built: run npm run build first');
   mkdirSync(OUT, { recursive: true });
   const port = await freePort();
   const server: PreviewServer = await preview({
     configFile: join(ROOT, 'web', 'vite.config.ts'),
-    preview: { port, strictPort: true, host: '127.0.0.1', open: false },
+    preview: { port, strictPort: true, host: '127.0.0.1', open: false, headers: options.headers },
     logLevel: 'error',
   });
   const url = `http://127.0.0.1:${port}/`;
@@ -125,6 +130,14 @@ export function maxDifference(a: ArrayLike<number>, b: ArrayLike<number>): numbe
   return m;
 }
 
+/** Pixel bounds, inclusive; all -1 when no pixel matched. */
+export interface PixelBox {
+  x0: number;
+  y0: number;
+  x1: number;
+  y1: number;
+}
+
 export interface PngPixelCounts {
   width: number;
   height: number;
@@ -132,6 +145,8 @@ export interface PngPixelCounts {
   garment: number;
   /** Skin tones. */
   skin: number;
+  garmentBox: PixelBox;
+  skinBox: PixelBox;
 }
 
 /** Decodes a PNG (a screenshot) in the page and counts garment-blue and skin pixels. */
@@ -144,11 +159,19 @@ export async function countPngPixels(page: Page, png: Buffer): Promise<PngPixelC
     ctx.drawImage(bmp, 0, 0);
     const px = ctx.getImageData(0, 0, bmp.width, bmp.height).data;
     let garment = 0, skin = 0;
+    const garmentBox = { x0: -1, y0: -1, x1: -1, y1: -1 }, skinBox = { x0: -1, y0: -1, x1: -1, y1: -1 };
+    const grow = (box: typeof garmentBox, x: number, y: number) => {
+      if (box.x0 < 0 || x < box.x0) box.x0 = x;
+      if (box.y0 < 0) box.y0 = y;
+      box.x1 = Math.max(box.x1, x);
+      box.y1 = y;
+    };
     for (let i = 0; i < px.length; i += 4) {
       const r = px[i], g = px[i + 1], b = px[i + 2];
-      if (b > r + 40 && b > g + 15) garment++;
-      else if (r > b + 30 && r > g + 5) skin++;
+      const x = (i / 4) % bmp.width, y = Math.floor(i / 4 / bmp.width);
+      if (b > r + 40 && b > g + 15) garment++, grow(garmentBox, x, y);
+      else if (r > b + 30 && r > g + 5) skin++, grow(skinBox, x, y);
     }
-    return { width: bmp.width, height: bmp.height, garment, skin };
+    return { width: bmp.width, height: bmp.height, garment, skin, garmentBox, skinBox };
   }, png.toString('base64'));
 }

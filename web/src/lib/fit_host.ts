@@ -116,6 +116,8 @@ export async function fetchBytes(url: string): Promise<Uint8Array> {
     throw new InputError(`could not load ${name} (${e instanceof Error ? e.message : String(e)})`);
   }
   if (!r.ok) throw new InputError(`could not load ${name} (HTTP ${r.status})`);
+  // Servers that answer every unknown path with the site's page (single-page-app fallbacks).
+  if (/^text\/html/i.test(r.headers.get('content-type') ?? '')) throw new InputError(`could not load ${name}: the server sent a web page, not the file (is the URL right?)`);
   const bytes = new Uint8Array(await r.arrayBuffer());
   if (bytes.length === 0) throw new InputError(`${name} is empty`);
   return bytes;

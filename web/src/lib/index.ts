@@ -7,7 +7,7 @@ export * from './fit_garment';
 
 const browser: FitEnvironment = {
   startWorker() {
-    const worker = new Worker(new URL('./fit.worker.ts', import.meta.url), { type: 'module' });
+    const worker = new Worker(new URL('./fit_garment.worker.ts', import.meta.url), { type: 'module' });
     return {
       post: (request) => worker.postMessage(request),
       listen(onMessage, onCrash) {

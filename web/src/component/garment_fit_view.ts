@@ -1,0 +1,177 @@
+// <garment-fit-view body="..." garment="..."> for shop pages: fits the garment onto the body in
+// a worker (the library's fitGarment) and shows the result with an orbit camera.
+//
+// Attributes: body, garment (URLs of .glb/.gltf/.obj files; relative to the page), regions and
+// ease (URLs or inline JSON), garment-skeleton ('auto' default, 'body', or a URL), body-skeleton
+// (for an OBJ body), wasm-url, background and garment-color (CSS colours).
+// Events: progress (detail: {stage, phase, ms}), done (detail: the report), error (detail: the
+// message). The `status` attribute is loading | fitting | done | error.
+import type { FitReport } from '../core/core';
+import { fitGarment, type FitGarmentOptions, type FitProgress } from '../lib/index';
+import { FitScene } from './fit_scene';
+
+export type GarmentFitStatus = 'loading' | 'fitting' | 'done' | 'error';
+
+// Changing one of these starts a new fit; the others only change the picture.
+const FIT_ATTRIBUTES = ['body', 'garment', 'regions', 'ease', 'garment-skeleton', 'body-skeleton', 'wasm-url'] as const;
+const LOOK_ATTRIBUTES = ['background', 'garment-color'] as const;
+
+const STYLE = `
+:host { display: block; position: relative; width: 100%; height: 480px; overflow: hidden; contain: content; }
+.view { position: absolute; inset: 0; }
+canvas { display: block; width: 100%; height: 100%; touch-action: none; }
+.message { position: absolute; left: 8px; right: 8px; bottom: 8px; margin: 0; padding: 6px 10px;
+  font: 13px/1.35 system-ui, sans-serif; color: #333; background: rgba(255, 255, 255, 0.85); border-radius: 4px; }
+.message:empty { display: none; }
+:host([status="error"]) .message { color: #a01818; }
+`;
+
+const STATUS_TEXT: Record<string, string> = { loading: 'Loading…', fitting: 'Fitting…', done: '' };
+
+export class GarmentFitView extends HTMLElement {
+  static get observedAttributes(): string[] {
+    return [...FIT_ATTRIBUTES, ...LOOK_ATTRIBUTES];
+  }
+
+  private readonly view: HTMLElement;
+  private readonly message: HTMLElement;
+  private fitScene: FitScene | null = null;
+  private running: AbortController | null = null;
+  private fitQueued = false;
+  private lastReport: FitReport | null = null;
+
+  constructor() {
+    super();
+    const root = this.attachShadow({ mode: 'open' });
+    const style = document.createElement('style');
+    style.textContent = STYLE;
+    this.view = document.createElement('div');
+    this.view.className = 'view';
+    this.message = document.createElement('p');
+    this.message.className = 'message';
+    this.message.setAttribute('part', 'message');
+    this.message.setAttribute('role', 'status');
+    root.append(style, this.view, this.message);
+  }
+
+  /** The report of the last finished fit. */
+  get report(): FitReport | null {
+    return this.lastReport;
+  }
+
+  get status(): GarmentFitStatus | null {
+    return this.getAttribute('status') as GarmentFitStatus | null;
+  }
+
+  connectedCallback(): void {
+    if (!this.fitScene) {
+      this.fitScene = new FitScene(this.view);
+      this.fitScene.setBackground(this.getAttribute('background'));
+      this.fitScene.setGarmentColor(this.getAttribute('garment-color'));
+    }
+    this.queueFit();
+  }
+
+  disconnectedCallback(): void {
+    this.running?.abort();
+    this.running = null;
+    this.fitScene?.dispose();
+    this.fitScene = null;
+  }
+
+  attributeChangedCallback(name: string, before: string | null, after: string | null): void {
+    if (before === after) return;
+    if (name === 'background') this.fitScene?.setBackground(after);
+    else if (name === 'garment-color') this.fitScene?.setGarmentColor(after);
+    else this.queueFit();
+  }
+
+  /** Fits again with the current attributes. */
+  refit(): void {
+    this.queueFit();
+  }
+
+  // Attributes set one after another in a script give one fit, not one each.
+  private queueFit(): void {
+    if (this.fitQueued || !this.isConnected) return;
+    this.fitQueued = true;
+    queueMicrotask(() => {
+      this.fitQueued = false;
+      if (this.isConnected) void this.fit();
+    });
+  }
+
+  private async fit(): Promise<void> {
+    const body = this.getAttribute('body'), garment = this.getAttribute('garment');
+    this.running?.abort();
+    this.running = null;
+    if (!body || !garment) return;
+    const run = new AbortController();
+    this.running = run;
+    this.setStatus('loading');
+    const options: FitGarmentOptions = {
+      signal: run.signal,
+      includeBody: true,
+      onProgress: (p: FitProgress) => {
+        if (run.signal.aborted) return;
+        if (p.stage !== 'load' && this.status === 'loading') this.setStatus('fitting');
+        this.dispatchEvent(new CustomEvent('progress', { detail: p }));
+      },
+    };
+    const skeleton = this.getAttribute('garment-skeleton');
+    if (skeleton) options.garmentSkeleton = skeleton;
+    const bodySkeleton = this.getAttribute('body-skeleton');
+    if (bodySkeleton) options.bodySkeleton = bodySkeleton;
+    const regions = this.getAttribute('regions');
+    if (regions) options.regions = regions;
+    const ease = this.getAttribute('ease');
+    if (ease) options.ease = ease;
+    const wasmUrl = this.getAttribute('wasm-url');
+    if (wasmUrl) options.wasmUrl = wasmUrl;
+    try {
+      const result = await fitGarment(garment, body, options);
+      if (this.running !== run) return;
+      this.lastReport = result.report;
+      this.fitScene?.show(result.body!, result);
+      this.setStatus('done');
+      this.dispatchEvent(new CustomEvent('done', { detail: result.report }));
+    } catch (e) {
+      if (this.running !== run || run.signal.aborted) return;
+      const message = e instanceof Error ? e.message : String(e);
+      this.fitScene?.clearGarment();
+      this.setStatus('error', message);
+      this.dispatchEvent(new CustomEvent('error', { detail: message }));
+    } finally {
+      if (this.running === run) this.running = null;
+    }
+  }
+
+  private setStatus(status: GarmentFitStatus, message?: string): void {
+    this.setAttribute('status', status);
+    this.message.textContent = message ?? STATUS_TEXT[status] ?? '';
+  }
+}
+
+/** The element's own events; `progress` and `error` replace the DOM's events of those names. */
+export interface GarmentFitViewEventMap extends Omit<HTMLElementEventMap, 'progress' | 'error'> {
+  progress: CustomEvent<FitProgress>;
+  done: CustomEvent<FitReport>;
+  error: CustomEvent<string>;
+}
+
+// Typed listeners for the events above (declaration merging with the class).
+export interface GarmentFitView {
+  addEventListener<K extends keyof GarmentFitViewEventMap>(type: K, listener: (this: GarmentFitView, ev: GarmentFitViewEventMap[K]) => unknown, options?: boolean | AddEventListenerOptions): void;
+  addEventListener(type: string, listener: EventListenerOrEventListenerObject, options?: boolean | AddEventListenerOptions): void;
+  removeEventListener<K extends keyof GarmentFitViewEventMap>(type: K, listener: (this: GarmentFitView, ev: GarmentFitViewEventMap[K]) => unknown, options?: boolean | EventListenerOptions): void;
+  removeEventListener(type: string, listener: EventListenerOrEventListenerObject, options?: boolean | EventListenerOptions): void;
+}
+
+declare global {
+  interface HTMLElementTagNameMap {
+    'garment-fit-view': GarmentFitView;
+  }
+}
+
+// Importing the module defines the element once, however many bundles include it.
+if (!customElements.get('garment-fit-view')) customElements.define('garment-fit-view', GarmentFitView);
