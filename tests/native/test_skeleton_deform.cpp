@@ -239,6 +239,45 @@ TEST(SkeletonDeform, BendFollowsTheSkeleton) {
   }
 }
 
+TEST(SkeletonDeform, RigidityPassesKeepRigidMotionsAndEaseTheBend) {
+  TubeCase c;
+  // A rigid motion of the whole skeleton stays rigid with refinement passes (about an axis
+  // across the bones: their shortest-arc rotations are then the motion's, no twist is lost).
+  Skeleton turned = c.skel;
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(0.7, Vec3(0, 0.6, 0.8)).toRotationMatrix();
+  const Vec3 offset(0.05, -0.1, 0.2);
+  for (int j = 0; j < turned.size(); ++j) {
+    turned.head.row(j) = (Rz * Vec3(c.skel.head.row(j)) + offset).transpose();
+    turned.tail.row(j) = (Rz * Vec3(c.skel.tail.row(j)) + offset).transpose();
+  }
+  gf::SkeletonDeformer d;
+  d.set_rigidity_passes(4);
+  d.precompute(c.vol, c.skel, 0.02);
+  const MatX3 moved = d.deform(turned);
+  for (int i = 0; i < c.vol.V.rows(); ++i)
+    EXPECT_LT((Vec3(moved.row(i)) - (Rz * Vec3(c.vol.V.row(i)) + offset)).norm(), 1e-4);
+
+  // At a 90 degree elbow the refined frames stretch the tube's edges less than the skeleton's.
+  const Skeleton bent = chain({Vec3(0, 0, 0), Vec3(0.3, 0, 0), Vec3(0.3, 0.3, 0)});
+  auto worst_strain = [&](int passes) {
+    gf::SkeletonDeformer e;
+    e.set_rigidity_passes(passes);
+    e.precompute(c.vol, c.skel, 0.02);
+    const MatX3 out = e.deform(bent);
+    EXPECT_GT(min_tet_volume(out, c.vol.T), 0) << "inverted tet with " << passes << " passes";
+    double sum = 0;
+    int count = 0;
+    for (const auto& edge : gf::tet_edges(c.vol.T)) {
+      const double l0 = (c.vol.V.row(edge[0]) - c.vol.V.row(edge[1])).norm();
+      const double l = (out.row(edge[0]) - out.row(edge[1])).norm();
+      sum += std::abs(l / l0 - 1);
+      ++count;
+    }
+    return sum / count;
+  };
+  EXPECT_LT(worst_strain(4), worst_strain(0));
+}
+
 TEST(SkeletonDeform, LongerBodyBoneStretchesAlongIt) {
   TubeCase c;
   const Skeleton body = chain({Vec3(0, 0, 0), Vec3(0.36, 0, 0), Vec3(0.72, 0, 0)});  // +20%

@@ -344,6 +344,7 @@ void Fitter::align() {
   const auto t0 = Clock::now();
   deformer_->set_rigidity_passes(options_.rigidity_passes);
   const MatX3 tet_positions = deformer_->deform(body_skeleton_);
+  counts_["align_iterations"] = deformer_->solve_iterations();
   aligned_ = decode_garment(volume_, tet_positions);
   timings_ms_["align_solve"] = ms_since(t0);
   // Inverted tets are what folds a garment at an armpit or crotch: count them.

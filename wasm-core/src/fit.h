@@ -25,7 +25,8 @@ struct FitOptions {
   double weld_tolerance_m = 1e-5;
   double cover_depth_m = AdjustOptions().cover_depth_m;  // see local_adjust.h
   double max_body_distance_m = 1.0;  // a garment farther than this from the body is refused
-  int rigidity_passes = 0;            // as-rigid-as-possible passes of the alignment
+  int rigidity_passes = 4;            // as-rigid-as-possible passes of the alignment (0: the
+                                      // paper's linear solve alone)
 };
 
 struct GirthReport {

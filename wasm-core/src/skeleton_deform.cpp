@@ -27,6 +27,9 @@ constexpr double kFreeWeight = 1e-2;
 // Conjugate gradients (rotated_edges): relative residual, iteration cap, and the residual
 // still accepted when the cap is hit.
 constexpr double kSolveTolerance = 1e-6;
+// Refinement passes but the last stop earlier: the next pass's frames change the system anyway.
+constexpr double kPassTolerance = 1e-4;
+constexpr int kRotationSteps = 6;
 constexpr int kMaxIterations = 2000;
 constexpr double kAcceptableError = 1e-4;
 
@@ -81,11 +84,26 @@ Quat quaternion_mean(const std::vector<Quat>& q, const std::vector<double>& w) {
   return m;
 }
 
+// The rotation closest to A (its polar rotation), by the fixed-point iteration of Müller et
+// al. 2016 from q: each step turns q about the torque its columns feel from A's. Started from
+// a nearby rotation it converges in a few steps, and it never returns a reflection.
+void closest_rotation(const Eigen::Matrix3d& A, Quat& q) {
+  for (int step = 0; step < kRotationSteps; ++step) {
+    const Eigen::Matrix3d R = q.toRotationMatrix();
+    const Vec3 torque = R.col(0).cross(A.col(0)) + R.col(1).cross(A.col(1)) + R.col(2).cross(A.col(2));
+    const double scale = std::abs(R.col(0).dot(A.col(0)) + R.col(1).dot(A.col(1)) + R.col(2).dot(A.col(2)));
+    const Vec3 omega = torque / (scale + 1e-12);
+    const double angle = omega.norm();
+    if (angle < 1e-9) break;
+    q = (Quat(Eigen::AngleAxisd(angle, omega / angle)) * q).normalized();
+  }
+}
+
 // Jacobi-preconditioned conjugate gradients for A x = b, run on the three coordinate columns in
 // lockstep so that one sparse product per iteration serves all three. x holds the starting
 // guess. Returns the iterations; *error = the largest relative residual |r_j| / |b_j|.
 int conjugate_gradients(const SparseMat& A, const VecX& inverse_diagonal, const MatX3& b,
-                        MatX3& x, double* error) {
+                        MatX3& x, double* error, double tolerance = kSolveTolerance) {
   const int n = int(b.rows());
   Eigen::Array3d b_norm2 = b.colwise().squaredNorm().transpose().array().max(1e-300);
   MatX3 r = b - A * x;
@@ -97,7 +115,7 @@ int conjugate_gradients(const SparseMat& A, const VecX& inverse_diagonal, const 
     for (int c = 0; c < 3; ++c) rz[c] += r(i, c) * z(i, c), rr[c] += r(i, c) * r(i, c);
   *error = std::sqrt((rr / b_norm2).maxCoeff());
   int it = 0;
-  while (*error > kSolveTolerance && it < kMaxIterations) {
+  while (*error > tolerance && it < kMaxIterations) {
     Ap.noalias() = A * p;
     Eigen::Array3d pAp = Eigen::Array3d::Zero();
     for (int i = 0; i < n; ++i)
@@ -476,12 +494,14 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
   // stretch |B^H|/|B^G| (the length mapping of the constraints, applied to the local frames so
   // that rotated edges and mapped samples agree on a longer or shorter bone).
   std::vector<Eigen::Matrix3d> T(n), stretch(n);
+  std::vector<Quat> frame(n);
   for (int i = 0; i < n; ++i) {
     const int b = vertex_bone_[i];
     const double s = vertex_s_[i];
     const Vec3 a = (garment_tail_.row(b) - garment_head_.row(b)).normalized().transpose();
     stretch[i] = Eigen::Matrix3d::Identity() + (rot.scale(b, s) - 1) * a * a.transpose();
-    T[i] = rot.rotation(b, s).toRotationMatrix() * stretch[i];
+    frame[i] = rot.rotation(b, s);
+    T[i] = frame[i].toRotationMatrix() * stretch[i];
   }
 
   // Targets p' of the constraints by length mapping.
@@ -531,7 +551,8 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
   } else {
     x = rigid;
     double error = 0;
-    last_iterations_ = conjugate_gradients(system_, inverse_diagonal_, rhs, x, &error);
+    last_iterations_ = conjugate_gradients(system_, inverse_diagonal_, rhs, x, &error,
+                                           rigidity_passes_ > 0 ? kPassTolerance : kSolveTolerance);
     // Not converged within the cap: still a usable alignment if the residual is small.
     if (!(error <= kAcceptableError))
       throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
@@ -549,10 +570,8 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
         cov[e[1]] += now * (stretch[e[1]] * rest_edge).transpose();
       }
       for (int i = 0; i < n; ++i) {
-        const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov[i], Eigen::ComputeFullU | Eigen::ComputeFullV);
-        Eigen::Matrix3d u = svd.matrixU();
-        if ((u * svd.matrixV().transpose()).determinant() < 0) u.col(2) *= -1;
-        if (svd.singularValues()[0] > 0) T[i] = u * svd.matrixV().transpose() * stretch[i];
+        closest_rotation(cov[i], frame[i]);
+        T[i] = frame[i].toRotationMatrix() * stretch[i];
       }
       MatX3 pass_rhs = base_rhs;
       for (const auto& e : edges_) {
@@ -561,7 +580,9 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
         pass_rhs.row(e[0]) += r.transpose();
         pass_rhs.row(e[1]) -= r.transpose();
       }
-      last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, pass_rhs, x, &error);
+      const bool final_pass = pass + 1 == rigidity_passes_;
+      last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, pass_rhs, x, &error,
+                                              final_pass ? kSolveTolerance : kPassTolerance);
       if (!(error <= kAcceptableError))
         throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
     }
