@@ -103,6 +103,7 @@ async function main() {
           const m = session.measure(ref.positions);
           row.ref_inside = +m.garment_inside_body.toFixed(4);
           row.ref_outside = +m.body_outside_garment.toFixed(4);
+          row.ref_poking = +m.body_poking_through.toFixed(4);
           row.ref_flipped = m.flipped_faces;
         }
       }
@@ -113,6 +114,7 @@ async function main() {
       if (report.metrics) {
         row.inside = +report.metrics.garment_inside_body.toFixed(4);
         row.outside = +report.metrics.body_outside_garment.toFixed(4);
+        row.poking = +report.metrics.body_poking_through.toFixed(4);
         row.contact_mm = +report.metrics.loading_contact_mm.toFixed(1);
         row.iters = report.counts.penetration_iterations;
       }
@@ -162,6 +164,12 @@ function summarize(mode: string, rows: Record<string, string | number>[]) {
     console.log(`MakeHuman's own fits meet the same bounds in ${refPass.length}/${withRef.length} of the cases it has ` +
       `(ours: ${oursOnRef.length}/${withRef.length}); median outside: MakeHuman ${median(withRef.map((r) => r.ref_outside as number))}, ` +
       `ours ${median(withRef.map((r) => r.outside as number))}`);
+    // body_outside_garment also counts body parts beyond a folded edge of the garment (hands past
+    // a cuff, necks above a collar); body_poking_through keeps only the cloth under the skin.
+    const poke = ok.filter((r) => meets(r.inside as number, r.poking as number, r.flipped as number));
+    const refPoke = withRef.filter((r) => meets(r.ref_inside as number, r.ref_poking as number, r.ref_flipped as number));
+    console.log(`with poke-through in place of outside: ours ${poke.length}/${rows.length} ` +
+      `(${((100 * poke.length) / rows.length).toFixed(1)}%), MakeHuman's ${refPoke.length}/${withRef.length}`);
     console.log(`fit: ${pass.length}/${rows.length} cases meet inside <= 0.5%, outside <= 0.5%, <= 5 flips ` +
       `(${((100 * pass.length) / rows.length).toFixed(1)}%); median strain p95 ${median(ok.map((r) => r.strain_p95 as number))} ` +
       `vs MakeHuman's ${median(withRef.map((r) => r.ref_strain_p95 as number))} (same cases with a reference: ours ${median(withRef.map((r) => r.strain_p95 as number))}); ` +

@@ -31,6 +31,25 @@ gf::TriMesh reversed(gf::TriMesh m) {
   return m;
 }
 
+// A closed ring of tube radius r around the y axis at distance R (no boundary at all, like the
+// rolled rim of a cuff).
+gf::TriMesh torus(double R, double r, int around, int tube) {
+  gf::TriMesh t;
+  t.V.resize(around * tube, 3);
+  t.F.resize(2 * around * tube, 3);
+  for (int i = 0; i < around; ++i)
+    for (int j = 0; j < tube; ++j) {
+      const double u = 2 * M_PI * i / around, w = 2 * M_PI * j / tube;
+      t.V.row(i * tube + j) = Vec3((R + r * std::cos(w)) * std::cos(u), r * std::sin(w),
+                                   (R + r * std::cos(w)) * std::sin(u)).transpose();
+      const int a = i * tube + j, b = ((i + 1) % around) * tube + j;
+      const int c = ((i + 1) % around) * tube + (j + 1) % tube, d = i * tube + (j + 1) % tube;
+      t.F.row(2 * a) = Eigen::Vector3i(a, b, c).transpose();
+      t.F.row(2 * a + 1) = Eigen::Vector3i(a, c, d).transpose();
+    }
+  return t;
+}
+
 struct Body {
   gf::TriMesh mesh = gf::test::uv_sphere(1.0, 48, 64);
   gf::InsideTest inside{mesh};
@@ -48,6 +67,7 @@ TEST(MeasureFit, ShellInsideTheBody) {
   // Every body vertex is within 5 cm of the closed shell (no boundary) and 3 cm outside it.
   EXPECT_EQ(m.body_covered_vertices, int(body().mesh.V.rows()));
   EXPECT_DOUBLE_EQ(m.body_outside_garment, 1.0);
+  EXPECT_DOUBLE_EQ(m.body_poking_through, 1.0);   // the shell runs 3 cm under the skin
   EXPECT_NEAR(m.gap_median_mm, 30, 2);
   EXPECT_EQ(m.flipped_faces, 0);
   EXPECT_DOUBLE_EQ(m.edge_strain_mean, 0);
@@ -82,6 +102,16 @@ TEST(MeasureFit, OpenBandExcludesBoundaryAndOrientsOutwards) {
   const gf::FitMetrics m = gf::measure_fit(loose, loose.V, body().mesh, body().inside, gf::VecX());
   EXPECT_GT(m.body_covered_vertices, 0);
   EXPECT_DOUBLE_EQ(m.body_outside_garment, 0.0);
+}
+
+TEST(MeasureFit, BodyBeyondAClosedRimIsOutsideButDoesNotPokeThrough) {
+  // A ring around the equator, just off the body: the body vertices near it are covered (the
+  // ring has no boundary) and outside it, yet no cloth runs under their skin.
+  const gf::TriMesh ring = torus(1.03, 0.02, 96, 12);
+  const gf::FitMetrics m = gf::measure_fit(ring, ring.V, body().mesh, body().inside, gf::VecX());
+  EXPECT_GT(m.body_covered_vertices, 0);
+  EXPECT_DOUBLE_EQ(m.body_outside_garment, 1.0);
+  EXPECT_DOUBLE_EQ(m.body_poking_through, 0.0);
 }
 
 TEST(MeasureFit, ScaledRestGivesUniformStrain) {

@@ -15,6 +15,7 @@ void append_metrics_json(std::ostream& out, const FitMetrics& m) {
   out << "{\"garment_inside_body\":" << m.garment_inside_body
       << ",\"body_outside_garment\":" << m.body_outside_garment
       << ",\"body_covered_vertices\":" << m.body_covered_vertices
+      << ",\"body_poking_through\":" << m.body_poking_through
       << ",\"edge_strain_mean\":" << m.edge_strain_mean
       << ",\"edge_strain_p95\":" << m.edge_strain_p95
       << ",\"flipped_faces\":" << m.flipped_faces << ",\"gap_median_mm\":" << m.gap_median_mm

@@ -181,7 +181,11 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
   std::vector<int> piece;
   garment_topology(F, nv, boundary, piece);
   const MatX3 normal = oriented_face_normals(fitted, F, piece, garment_inside);
-  int covered = 0, through = 0;
+  // A body vertex outside G with G passing beneath its skin (within the cover radius along the
+  // inward normal) pokes through the cloth; one without lies beyond the garment's edge: a hand
+  // past a folded cuff, a neck above a collar, whose closest point of G is on the fold.
+  const MatX3 body_normal = vertex_normals(body.V, body.F);
+  int covered = 0, through = 0, poking = 0;
   for (int v = 0; v < body.V.rows(); ++v) {
     const Vec3 p = body.V.row(v);
     const ClosestPoint cp = garment_inside.bvh().closest(p, kCoverRadius_m);
@@ -189,10 +193,14 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
     const int t = cp.triangle;
     if (boundary[F(t, 0)] || boundary[F(t, 1)] || boundary[F(t, 2)]) continue;
     ++covered;
-    through += (p - cp.point).dot(normal.row(t).transpose()) > kInsideTolerance_m;
+    if (!((p - cp.point).dot(normal.row(t).transpose()) > kInsideTolerance_m)) continue;
+    ++through;
+    const Vec3 inward = -body_normal.row(v).transpose();
+    poking += inward.squaredNorm() > 0 && garment_inside.bvh().raycast(p, inward, kCoverRadius_m).triangle >= 0;
   }
   m.body_covered_vertices = covered;
   m.body_outside_garment = double(through) / std::max(1, covered);
+  m.body_poking_through = double(poking) / std::max(1, covered);
 
   // Distortion against the input garment.
   const std::vector<Eigen::Vector2i> edges = mesh_edges(F);

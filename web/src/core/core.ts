@@ -32,6 +32,9 @@ export interface FitReport {
     garment_inside_body: number;
     body_outside_garment: number;
     body_covered_vertices: number;
+    /** The part of body_outside_garment where the garment runs under the skin (real
+     *  poke-through); the rest lies beyond a folded edge (a hand past a cuff). */
+    body_poking_through: number;
     edge_strain_mean: number;
     edge_strain_p95: number;
     flipped_faces: number;
