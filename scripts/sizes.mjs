@@ -4,9 +4,10 @@
 // core at most 400 kB. Exits 1 when a budget is exceeded. Run after `vite build`.
 //
 // The page's files are found as a browser finds them: from the HTML, every .js, .css and .wasm
-// file whose name appears in a file already found (imports, the worker's URL, the core's URL).
-import { existsSync, readdirSync, readFileSync, statSync } from 'node:fs';
-import { basename, dirname, join, relative } from 'node:path';
+// file that a relative URL in a file already found names (imports, the worker's URL, the core's
+// URL), resolved against that file's folder (the build uses base './').
+import { existsSync, readFileSync, statSync } from 'node:fs';
+import { basename, dirname, join, relative, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { gzipSync } from 'node:zlib';
 
@@ -18,24 +19,14 @@ if (!existsSync(page)) {
   process.exit(1);
 }
 
-function filesUnder(dir) {
-  return readdirSync(dir).flatMap((f) => {
-    const p = join(dir, f);
-    return statSync(p).isDirectory() ? filesUnder(p) : [p];
-  });
-}
-
-const byName = new Map();
-for (const f of filesUnder(dist)) if (/\.(js|css|wasm)$/.test(f)) byName.set(basename(f), f);
-
 const loaded = new Set();
 const pending = [page];
 while (pending.length) {
   const file = pending.pop();
   if (file.endsWith('.wasm')) continue;
-  for (const [name] of readFileSync(file, 'utf8').matchAll(/[\w.-]+\.(?:js|css|wasm)\b/g)) {
-    const found = byName.get(name);
-    if (found && !loaded.has(found)) {
+  for (const [url] of readFileSync(file, 'utf8').matchAll(/[\w./-]+\.(?:js|css|wasm)\b/g)) {
+    const found = resolve(dirname(file), url);
+    if (found.startsWith(dist) && existsSync(found) && statSync(found).isFile() && !loaded.has(found)) {
       loaded.add(found);
       pending.push(found);
     }
