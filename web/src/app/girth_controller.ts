@@ -101,8 +101,11 @@ export class GirthController {
    * targets changed (so a re-fit is needed).
    */
   sync(): boolean {
+    // Views change on screen only when there are girths or some were removed.
+    let redraw = this.list.length > 0;
     for (const [id, v] of this.views) {
       if (!this.find(id)) {
+        redraw = true;
         this.group.remove(v);
         v.dispose();
         this.views.delete(id);
@@ -136,7 +139,7 @@ export class GirthController {
       // run the stale stages inside the query.
       void this.remeasure();
     }
-    this.app.viewer.requestRender();
+    if (redraw) this.app.viewer.requestRender();
     return changed;
   }
 
@@ -158,7 +161,7 @@ export class GirthController {
 
   /** Measures every girth on the current result (after each fit). */
   async remeasure(): Promise<void> {
-    if (!this.app.lastFit) return;
+    if (!this.app.lastFit || !this.list.length) return;
     const generation = ++this.measureGeneration;
     await Promise.all(
       this.list.map(async (g) => {

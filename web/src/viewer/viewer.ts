@@ -57,6 +57,8 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   private readonly holds = new Set<object>();
   private heldFrame = false;
   private readonly releaseOnInput = () => this.releaseFrames();
+  /** Warm-up draws for the first frame with inputs (see precompile). */
+  private warm: THREE.Group | null = null;
 
   constructor(readonly container: HTMLElement) {
     super();
@@ -114,12 +116,13 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
 
   // Compiles the shader variants the first frames need (lit body and garment, with and without
   // vertex colours; the ghost) while the inputs load: with KHR_parallel_shader_compile this
-  // does not block the main thread. Then draws them once into a small off-screen target: a
-  // software renderer (SwiftShader) compiles its pipelines at the first draw, and off screen
-  // that happens in the GPU process without the page waiting, not in the first real frame.
+  // does not block the main thread. A software renderer (SwiftShader) also builds a pipeline
+  // at the first draw with it, tens of ms each: the coloured variants are drawn on a triangle
+  // that covers no pixel in the first frame with inputs (before the first fit) instead of in
+  // the frame that shows the fit's heat map or the regions.
   private precompile(): void {
     const tri = new THREE.BufferGeometry();
-    tri.setAttribute('position', new THREE.BufferAttribute(new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0]), 3));
+    tri.setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3));
     tri.setAttribute('normal', new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1]), 3));
     tri.setAttribute('color', new THREE.BufferAttribute(new Float32Array(9), 3));
     tri.setIndex([0, 1, 2]);
@@ -132,38 +135,27 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
       }
     }
     warm.add(new THREE.Mesh(tri, this.original.material));
+    warm.children.forEach((m) => (m.frustumCulled = false));
     // The clones stay alive: disposing them would release the programs just compiled.
-    const done = () => tri.dispose();
+    this.warm = warm;
     // Lights come from the scene (targetScene), so the programs match the real ones.
-    this.renderer.compileAsync(warm, this.camera, this.scene).then(() => this.drawOffscreen(warm), () => undefined).then(done, done);
+    this.renderer.compileAsync(warm, this.camera, this.scene).catch(() => undefined);
   }
 
-  // Draws `objects` with the scene's lights into a throw-away 16 x 16 target (no read-back).
-  private drawOffscreen(objects: THREE.Object3D): void {
-    const target = new THREE.WebGLRenderTarget(16, 16, { depthBuffer: true });
-    const scene = new THREE.Scene();
-    scene.add(objects);
-    for (const l of this.scene.children) if (l instanceof THREE.Light) scene.add(l.clone());
-    const camera = this.camera.clone();
-    for (const l of this.camera.children) if (l instanceof THREE.Light) camera.add(l.clone());
-    scene.add(camera);
-    camera.position.set(0.3, 0.3, 2);
-    camera.lookAt(0.3, 0.3, 0);
-    camera.updateMatrixWorld();
-    const previous = this.renderer.getRenderTarget();
-    this.renderer.setRenderTarget(target);
-    this.renderer.render(scene, camera);
-    this.renderer.setRenderTarget(previous);
-    target.dispose();
+  // The first frame with inputs draws the warm-up triangles too; later frames do not.
+  private warmWithInputs(): void {
+    if (this.warm && !this.warm.parent) this.scene.add(this.warm);
   }
 
   setBody(mesh: MeshData): void {
     replaceGeometry(this.body, meshGeometry(mesh));
+    this.warmWithInputs();
     this.applyDisplay();
   }
 
   /** The input garment: shown as the ghost, and as the garment until a fit arrives. */
   setGarment(mesh: MeshData): void {
+    this.warmWithInputs();
     replaceGeometry(this.original, meshGeometry(mesh));
     replaceGeometry(this.garment, meshGeometry(mesh));
     this.hasHeat = false;
@@ -320,6 +312,10 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   render(): void {
     const t0 = performance.now();
     this.renderer.render(this.scene, this.camera);
+    if (this.warm?.parent) {
+      this.scene.remove(this.warm);
+      this.warm = null;
+    }
     this.renders++;
     this.frames.push({ start: t0, duration: performance.now() - t0 });
     if (this.frames.length > 500) this.frames.splice(0, 100);
