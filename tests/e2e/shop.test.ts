@@ -138,6 +138,20 @@ describe('<garment-fit-view> on the example shop page, under a strict policy', (
     await h.page.getByRole('button', { name: 'Cornflower' }).click();
   });
 
+  it('passes the ease attribute (inline JSON) to the fit: the report has its girth with 4 cm of ease', async () => {
+    const doneBefore = (await recorded(h.page)).events.filter((e) => e.type === 'done').length;
+    await setAttribute(h.page, 'ease', '{"girths": [{"point": [0, 1.0, 0], "normal": [0, 1, 0], "ease_cm": 4}]}');
+    expect(await waitForViewStatus(h.page, ['loading', 'fitting'], 5_000)).toMatch(/loading|fitting/);
+    expect(await waitForViewStatus(h.page, ['done', 'error'])).toBe('done');
+    const done = (await recorded(h.page)).events.filter((e) => e.type === 'done');
+    expect(done).toHaveLength(doneBefore + 1);
+    const girths = (done.at(-1)!.detail as { girths?: { body_cm: number; target_cm: number }[] }).girths;
+    expect(girths).toHaveLength(1);
+    expect(girths![0].target_cm).toBeCloseTo(girths![0].body_cm + 4, 3);
+    await h.page.evaluate(() => document.querySelector('garment-fit-view')!.removeAttribute('ease'));
+    expect(await waitForViewStatus(h.page, ['done', 'error'])).toBe('done');
+  });
+
   it('reports a broken garment file: an error event with the message, status error; a good file fits again', async () => {
     // A blob: URL (allowed by connect-src) of an OBJ whose face names a vertex that does not exist.
     await h.page.evaluate(() => {
