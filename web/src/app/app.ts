@@ -556,7 +556,7 @@ export class App {
     this.shownKey = key;
     this.lastWall_ms = wall_ms;
     this.fits++;
-    this.viewer.setResult(out.positions, out.distance, out.distanceCap_m);
+    this.viewer.setResult(out.positions, out.normals, out.distance, out.distanceCap_m);
     if (this.perf.firstFit_ms === null) this.perf.firstFit_ms = performance.now();
     if (this.editReleased !== null) {
       const ms = performance.now() - this.editReleased;

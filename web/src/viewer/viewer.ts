@@ -117,29 +117,31 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   // Compiles the shader variants the first frames need (lit body and garment, with and without
   // vertex colours; the ghost) while the inputs load: with KHR_parallel_shader_compile this
   // does not block the main thread. A software renderer (SwiftShader) also builds a pipeline
-  // at the first draw with it, tens of ms each: the coloured variants are drawn on a triangle
-  // that covers no pixel in the first frame with inputs (before the first fit) instead of in
-  // the frame that shows the fit's heat map or the regions.
+  // at the first draw with it (50-100 ms): the heat-map garment is drawn on a triangle that
+  // covers no pixel in the first frame with inputs (before the first fit), so the frame that
+  // shows the fit does not pay for it. (Drawn into an off-screen target instead, it did not
+  // count: the canvas has its own pipelines.)
   private precompile(): void {
     const tri = new THREE.BufferGeometry();
     tri.setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3));
     tri.setAttribute('normal', new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1]), 3));
     tri.setAttribute('color', new THREE.BufferAttribute(new Float32Array(9), 3));
     tri.setIndex([0, 1, 2]);
-    const warm = new THREE.Group();
+    const compile = new THREE.Group();
     for (const m of [this.body.material, this.garment.material]) {
       for (const vertexColors of [false, true]) {
         const c = m.clone();
         c.vertexColors = vertexColors;
-        warm.add(new THREE.Mesh(tri, c));
+        compile.add(new THREE.Mesh(tri, c));
       }
     }
-    warm.add(new THREE.Mesh(tri, this.original.material));
-    warm.children.forEach((m) => (m.frustumCulled = false));
+    compile.add(new THREE.Mesh(tri, this.original.material));
     // The clones stay alive: disposing them would release the programs just compiled.
-    this.warm = warm;
     // Lights come from the scene (targetScene), so the programs match the real ones.
-    this.renderer.compileAsync(warm, this.camera, this.scene).catch(() => undefined);
+    this.renderer.compileAsync(compile, this.camera, this.scene).catch(() => undefined);
+    const heat = new THREE.Mesh(tri, (compile.children[3] as THREE.Mesh).material);
+    heat.frustumCulled = false;
+    this.warm = new THREE.Group().add(heat);
   }
 
   // The first frame with inputs draws the warm-up triangles too; later frames do not.
@@ -162,15 +164,23 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.applyDisplay();
   }
 
-  /** A fitted result: positions in the garment's vertex order, signed distances for the heat map. */
-  setResult(positions: Float64Array, distance: Float32Array | null, cap_m: number): void {
+  /**
+   * A fitted result: positions in the garment's vertex order, their unit normals (null:
+   * computed here), signed distances for the heat map. Updates the geometry in place.
+   */
+  setResult(positions: Float64Array, normals: Float32Array | null, distance: Float32Array | null, cap_m: number): void {
     const g = this.garment.geometry;
     const attr = g.getAttribute('position') as THREE.BufferAttribute | undefined;
     if (!attr || attr.count * 3 !== positions.length) return;
-    const a = attr.array as Float32Array;
-    for (let i = 0; i < positions.length; i++) a[i] = positions[i];
+    (attr.array as Float32Array).set(positions);
     attr.needsUpdate = true;
-    g.computeVertexNormals();
+    const n = g.getAttribute('normal') as THREE.BufferAttribute | undefined;
+    if (normals && n && normals.length === positions.length) {
+      (n.array as Float32Array).set(normals);
+      n.needsUpdate = true;
+    } else {
+      g.computeVertexNormals();
+    }
     g.computeBoundingSphere();
     g.computeBoundingBox();
     if (distance) {

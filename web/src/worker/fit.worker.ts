@@ -3,6 +3,7 @@
 // time in arrival order; a fit reports each stage as it starts and ends.
 import { loadCoreBrowser } from '../core/browser';
 import { CoreError, STAGES, type FitReport, type FitSession, type Stage } from '../core/core';
+import { vertexNormals } from '../io/gltf';
 import { InputError } from '../io/types';
 import { BodyDistanceField } from './body_distance';
 import type { FitOutput, FitRequest, FitResponse } from './protocol';
@@ -10,8 +11,10 @@ import type { FitOutput, FitRequest, FitResponse } from './protocol';
 class FitWorkerHost {
   private session: Promise<FitSession>;
   private body: { positions: Float64Array; indices: Uint32Array } | null = null;
+  private garmentIndices: Uint32Array = new Uint32Array(0);
   private field: BodyDistanceField | null = null;
   private queue: Promise<void> = Promise.resolve();
+  private pending = 0;
 
   constructor(private readonly post: (r: FitResponse, transfer?: Transferable[]) => void) {
     this.session = loadCoreBrowser().then((core) => core.createSession());
@@ -19,7 +22,15 @@ class FitWorkerHost {
 
   receive(req: FitRequest): void {
     // Chained so that the first requests wait for the core to load, and order is kept.
-    this.queue = this.queue.then(() => this.handle(req));
+    this.pending++;
+    this.queue = this.queue.then(() => this.handle(req)).then(() => {
+      if (--this.pending === 0) setTimeout(() => this.whenIdle(), 0);
+    });
+  }
+
+  // Idle with a new body: its distance field (tens of ms) is built now rather than in the first fit.
+  private whenIdle(): void {
+    if (this.pending === 0 && !this.field && this.body) this.field = new BodyDistanceField(this.body.positions, this.body.indices);
   }
 
   private async handle(req: FitRequest): Promise<void> {
@@ -45,6 +56,7 @@ class FitWorkerHost {
         return null;
       case 'setGarment':
         s.setGarment(req.mesh);
+        this.garmentIndices = req.mesh.indices;
         return null;
       case 'setGarmentSkeleton':
         s.setGarmentSkeleton(req.heads, req.tails);
@@ -95,10 +107,12 @@ class FitWorkerHost {
     const positions = s.result();
     this.field ??= this.body ? new BodyDistanceField(this.body.positions, this.body.indices) : null;
     const distance = this.field ? this.field.signedDistances(positions) : new Float32Array(positions.length / 3);
-    transfer.push(positions.buffer, distance.buffer);
+    // Normals here too: the page then only copies arrays into the garment's geometry.
+    const normals = vertexNormals({ positions, indices: this.garmentIndices });
+    transfer.push(positions.buffer, normals.buffer, distance.buffer);
     const report = s.report();
     report.timings_ms = { ...timings, total };
-    return { positions, distance, distanceCap_m: this.field?.cap_m ?? 0.05, report, worker_ms: performance.now() - t0 };
+    return { positions, normals, distance, distanceCap_m: this.field?.cap_m ?? 0.05, report, worker_ms: performance.now() - t0 };
   }
 
   // The metrics stage on its own: the page shows a fit first and measures it after, so an

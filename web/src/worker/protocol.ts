@@ -23,6 +23,8 @@ export type FitRequest = FitRequestBody & { id: number };
 /** What a fit returns: garment positions, per-vertex signed distance to the body, the report. */
 export interface FitOutput {
   positions: Float64Array;
+  /** Unit vertex normals of the fitted garment, for display (computed in the worker). */
+  normals: Float32Array;
   /** Signed distance (m) of each garment vertex to the body: < 0 inside, clamped to ±distanceCap_m. */
   distance: Float32Array;
   distanceCap_m: number;
