@@ -292,3 +292,31 @@ TEST(SkeletonEmbed, AutoSkeletonFollowsAGarmentShiftedSideways) {
 }
 
 }  // namespace
+
+namespace {
+
+// The upper half of a sphere shell, 1 cm off a sphere of radius r standing on y = 0.
+TriMesh cap_for_sphere(double r) {
+  const TriMesh s = gf::test::uv_sphere(r + 0.01, 24, 32, Vec3(0, r, 0));
+  std::vector<int> keep;
+  for (int f = 0; f < s.F.rows(); ++f)
+    if (s.V(s.F(f, 0), 1) > r && s.V(s.F(f, 1), 1) > r && s.V(s.F(f, 2), 1) > r) keep.push_back(f);
+  TriMesh cap{s.V, gf::MatX3i(int(keep.size()), 3)};
+  for (size_t i = 0; i < keep.size(); ++i) cap.F.row(int(i)) = s.F.row(keep[i]);
+  return cap;
+}
+
+}  // namespace
+
+TEST(AutoSkeleton, FindsTheHeightOfTheBodyAGarmentWasMadeOn) {
+  const TriMesh body = gf::test::uv_sphere(0.5, 32, 48, Vec3(0, 0.5, 0));
+  const gf::InsideTest inside(body);
+  const Vec3 feet(0, 0, 0);
+  // Made on this body: its own height, exactly.
+  EXPECT_EQ(gf::garment_body_height(cap_for_sphere(0.5), inside, feet), 1.0);
+  // Made on a body 80 % and 120 % as tall (and as wide): found within a step.
+  EXPECT_NEAR(gf::garment_body_height(cap_for_sphere(0.4), inside, feet), 0.8, 0.011);
+  EXPECT_NEAR(gf::garment_body_height(cap_for_sphere(0.6), inside, feet), 1.2, 0.011);
+  // Within 4 % it keeps the body's own height (the spread of garments on their own body).
+  EXPECT_EQ(gf::garment_body_height(cap_for_sphere(0.49), inside, feet), 1.0);
+}

@@ -141,7 +141,9 @@ void Fitter::set_garment_skeleton(const MatX3& head, const MatX3& tail) {
 const Embedding& Fitter::auto_garment_skeleton() {
   require_inputs();
   if (done_ < 1) prepare();
-  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, body_skeleton_);
+  // The body's inside test (with its under layers) tells the height the garment was made for.
+  support();
+  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, body_skeleton_, support_inside_.get());
   garment_skeleton_ = embedding_.skeleton;
   garment_skeleton_set_ = true;
   deformer_ready_ = false;

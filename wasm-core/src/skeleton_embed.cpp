@@ -334,9 +334,77 @@ Embedding embed_skeleton(const TriangleBvh& garment_bvh, const Skeleton& guess,
   return out;
 }
 
+double garment_body_height(const TriMesh& garment, const InsideTest& body_inside, const Vec3& feet) {
+  constexpr int kScaleSamples = 300;    // garment vertices probed (an even stride)
+  constexpr double kMinHeight = 0.75, kMaxHeight = 1.3, kHeightStep = 0.01;
+  constexpr double kMinGirth = 0.7, kMaxGirth = 1.4, kGirthStep = 0.05;
+  constexpr double kReach_m = 0.05;     // distances are clamped here (loose parts, far misses)
+  constexpr double kInsideCost = 3.0;   // cloth inside the body is worse than cloth off it
+  // Another height must fit clearly better, and differ by more than the spread measured on
+  // garments against the body they were made on (up to 2.5 %).
+  constexpr double kClearGain = 0.9, kMinChange = 0.04;
+  const int n = int(garment.V.rows());
+  const int stride = std::max(1, n / kScaleSamples);
+  // Cost of the body scaled about the feet by `girth` across and `height` along its height: the
+  // mean clamped distance of G to it, inside counted kInsideCost times. The scaled body's
+  // distance at g is about min(girth, height) times the body's at the unscaled point. Girth is
+  // a nuisance here (garments are made loose or tight): each height takes its best girth.
+  auto cost = [&](double girth, double height) {
+    const Vec3 inverse(1 / girth, 1 / height, 1 / girth);
+    const double metric = std::min(girth, height);
+    double sum = 0;
+    int count = 0;
+    for (int i = 0; i < n; i += stride) {
+      const Vec3 g = garment.V.row(i);
+      const Vec3 q = feet + (g - feet).cwiseProduct(inverse);
+      const double d = metric * body_inside.signed_distance(q, nullptr, kReach_m / metric);
+      sum += d < 0 ? kInsideCost * std::min(-d, kReach_m) : std::min(d, kReach_m);
+      ++count;
+    }
+    return count ? sum / count : 0.0;
+  };
+  // Best girth for a height: a coarse scan, then the neighbours of its best.
+  auto best_girth_cost = [&](double height) {
+    double best = std::numeric_limits<double>::infinity(), best_w = 1;
+    for (double w = kMinGirth; w <= kMaxGirth + 1e-9; w += 2 * kGirthStep) {
+      const double c = cost(w, height);
+      if (c < best) best = c, best_w = w;
+    }
+    return std::min({best, cost(best_w - kGirthStep, height), cost(best_w + kGirthStep, height)});
+  };
+  const double own = best_girth_cost(1.0);
+  double best = own, best_height = 1.0;
+  for (double h = kMinHeight; h <= kMaxHeight + 1e-9; h += 2 * kHeightStep) {
+    const double c = best_girth_cost(h);
+    if (c < best) best = c, best_height = h;
+  }
+  for (const double h : {best_height - kHeightStep, best_height + kHeightStep}) {
+    const double c = best_girth_cost(h);
+    if (c < best) best = c, best_height = h;
+  }
+  return best < kClearGain * own && std::abs(best_height - 1) > kMinChange ? best_height : 1.0;
+}
+
 Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                                const Skeleton& body_skeleton) {
-  check_skeleton(body_skeleton, "body skeleton");
+                                const Skeleton& input_skeleton, const InsideTest* body_inside) {
+  check_skeleton(input_skeleton, "body skeleton");
+  Skeleton body_skeleton = input_skeleton;
+  if (body_inside && input_skeleton.size() > 0 && garment.V.rows() > 0) {
+    // Made on a body of another height: scale the copy about the feet first.
+    Vec3 feet = Vec3::Zero();
+    double floor_y = std::numeric_limits<double>::infinity();
+    for (int b = 0; b < input_skeleton.size(); ++b) {
+      feet += 0.5 * (input_skeleton.head.row(b) + input_skeleton.tail.row(b)).transpose();
+      floor_y = std::min({floor_y, input_skeleton.head(b, 1), input_skeleton.tail(b, 1)});
+    }
+    feet /= double(input_skeleton.size());
+    feet.y() = floor_y;
+    const double h = garment_body_height(garment, *body_inside, feet);
+    for (int b = 0; b < body_skeleton.size(); ++b) {
+      body_skeleton.head.row(b) = (feet + h * (Vec3(input_skeleton.head.row(b)) - feet)).transpose();
+      body_skeleton.tail.row(b) = (feet + h * (Vec3(input_skeleton.tail.row(b)) - feet)).transpose();
+    }
+  }
   if (body_skeleton.size() == 0)
     throw Error(Status::invalid_argument, "the body skeleton has no joints");
   if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())

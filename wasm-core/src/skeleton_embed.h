@@ -41,15 +41,22 @@ Embedding embed_skeleton(const TriangleBvh& garment_bvh, const Skeleton& guess,
 // Automatic garment skeleton: scales and places a copy of body_skeleton to the garment's
 // extent, then embeds it from the front view (-Z). Good when the garment's pose is close to
 // the body's.
-// \note The copy is placed by a uniform scale about the feet (the lowest joint) and a sideways
-//       shift, fitted (a few robust iterations, bounded to +-15 % and +-5 cm) so that the joints
-//       whose front-view line passes through G move to the centre of G's horizontal
-//       cross-section around them. The fit is kept only when those joints are clearly
-//       off-centre (> 2 cm rms) and it halves that; otherwise the copy is S_H itself. The
-//       embedding then keeps the depth of joints that lie inside G, and only those are
-//       constrained. A garment made on a body of another height is not recognised as such
-//       (the cross-sections say nothing about height): drag the joints.
+// \note With the body (body_inside), the copy is first scaled about the feet to the height of
+//       the body the garment was made on: the scale in [0.75, 1.3] at which the body, so
+//       scaled (and at its best girth), best fills G (garment vertices close outside it, none
+//       inside), kept when it fits clearly better and differs by more than 4 %. Then a
+//       uniform scale about the feet (the lowest joint) and a sideways shift are fitted (a
+//       few robust iterations, bounded to +-15 % and +-5 cm) so that the joints whose
+//       front-view line passes through G move to the centre of G's horizontal cross-section
+//       around them. That fit is kept only when those joints are clearly off-centre (> 2 cm
+//       rms) and it halves that. The embedding then keeps the depth of joints that lie inside
+//       G, and only those are constrained.
 Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                                const Skeleton& body_skeleton);
+                                const Skeleton& body_skeleton,
+                                const InsideTest* body_inside = nullptr);
+
+// Height scale about the point `feet` of the body the garment was made on, relative to this
+// body (see auto_garment_skeleton); 1 when no other height clearly fits better.
+double garment_body_height(const TriMesh& garment, const InsideTest& body_inside, const Vec3& feet);
 
 }  // namespace gf

@@ -9,6 +9,7 @@
 namespace gf {
 
 using Vec3 = Eigen::Vector3d;
+using Vec2 = Eigen::Vector2d;
 using Vec4 = Eigen::Vector4d;
 using Quat = Eigen::Quaterniond;
 using VecX = Eigen::VectorXd;
