@@ -53,6 +53,8 @@ export class DemoLibrary {
   async garment(): Promise<GarmentInput> {
     const index = await this.list();
     const body = await this.body(index.default);
+    // A task of its own, not one long task with the body's parsing.
+    await new Promise((resolve) => setTimeout(resolve, 0));
     const dress = makeDemoDress(body.mesh);
     return { name: 'Demo dress', mesh: { positions: dress.positions, indices: dress.indices }, demo: true };
   }

@@ -383,7 +383,8 @@ function refresh(app: App): void {
   const select = byId<HTMLSelectElement>('demo-body');
   if (select.options.length) select.value = app.work.body?.demoId ?? '';
   const { body, garment } = app.work;
-  const n = (x: number) => x.toLocaleString('en');
+  // Not toLocaleString: its first call loads ICU data, 20-200 ms of main thread.
+  const n = (x: number) => String(x).replace(/\B(?=(\d{3})+$)/g, ',');
   byId('inputs-info').replaceChildren(
     el('div', {}, `Body: ${body ? `${body.name} — ${n(body.mesh.positions.length / 3)} vertices, ${body.skeleton.names.length} joints` : 'none'}`),
     el('div', {}, `Garment: ${garment ? `${garment.name} — ${n(garment.mesh.positions.length / 3)} vertices` : 'none'}`),

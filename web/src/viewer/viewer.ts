@@ -2,6 +2,7 @@
 // tool overlays, one orbit camera. Renders on demand (requestRender), never in a loop.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { vertexNormals } from '../io/gltf';
 import type { MeshData } from '../io/types';
 import { heatColors, regionColors } from './heatmap';
 import { SkeletonView } from './skeleton_view';
@@ -103,7 +104,7 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.controls.addEventListener('change', () => this.requestRender());
     this.controls.update();
 
-    this.precompile();
+    this.precompile(floor.material);
     // Input ends any wait for a result (deferFrames): what the user does shows at once.
     window.addEventListener('pointerdown', this.releaseOnInput, { capture: true, passive: true });
     window.addEventListener('keydown', this.releaseOnInput, { capture: true, passive: true });
@@ -114,32 +115,38 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.resize();
   }
 
-  // Compiles the shader variants the first frames need (lit body and garment, with and without
-  // vertex colours; the ghost) while the inputs load: with KHR_parallel_shader_compile this
-  // does not block the main thread. A software renderer (SwiftShader) also builds a pipeline
-  // at the first draw with it (50-100 ms): the heat-map garment is drawn on a triangle that
-  // covers no pixel in the first frame with inputs (before the first fit), so the frame that
-  // shows the fit does not pay for it. (Drawn into an off-screen target instead, it did not
-  // count: the canvas has its own pipelines.)
-  private precompile(): void {
+  // Compiles the shader variants the first frames need (the floor; lit body and garment, with
+  // and without vertex colours; the ghost) while the inputs load, in that order, one per task:
+  // three builds each program's source on the main thread (~15 ms), and with
+  // KHR_parallel_shader_compile the compile itself does not block it. A software renderer
+  // (SwiftShader) also builds a pipeline at the first draw with a program (50-100 ms): the
+  // heat-map garment is drawn on a triangle that covers no pixel in the first frame with inputs
+  // (before the first fit), so the frame that shows the fit does not pay for it. (Drawn into an
+  // off-screen target instead, it did not count: the canvas has its own pipelines.)
+  private precompile(floor: THREE.Material): void {
     const tri = new THREE.BufferGeometry();
     tri.setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3));
     tri.setAttribute('normal', new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1]), 3));
     tri.setAttribute('color', new THREE.BufferAttribute(new Float32Array(9), 3));
     tri.setIndex([0, 1, 2]);
-    const compile = new THREE.Group();
-    for (const m of [this.body.material, this.garment.material]) {
-      for (const vertexColors of [false, true]) {
-        const c = m.clone();
-        c.vertexColors = vertexColors;
-        compile.add(new THREE.Mesh(tri, c));
+    const variant = (m: THREE.MeshStandardMaterial, vertexColors: boolean) => {
+      const c = m.clone();
+      c.vertexColors = vertexColors;
+      return new THREE.Mesh(tri, c);
+    };
+    const heat = variant(this.garment.material, true);
+    // The clones stay alive: disposing them would release the programs compiled for them.
+    const meshes = [
+      new THREE.Mesh(tri, floor), variant(this.body.material, false), variant(this.garment.material, false),
+      heat, variant(this.body.material, true), new THREE.Mesh(tri, this.original.material),
+    ];
+    void (async () => {
+      for (const m of meshes) {
+        // Lights come from the scene (targetScene), so the programs match the real ones.
+        this.renderer.compileAsync(m, this.camera, this.scene).catch(() => undefined);
+        await new Promise((resolve) => setTimeout(resolve, 0));
       }
-    }
-    compile.add(new THREE.Mesh(tri, this.original.material));
-    // The clones stay alive: disposing them would release the programs just compiled.
-    // Lights come from the scene (targetScene), so the programs match the real ones.
-    this.renderer.compileAsync(compile, this.camera, this.scene).catch(() => undefined);
-    const heat = new THREE.Mesh(tri, (compile.children[3] as THREE.Mesh).material);
+    })();
     heat.frustumCulled = false;
     this.warm = new THREE.Group().add(heat);
   }
@@ -158,8 +165,9 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   /** The input garment: shown as the ghost, and as the garment until a fit arrives. */
   setGarment(mesh: MeshData): void {
     this.warmWithInputs();
-    replaceGeometry(this.original, meshGeometry(mesh));
-    replaceGeometry(this.garment, meshGeometry(mesh));
+    const g = meshGeometry(mesh);
+    replaceGeometry(this.original, g);
+    replaceGeometry(this.garment, g.clone());
     this.hasHeat = false;
     this.applyDisplay();
   }
@@ -410,8 +418,9 @@ function hasPositions(m: THREE.Mesh): boolean {
 export function meshGeometry(mesh: MeshData): THREE.BufferGeometry {
   const g = new THREE.BufferGeometry();
   g.setAttribute('position', new THREE.BufferAttribute(Float32Array.from(mesh.positions), 3));
+  // io's typed loop: a few times faster than three's computeVertexNormals on a 26k-face body.
+  g.setAttribute('normal', new THREE.BufferAttribute(vertexNormals(mesh), 3));
   g.setIndex(new THREE.BufferAttribute(mesh.indices, 1));
-  g.computeVertexNormals();
   g.computeBoundingBox();
   g.computeBoundingSphere();
   return g;
