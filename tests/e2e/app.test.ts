@@ -102,6 +102,24 @@ describe('garment-fit app', () => {
     expect(s.history.undo).toBe('Paint regions');
   });
 
+  it('undo and redo show the fits kept from before at once, without fitting again', async () => {
+    const painted = await hook(h.page, (g) => ({ result: g.result(), fits: g.perf().fitWall_ms.length }));
+    await h.page.keyboard.press('Control+z');
+    await idle(h.page);
+    const undone = await hook(h.page, (g) => ({ result: g.result(), edit: g.perf().edits.at(-1), history: g.state().history, status: g.status() }));
+    expect(undone.history.redo).toBe('Paint regions');
+    expect(undone.edit?.cached).toBe(true);
+    expect(undone.status).toBe('done');
+    expect(maxDifference(undone.result!, painted.result!)).toBeGreaterThan(1e-6);
+    await h.page.keyboard.press('Control+Shift+z');
+    await idle(h.page);
+    const redone = await hook(h.page, (g) => ({ result: g.result(), edit: g.perf().edits.at(-1), history: g.state().history, fits: g.perf().fitWall_ms.length }));
+    expect(redone.history.undo).toBe('Paint regions');
+    expect(redone.edit?.cached).toBe(true);
+    expect(maxDifference(redone.result!, painted.result!)).toBe(0);
+    expect(redone.fits).toBe(painted.fits);
+  });
+
   it('a girth placed on the garment is measured, and editing it changes its length', async () => {
     await h.page.keyboard.press('g');
     const p = await h.page.evaluate(() => window.__garmentFit.frontPoint('garment', 1.0));

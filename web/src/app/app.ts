@@ -347,12 +347,17 @@ export class App {
     this.scheduleAutosave();
   }
 
-  /** Shows the kept fit of the current edit state, if there is a measured one. */
+  /**
+   * Shows the kept fit of the current edit state, if there is one. One that was superseded
+   * before it was measured is shown and fitted again (the core re-runs it to measure it).
+   */
   private showKept(): boolean {
     const key = this.editKey();
     const out = this.results.get(key);
-    if (!out?.report.metrics) return false;
+    if (!out) return false;
     this.showResult(out, key, null);
+    // Not refit(): its frames would wait for the fit, and the kept one is to show now.
+    if (!out.report.metrics) void this.runner.request();
     return true;
   }
 
