@@ -355,9 +355,12 @@ export class App {
     const key = this.editKey();
     const out = this.results.get(key);
     if (!out) return false;
+    // The core catches up meanwhile (queued before the girth measures, which need it), so the
+    // next edit does not pay for the stages this one skipped. Not refit(): its frames would
+    // wait for the fit, and the kept one is to show now.
+    if (out.report.metrics) this.client.run('adjust').catch(() => undefined);
+    else void this.runner.request();
     this.showResult(out, key, null);
-    // Not refit(): its frames would wait for the fit, and the kept one is to show now.
-    if (!out.report.metrics) void this.runner.request();
     return true;
   }
 

@@ -87,6 +87,9 @@ class FitWorkerHost {
         return this.fit(s, req.id, req.stage, transfer);
       case 'metrics':
         return this.metrics(s, req.id);
+      case 'run':
+        s.run(req.stage);
+        return null;
     }
   }
 

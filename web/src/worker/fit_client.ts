@@ -94,6 +94,10 @@ export class FitClient {
   fit(stage: Stage = 'metrics', progress?: ProgressListener): Promise<FitOutput> {
     return this.send({ op: 'fit', stage }, progress);
   }
+  /** Runs the stages up to `stage` that are not up to date; no result comes back. */
+  run(stage: Stage): Promise<null> {
+    return this.send({ op: 'run', stage });
+  }
   /** Runs the metrics stage on the last fit; resolves to the report with them. */
   metrics(progress?: ProgressListener): Promise<FitReport> {
     return this.send({ op: 'metrics' }, progress);

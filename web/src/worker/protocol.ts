@@ -16,7 +16,9 @@ export type FitRequestBody =
   | { op: 'girthCurve'; plane: Plane }
   | { op: 'fit'; stage: Stage }
   /** The metrics stage alone, on the last fit (run after its result is shown). */
-  | { op: 'metrics' };
+  | { op: 'metrics' }
+  /** Brings the session's stages up to `stage` without returning a result (after a kept fit is shown). */
+  | { op: 'run'; stage: Stage };
 
 export type FitRequest = FitRequestBody & { id: number };
 
@@ -47,6 +49,7 @@ export interface FitReplies {
   girthCurve: GirthCurve;
   fit: FitOutput;
   metrics: FitReport;
+  run: null;
 }
 
 export type FitResponse =
