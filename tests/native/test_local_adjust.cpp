@@ -206,6 +206,40 @@ TEST(LocalAdjust, LoadingRegionPullsAGarmentIntoContact) {
   EXPECT_GE(min_signed_distance(X, body), 0.0);
 }
 
+TEST(LocalAdjust, RegionEditStartsWarmAndMatchesAColdSolve) {
+  // A tube 1 cm inside the body (penetrations to resolve) with a loading region that grows:
+  // the second call reuses the first's state and lands where a fresh adjuster does.
+  const Body body(cylinder_body(0.15, 0.0, 1.0, 40, 48));
+  const gf::TriMesh garment = tube(0.2, 0.8, 24, 36, [](double th, double y) {
+    return 0.14 + 0.03 * (y > 0.5) + 0.002 * std::cos(5 * th);
+  });
+  gf::VecX t1 = gf::VecX::Zero(body.mesh.V.rows()), t2 = t1;
+  for (int i = 0; i < body.mesh.V.rows(); ++i) {
+    if (body.mesh.V(i, 1) > 0.7) t1[i] = 1.0;
+    if (body.mesh.V(i, 1) > 0.55) t2[i] = 1.0;
+  }
+  gf::LocalAdjuster adjuster;
+  adjuster.precompute(garment);
+  gf::AdjustReport first, edited, cold;
+  adjuster.adjust(garment.V, body.mesh, body.inside, body.normals, t1, gf::AdjustOptions{}, {}, &first);
+  const MatX3 warm = adjuster.adjust(garment.V, body.mesh, body.inside, body.normals, t2,
+                                     gf::AdjustOptions{}, {}, &edited);
+  const MatX3 fresh = run(garment, body, t2, &cold);
+  EXPECT_FALSE(first.warm_start);
+  EXPECT_TRUE(edited.warm_start);
+  EXPECT_FALSE(cold.warm_start);
+  EXPECT_TRUE(edited.converged);
+  EXPECT_LE(edited.iterations, cold.iterations);
+  EXPECT_GE(min_signed_distance(warm, body), 0.0);
+  EXPECT_LT((warm - fresh).rowwise().norm().maxCoeff(), 0.002);
+  // Another start (the garment moved) is a cold start again.
+  MatX3 moved = garment.V;
+  moved.col(1).array() += 0.01;
+  gf::AdjustReport other;
+  adjuster.adjust(moved, body.mesh, body.inside, body.normals, t2, gf::AdjustOptions{}, {}, &other);
+  EXPECT_FALSE(other.warm_start);
+}
+
 TEST(LocalAdjust, ExtraConstraintsAreHonouredAndChecked) {
   const Body body(cylinder_body(0.15, 0.0, 1.0, 20, 24));
   const gf::TriMesh garment = tube(0.2, 0.8, 12, 18, [](double, double) { return 0.20; });

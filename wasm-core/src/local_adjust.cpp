@@ -75,6 +75,40 @@ struct CoverHit {
 
 }  // namespace
 
+// What one adjust() leaves for the next from the same start on the same body (an edit of the
+// loading regions or of girth targets): all that depends on the start and the body alone, as
+// it stood before the first solve, and the penetration constraints that made the result
+// penetration-free, which the next call starts with.
+struct LocalAdjuster::WarmStart {
+  MatX3 start;
+  const double* body_data = nullptr;
+  Eigen::Index body_rows = 0;
+  double search_radius_m = 0, cover_distance_m = 0, cover_depth_m = 0, offset_m = 0;
+  std::vector<ClosestPoint> start_closest;
+  VecX start_sd;
+  std::vector<InsideHit> inside;
+  int inside_count = 0;
+  std::vector<double> side;
+  MatchingPairs pairs;
+  TriangleBvh garment_bvh;
+  std::vector<int> candidates;
+  std::vector<double> slack;
+  std::vector<CoverHit> outside;
+  int outside_count = 0;
+  std::vector<SurfaceConstraint> pen, cover;
+  std::vector<int> pen_of, cover_of;
+
+  bool matches(const MatX3& s, const TriMesh& body, const AdjustOptions& o) const {
+    return body_data == body.V.data() && body_rows == body.V.rows() &&
+           search_radius_m == o.search_radius_m && cover_distance_m == o.cover_distance_m &&
+           cover_depth_m == o.cover_depth_m && offset_m == o.offset_m && start.rows() == s.rows() &&
+           start == s;
+  }
+};
+
+LocalAdjuster::LocalAdjuster() = default;
+LocalAdjuster::~LocalAdjuster() = default;
+
 void LocalAdjuster::precompute(const TriMesh& rest) {
   const int n = int(rest.V.rows());
   if (n == 0 || rest.F.rows() == 0)
@@ -86,6 +120,7 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
   n_ = n;
   F_ = rest.F;
   ready_ = false;
+  warm_.reset();
 
   // Eq. 3 with cotangent weights, each row normalised (L = I - W, sum_j w_ij = 1), so that
   // Laplacian coordinates are lengths and constraint weights lambda ~ 1 balance them.
@@ -262,13 +297,31 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       }
     }
   };
-  detect_inside(start, true);
+  // An edit of the loading regions or girths starts where the last call left off.
+  const bool warm = warm_ && warm_->matches(start, body, options);
+  rep.warm_start = warm;
+  if (warm) {
+    start_closest = warm_->start_closest;
+    last_sd = warm_->start_sd;
+    inside = warm_->inside;
+    inside_count = warm_->inside_count;
+  } else {
+    detect_inside(start, true);
+  }
   timer.lap(rep.ms_detect);
 
   // Outward side of G's faces: away from the body. Each consistently oriented patch by an
   // area-weighted vote of its faces against the body normal at their vertices' closest body
   // points; a face near the body that clearly disagrees with its patch (the upper layer of a
   // folded collar or lapel, which faces the body) follows the body instead.
+  std::vector<double> side;
+  const TriMesh start_mesh{start, F_};
+  MatchingPairs pairs;
+  if (warm) {
+    side = warm_->side;
+    pairs = warm_->pairs;
+    set_loading_weights(pairs, body, region_t);
+  } else {
   MatX3 closest_normal = MatX3::Zero(n_, 3);
   for (int i = 0; i < n_; ++i)
     if (start_closest[i].triangle >= 0)
@@ -291,7 +344,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     face_cos[f] = len > 0 ? w / len : 0.0;
     face_near[f] = dmin < options.cover_distance_m;
   }
-  std::vector<double> side(nf);
+  side.resize(nf);
   for (int f = 0; f < nf; ++f) {
     side[f] = vote[patch_[f]] < 0 ? -1.0 : 1.0;
     if (face_near[f] && std::abs(face_cos[f]) > 0.5) side[f] = face_cos[f] < 0 ? -1.0 : 1.0;
@@ -299,7 +352,6 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
 
   // §5.2: matching pairs from the aligned garment, with normals of its smoothed copy (turned
   // outward); the pairs in loading regions pull G onto the body with the weights of Eq. 8.
-  const TriMesh start_mesh{start, F_};
   MatX3 normals = smoothed_normals(start_mesh, kSmoothingIterations, kSmoothingStep);
   {
     VecX vertex_side = VecX::Zero(n_);
@@ -309,8 +361,9 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       if (vertex_side[i] < 0) normals.row(i) *= -1.0;
   }
   timer.lap(rep.ms_match);
-  const MatchingPairs pairs = match_garment_to_body(start_mesh, normals, body, body_normals,
-                                                    body_bvh, region_t, options.search_radius_m);
+  pairs = match_garment_to_body(start_mesh, normals, body, body_normals, body_bvh, region_t,
+                                options.search_radius_m);
+  }
   // Extra constraints (girth targets, §5.4) come with the paper's lambda, relative to a unit
   // detail term.
   std::vector<SurfaceConstraint> fixed = extra;
@@ -336,10 +389,18 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   // Covered body vertices outside G (§5.3, second case). Candidates: body vertices near G at
   // the start; one that was found well inside G (or far from it) is checked again only once
   // G has moved enough to change that.
-  TriangleBvh garment_bvh(start_mesh);
+  TriangleBvh garment_bvh;
   MatX3 face_normal(nf, 3);
   std::vector<int> candidates;
-  {
+  std::vector<double> slack;   // how far G may move before b needs checking again
+  std::vector<CoverHit> outside;
+  if (warm) {
+    garment_bvh = warm_->garment_bvh;
+    candidates = warm_->candidates;
+    slack = warm_->slack;
+  } else {
+    garment_bvh = TriangleBvh(start_mesh);
+    slack.assign(nb, 0.0);
     Eigen::AlignedBox3d box;
     for (int i = 0; i < n_; ++i) box.extend(Vec3(start.row(i).transpose()));
     const double reach = options.cover_distance_m + kCandidateMargin;
@@ -348,8 +409,6 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     for (int b = 0; b < nb; ++b)
       if (box.contains(Vec3(body.V.row(b).transpose()))) candidates.push_back(b);
   }
-  std::vector<double> slack(nb, 0.0);   // how far G may move before b needs checking again
-  std::vector<CoverHit> outside;
   auto detect_outside = [&](const MatX3& X, bool refit, double moved, bool exact) {
     outside.clear();
     outside_count = 0;
@@ -394,7 +453,39 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     }
     candidates.resize(kept);
   };
-  detect_outside(start, false, 0.0, true);
+  if (warm) {
+    // face_normal of the start (detect_outside sets it on each pass).
+    for (int f = 0; f < nf; ++f) {
+      const Vec3 a = start.row(F_(f, 0)), b = start.row(F_(f, 1)), c = start.row(F_(f, 2));
+      const Vec3 n2 = (b - a).cross(c - a);
+      const double len = n2.norm();
+      face_normal.row(f) = (len > 0 ? Vec3(side[f] * n2 / len) : Vec3::Zero()).transpose();
+    }
+    outside = warm_->outside;
+    outside_count = warm_->outside_count;
+  } else {
+    detect_outside(start, false, 0.0, true);
+    warm_ = std::make_unique<WarmStart>();
+    WarmStart& w = *warm_;
+    w.start = start;
+    w.body_data = body.V.data();
+    w.body_rows = body.V.rows();
+    w.search_radius_m = options.search_radius_m;
+    w.cover_distance_m = options.cover_distance_m;
+    w.cover_depth_m = options.cover_depth_m;
+    w.offset_m = options.offset_m;
+    w.start_closest = start_closest;
+    w.start_sd = last_sd;
+    w.inside = inside;
+    w.inside_count = inside_count;
+    w.side = side;
+    w.pairs = pairs;
+    w.garment_bvh = garment_bvh;
+    w.candidates = candidates;
+    w.slack = slack;
+    w.outside = outside;
+    w.outside_count = outside_count;
+  }
   rep.garment_inside_start = inside_count;
   rep.body_outside_start = outside_count;
   timer.lap(rep.ms_detect);
@@ -431,6 +522,12 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   std::vector<int> pen_of(n_, -1), cover_of(nb, -1);
   VecX vertex_shift = VecX::Zero(n_);
   std::vector<SurfaceConstraint> pen, cover;
+  if (warm) {
+    pen = warm_->pen;
+    cover = warm_->cover;
+    pen_of = warm_->pen_of;
+    cover_of = warm_->cover_of;
+  }
   MatX3 X = start;
   bool detected_current = true;
   for (int it = 0; it < max_iterations; ++it) {
@@ -440,7 +537,14 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       timer.lap(rep.ms_detect);
       detected_current = true;
     }
-    if (inside_count == 0 && outside_count == 0 && (it > 0 || fixed.empty())) break;
+    // A warm start solves first with the constraints it inherited (the start's penetrations
+    // are what they fixed).
+    const bool inherited = warm && it == 0;
+    if (!inherited && inside_count == 0 && outside_count == 0 && (it > 0 || fixed.empty())) break;
+    if (inherited) {
+      inside.clear();
+      outside.clear();
+    }
     // §5.3: new penetrations get a constraint; ones that persist are pulled harder. Earlier
     // constraints stay, so that what was fixed stays fixed (no oscillation).
     //
@@ -527,6 +631,10 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     detect_outside(X, false, 0.0, true);
     timer.lap(rep.ms_detect);
   }
+  warm_->pen = pen;
+  warm_->cover = cover;
+  warm_->pen_of = pen_of;
+  warm_->cover_of = cover_of;
   rep.converged = inside_count == 0 && outside_count == 0;
   rep.garment_inside = inside_count;
   rep.body_outside = outside_count;

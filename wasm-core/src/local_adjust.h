@@ -18,6 +18,7 @@
 // iteration converges instead of oscillating.
 #pragma once
 #include <Eigen/SparseCholesky>
+#include <memory>
 #include "bvh.h"
 #include "laplacian.h"
 #include "matching.h"
@@ -68,13 +69,19 @@ struct AdjustReport {
   double ms_match = 0;             // smoothed normals, matching pairs, loading constraints
   double ms_detect = 0;            // penetration tests, both directions, all iterations
   double ms_solve = 0;             // assembly, numeric factorization and solves
+  bool warm_start = false;         // started from the last call's state (same start and body)
 };
 
 class LocalAdjuster {
  public:
+  LocalAdjuster();
+  ~LocalAdjuster();
   // @param[in] rest    G as given (its cotangent Laplacian coordinates are kept: detail)
   void precompute(const TriMesh& rest);
-  // Runs matching + penetration iterations from `start` (the aligned garment). `extra` adds
+  // Runs matching + penetration iterations from `start` (the aligned garment). A call with the
+  // same start, body (same vertex storage) and options as the last one (an edit of region_t or
+  // of `extra`) reuses its matching pairs and penetration tests of the start, and starts from
+  // the penetration constraints it ended with: it converges in a pass or two. `extra` adds
   // constraints (girth targets, §5.4) kept through all iterations; their lambda is in the
   // paper's units (Eq. 4 with a unit detail term: 5 is hard-ish) and is scaled by
   // options.laplacian_weight here. region_t may be empty (no loading regions).
@@ -104,6 +111,8 @@ class LocalAdjuster {
   std::vector<int> patch_;      // consistently oriented patch of each face (pieces of G split
   int patches_ = 0;             // where neighbouring faces disagree on their winding)
   bool ready_ = false;
+  struct WarmStart;
+  std::unique_ptr<WarmStart> warm_;
 };
 
 }  // namespace gf

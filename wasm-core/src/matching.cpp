@@ -163,8 +163,6 @@ MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment
     out.triangle[i] = best_f;
     out.point.row(i) = best_p.transpose();
     out.bary.row(i) = best_b.transpose();
-    if (region_t.size() != 0)
-      for (int k = 0; k < 3; ++k) out.t[i] += best_b[k] * region_t[body.F(best_f, k)];
   }
 
   // Eq. 7: the part of p_i - v_i across the mean direction of the neighbours' pairs.
@@ -178,8 +176,6 @@ MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment
     count[e[0]] += 1;
     count[e[1]] += 1;
   }
-  double sum_c = 0;
-  int matched = 0;
   for (int i = 0; i < n; ++i) {
     const Vec3 ri = r.row(i).transpose();
     const double len = count[i] > 0 ? (d.row(i) / count[i]).norm() : 0.0;
@@ -189,15 +185,33 @@ MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment
     } else {
       out.c[i] = ri.norm();
     }
-    if (out.triangle[i] >= 0) sum_c += out.c[i], ++matched;
+  }
+  set_loading_weights(out, body, region_t);
+  return out;
+}
+
+void set_loading_weights(MatchingPairs& pairs, const TriMesh& body, const VecX& region_t) {
+  if (region_t.size() != 0 && region_t.size() != body.V.rows())
+    throw Error(Status::invalid_argument,
+                "the loading coefficients must have one value per body vertex");
+  const int n = int(pairs.triangle.size());
+  pairs.t = VecX::Zero(n);
+  pairs.weight = VecX::Zero(n);
+  double sum_c = 0;
+  int matched = 0;
+  for (int i = 0; i < n; ++i) {
+    const int f = pairs.triangle[i];
+    if (f < 0) continue;
+    sum_c += pairs.c[i], ++matched;
+    if (region_t.size() != 0)
+      for (int k = 0; k < 3; ++k) pairs.t[i] += pairs.bary(i, k) * region_t[body.F(f, k)];
   }
   // Eq. 8: lambda_i = t(p_i) exp(1 - c_i / mean c), for pairs that land in a loading region.
   const double mean_c = matched > 0 ? sum_c / matched : 0.0;
   for (int i = 0; i < n; ++i) {
-    if (out.triangle[i] < 0 || !(out.t[i] > 0)) continue;
-    out.weight[i] = out.t[i] * (mean_c > 1e-12 ? std::exp(1.0 - out.c[i] / mean_c) : std::exp(1.0));
+    if (pairs.triangle[i] < 0 || !(pairs.t[i] > 0)) continue;
+    pairs.weight[i] = pairs.t[i] * (mean_c > 1e-12 ? std::exp(1.0 - pairs.c[i] / mean_c) : std::exp(1.0));
   }
-  return out;
 }
 
 }  // namespace gf

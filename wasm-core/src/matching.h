@@ -36,6 +36,10 @@ struct MatchingPairs {
 // @param[in] body_bvh        BVH over H
 // @param[in] region_t        per body vertex loading coefficient (may be empty: all 0)
 // @param[in] search_radius_m candidates within this distance (the paper's 5 cm leaves)
+// Sets t and weight of pairs (Eq. 8) for other loading coefficients: the pairs themselves
+// (Eqs. 6-7) do not depend on them, so an edit of the regions reuses them.
+void set_loading_weights(MatchingPairs& pairs, const TriMesh& body, const VecX& region_t);
+
 MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment_normals,
                                     const TriMesh& body, const MatX3& body_normals,
                                     const TriangleBvh& body_bvh, const VecX& region_t,

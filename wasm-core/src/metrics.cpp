@@ -15,6 +15,7 @@ constexpr double kCoverRadius_m = 0.05;         // body vertices farther from G 
 constexpr double kSideOffset_m = 0.002;         // where each side of a face is probed
 constexpr int kOrientationSamples = 1000;       // faces probed in all (see below)
 constexpr int kMinPieceSamples = 64;            // but at least this many per piece
+constexpr double kBeneathCos = 0.5;             // cos 60 degrees: see body_poking_through
 
 // Faces around each undirected edge, bucketed by the edge's smaller vertex (counting sort).
 struct EdgeFaces {
@@ -181,9 +182,10 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
   std::vector<int> piece;
   garment_topology(F, nv, boundary, piece);
   const MatX3 normal = oriented_face_normals(fitted, F, piece, garment_inside);
-  // A body vertex outside G with G passing beneath its skin (within the cover radius along the
-  // inward normal) pokes through the cloth; one without lies beyond the garment's edge: a hand
-  // past a folded cuff, a neck above a collar, whose closest point of G is on the fold.
+  // A body vertex outside G whose closest point of G lies beneath its skin (within 60 degrees
+  // of its inward normal) pokes through the cloth. Otherwise the cloth is beside or over it: a
+  // hand past a folded cuff or a neck above a collar (closest point on the fold), a wrist
+  // inside a cuff's lining (whose normal the garment's orientation turns towards the body).
   const MatX3 body_normal = vertex_normals(body.V, body.F);
   int covered = 0, through = 0, poking = 0;
   for (int v = 0; v < body.V.rows(); ++v) {
@@ -195,8 +197,8 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
     ++covered;
     if (!((p - cp.point).dot(normal.row(t).transpose()) > kInsideTolerance_m)) continue;
     ++through;
-    const Vec3 inward = -body_normal.row(v).transpose();
-    poking += inward.squaredNorm() > 0 && garment_inside.bvh().raycast(p, inward, kCoverRadius_m).triangle >= 0;
+    const Vec3 beneath = cp.point - p;
+    poking += -body_normal.row(v).dot(beneath) > kBeneathCos * beneath.norm();
   }
   m.body_covered_vertices = covered;
   m.body_outside_garment = double(through) / std::max(1, covered);
