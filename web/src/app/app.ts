@@ -87,6 +87,8 @@ export class App {
   private readonly ids = new WeakMap<object, number>();
   private nextId = 1;
   private resultWaiters: (() => void)[] = [];
+  /** Stands for a dragged skeleton the worker is embedding (see jointMoved). */
+  private embedding: object | null = null;
   /** Wall time of the fit on screen (ms), null when it was kept from before. */
   private lastWall_ms: number | null = null;
   private elapsedTimer = 0;
@@ -390,7 +392,7 @@ export class App {
    */
   editKey(): string {
     const w = this.work;
-    return `${this.inputsGeneration}|${this.idOf(w.garmentSkeleton)}|${this.idOf(w.regions)}|${this.girths.targetsKey()}`;
+    return `${this.inputsGeneration}|${this.idOf(this.embedding ?? w.garmentSkeleton)}|${this.idOf(w.regions)}|${this.girths.targetsKey()}`;
   }
 
   private idOf(o: object | null): number {
@@ -405,17 +407,27 @@ export class App {
     return this.runner.busy || this.client.busy || this.jointsEmbedding > 0;
   }
 
+  // The worker embeds the dragged skeleton and fits right after, without a round trip to the
+  // page in between: the fit's edit state names the skeleton still on its way by a token,
+  // which the embedded skeleton takes over when it arrives.
   private async jointMoved(heads: Float64Array, tails: Float64Array, view: [number, number, number]): Promise<void> {
     const before = this.work.garmentSkeleton;
     this.editReleased = performance.now();
     this.jointsEmbedding++;
+    const token = {};
+    const embedded = this.client.embedSkeleton(heads, tails, view);
+    this.embedding = token;
+    this.refit();
     try {
-      const after = await this.client.embedSkeleton(heads, tails, view);
+      const after = await embedded;
+      this.ids.set(after, this.idOf(token));
+      this.embedding = null;
       this.history.execute(new EditCommand('Move joint', 'garmentSkeleton', before, after));
       this.showGarmentSkeleton();
-      this.refit();
       this.scheduleAutosave();
     } catch (e) {
+      // The fit that followed fitted the old skeleton under the token's name: never shown.
+      this.embedding = null;
       if (!(e instanceof CancelledError)) this.showError(`The joint could not be placed: ${errorText(e)}`);
       this.showGarmentSkeleton();
     } finally {
