@@ -293,6 +293,22 @@ TEST(InsideTest, SelfIntersectingUnionUsesWindingNearBuriedSheets) {
   EXPECT_LT(inside.signed_distance(Vec3(0.6, 0, 0)), 0);    // inside both
   EXPECT_GT(inside.signed_distance(Vec3(0.6, 1.2, 0)), 0);  // outside both, above the overlap
   EXPECT_GT(inside.signed_distance(Vec3(-1.1, 0, 0)), 0);
+
+  // The way out of a point inside both: not onto the first sphere's buried sheet 0.15 away,
+  // but to the rim where the two surfaces cross (x = 0.6, radius 0.8), outside the union.
+  const Vec3 deep(0.85, 0, 0);
+  gf::ClosestPoint plain;
+  inside.signed_distance(deep, &plain);
+  EXPECT_TRUE(inside.buried(plain.triangle));
+  EXPECT_NEAR(plain.distance, 0.15, 0.01);
+  const gf::ClosestPoint out = inside.closest_exposed(deep);
+  ASSERT_GE(out.triangle, 0);
+  EXPECT_FALSE(inside.buried(out.triangle));
+  EXPECT_NEAR(out.distance, std::hypot(0.25, 0.8), 0.03);
+  EXPECT_NEAR(out.point.x(), 0.6, 0.05);
+  // Where nothing is buried it is the plain closest point.
+  const gf::InsideTest one(a);
+  EXPECT_EQ(one.closest_exposed(Vec3(0.3, 0, 0)).distance, one.bvh().closest(Vec3(0.3, 0, 0)).distance);
 }
 
 TEST(InsideTest, DegenerateFacesGiveNoNaN) {

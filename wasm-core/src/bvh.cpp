@@ -727,6 +727,22 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
   }
   buried_.assign(nf, 0);
   if (watertight_) find_buried(neighbour);
+  if (buried_count_ > 0 && buried_count_ < nf) {
+    TriMesh exposed{V, MatX3i(nf - buried_count_, 3)};
+    for (int f = 0; f < nf; ++f)
+      if (!buried_[f]) {
+        exposed.F.row(int(exposed_triangle_.size())) = F.row(f);
+        exposed_triangle_.push_back(f);
+      }
+    exposed_bvh_ = TriangleBvh(exposed);
+  }
+}
+
+ClosestPoint InsideTest::closest_exposed(const Vec3& p, double max_distance) const {
+  if (exposed_triangle_.empty()) return bvh_.closest(p, max_distance);
+  ClosestPoint c = exposed_bvh_.closest(p, max_distance);
+  if (c.triangle >= 0) c.triangle = exposed_triangle_[size_t(c.triangle)];
+  return c;
 }
 
 // A watertight mesh that intersects itself (MakeHuman's toes and armpits, a seated body's thighs

@@ -97,6 +97,12 @@ class InsideTest {
   // Triangles of a watertight mesh that lie inside another part of it (self-intersections:
   // toes, armpits, seated thighs) or cross one; near them the sign comes from the winding number.
   int buried_triangles() const { return buried_count_; }
+  bool buried(int triangle) const { return buried_[size_t(triangle)] != 0; }
+  // Closest point on the triangles no other part buries: the way out for a point inside the
+  // body under a buried sheet (a seated thigh inside the belly), whose plain closest point is
+  // on that sheet. The plain closest point where nothing is buried.
+  ClosestPoint closest_exposed(const Vec3& p,
+                               double max_distance = std::numeric_limits<double>::infinity()) const;
 
  private:
   TriangleBvh bvh_;
@@ -106,6 +112,8 @@ class InsideTest {
   bool watertight_ = false;
   std::vector<char> buried_;     // per triangle (see buried_triangles())
   int buried_count_ = 0;
+  TriangleBvh exposed_bvh_;      // over the triangles not buried (when some are)
+  std::vector<int> exposed_triangle_;   // its triangles' indices in the mesh
   void find_buried(const std::vector<int>& neighbour);
   // Per BVH node, for the far-field expansion of the winding number (Barill et al. 2018):
   // area-weighted normal N = sum a_t n_t, area-weighted centre c, radius r around c, and the

@@ -291,8 +291,17 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       last_x.row(i) = X.row(i);
       if (first) start_closest[i] = cp;
       if (sd < margin && cp.triangle >= 0) {
-        const Vec3 nh = interpolated_normal(body.F, body_normals, cp.triangle, cp.bary);
-        inside.push_back({i, -sd, cp.point + options.offset_m * nh, nh});
+        // Inside under a sheet another part buries (a seated thigh in the belly): out through
+        // the nearest exposed surface, not onto the buried sheet (still inside the body).
+        ClosestPoint out = cp;
+        double depth = -sd;
+        if (sd < 0 && body_inside.buried(cp.triangle)) {
+          out = body_inside.closest_exposed(X.row(i).transpose());
+          if (out.triangle < 0) out = cp;
+          depth = out.distance;
+        }
+        const Vec3 nh = interpolated_normal(body.F, body_normals, out.triangle, out.bary);
+        inside.push_back({i, depth, out.point + options.offset_m * nh, nh});
         inside_count += sd < 0;
       }
     }
