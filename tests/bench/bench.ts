@@ -70,9 +70,11 @@ async function main() {
   console.log(`|---|---|---|---|${stageKeys.map(() => '---').join('|')}|---|---|---|`);
   // Warm up the engine once (the first call is slower).
   fresh(core, cases[0]).run('metrics');
+  const splits: string[] = [];
   for (const c of cases) {
     const t: Record<string, number[]> = {};
     const alignTotals: number[] = [], regionEdits: number[] = [], girthEdits: number[] = [];
+    const regionSplit: Record<string, number[]> = {};
     let counts: Record<string, number> = {};
     for (let r = 0; r < RUNS; r++) {
       const sa = fresh(core, c);
@@ -91,6 +93,9 @@ async function main() {
       s.setRegions(regions);
       s.run('adjust');
       regionEdits.push(performance.now() - t0);
+      const edit = s.report();
+      for (const k of ['adjust_detect', 'adjust_solve']) (regionSplit[k] ??= []).push(edit.timings_ms[k] ?? 0);
+      (regionSplit.iterations ??= []).push(edit.counts.penetration_iterations ?? 0);
       const box = bbox(c.garment.positions);
       t0 = performance.now();
       s.setGirths([{ plane: { point: [box.cx, box.y0 + 0.6 * (box.y1 - box.y0), box.cz], normal: [0, 1, 0] }, kind: 'ease', value_m: 0.04 }]);
@@ -103,8 +108,12 @@ async function main() {
       s.dispose();
     }
     const f = (x: number) => (Number.isFinite(x) ? x.toFixed(1) : '—');
+    splits.push(`| ${c.name} | ${f(median(regionSplit.adjust_detect))} | ${f(median(regionSplit.adjust_solve))} | ${median(regionSplit.iterations)} |`);
     console.log(`| ${c.name} | ${c.garment.positions.length / 3} | ${c.body.positions.length / 3} | ${counts.tet_vertices} | ${stageKeys.map((k) => f(median(t[k]))).join(' | ')} | ${f(median(alignTotals))} | ${f(median(regionEdits))} | ${f(median(girthEdits))} |`);
   }
+  console.log('\nre-solve after a region edit, its parts (ms; median)\n');
+  console.log('| case | penetration tests | solves | iterations |\n|---|---|---|---|');
+  for (const line of splits) console.log(line);
 }
 
 function bbox(p: Float64Array) {

@@ -628,13 +628,16 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     rep.iterations = it + 1;
     timer.lap(rep.ms_solve);
 
-    // Detect on the new positions (the last pass is exact: it decides convergence).
-    const bool last = it + 1 == max_iterations;
+    // Detect on the new positions.
+    // The last pass is exact, and so is the one after an inherited solve: that solve moves G
+    // by the whole fix, so a pass skipping settled body vertices would skip few, and an exact
+    // one then decides at once whether the edit needs more.
+    const bool exact = it + 1 == max_iterations || inherited;
     detect_inside(X, false);
     timer.lap(rep.ms_detect);
-    detect_outside(X, true, moved, last);
+    detect_outside(X, true, moved, exact);
     timer.lap(rep.ms_detect);
-    detected_current = last;
+    detected_current = exact;
   }
   if (!detected_current) {
     detect_outside(X, false, 0.0, true);
