@@ -58,8 +58,8 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   private readonly holds = new Set<object>();
   private heldFrame = false;
   private readonly releaseOnInput = () => this.releaseFrames();
-  /** Warm-up draws for the first frame with inputs (see precompile). */
-  private warm: THREE.Group | null = null;
+  /** Warm-up draws for the next frame (see precompile). */
+  private warming: THREE.Object3D | null = null;
 
   constructor(readonly container: HTMLElement) {
     super();
@@ -119,52 +119,50 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   // and without vertex colours; the ghost) while the inputs load, in that order, one per task:
   // three builds each program's source on the main thread (~15 ms), and with
   // KHR_parallel_shader_compile the compile itself does not block it. A software renderer
-  // (SwiftShader) also builds a pipeline at the first draw with a program (50-100 ms): the
-  // heat-map garment is drawn on a triangle that covers no pixel in the first frame with inputs
-  // (before the first fit), so the frame that shows the fit does not pay for it. (Drawn into an
-  // off-screen target instead, it did not count: the canvas has its own pipelines.)
+  // (SwiftShader) also builds a pipeline at the first draw with a program, 50-250 ms each on
+  // the main thread (the canvas is read back when the page composites): so once compiled, the
+  // body and garment variants are drawn on triangles that cover no pixel, in a frame while
+  // the demo loads, and not in the first frame with the inputs (on the way to the first fit)
+  // or the one with the fit's heat map. (Drawn into an off-screen target, they did not count:
+  // the canvas has its own pipelines.)
   private precompile(floor: THREE.Material): void {
     const tri = new THREE.BufferGeometry();
     tri.setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3));
     tri.setAttribute('normal', new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1]), 3));
     tri.setAttribute('color', new THREE.BufferAttribute(new Float32Array(9), 3));
-    tri.setIndex([0, 1, 2]);
+    tri.setIndex(new THREE.BufferAttribute(new Uint32Array([0, 1, 2]), 1));
     const variant = (m: THREE.MeshStandardMaterial, vertexColors: boolean) => {
       const c = m.clone();
       c.vertexColors = vertexColors;
-      return new THREE.Mesh(tri, c);
+      const mesh = new THREE.Mesh(tri, c);
+      mesh.frustumCulled = false;
+      return mesh;
     };
-    const heat = variant(this.garment.material, true);
     // The clones stay alive: disposing them would release the programs compiled for them.
-    const meshes = [
-      new THREE.Mesh(tri, floor), variant(this.body.material, false), variant(this.garment.material, false),
-      heat, variant(this.body.material, true), new THREE.Mesh(tri, this.original.material),
-    ];
+    const lit = [variant(this.body.material, false), variant(this.garment.material, false), variant(this.garment.material, true), variant(this.body.material, true)];
+    const meshes = [new THREE.Mesh(tri, floor), ...lit, new THREE.Mesh(tri, this.original.material)];
     void (async () => {
+      const compiled: Promise<unknown>[] = [];
       for (const m of meshes) {
         // Lights come from the scene (targetScene), so the programs match the real ones.
-        this.renderer.compileAsync(m, this.camera, this.scene).catch(() => undefined);
+        compiled.push(this.renderer.compileAsync(m, this.camera, this.scene).catch(() => undefined));
         await new Promise((resolve) => setTimeout(resolve, 0));
       }
+      await Promise.all(compiled);
+      const warm = new THREE.Group().add(...lit);
+      this.scene.add(warm);
+      this.warming = warm;
+      this.requestRender();
     })();
-    heat.frustumCulled = false;
-    this.warm = new THREE.Group().add(heat);
-  }
-
-  // The first frame with inputs draws the warm-up triangles too; later frames do not.
-  private warmWithInputs(): void {
-    if (this.warm && !this.warm.parent) this.scene.add(this.warm);
   }
 
   setBody(mesh: MeshData): void {
     replaceGeometry(this.body, meshGeometry(mesh));
-    this.warmWithInputs();
     this.applyDisplay();
   }
 
   /** The input garment: shown as the ghost, and as the garment until a fit arrives. */
   setGarment(mesh: MeshData): void {
-    this.warmWithInputs();
     const g = meshGeometry(mesh);
     replaceGeometry(this.original, g);
     replaceGeometry(this.garment, g.clone());
@@ -287,10 +285,11 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
 
   /**
    * Where frames are drawn in software, frames asked for while `work` runs (a fit) wait for it,
-   * at most `max_ms`, and are drawn once with its result: each would block the main thread as
-   * long as a fit stage. Pointer, wheel or key input ends the wait at once. No-op on a GPU.
+   * at most `max_ms` (about a slow edit's fit), and are drawn once with its result: each would
+   * block the main thread as long as a fit stage. Pointer, wheel or key input ends the wait at
+   * once. No-op on a GPU.
    */
-  deferFrames(work: Promise<unknown>, max_ms = 500): void {
+  deferFrames(work: Promise<unknown>, max_ms = 1000): void {
     if (!this.softwareFrames) return;
     const hold = {};
     this.holds.add(hold);
@@ -330,9 +329,9 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   render(): void {
     const t0 = performance.now();
     this.renderer.render(this.scene, this.camera);
-    if (this.warm?.parent) {
-      this.scene.remove(this.warm);
-      this.warm = null;
+    if (this.warming) {
+      this.scene.remove(this.warming);
+      this.warming = null;
     }
     this.renders++;
     this.frames.push({ start: t0, duration: performance.now() - t0 });
