@@ -74,7 +74,7 @@ async function main() {
   for (const c of cases) {
     const t: Record<string, number[]> = {};
     const alignTotals: number[] = [], regionEdits: number[] = [], girthEdits: number[] = [];
-    const regionSplit: Record<string, number[]> = {};
+    const regionSplit: Record<string, number[]> = {}, girthSplit: Record<string, number[]> = {};
     let counts: Record<string, number> = {};
     for (let r = 0; r < RUNS; r++) {
       const sa = fresh(core, c);
@@ -102,17 +102,21 @@ async function main() {
       try {
         s.run('adjust');
         girthEdits.push(performance.now() - t0);
+        const g = s.report();
+        for (const k of ['ease_detect', 'ease_solve', 'ease']) (girthSplit[k] ??= []).push(g.timings_ms[k] ?? 0);
+        (girthSplit.iterations ??= []).push(g.counts.penetration_iterations ?? 0);
       } catch {
         girthEdits.push(NaN);
       }
       s.dispose();
     }
     const f = (x: number) => (Number.isFinite(x) ? x.toFixed(1) : '—');
-    splits.push(`| ${c.name} | ${f(median(regionSplit.adjust_detect))} | ${f(median(regionSplit.adjust_solve))} | ${median(regionSplit.iterations)} |`);
+    splits.push(`| ${c.name} | ${f(median(regionSplit.adjust_detect))} | ${f(median(regionSplit.adjust_solve))} | ${median(regionSplit.iterations)} | ` +
+      `${f(median(girthSplit.ease ?? [NaN]))} | ${f(median(girthSplit.ease_detect ?? [NaN]))} | ${f(median(girthSplit.ease_solve ?? [NaN]))} | ${median(girthSplit.iterations ?? [NaN])} |`);
     console.log(`| ${c.name} | ${c.garment.positions.length / 3} | ${c.body.positions.length / 3} | ${counts.tet_vertices} | ${stageKeys.map((k) => f(median(t[k]))).join(' | ')} | ${f(median(alignTotals))} | ${f(median(regionEdits))} | ${f(median(girthEdits))} |`);
   }
-  console.log('\nre-solve after a region edit, its parts (ms; median)\n');
-  console.log('| case | penetration tests | solves | iterations |\n|---|---|---|---|');
+  console.log('\nre-solves after an edit, their parts (ms; median)\n');
+  console.log('| case | region: penetration tests | solves | iterations | girth: ease pass | penetration tests | solves | iterations |\n|---|---|---|---|---|---|---|---|');
   for (const line of splits) console.log(line);
 }
 

@@ -419,6 +419,8 @@ void Fitter::adjust() {
       girth_reports_[i].after_m = section.empty() ? 0.0 : fit_girth_curve(section).length_m;
     }
     timings_ms_["ease"] = ms_since(t0);
+    timings_ms_["ease_detect"] = adjust_report_.ms_detect;
+    timings_ms_["ease_solve"] = adjust_report_.ms_solve;
   }
   counts_["penetration_iterations"] = adjust_report_.iterations;
   counts_["penetration_converged"] = adjust_report_.converged ? 1 : 0;
@@ -442,7 +444,7 @@ void Fitter::run(Stage last) {
   const auto t0 = Clock::now();
   for (const auto key : {"weld", "tet_volume", "garment_bvh", "align_precompute", "align_solve",
                          "regions", "adjust_precompute", "adjust", "adjust_match", "adjust_detect",
-                         "adjust_solve", "ease", "metrics"})
+                         "adjust_solve", "ease", "ease_detect", "ease_solve", "metrics"})
     timings_ms_.erase(key);
   if (done_ < 1) prepare();
   if (last >= Stage::align && done_ < 2) align();
