@@ -16,6 +16,7 @@ interface Recorded {
   events: { type: string; detail: unknown }[];
 }
 
+let averageView: PngPixelCounts | undefined;
 let h: Harness;
 let pageHeaders: Record<string, string>;
 // The policy each file was served with, by file name ('' when none).
@@ -115,6 +116,7 @@ describe('<garment-fit-view> on the example shop page, under a strict policy', (
 
   it('re-fits when the body attribute changes (the shop\'s "see it on" buttons)', async () => {
     const before = await viewPixels(h.page, 'shop-average.png');
+    averageView = before;
     await h.page.getByRole('button', { name: 'Fuller figure' }).click();
     expect(await waitForViewStatus(h.page, ['loading', 'fitting'], 5_000)).toMatch(/loading|fitting/);
     expect(await waitForViewStatus(h.page, ['done', 'error'])).toBe('done');
@@ -136,6 +138,17 @@ describe('<garment-fit-view> on the example shop page, under a strict policy', (
     expect((await recorded(h.page)).events.filter((e) => e.type === 'done')).toHaveLength(2);
     expect(await h.page.locator('garment-fit-view').getAttribute('status')).toBe('done');
     await h.page.getByRole('button', { name: 'Cornflower' }).click();
+  });
+
+  it('fits the dress made on the average body onto the tall one at the same place on the figure', async () => {
+    // The automatic garment skeleton finds the height the dress was made for: on a 1.9 m body
+    // it sits under the arms as on the average one, instead of sliding down to the waist.
+    await h.page.getByRole('button', { name: 'Tall, slim' }).click();
+    expect(await waitForViewStatus(h.page, ['loading', 'fitting'], 5_000)).toMatch(/loading|fitting/);
+    expect(await waitForViewStatus(h.page, ['done', 'error'])).toBe('done');
+    const tall = await viewPixels(h.page, 'shop-tall.png');
+    const top = (p: PngPixelCounts) => (p.garmentBox.y0 - p.skinBox.y0) / (p.skinBox.y1 - p.skinBox.y0);
+    expect(Math.abs(top(tall) - top(averageView!))).toBeLessThan(0.05);
   });
 
   it('passes the ease attribute (inline JSON) to the fit: the report has its girth with 4 cm of ease', async () => {
