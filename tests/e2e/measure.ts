@@ -20,6 +20,9 @@ interface Run {
   longTasksDuringFitNotDrawing_ms: number[];
   frame_ms: { median: number; max: number; count: number };
   longTasksOther_ms: number[];
+  /** The long task that drew the first fit (0 if it took under 50 ms), and the longest before that fit was asked for. */
+  firstResultFrame_ms: number;
+  longestBeforeFirstFit_ms: number;
   /**
    * core_ms: core time of the fit shown (metrics, measured after it is shown, not included);
    * metrics_ms: that measuring; cached: a fit kept from before was shown (undo, redo).
@@ -75,6 +78,8 @@ async function once(): Promise<Run> {
       firstFitCore: first.report.timings_ms,
       longTasksDuringFit_ms: perf.longTasks.filter((t) => duringFit(t, perf.fitIntervals)).map((t) => Math.round(t.duration)),
       longTasksOther_ms: perf.longTasks.filter((t) => !duringFit(t, perf.fitIntervals)).map((t) => Math.round(t.duration)),
+      firstResultFrame_ms: Math.round(perf.longTasks.find((t) => Math.abs(t.start - perf.fitIntervals[0].end) < 60)?.duration ?? 0),
+      longestBeforeFirstFit_ms: Math.round(Math.max(0, ...perf.longTasks.filter((t) => t.start < perf.fitIntervals[0].start).map((t) => t.duration))),
       longTasksDuringFitDrawing_ms: perf.longTasks.filter((t) => duringFit(t, perf.fitIntervals) && drew(t, perf.frames)).map((t) => Math.round(t.duration)),
       longTasksDuringFitNotDrawing_ms: perf.longTasks.filter((t) => duringFit(t, perf.fitIntervals) && !drew(t, perf.frames)).map((t) => Math.round(t.duration)),
       frame_ms: stats(perf.frames.map((f) => f.duration)),
@@ -119,6 +124,7 @@ if (results.length > 1) {
     return s.length ? Math.round(s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2) : NaN;
   };
   console.log(`medians over ${results.length} runs: demo fitted ${med(results.map((r) => r.firstFit_ms))} ms; longest task during fits ${med(results.map((r) => Math.max(0, ...r.longTasksDuringFit_ms)))} ms; longest other task ${med(results.map((r) => Math.max(0, ...r.longTasksOther_ms)))} ms`);
+  console.log(`  frame that drew the first fit ${med(results.map((r) => r.firstResultFrame_ms))} ms; longest task before the first fit was asked for ${med(results.map((r) => r.longestBeforeFirstFit_ms))} ms`);
   for (const kind of [...new Set(results.flatMap((r) => r.edits.map((e) => e.kind)))]) {
     const es = results.flatMap((r) => r.edits.filter((e) => e.kind === kind));
     console.log(`  ${kind.padEnd(14)} edit -> result ${med(es.map((e) => e.editToResult_ms))} ms, core ${med(es.map((e) => e.core_ms))} ms, metrics after ${med(es.map((e) => e.metrics_ms))} ms (${es.length} edits)`);
