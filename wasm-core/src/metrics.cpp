@@ -15,7 +15,6 @@ constexpr double kCoverRadius_m = 0.05;         // body vertices farther from G 
 constexpr double kSideOffset_m = 0.002;         // where each side of a face is probed
 constexpr int kOrientationSamples = 1000;       // faces probed in all (see below)
 constexpr int kMinPieceSamples = 64;            // but at least this many per piece
-constexpr double kBeneathCos = 0.5;             // cos 60 degrees: see body_poking_through
 
 // Faces around each undirected edge, bucketed by the edge's smaller vertex (counting sort).
 struct EdgeFaces {
@@ -182,11 +181,11 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
   std::vector<int> piece;
   garment_topology(F, nv, boundary, piece);
   const MatX3 normal = oriented_face_normals(fitted, F, piece, garment_inside);
-  // A body vertex outside G whose closest point of G lies beneath its skin (within 60 degrees
-  // of its inward normal) pokes through the cloth. Otherwise the cloth is beside or over it: a
-  // hand past a folded cuff or a neck above a collar (closest point on the fold), a wrist
-  // inside a cuff's lining (whose normal the garment's orientation turns towards the body).
-  const MatX3 body_normal = vertex_normals(body.V, body.F);
+  // A body vertex outside G whose closest point of G is inside the body pokes through the
+  // cloth. Otherwise the cloth is beside, around or under it, outside the body: a hand past a
+  // folded cuff or a neck above a collar (closest point on the fold), a wrist inside a cuff's
+  // lining (whose normal the garment's orientation turns towards the body), a hand resting on
+  // a flap.
   int covered = 0, through = 0, poking = 0;
   for (int v = 0; v < body.V.rows(); ++v) {
     const Vec3 p = body.V.row(v);
@@ -197,8 +196,7 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
     ++covered;
     if (!((p - cp.point).dot(normal.row(t).transpose()) > kInsideTolerance_m)) continue;
     ++through;
-    const Vec3 beneath = cp.point - p;
-    poking += -body_normal.row(v).dot(beneath) > kBeneathCos * beneath.norm();
+    poking += body_inside.signed_distance(cp.point) < -kInsideTolerance_m;
   }
   m.body_covered_vertices = covered;
   m.body_outside_garment = double(through) / std::max(1, covered);

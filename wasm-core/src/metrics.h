@@ -9,8 +9,9 @@ struct FitMetrics {
   double garment_inside_body = 0;    // fraction of garment vertices > 1 mm inside the body
   double body_outside_garment = 0;   // fraction of covered body vertices > 1 mm outside G
   int body_covered_vertices = 0;
-  double body_poking_through = 0;    // the part of body_outside_garment with G under the skin
-                                     // (the rest lies beyond a folded edge of G)
+  double body_poking_through = 0;    // the part of body_outside_garment whose closest point of
+                                     // G is inside the body (the rest lies beyond a folded edge
+                                     // of G, or in a lining, or over a flap)
   double edge_strain_mean = 0;       // |l/l0 - 1| over garment edges
   double edge_strain_p95 = 0;
   int flipped_faces = 0;             // faces whose normal turned by 90 degrees or more
