@@ -21,6 +21,7 @@ constexpr double kSmoothingStep = 2.0;
 // Body vertices up to this much beyond the cover distance of G are watched (G moves).
 constexpr double kCandidateMargin = 0.03;
 constexpr double kSlackMargin = 0.0005;
+constexpr double kTrustedMove_m = 0.001;
 // A penetrating patch moves out by its deepest part within this distance (§5.3, keeping folds).
 constexpr double kPatchRadius = 0.03;
 
@@ -637,7 +638,10 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     timer.lap(rep.ms_detect);
     detect_outside(X, true, moved, exact);
     timer.lap(rep.ms_detect);
-    detected_current = exact;
+    // After a solve that moved G by less than a millimetre the skipped body vertices' slack
+    // (several millimetres unless they are at the cover distance's edge) still holds: no
+    // exact pass is needed to confirm what this one found.
+    detected_current = exact || moved < kTrustedMove_m;
   }
   if (!detected_current) {
     detect_outside(X, false, 0.0, true);

@@ -335,8 +335,8 @@ Embedding embed_skeleton(const TriangleBvh& garment_bvh, const Skeleton& guess,
 }
 
 double garment_body_height(const TriMesh& garment, const InsideTest& body_inside, const Vec3& feet) {
-  constexpr int kScaleSamples = 300;    // garment vertices probed (an even stride)
-  constexpr double kMinHeight = 0.75, kMaxHeight = 1.3, kHeightStep = 0.01;
+  constexpr int kScaleSamples = 150;    // garment vertices probed (an even stride)
+  constexpr double kMinHeight = 0.75, kMaxHeight = 1.3, kHeightStep = 0.05;
   constexpr double kMinGirth = 0.7, kMaxGirth = 1.4, kGirthStep = 0.05;
   constexpr double kReach_m = 0.05;     // distances are clamped here (loose parts, far misses)
   constexpr double kInsideCost = 3.0;   // cloth inside the body is worse than cloth off it
@@ -363,24 +363,48 @@ double garment_body_height(const TriMesh& garment, const InsideTest& body_inside
     }
     return count ? sum / count : 0.0;
   };
-  // Best girth for a height: a coarse scan, then the neighbours of its best.
-  auto best_girth_cost = [&](double height) {
-    double best = std::numeric_limits<double>::infinity(), best_w = 1;
-    for (double w = kMinGirth; w <= kMaxGirth + 1e-9; w += 2 * kGirthStep) {
+  // Best girth for a height by descent from `girth` (the best of a nearby height: the best
+  // girth changes slowly with height), in steps of kGirthStep, then half a step either way.
+  auto best_girth_cost = [&](double height, double& girth) {
+    double best = cost(girth, height);
+    for (const double dir : {1.0, -1.0})
+      for (double w = girth + dir * kGirthStep; w >= kMinGirth - 1e-9 && w <= kMaxGirth + 1e-9;
+           w += dir * kGirthStep) {
+        const double c = cost(w, height);
+        if (!(c < best)) break;
+        best = c, girth = w;
+      }
+    for (const double w : {girth - kGirthStep / 2, girth + kGirthStep / 2}) {
       const double c = cost(w, height);
-      if (c < best) best = c, best_w = w;
+      if (c < best) best = c, girth = w;
     }
-    return std::min({best, cost(best_w - kGirthStep, height), cost(best_w + kGirthStep, height)});
+    return best;
   };
-  const double own = best_girth_cost(1.0);
-  double best = own, best_height = 1.0;
-  for (double h = kMinHeight; h <= kMaxHeight + 1e-9; h += 2 * kHeightStep) {
-    const double c = best_girth_cost(h);
-    if (c < best) best = c, best_height = h;
+  // The body's own height first, its girth from a coarse scan.
+  double own_girth = 1.0, own_scan = std::numeric_limits<double>::infinity();
+  for (double w = kMinGirth; w <= kMaxGirth + 1e-9; w += 2 * kGirthStep) {
+    const double c = cost(w, 1.0);
+    if (c < own_scan) own_scan = c, own_girth = w;
   }
-  for (const double h : {best_height - kHeightStep, best_height + kHeightStep}) {
-    const double c = best_girth_cost(h);
-    if (c < best) best = c, best_height = h;
+  const double own = best_girth_cost(1.0, own_girth);
+  // Heights from the body's own outwards (each starts from its neighbour's girth), then
+  // halving steps around the best.
+  double best = own, best_height = 1.0, best_girth = own_girth;
+  for (const double dir : {1.0, -1.0}) {
+    double girth = own_girth;
+    for (double h = 1.0 + dir * kHeightStep; h >= kMinHeight - 1e-9 && h <= kMaxHeight + 1e-9;
+         h += dir * kHeightStep) {
+      const double c = best_girth_cost(h, girth);
+      if (c < best) best = c, best_height = h, best_girth = girth;
+    }
+  }
+  for (double step = kHeightStep / 2; step > 0.005; step /= 2) {
+    const double centre = best_height;
+    for (const double h : {centre - step, centre + step}) {
+      double girth = best_girth;
+      const double c = best_girth_cost(h, girth);
+      if (c < best) best = c, best_height = h, best_girth = girth;
+    }
   }
   return best < kClearGain * own && std::abs(best_height - 1) > kMinChange ? best_height : 1.0;
 }
