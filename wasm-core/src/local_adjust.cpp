@@ -464,13 +464,6 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     candidates.resize(kept);
   };
   if (warm) {
-    // face_normal of the start (detect_outside sets it on each pass).
-    for (int f = 0; f < nf; ++f) {
-      const Vec3 a = start.row(F_(f, 0)), b = start.row(F_(f, 1)), c = start.row(F_(f, 2));
-      const Vec3 n2 = (b - a).cross(c - a);
-      const double len = n2.norm();
-      face_normal.row(f) = (len > 0 ? Vec3(side[f] * n2 / len) : Vec3::Zero()).transpose();
-    }
     outside = warm_->outside;
     outside_count = warm_->outside_count;
   } else {
