@@ -13,7 +13,12 @@ const STAGE_LABELS: Record<string, string> = {
   regions: 'Loading regions',
   adjust_precompute: 'Adjustment set-up',
   adjust: 'Contact and penetrations',
+  adjust_match: '· matching',
+  adjust_detect: '· penetration tests',
+  adjust_solve: '· solves',
   ease: 'Girths (ease)',
+  ease_detect: '· penetration tests',
+  ease_solve: '· solves',
   metrics: 'Measure',
   total: 'Total in the core',
 };
@@ -35,7 +40,8 @@ export function renderMetrics(table: HTMLTableElement, report: FitReport | null,
   if (m) {
     section('Quality');
     row('Garment inside the body', pct(m.garment_inside_body), 'Share of garment vertices more than 1 mm inside the body', m.garment_inside_body > 0.01);
-    row('Body poking through', pct(m.body_outside_garment), 'Share of covered body vertices that lie outside the garment', m.body_outside_garment > 0.01);
+    row('Body poking through', pct(m.body_poking_through), 'Share of covered body vertices outside the garment where the cloth runs under the skin', m.body_poking_through > 0.01);
+    row('Body outside the garment', pct(m.body_outside_garment), 'Share of covered body vertices outside the garment, including parts beyond a folded edge (hands past a cuff, a neck above a collar)');
     row('Stretch, mean', pct(m.edge_strain_mean), 'Mean change of edge length against the input garment');
     row('Stretch, 95th pct.', pct(m.edge_strain_p95), '95 % of edges changed length by less than this', m.edge_strain_p95 > 0.25);
     row('Gap to the body, median', mm(m.gap_median_mm), 'Median distance of the garment to the body');
