@@ -332,48 +332,49 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     pairs = warm_->pairs;
     set_loading_weights(pairs, body, region_t);
   } else {
-  MatX3 closest_normal = MatX3::Zero(n_, 3);
-  for (int i = 0; i < n_; ++i)
-    if (start_closest[i].triangle >= 0)
-      closest_normal.row(i) = interpolated_normal(body.F, body_normals, start_closest[i].triangle,
-                                                  start_closest[i].bary).transpose();
-  std::vector<double> vote(patches_, 0.0), face_cos(nf, 0.0);
-  std::vector<char> face_near(nf, 0);
-  for (int f = 0; f < nf; ++f) {
-    const Vec3 a = start.row(F_(f, 0)), b = start.row(F_(f, 1)), c = start.row(F_(f, 2));
-    const Vec3 n2 = (b - a).cross(c - a);   // 2 area
-    Vec3 nh = Vec3::Zero();
-    double dmin = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < 3; ++k) {
-      nh += closest_normal.row(F_(f, k)).transpose();
-      dmin = std::min(dmin, start_closest[F_(f, k)].distance);
+    MatX3 closest_normal = MatX3::Zero(n_, 3);
+    for (int i = 0; i < n_; ++i)
+      if (start_closest[i].triangle >= 0)
+        closest_normal.row(i) = interpolated_normal(body.F, body_normals, start_closest[i].triangle,
+                                                    start_closest[i].bary).transpose();
+    std::vector<double> vote(patches_, 0.0), face_cos(nf, 0.0);
+    std::vector<char> face_near(nf, 0);
+    for (int f = 0; f < nf; ++f) {
+      const Vec3 a = start.row(F_(f, 0)), b = start.row(F_(f, 1)), c = start.row(F_(f, 2));
+      const Vec3 n2 = (b - a).cross(c - a);   // 2 area
+      Vec3 nh = Vec3::Zero();
+      double dmin = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 3; ++k) {
+        nh += closest_normal.row(F_(f, k)).transpose();
+        dmin = std::min(dmin, start_closest[F_(f, k)].distance);
+      }
+      const double w = n2.dot(nh);
+      vote[patch_[f]] += w;
+      const double len = n2.norm() * nh.norm();
+      face_cos[f] = len > 0 ? w / len : 0.0;
+      face_near[f] = dmin < options.cover_distance_m;
     }
-    const double w = n2.dot(nh);
-    vote[patch_[f]] += w;
-    const double len = n2.norm() * nh.norm();
-    face_cos[f] = len > 0 ? w / len : 0.0;
-    face_near[f] = dmin < options.cover_distance_m;
-  }
-  side.resize(nf);
-  for (int f = 0; f < nf; ++f) {
-    side[f] = vote[patch_[f]] < 0 ? -1.0 : 1.0;
-    if (face_near[f] && std::abs(face_cos[f]) > 0.5) side[f] = face_cos[f] < 0 ? -1.0 : 1.0;
+    side.resize(nf);
+    for (int f = 0; f < nf; ++f) {
+      side[f] = vote[patch_[f]] < 0 ? -1.0 : 1.0;
+      if (face_near[f] && std::abs(face_cos[f]) > 0.5) side[f] = face_cos[f] < 0 ? -1.0 : 1.0;
+    }
+
+    // §5.2: matching pairs from the aligned garment, with normals of its smoothed copy (turned
+    // outward); the pairs in loading regions pull G onto the body with the weights of Eq. 8.
+    MatX3 normals = smoothed_normals(start_mesh, kSmoothingIterations, kSmoothingStep);
+    {
+      VecX vertex_side = VecX::Zero(n_);
+      for (int f = 0; f < nf; ++f)
+        for (int k = 0; k < 3; ++k) vertex_side[F_(f, k)] += side[f];
+      for (int i = 0; i < n_; ++i)
+        if (vertex_side[i] < 0) normals.row(i) *= -1.0;
+    }
+    timer.lap(rep.ms_match);
+    pairs = match_garment_to_body(start_mesh, normals, body, body_normals, body_bvh, region_t,
+                                  options.search_radius_m);
   }
 
-  // §5.2: matching pairs from the aligned garment, with normals of its smoothed copy (turned
-  // outward); the pairs in loading regions pull G onto the body with the weights of Eq. 8.
-  MatX3 normals = smoothed_normals(start_mesh, kSmoothingIterations, kSmoothingStep);
-  {
-    VecX vertex_side = VecX::Zero(n_);
-    for (int f = 0; f < nf; ++f)
-      for (int k = 0; k < 3; ++k) vertex_side[F_(f, k)] += side[f];
-    for (int i = 0; i < n_; ++i)
-      if (vertex_side[i] < 0) normals.row(i) *= -1.0;
-  }
-  timer.lap(rep.ms_match);
-  pairs = match_garment_to_body(start_mesh, normals, body, body_normals, body_bvh, region_t,
-                                options.search_radius_m);
-  }
   // Extra constraints (girth targets, §5.4) come with the paper's lambda, relative to a unit
   // detail term.
   std::vector<SurfaceConstraint> fixed = extra;
