@@ -1,19 +1,11 @@
 // Unit tests of web/src/io: OBJ, skeleton JSON, units, mesh checks (procedural inputs only).
 import { describe, expect, it } from 'vitest';
 import {
-  InputError, MAX_VERTICES, checkMesh, detectUnits, matchSkeletons, parseObj, parseSkeletonJson,
+  MAX_VERTICES, checkMesh, detectUnits, matchSkeletons, parseObj, parseSkeletonJson,
   readMesh, replaceObjPositions, skeletonToJson, writeObj, type MeshData,
 } from '../../web/src/io/index';
+import { expectInputError } from './expect_input_error';
 
-/** Expects an InputError whose message matches every pattern. */
-function expectInputError(fn: () => unknown, ...patterns: RegExp[]): void {
-  let caught: unknown;
-  try { fn(); } catch (e) { caught = e; }
-  expect(caught, 'expected an InputError').toBeInstanceOf(InputError);
-  const msg = (caught as Error).message;
-  expect(msg.includes('\n'), `one-line message: ${msg}`).toBe(false);
-  for (const p of patterns) expect(msg).toMatch(p);
-}
 
 const square = 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n';
 

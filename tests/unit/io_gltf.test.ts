@@ -2,17 +2,10 @@
 import { describe, expect, it } from 'vitest';
 import { validateBytes } from 'gltf-validator';
 import {
-  InputError, gltfExternalUris, readGltf, readMesh, writeGlb, type MeshData, type SkeletonData,
+  gltfExternalUris, readGltf, readMesh, writeGlb, type MeshData, type SkeletonData,
 } from '../../web/src/io/index';
+import { expectInputError } from './expect_input_error';
 
-function expectInputError(fn: () => unknown, ...patterns: RegExp[]): void {
-  let caught: unknown;
-  try { fn(); } catch (e) { caught = e; }
-  expect(caught, 'expected an InputError').toBeInstanceOf(InputError);
-  const msg = (caught as Error).message;
-  expect(msg.includes('\n')).toBe(false);
-  for (const p of patterns) expect(msg).toMatch(p);
-}
 
 /** Builds a glTF from a JSON skeleton and binary blocks: as .gltf text (data: URI) and as .glb bytes. */
 class Builder {

@@ -97,4 +97,11 @@ MatX3 vertex_normals(const MatX3& V, const MatX3i& F) {
   return N;
 }
 
+Vec3 interpolated_normal(const MatX3i& F, const MatX3& N, int f, const Vec3& bary) {
+  Vec3 n = Vec3::Zero();
+  for (int k = 0; k < 3; ++k) n += bary[k] * N.row(F(f, k)).transpose();
+  const double len = n.norm();
+  return len > 0 ? Vec3(n / len) : n;
+}
+
 }  // namespace gf

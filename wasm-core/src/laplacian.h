@@ -27,4 +27,8 @@ VecX vertex_areas(const MatX3& V, const MatX3i& F);
 // Area-weighted vertex normals (unit length; zero for isolated vertices).
 MatX3 vertex_normals(const MatX3& V, const MatX3i& F);
 
+// Vertex normals N interpolated (Phong) at barycentrics of triangle f, unit length (zero where
+// they cancel).
+Vec3 interpolated_normal(const MatX3i& F, const MatX3& N, int f, const Vec3& bary);
+
 }  // namespace gf

@@ -35,13 +35,6 @@ struct Timer {
   }
 };
 
-Vec3 interpolated_normal(const MatX3i& F, const MatX3& N, int f, const Vec3& bary) {
-  Vec3 n = Vec3::Zero();
-  for (int k = 0; k < 3; ++k) n += bary[k] * N.row(F(f, k)).transpose();
-  const double len = n.norm();
-  return len > 0 ? Vec3(n / len) : n;
-}
-
 // 1 up to full, smoothly down to 0 at none.
 double contact_fade(double d, double full, double none) {
   if (d <= full) return 1.0;

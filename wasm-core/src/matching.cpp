@@ -7,69 +7,6 @@
 
 namespace gf {
 
-namespace {
-
-// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection §5.1.5),
-// with its barycentric coordinates; returns the squared distance.
-double closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, Vec3& q,
-                           Vec3& bary) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) {
-    q = a, bary = Vec3(1, 0, 0);
-    return ap.squaredNorm();
-  }
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) {
-    q = b, bary = Vec3(0, 1, 0);
-    return bp.squaredNorm();
-  }
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double v = d1 - d3 > 0 ? d1 / (d1 - d3) : 0.0;
-    q = a + v * ab, bary = Vec3(1 - v, v, 0);
-    return (p - q).squaredNorm();
-  }
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) {
-    q = c, bary = Vec3(0, 0, 1);
-    return cp.squaredNorm();
-  }
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double w = d2 - d6 > 0 ? d2 / (d2 - d6) : 0.0;
-    q = a + w * ac, bary = Vec3(1 - w, 0, w);
-    return (p - q).squaredNorm();
-  }
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-    const double den = (d4 - d3) + (d5 - d6);
-    const double w = den > 0 ? (d4 - d3) / den : 0.0;
-    q = b + w * (c - b), bary = Vec3(0, 1 - w, w);
-    return (p - q).squaredNorm();
-  }
-  const double den = va + vb + vc;
-  if (den > 0) {
-    const double v = vb / den, w = vc / den;
-    q = a + v * ab + w * ac, bary = Vec3(1 - v - w, v, w);
-    return (p - q).squaredNorm();
-  }
-  q = a, bary = Vec3(1, 0, 0);   // zero-area triangle
-  return ap.squaredNorm();
-}
-
-// Interpolated (Phong) body normal at barycentrics of triangle f.
-Vec3 body_normal_at(const TriMesh& body, const MatX3& N, int f, const Vec3& bary) {
-  Vec3 n = Vec3::Zero();
-  for (int k = 0; k < 3; ++k) n += bary[k] * N.row(body.F(f, k)).transpose();
-  const double len = n.norm();
-  return len > 0 ? Vec3(n / len) : n;
-}
-
-}  // namespace
-
 MatX3 smoothed_normals(const TriMesh& garment, int iterations, double step) {
   const int n = int(garment.V.rows());
   if (garment.F.rows() > 0 && (garment.F.minCoeff() < 0 || garment.F.maxCoeff() >= n))
@@ -144,7 +81,7 @@ MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment
       continue;
     }
     auto score = [&](const Vec3& p, int f, const Vec3& bary) {
-      const double cosang = body_normal_at(body, body_normals, f, bary).dot(ng);
+      const double cosang = interpolated_normal(body.F, body_normals, f, bary).dot(ng);
       return (p - v).norm() * std::exp(std::abs(1.0 - cosang));
     };
     double best = score(c0.point, c0.triangle, c0.bary);
@@ -154,8 +91,9 @@ MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment
     for (int f : candidates) {
       if (f == c0.triangle) continue;
       Vec3 q, bary;
-      const double d2 = closest_on_triangle(v, body.V.row(body.F(f, 0)), body.V.row(body.F(f, 1)),
-                                            body.V.row(body.F(f, 2)), q, bary);
+      const double d2 = closest_point_on_triangle(v, body.V.row(body.F(f, 0)),
+                                                  body.V.row(body.F(f, 1)),
+                                                  body.V.row(body.F(f, 2)), q, bary);
       if (d2 >= best * best) continue;
       const double s = score(q, f, bary);
       if (s < best) best = s, best_f = f, best_p = q, best_b = bary;

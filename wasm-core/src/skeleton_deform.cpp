@@ -516,22 +516,6 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     targets.row(c) = p;
   }
 
-  MatX3 rhs = lambda_ * (constraint_matrix_t_ * (constraint_weight_.asDiagonal() * targets));
-  MatX3 edge_rhs = MatX3::Zero(n, 3);
-  if (energy_ == AlignEnergy::laplacian_coordinates) {
-    MatX3 delta(n, 3);
-    for (int i = 0; i < n; ++i)
-      delta.row(i) = (T[i] * laplacian_coords_.row(i).transpose()).transpose();
-    rhs += laplacian_.transpose() * delta;
-  } else {
-    for (const auto& e : edges_) {
-      const Vec3 rest_edge = rest_.row(e[0]) - rest_.row(e[1]);
-      const Vec3 r = 0.5 * (T[e[0]] + T[e[1]]) * rest_edge;
-      edge_rhs.row(e[0]) += r.transpose();
-      edge_rhs.row(e[1]) -= r.transpose();
-    }
-    rhs += edge_rhs;
-  }
   // Each vertex carried rigidly by its bone: the pull target of detached components and the
   // starting point of the iterative solve (exact where the skeleton moves rigidly).
   MatX3 rigid(n, 3);
@@ -541,21 +525,39 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     const Vec3 on_bone = garment_head_.row(b) + s * (garment_tail_.row(b) - garment_head_.row(b));
     rigid.row(i) = body_point(b, s) + T[i] * (Vec3(rest_.row(i)) - on_bone);
   }
-  for (int i : free_vertices_) rhs.row(i) += free_lambda_ * rigid.row(i);
-  const MatX3 base_rhs = rhs - edge_rhs;   // the constraints' part, kept by refinement passes
+  // Right-hand side: the constraints' pulls, plus the frames' term (T changes, pulls do not).
+  MatX3 pulls = lambda_ * (constraint_matrix_t_ * (constraint_weight_.asDiagonal() * targets));
+  for (int i : free_vertices_) pulls.row(i) += free_lambda_ * rigid.row(i);
 
   MatX3 x;
   if (ldlt_) {
-    x = MatX3(ldlt_->solve(Eigen::MatrixXd(rhs)));
+    MatX3 delta(n, 3);
+    for (int i = 0; i < n; ++i)
+      delta.row(i) = (T[i] * laplacian_coords_.row(i).transpose()).transpose();
+    x = MatX3(ldlt_->solve(Eigen::MatrixXd(pulls + laplacian_.transpose() * delta)));
     last_iterations_ = 0;
   } else {
+    auto rotated_edges = [&] {
+      MatX3 r = MatX3::Zero(n, 3);
+      for (const auto& e : edges_) {
+        const Vec3 rest_edge = rest_.row(e[0]) - rest_.row(e[1]);
+        const Vec3 d = 0.5 * (T[e[0]] + T[e[1]]) * rest_edge;
+        r.row(e[0]) += d.transpose();
+        r.row(e[1]) -= d.transpose();
+      }
+      return r;
+    };
+    last_iterations_ = 0;
+    auto solve = [&](double tolerance) {
+      double error = 0;
+      last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, pulls + rotated_edges(), x,
+                                              &error, tolerance);
+      // Not converged within the cap: still a usable alignment if the residual is small.
+      if (!(error <= kAcceptableError))
+        throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
+    };
     x = rigid;
-    double error = 0;
-    last_iterations_ = conjugate_gradients(system_, inverse_diagonal_, rhs, x, &error,
-                                           rigidity_passes_ > 0 ? kPassTolerance : kSolveTolerance);
-    // Not converged within the cap: still a usable alignment if the residual is small.
-    if (!(error <= kAcceptableError))
-      throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
+    solve(rigidity_passes_ > 0 ? kPassTolerance : kSolveTolerance);
     // As-rigid-as-possible refinement: each vertex's frame becomes the rotation that best
     // maps its rest edges (stretched by its bone) onto the solved ones, and the same system is
     // solved again from there. Where two bones bend the volume against itself (the front of a
@@ -573,18 +575,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
         closest_rotation(cov[i], frame[i]);
         T[i] = frame[i].toRotationMatrix() * stretch[i];
       }
-      MatX3 pass_rhs = base_rhs;
-      for (const auto& e : edges_) {
-        const Vec3 rest_edge = rest_.row(e[0]) - rest_.row(e[1]);
-        const Vec3 r = 0.5 * (T[e[0]] + T[e[1]]) * rest_edge;
-        pass_rhs.row(e[0]) += r.transpose();
-        pass_rhs.row(e[1]) -= r.transpose();
-      }
-      const bool final_pass = pass + 1 == rigidity_passes_;
-      last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, pass_rhs, x, &error,
-                                              final_pass ? kSolveTolerance : kPassTolerance);
-      if (!(error <= kAcceptableError))
-        throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
+      solve(pass + 1 == rigidity_passes_ ? kSolveTolerance : kPassTolerance);
     }
   }
   if (!x.allFinite()) throw Error(Status::solver_failed, "the skeleton deformation solve failed");
