@@ -241,7 +241,10 @@ const VecX& Fitter::region_t() {
   if (region_t_.size() != body_.V.rows()) {
     const auto t0 = Clock::now();
     try {
-      region_t_ = combine_regions(default_loading_regions(body_, body_skeleton_), int(body_.V.rows()));
+      // The support's BVH is the body's when there are no under layers.
+      const TriangleBvh* bvh = under_.empty() && support_ready_ ? &support_inside_->bvh() : nullptr;
+      region_t_ = combine_regions(default_loading_regions(body_, body_skeleton_, bvh),
+                                  int(body_.V.rows()));
     } catch (const Error& e) {
       // A skeleton without recognisable landmarks still fits: penetrations alone constrain.
       region_t_ = VecX::Zero(body_.V.rows());

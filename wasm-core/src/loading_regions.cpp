@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <queue>
 
 #include "bvh.h"
@@ -311,7 +312,8 @@ VecX region_coefficient(const std::vector<char>& mask, const std::vector<int>& a
 
 }  // namespace
 
-std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Skeleton& skeleton) {
+std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Skeleton& skeleton,
+                                                   const TriangleBvh* body_bvh) {
   const int nv = int(body.V.rows()), nb = skeleton.size();
   if (nv == 0 || body.F.rows() == 0)
     throw Error(Status::invalid_argument, "loading regions need a body mesh with triangles");
@@ -353,7 +355,9 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
   for (int b = 0; b < nb; ++b)
     limb[b] = part[b] == Part::torso ? 0 : part[b] == Part::head ? 1
               : (part[b] == Part::arm ? 2 : 4) + limb_side[b];
-  const TriangleBvh bvh(body);
+  std::optional<TriangleBvh> own_bvh;
+  if (!body_bvh) own_bvh.emplace(body);
+  const TriangleBvh& bvh = body_bvh ? *body_bvh : *own_bvh;
 
   const Vec3 hip_l = skeleton.head.row(lm.hip[0]), hip_r = skeleton.head.row(lm.hip[1]);
   const Vec3 sh_l = skeleton.head.row(lm.shoulder[0]), sh_r = skeleton.head.row(lm.shoulder[1]);

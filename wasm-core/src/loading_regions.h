@@ -1,7 +1,7 @@
 // Loading regions (paper §5.1): a coefficient t in [0,1] per body vertex, 1 at a region's
 // centre, 0 on its border and outside. Defaults for any rigged body come from its skeleton.
 #pragma once
-#include "types.h"
+#include "bvh.h"
 
 namespace gf {
 
@@ -26,7 +26,9 @@ struct LoadingRegion {
 // Works for any vertex order, pose (levels follow the torso axis) and resolution.
 // \note Throws invalid_argument for malformed input and degenerate_input when the skeleton
 //       has no recognisable hips, neck and shoulders.
-std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Skeleton& skeleton);
+// `body_bvh`: a BVH of `body` to reuse (built here when null).
+std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Skeleton& skeleton,
+                                                   const TriangleBvh* body_bvh = nullptr);
 
 // Per-vertex maximum over regions.
 VecX combine_regions(const std::vector<LoadingRegion>& regions, int body_vertex_count);
