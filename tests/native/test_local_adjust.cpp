@@ -110,6 +110,21 @@ TEST(LocalAdjust, TubeInsideACylinderEndsOutsideIt) {
   }
 }
 
+// An arm hanging against the torso: two parallel cylinders that overlap by 2 cm (posed bodies
+// do this at the armpit). A tube around the torso, cutting into both, has to end outside the
+// union: inside the overlap the normals of the two buried sheets point back into the body.
+TEST(LocalAdjust, GarmentLeavesTheOverlapOfAnArmAndTheTorso) {
+  gf::TriMesh arm = cylinder_body(0.04, 0.0, 1.0, 40, 24);
+  for (int i = 0; i < arm.V.rows(); ++i) arm.V(i, 0) += 0.14;
+  const Body body(gf::test::concat(cylinder_body(0.12, 0.0, 1.0, 40, 48), arm));
+  const gf::TriMesh garment = tube(0.3, 0.7, 16, 40, [](double, double) { return 0.115; });
+  ASSERT_LT(min_signed_distance(garment.V, body), -0.004);
+  gf::AdjustReport report;
+  const MatX3 X = run(garment, body, gf::VecX(), &report);
+  EXPECT_EQ(report.garment_inside, 0);
+  EXPECT_GE(min_signed_distance(X, body), -0.001);
+}
+
 TEST(LocalAdjust, RuffleKeepsItsAmplitude) {
   // A flounce whose troughs cut 1.2 cm into the body: pushed out, it keeps its folds.
   const Body body(cylinder_body(0.15, 0.0, 1.0, 40, 64));

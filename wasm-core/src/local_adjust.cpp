@@ -294,7 +294,11 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
           if (out.triangle < 0) out = cp;
           depth = out.distance;
         }
-        const Vec3 nh = interpolated_normal(body.F, body_normals, out.triangle, out.bary);
+        // Out along the way to the exit point: in a crease where an arm overlaps the torso the
+        // vertex normals there average both sides and would point back into the body.
+        Vec3 nh = interpolated_normal(body.F, body_normals, out.triangle, out.bary);
+        const Vec3 exit = out.point - X.row(i).transpose();
+        if (sd < 0 && exit.norm() > 1e-6 && exit.dot(nh) > 0) nh = exit.normalized();
         inside.push_back({i, depth, out.point + options.offset_m * nh, nh});
         inside_count += sd < 0;
       }
@@ -527,6 +531,10 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   }
   MatX3 X = start;
   bool detected_current = true;
+  // Where constraints fight (an arm pressed against the torso) the iteration can oscillate
+  // instead of converging: the pass with the fewest penetrations is the result.
+  MatX3 best_x;
+  int best_count = std::numeric_limits<int>::max(), best_inside = 0, best_outside = 0;
   for (int it = 0; it < max_iterations; ++it) {
     if (inside_count == 0 && outside_count == 0 && !detected_current) {
       // Nothing found on a pass that skipped settled body vertices: confirm exactly.
@@ -629,10 +637,21 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     // (several millimetres unless they are at the cover distance's edge) still holds: no
     // exact pass is needed to confirm what this one found.
     detected_current = exact || moved < kTrustedMove_m;
+    if (inside_count + outside_count <= best_count) {
+      best_count = inside_count + outside_count;
+      best_x = X;
+      best_inside = inside_count;
+      best_outside = outside_count;
+    }
   }
   if (!detected_current) {
     detect_outside(X, false, 0.0, true);
     timer.lap(rep.ms_detect);
+  }
+  if (best_x.rows() == n_ && inside_count + outside_count > best_count) {
+    X = best_x;
+    inside_count = best_inside;
+    outside_count = best_outside;
   }
   warm_->pen = pen;
   warm_->cover = cover;
