@@ -14,6 +14,8 @@ Rerun (deterministic: the same inputs give byte-identical files):
     .venv-demo/bin/pip install --no-deps -r scripts/demo/requirements.txt
     .venv-demo/bin/python scripts/demo/make_demo_bodies.py            # writes public/demo/
     # options: --mpfb2 DIR (an unpacked anny/data/mpfb2), --out DIR
+    .venv-demo/bin/python scripts/demo/make_demo_bodies.py --eval-poses --out /tmp/poses
+    npm run eval -- --glb /tmp/poses    # harder poses than ../shared/data has (EVAL_POSES)
 
 What each GLB holds (glTF 2.0, binary):
 - one skinned mesh: the hm08 body only (13380 vertices, 26756 triangles: each quad split
@@ -98,6 +100,27 @@ POSES = {
         },
     },
 }
+
+# Harder poses than the shared data's, for measuring robustness (`--eval-poses`; never shipped):
+# arms hanging against the sides, bent elbows, bent knees, an arm reaching forward.
+EVAL_POSES = {
+    "arms_down": {"label": "Arms down", "rotations": {
+        "upperarm01.L": [("z", -38.0)], "upperarm01.R": [("z", 38.0)]}},
+    "elbows": {"label": "Elbows bent", "rotations": {
+        "upperarm01.L": [("z", -20.0), ("x", -30.0)], "lowerarm01.L": [("x", -80.0)],
+        "upperarm01.R": [("z", 20.0), ("x", -30.0)], "lowerarm01.R": [("x", -70.0)]}},
+    "squat": {"label": "Knees bent", "rotations": {
+        "upperleg01.L": [("x", -55.0)], "lowerleg01.L": [("x", 80.0)],
+        "upperleg01.R": [("x", -45.0)], "lowerleg01.R": [("x", 70.0)], "spine03": [("x", 10.0)]}},
+    "reach": {"label": "Reaching", "rotations": {
+        "upperarm01.L": [("x", -70.0)], "upperarm01.R": [("z", -25.0)], "spine03": [("y", 15.0)],
+        "upperleg01.L": [("z", 15.0)]}},
+}
+POSES.update(EVAL_POSES)
+# The average body at rest (the garment skeleton of `npm run eval -- --glb DIR`), then every
+# shape in every harder pose.
+EVAL_BODIES = [("average", "average", "rest")] + [
+    (f"{shape}_{pose}", shape, pose) for shape in SHAPES for pose in EVAL_POSES]
 
 # (file stem, shape, pose): what goes into public/demo/.
 BODIES = [
@@ -498,9 +521,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--mpfb2", help="the MPFB2 data folder (default: the installed anny's)")
     ap.add_argument("--out", default=str(REPO / "public" / "demo"))
+    ap.add_argument("--eval-poses", action="store_true",
+                    help="write the harder-pose bodies for `npm run eval -- --glb OUT` instead")
     args = ap.parse_args()
     mpfb2 = find_mpfb2(args.mpfb2)
     out = Path(args.out)
+    if args.eval_poses and out.resolve() == (REPO / "public" / "demo").resolve():
+        sys.exit("--eval-poses bodies are for measuring, not for the app: give --out DIR")
     out.mkdir(parents=True, exist_ok=True)
 
     base, quads, groups = read_base_obj(mpfb2 / "3dobjs" / "base.obj")
@@ -520,7 +547,7 @@ def main():
              "garment": {"generator": "web/src/demo/dress.ts makeDemoDress",
                          "designed_on": BODIES[0][0]},
              "bodies": []}
-    for stem, shape_name, pose_name in BODIES:
+    for stem, shape_name, pose_name in (EVAL_BODIES if args.eval_poses else BODIES):
         shape, pose = SHAPES[shape_name], POSES[pose_name]
         verts = base.copy()
         for rel, w in sorted(macro_target_weights(shape["params"]).items()):

@@ -3,12 +3,18 @@
 //   --mode fit     every garment fitted onto every body (default), against the bounds of issue 3
 //   --garments a,b --bodies x,y   restrict;   --out DIR   also write the fitted OBJs there
 //   --option=name=value           a core option (FitSession.setOption), repeatable
+//   --glb DIR      bodies = the rigged GLBs in DIR, posed as their skins say, instead of the
+//                  shared bodies (no references): poses the shared data lacks, e.g. the ones
+//                  `scripts/demo/make_demo_bodies.py --eval-poses --out DIR` writes. The garment
+//                  skeleton is DIR/average.glb's (MakeHuman's base body, the garments' own).
 // Skips cleanly (exit 0) when ../shared/data is absent.
 import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { loadCoreNode } from '../../web/src/core/node';
 import type { FitReport } from '../../web/src/core/core';
+import { readGltf } from '../../web/src/io/gltf';
 import { parseObj, writeObj } from '../../web/src/io/obj';
+import type { MeshData, SkeletonData } from '../../web/src/io/types';
 import { parseSkeletonJson } from '../../web/src/io/skeleton';
 
 const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
@@ -57,18 +63,30 @@ async function main() {
   const outDir = option('out');
   if (outDir) mkdirSync(outDir, { recursive: true });
   const allGarments = readdirSync(join(DATA, 'garments')).filter((f) => f.endsWith('.obj')).map((f) => f.slice(0, -4)).sort();
-  const allBodies = readdirSync(join(DATA, 'bodies')).filter((f) => f.endsWith('.skeleton.json')).map((f) => f.replace('.skeleton.json', '')).sort();
+  const glbDir = option('glb');
+  const readGlb = (file: string) => {
+    const { mesh, skeleton } = readGltf(readFileSync(file), file);
+    if (!skeleton) throw new Error(`${file} has no skin`);
+    return { mesh, skeleton };
+  };
+  const allBodies = glbDir
+    ? readdirSync(glbDir).filter((f) => f.endsWith('.glb') && f !== 'average.glb').map((f) => f.slice(0, -4)).sort()
+    : readdirSync(join(DATA, 'bodies')).filter((f) => f.endsWith('.skeleton.json')).map((f) => f.replace('.skeleton.json', '')).sort();
   const garments = option('garments')?.split(',') ?? allGarments;
-  const bodies = option('bodies')?.split(',') ?? (mode === 'align' ? POSED : allBodies);
+  const bodies = option('bodies')?.split(',') ?? (mode === 'align' && !glbDir ? POSED : allBodies);
+  const loadBody = (b: string): { mesh: MeshData; skeleton: SkeletonData } => glbDir
+    ? readGlb(join(glbDir, `${b}.glb`))
+    : { mesh: parseObj(readFileSync(join(DATA, `bodies/${b}.obj`)), `${b}.obj`),
+        skeleton: parseSkeletonJson(readFileSync(join(DATA, `bodies/${b}.skeleton.json`), 'utf8'), `${b}.skeleton.json`) };
   const core = await loadCoreNode();
-  const gsText = readFileSync(join(DATA, 'bodies/base.skeleton.json'), 'utf8');
-  const garmentSkeleton = parseSkeletonJson(gsText, 'base.skeleton.json');
+  const garmentSkeleton = glbDir
+    ? readGlb(join(glbDir, 'average.glb')).skeleton
+    : parseSkeletonJson(readFileSync(join(DATA, 'bodies/base.skeleton.json'), 'utf8'), 'base.skeleton.json');
   const rows: Record<string, string | number>[] = [];
   const results: Record<string, unknown>[] = [];
 
   for (const b of bodies) {
-    const body = parseObj(readFileSync(join(DATA, `bodies/${b}.obj`)), `${b}.obj`);
-    const skeleton = parseSkeletonJson(readFileSync(join(DATA, `bodies/${b}.skeleton.json`), 'utf8'), `${b}.skeleton.json`);
+    const { mesh: body, skeleton } = loadBody(b);
     const session = core.createSession();
     session.setBody(body);
     session.setBodySkeleton(skeleton);
@@ -92,7 +110,7 @@ async function main() {
       }
       if (outDir) writeFileSync(join(outDir, `${g}__${b}.obj`), writeObj({ ...garment, positions: fitted }, `${g} on ${b}`));
       const refPath = join(DATA, POSED.includes(b) ? `reference/posed/${g}__${b}.obj` : `reference/${g}__${b}.obj`);
-      const ref = existsSync(refPath) ? parseObj(readFileSync(refPath), refPath) : undefined;
+      const ref = !glbDir && existsSync(refPath) ? parseObj(readFileSync(refPath), refPath) : undefined;
       const row: Record<string, string | number> = { garment: g, body: b, ms: Math.round(report.timings_ms.total) };
       if (ref) {
         row.to_ref_mm = +(meanDistance(fitted, ref.positions) * 1000).toFixed(1);
@@ -150,7 +168,11 @@ function summarize(mode: string, rows: Record<string, string | number>[]) {
   console.log(`| ${cols.join(' | ')} |\n|${cols.map(() => '---').join('|')}|`);
   for (const r of rows) console.log(`| ${cols.map((c) => r[c] ?? (c === 'garment' || c === 'body' ? '' : r.error ?? '')).join(' | ')} |`);
   console.log(`\n${rows.length - ok.length} errors of ${rows.length}`);
-  if (mode === 'align') {
+  if (mode === 'align' && !ok.some((r) => r.to_ref_mm !== undefined)) {
+    const few = ok.filter((r) => (r.flipped as number) <= 20);
+    console.log(`align (no references): ${few.length}/${rows.length} pairs with <= 20 flipped faces; ` +
+      `median inverted tets ${median(ok.map((r) => r.inverted_tets as number))}, median strain p95 ${median(ok.map((r) => r.strain_p95 as number))}`);
+  } else if (mode === 'align') {
     const pass = ok.filter((r) => (r.to_ref_mm as number) <= 30 && (r.flipped as number) <= 20);
     console.log(`align: ${pass.length}/${rows.length} pairs within 30 mm of MakeHuman's posed fit with <= 20 flipped faces ` +
       `(${((100 * pass.length) / rows.length).toFixed(1)}%); median to_ref ${median(ok.map((r) => r.to_ref_mm as number))} mm, ` +
@@ -161,19 +183,21 @@ function summarize(mode: string, rows: Record<string, string | number>[]) {
     const withRef = ok.filter((r) => r.ref_strain_p95 !== undefined);
     const refPass = withRef.filter((r) => meets(r.ref_inside as number, r.ref_outside as number, r.ref_flipped as number));
     const oursOnRef = withRef.filter((r) => meets(r.inside as number, r.outside as number, r.flipped as number));
-    console.log(`MakeHuman's own fits meet the same bounds in ${refPass.length}/${withRef.length} of the cases it has ` +
-      `(ours: ${oursOnRef.length}/${withRef.length}); median outside: MakeHuman ${median(withRef.map((r) => r.ref_outside as number))}, ` +
-      `ours ${median(withRef.map((r) => r.outside as number))}`);
+    if (withRef.length)
+      console.log(`MakeHuman's own fits meet the same bounds in ${refPass.length}/${withRef.length} of the cases it has ` +
+        `(ours: ${oursOnRef.length}/${withRef.length}); median outside: MakeHuman ${median(withRef.map((r) => r.ref_outside as number))}, ` +
+        `ours ${median(withRef.map((r) => r.outside as number))}`);
     // body_outside_garment also counts body parts beyond a folded edge of the garment (hands past
     // a cuff, necks above a collar); body_poking_through keeps only the cloth under the skin.
     const poke = ok.filter((r) => meets(r.inside as number, r.poking as number, r.flipped as number));
     const refPoke = withRef.filter((r) => meets(r.ref_inside as number, r.ref_poking as number, r.ref_flipped as number));
+    const refs = (text: string) => (withRef.length ? text : '');
     console.log(`with poke-through in place of outside: ours ${poke.length}/${rows.length} ` +
-      `(${((100 * poke.length) / rows.length).toFixed(1)}%), MakeHuman's ${refPoke.length}/${withRef.length}`);
+      `(${((100 * poke.length) / rows.length).toFixed(1)}%)` + refs(`, MakeHuman's ${refPoke.length}/${withRef.length}`));
     console.log(`fit: ${pass.length}/${rows.length} cases meet inside <= 0.5%, outside <= 0.5%, <= 5 flips ` +
-      `(${((100 * pass.length) / rows.length).toFixed(1)}%); median strain p95 ${median(ok.map((r) => r.strain_p95 as number))} ` +
-      `vs MakeHuman's ${median(withRef.map((r) => r.ref_strain_p95 as number))} (same cases with a reference: ours ${median(withRef.map((r) => r.strain_p95 as number))}); ` +
-      `median time ${median(ok.map((r) => r.ms as number))} ms`);
+      `(${((100 * pass.length) / rows.length).toFixed(1)}%); median strain p95 ${median(ok.map((r) => r.strain_p95 as number))}` +
+      refs(` vs MakeHuman's ${median(withRef.map((r) => r.ref_strain_p95 as number))} (same cases with a reference: ours ${median(withRef.map((r) => r.strain_p95 as number))})`) +
+      `; median time ${median(ok.map((r) => r.ms as number))} ms`);
   }
 }
 
