@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 namespace gf {
 
@@ -21,7 +22,6 @@ constexpr double kSmoothingStep = 2.0;
 // Body vertices up to this much beyond the cover distance of G are watched (G moves).
 constexpr double kCandidateMargin = 0.03;
 constexpr double kSlackMargin = 0.0005;
-constexpr double kTrustedMove_m = 0.001;
 // A penetrating patch moves out by its deepest part within this distance (§5.3, keeping folds).
 constexpr double kPatchRadius = 0.03;
 
@@ -50,6 +50,43 @@ int find_root(std::vector<int>& p, int x) {
 
 // A garment vertex inside the body, and where §5.3 puts it: its closest body point, pushed
 // out along the body normal.
+// The largest step of G near a point, for skipping body vertices whose test G's move cannot
+// have changed: each garment vertex's step is binned in the cells of its old and new position,
+// and a point reads the 27 cells around its own. A cell is as wide as the reach of a body
+// vertex's test plus an edge of G, so every garment point that can change the test is seen.
+class MovementGrid {
+ public:
+  MovementGrid(const MatX3& before, const MatX3& after, double cell) : cell_(cell) {
+    for (int i = 0; i < before.rows(); ++i) {
+      const double step = (after.row(i) - before.row(i)).norm();
+      if (!(step > 0)) continue;
+      for (const Vec3 p : {Vec3(before.row(i).transpose()), Vec3(after.row(i).transpose())}) {
+        double& m = max_[key(cell_of(p, 0), cell_of(p, 1), cell_of(p, 2))];
+        m = std::max(m, step);
+      }
+    }
+  }
+  double near(const Vec3& p) const {
+    double m = 0;
+    const int x = cell_of(p, 0), y = cell_of(p, 1), z = cell_of(p, 2);
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = max_.find(key(x + dx, y + dy, z + dz));
+          if (it != max_.end()) m = std::max(m, it->second);
+        }
+    return m;
+  }
+
+ private:
+  int cell_of(const Vec3& p, int axis) const { return int(std::floor(p[axis] / cell_)); }
+  static long long key(int x, int y, int z) {
+    return ((long long)(x & 0x1fffff) << 42) | ((long long)(y & 0x1fffff) << 21) | (z & 0x1fffff);
+  }
+  double cell_;
+  std::unordered_map<long long, double> max_;
+};
+
 struct InsideHit {
   int vertex;
   double depth;       // -signed distance (negative for a near miss outside)
@@ -79,18 +116,21 @@ struct LocalAdjuster::WarmStart {
   Eigen::Index body_rows = 0;
   double search_radius_m = 0, cover_distance_m = 0, cover_depth_m = 0, offset_m = 0;
   std::vector<ClosestPoint> start_closest;
-  VecX start_sd;
   std::vector<InsideHit> inside;
   int inside_count = 0;
   std::vector<double> side;
   MatchingPairs pairs;
   TriangleBvh garment_bvh;
-  std::vector<int> candidates;
-  std::vector<double> slack;
   std::vector<CoverHit> outside;
   int outside_count = 0;
   std::vector<SurfaceConstraint> pen, cover;
   std::vector<int> pen_of, cover_of;
+  // The tests' state at the end of the call: an edit's solve moves G from there, only near the
+  // edit, so most body vertices' slack still holds and the next call skips them.
+  MatX3 end_x, end_last_x;
+  VecX end_sd;
+  std::vector<int> end_candidates;
+  std::vector<double> end_slack;
 
   bool matches(const MatX3& s, const TriMesh& body, const AdjustOptions& o) const {
     return body_data == body.V.data() && body_rows == body.V.rows() &&
@@ -309,7 +349,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   rep.warm_start = warm;
   if (warm) {
     start_closest = warm_->start_closest;
-    last_sd = warm_->start_sd;
+    last_sd = warm_->end_sd;
+    last_x = warm_->end_last_x;
     inside = warm_->inside;
     inside_count = warm_->inside_count;
   } else {
@@ -404,8 +445,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   std::vector<CoverHit> outside;
   if (warm) {
     garment_bvh = warm_->garment_bvh;
-    candidates = warm_->candidates;
-    slack = warm_->slack;
+    candidates = warm_->end_candidates;
+    slack = warm_->end_slack;
   } else {
     garment_bvh = TriangleBvh(start_mesh);
     slack.assign(nb, 0.0);
@@ -417,7 +458,13 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     for (int b = 0; b < nb; ++b)
       if (box.contains(Vec3(body.V.row(b).transpose()))) candidates.push_back(b);
   }
-  auto detect_outside = [&](const MatX3& X, bool refit, double moved, bool exact) {
+  // Cells of the movement grid: the reach of a body vertex's test plus G's longest edge.
+  double longest_edge = 0;
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k)
+      longest_edge = std::max(longest_edge, (start.row(F_(f, k)) - start.row(F_(f, (k + 1) % 3))).norm());
+  const double cell = options.cover_distance_m + kCandidateMargin + 1.5 * longest_edge;
+  auto detect_outside = [&](const MatX3& X, bool refit, const MovementGrid* moved, bool exact) {
     outside.clear();
     outside_count = 0;
     if (refit) garment_bvh.refit(X);
@@ -429,12 +476,12 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     }
     size_t kept = 0;
     for (int bv : candidates) {
-      slack[bv] -= moved;
+      const Vec3 q = body.V.row(bv);
+      if (moved) slack[bv] -= moved->near(q);
       if (!exact && slack[bv] > 0) {
         candidates[kept++] = bv;
         continue;
       }
-      const Vec3 q = body.V.row(bv);
       const ClosestPoint cp = garment_bvh.closest(q, options.cover_distance_m + kCandidateMargin);
       candidates[kept++] = bv;
       if (cp.triangle < 0) {   // out of reach until G moves by the margin
@@ -465,7 +512,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     outside = warm_->outside;
     outside_count = warm_->outside_count;
   } else {
-    detect_outside(start, false, 0.0, true);
+    detect_outside(start, false, nullptr, true);
     warm_ = std::make_unique<WarmStart>();
     WarmStart& w = *warm_;
     w.start = start;
@@ -476,14 +523,11 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     w.cover_depth_m = options.cover_depth_m;
     w.offset_m = options.offset_m;
     w.start_closest = start_closest;
-    w.start_sd = last_sd;
     w.inside = inside;
     w.inside_count = inside_count;
     w.side = side;
     w.pairs = pairs;
     w.garment_bvh = garment_bvh;
-    w.candidates = candidates;
-    w.slack = slack;
     w.outside = outside;
     w.outside_count = outside_count;
   }
@@ -530,18 +574,12 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     cover_of = warm_->cover_of;
   }
   MatX3 X = start;
-  bool detected_current = true;
+  MatX3 detected_at = warm ? warm_->end_x : start;   // G where the outside tests last ran
   // Where constraints fight (an arm pressed against the torso) the iteration can oscillate
   // instead of converging: the pass with the fewest penetrations is the result.
   MatX3 best_x;
   int best_count = std::numeric_limits<int>::max(), best_inside = 0, best_outside = 0;
   for (int it = 0; it < max_iterations; ++it) {
-    if (inside_count == 0 && outside_count == 0 && !detected_current) {
-      // Nothing found on a pass that skipped settled body vertices: confirm exactly.
-      detect_outside(X, false, 0.0, true);
-      timer.lap(rep.ms_detect);
-      detected_current = true;
-    }
     // A warm start solves first with the constraints it inherited (the start's penetrations
     // are what they fixed).
     const bool inherited = warm && it == 0;
@@ -619,34 +657,25 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     const MatX3 u = solver_.solve(rhs);
     if (!u.allFinite())
       throw Error(Status::solver_failed, "the local adjustment solve gave non-finite positions");
-    const double moved = (u - (X - start)).rowwise().norm().maxCoeff();
     X = start + u;
     rep.iterations = it + 1;
     timer.lap(rep.ms_solve);
 
-    // Detect on the new positions.
-    // The last pass is exact, and so is the one after an inherited solve: that solve moves G
-    // by the whole fix, so a pass skipping settled body vertices would skip few, and an exact
-    // one then decides at once whether the edit needs more.
-    const bool exact = it + 1 == max_iterations || inherited;
+    // Detect on the new positions: body vertices whose slack G's move nearby has not used up
+    // are skipped (an edit moves G only near its region or girth). The last pass is exact.
+    const bool exact = it + 1 == max_iterations;
     detect_inside(X, false);
     timer.lap(rep.ms_detect);
-    detect_outside(X, true, moved, exact);
+    const MovementGrid grid(detected_at, X, cell);
+    detect_outside(X, true, &grid, exact);
+    detected_at = X;
     timer.lap(rep.ms_detect);
-    // After a solve that moved G by less than a millimetre the skipped body vertices' slack
-    // (several millimetres unless they are at the cover distance's edge) still holds: no
-    // exact pass is needed to confirm what this one found.
-    detected_current = exact || moved < kTrustedMove_m;
     if (inside_count + outside_count <= best_count) {
       best_count = inside_count + outside_count;
       best_x = X;
       best_inside = inside_count;
       best_outside = outside_count;
     }
-  }
-  if (!detected_current) {
-    detect_outside(X, false, 0.0, true);
-    timer.lap(rep.ms_detect);
   }
   if (best_x.rows() == n_ && inside_count + outside_count > best_count) {
     X = best_x;
@@ -657,6 +686,11 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   warm_->cover = cover;
   warm_->pen_of = pen_of;
   warm_->cover_of = cover_of;
+  warm_->end_x = detected_at;
+  warm_->end_last_x = last_x;
+  warm_->end_sd = last_sd;
+  warm_->end_candidates = candidates;
+  warm_->end_slack = slack;
   rep.converged = inside_count == 0 && outside_count == 0;
   rep.garment_inside = inside_count;
   rep.body_outside = outside_count;
