@@ -89,6 +89,23 @@ describe('local adjustment', () => {
     session.dispose();
   });
 
+  it('holds a girth tighter than the body outside it, at the body', () => {
+    // An ease of -3 cm asks for a loop shorter than the body under it: the garment stops at the
+    // body (offset outside) instead of being pulled into it.
+    const garment = cylinderGarment(() => BODY_R + 0.01);
+    const plane = { point: [0, 0.5, 0] as [number, number, number], normal: [0, 1, 0] as [number, number, number] };
+    const { session, fitted } = fitOnCylinder(garment, (s) => s.setGirths([{ plane, kind: 'ease', value_m: -0.03 }]));
+    const report = session.report();
+    const g = report.girths![0];
+    expect(g.target_cm).toBeCloseTo(g.body_cm - 3, 6);
+    expect(report.metrics!.garment_inside_body).toBe(0);
+    expect(g.after_cm).toBeGreaterThan(g.body_cm);
+    expect(g.after_cm).toBeLessThan(g.body_cm + 1.5);
+    expect(report.counts.penetration_iterations).toBeLessThanOrEqual(2);
+    for (let i = 0; i < fitted.length / 3; i++) expect(radius(fitted, i)).toBeGreaterThan(BODY_INNER_R - 0.001);
+    session.dispose();
+  });
+
   it('puts a second layer outside the first', () => {
     const inner = fitOnCylinder(cylinderGarment(() => BODY_R + 0.004));
     const layer: MeshData = { positions: inner.fitted, indices: cylinderGarment(() => 1).indices };

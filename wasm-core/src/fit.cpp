@@ -410,7 +410,11 @@ void Fitter::adjust() {
       r.body_m = body_girth_inside_m(body_, g.plane, section);
       r.before_m = fit_girth_curve(section).length_m;
       r.target_m = girth_target_length_m(current, body_, g);
-      const auto c = girth_constraints(current, body_, g, kGirthLambda);
+      auto c = girth_constraints(current, body_, g, kGirthLambda);
+      // The target curve, scaled about its centre, cuts into the body where the garment sits
+      // closer than elsewhere: those targets go where the penetration fix would put them, so
+      // that the two do not fight over the same points.
+      for (auto& sc : c) sc.target = outside_support(sc.target, opts.offset_m);
       extra.insert(extra.end(), c.begin(), c.end());
       girth_reports_.push_back(r);
     }
@@ -431,6 +435,20 @@ void Fitter::adjust() {
   welded_result_ = adjusted;
   result_ = unweld(welded_, adjusted);
   done_ = 3;
+}
+
+Vec3 Fitter::outside_support(const Vec3& p, double offset) const {
+  ClosestPoint cp;
+  const double sd = support_inside_->signed_distance(p, &cp);
+  if (sd >= offset || cp.triangle < 0) return p;
+  if (sd < 0 && support_inside_->buried(cp.triangle)) {
+    const ClosestPoint exposed = support_inside_->closest_exposed(p);
+    if (exposed.triangle >= 0) cp = exposed;
+  }
+  Vec3 out = sd < 0 ? Vec3(cp.point - p) : Vec3(p - cp.point);
+  if (!(out.norm() > 1e-9))
+    out = interpolated_normal(support_.F, support_normals_, cp.triangle, cp.bary);
+  return cp.point + offset * out.normalized();
 }
 
 void Fitter::measure() {

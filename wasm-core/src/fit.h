@@ -77,6 +77,8 @@ class Fitter {
   void adjust();
   void measure();
   const TriMesh& support() ;   // the body plus under layers: what the garment must not enter
+  // p, or the nearest point `offset` outside the support where p is inside or closer than that.
+  Vec3 outside_support(const Vec3& p, double offset) const;
 
   TriMesh body_, garment_;
   Skeleton body_skeleton_, garment_skeleton_;
