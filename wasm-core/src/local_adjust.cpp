@@ -48,8 +48,6 @@ int find_root(std::vector<int>& p, int x) {
   return x;
 }
 
-// A garment vertex inside the body, and where §5.3 puts it: its closest body point, pushed
-// out along the body normal.
 // The largest step of G near a point, for skipping body vertices whose test G's move cannot
 // have changed: each garment vertex's step is binned in the cells of its old and new position,
 // and a point reads the 27 cells around its own. A cell is as wide as the reach of a body
@@ -87,6 +85,8 @@ class MovementGrid {
   std::unordered_map<long long, double> max_;
 };
 
+// A garment vertex inside the body, and where §5.3 puts it: its closest body point, pushed
+// out along the body normal.
 struct InsideHit {
   int vertex;
   double depth;       // -signed distance (negative for a near miss outside)

@@ -80,8 +80,9 @@ class LocalAdjuster {
   void precompute(const TriMesh& rest);
   // Runs matching + penetration iterations from `start` (the aligned garment). A call with the
   // same start, body (same vertex storage) and options as the last one (an edit of region_t or
-  // of `extra`) reuses its matching pairs and penetration tests of the start, and starts from
-  // the penetration constraints it ended with: it converges in a pass or two. `extra` adds
+  // of `extra`) reuses its matching pairs and penetration tests of the start, starts from
+  // the penetration constraints it ended with, and tests again only the body near where G
+  // moves from its last result: it converges in a pass or two. `extra` adds
   // constraints (girth targets, §5.4) kept through all iterations; their lambda is in the
   // paper's units (Eq. 4 with a unit detail term: 5 is hard-ish) and is scaled by
   // options.laplacian_weight here. region_t may be empty (no loading regions).
