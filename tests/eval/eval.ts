@@ -3,6 +3,8 @@
 //   --mode fit     every garment fitted onto every body (default), against the bounds of issue 3
 //   --garments a,b --bodies x,y   restrict;   --out DIR   also write the fitted OBJs there
 //   --option=name=value           a core option (FitSession.setOption), repeatable
+//   --auto-skeleton  the garment skeleton from FitSession.autoGarmentSkeleton (the body's own rig
+//                  fitted into the garment) instead of the base body's
 //   --glb DIR      bodies = the rigged GLBs in DIR, posed as their skins say, instead of the
 //                  shared bodies (no references): poses the shared data lacks, e.g. the ones
 //                  `scripts/demo/make_demo_bodies.py --eval-poses --out DIR` writes. The garment
@@ -95,7 +97,8 @@ async function main() {
       let report: FitReport, fitted: Float64Array;
       try {
         session.setGarment(garment);
-        session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
+        if (process.argv.includes('--auto-skeleton')) session.autoGarmentSkeleton();
+        else session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
         for (const o of process.argv.filter((a) => a.startsWith('--option='))) {
           const [name, value] = o.slice('--option='.length).split('=');
           session.setOption(name, Number(value));

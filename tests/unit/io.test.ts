@@ -2,7 +2,7 @@
 import { describe, expect, it } from 'vitest';
 import {
   MAX_VERTICES, checkMesh, detectUnits, matchSkeletons, parseObj, parseSkeletonJson,
-  readMesh, replaceObjPositions, skeletonToJson, writeObj, type MeshData,
+  readMesh, replaceObjPositions, restPose, skeletonToJson, writeObj, type MeshData,
 } from '../../web/src/io/index';
 import { expectInputError } from './expect_input_error';
 
@@ -204,6 +204,26 @@ function box(h: number, w = h / 4): MeshData {
   for (const x of [0, w]) for (const y of [0, h]) for (const z of [0, w / 2]) p.push(x, y, z);
   return { positions: Float64Array.from(p), indices: Uint32Array.from([0, 1, 3, 0, 3, 2, 4, 6, 7, 4, 7, 5, 0, 4, 5, 0, 5, 1]) };
 }
+
+describe('restPose', () => {
+  // An arm along +X bent 90 degrees about +Z at the elbow, as a posed skeleton JSON says it.
+  const posed = (rotation?: number[]) => parseSkeletonJson(JSON.stringify({ joints: [
+    { name: 'upperarm', parent: -1, position: [0, 1, 0], tail: [0.3, 1, 0], rotation: [0, 0, 0, 1] },
+    { name: 'forearm', parent: 0, position: [0.3, 1, 0], tail: [0.3, 1.3, 0], ...(rotation ? { rotation } : {}) },
+  ] }), 'arm.json');
+
+  it('turns each bone back by its rotation and keeps joints where their parents hold them', () => {
+    const rest = restPose(posed([0, 0, Math.SQRT1_2, Math.SQRT1_2]))!;
+    const expected = [0, 1, 0, 0.3, 1, 0];
+    expected.forEach((v, i) => expect(rest.heads[i]).toBeCloseTo(v, 12));
+    [0.3, 1, 0, 0.6, 1, 0].forEach((v, i) => expect(rest.tails[i]).toBeCloseTo(v, 12));
+  });
+
+  it('is null for a skeleton at rest or without rotations', () => {
+    expect(restPose(posed())).toBeNull();
+    expect(restPose(posed([0, 0, 0, 1]))).toBeNull();
+  });
+});
 
 describe('detectUnits', () => {
   it('detects metres, centimetres, millimetres and decimetres of a body', () => {

@@ -65,6 +65,32 @@ describe('global alignment', () => {
     session.dispose();
   });
 
+  it('takes the automatic skeleton of a posed body in its rest pose', () => {
+    // The body's skeleton says its forearm turned 90 degrees about +Z from rest: the automatic
+    // skeleton straightens it, as the straight sleeve was made, and the sleeve then follows.
+    const posed = armSkeleton(90);
+    const turn = [0, 0, Math.SQRT1_2, Math.SQRT1_2];
+    posed.rotations = Float64Array.from([0, 0, 0, 1, ...turn, ...turn]);
+    const garment = sleeve();
+    const session = core.createSession();
+    session.setBody(armBody(90));
+    session.setBodySkeleton(posed);
+    session.setGarment(garment);
+    const auto = session.autoGarmentSkeleton();
+    const forearm = sub([auto.tails[3], auto.tails[4], auto.tails[5]], [auto.heads[3], auto.heads[4], auto.heads[5]]);
+    expect(dot(forearm, [1, 0, 0]) / len(forearm)).toBeGreaterThan(0.95);
+    session.run('align');
+    const fitted = session.result();
+    let along = 0, forearmVertices = 0;
+    for (let i = 0; i < fitted.length / 3; i++) {
+      if (vertex(garment, i)[0] <= 0.4) continue;
+      forearmVertices++;
+      if (toArmAxis(vertex(fitted, i), 90).s > 0.33) along++;
+    }
+    expect(along).toBe(forearmVertices);
+    session.dispose();
+  });
+
   it('leaves a garment in place when the skeletons agree', () => {
     const garment = sleeve();
     const session = core.createSession();

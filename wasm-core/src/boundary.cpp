@@ -136,8 +136,19 @@ GF_EXPORT int gf_set_garment_skeleton(int h, const double* head, const double* t
   return guarded([&] { session(h).set_garment_skeleton(positions(head, nj), positions(tail, nj)); });
 }
 
-GF_EXPORT int gf_auto_garment_skeleton(int h) {
-  return guarded([&] { session(h).auto_garment_skeleton(); });
+// rest_head/rest_tail: the body skeleton in its rest pose (nj joints), or both null.
+GF_EXPORT int gf_auto_garment_skeleton(int h, const double* rest_head, const double* rest_tail,
+                                       int nj) {
+  return guarded([&] {
+    if (!rest_head && !rest_tail) {
+      session(h).auto_garment_skeleton();
+      return;
+    }
+    if (!rest_head || !rest_tail)
+      throw gf::Error(gf::Status::invalid_argument, "a rest skeleton needs both heads and tails");
+    const gf::MatX3 head = positions(rest_head, nj), tail = positions(rest_tail, nj);
+    session(h).auto_garment_skeleton(&head, &tail);
+  });
 }
 
 GF_EXPORT int gf_embed_garment_skeleton(int h, const double* head, const double* tail, int nj,

@@ -138,12 +138,20 @@ void Fitter::set_garment_skeleton(const MatX3& head, const MatX3& tail) {
   invalidate(Stage::align);
 }
 
-const Embedding& Fitter::auto_garment_skeleton() {
+const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const MatX3* rest_tail) {
   require_inputs();
+  Skeleton copy = body_skeleton_;
+  if (rest_head || rest_tail) {
+    if (!rest_head || !rest_tail)
+      throw Error(Status::invalid_argument, "a rest skeleton needs both heads and tails");
+    check_skeleton_shape(*rest_head, *rest_tail, body_skeleton_.size(), "rest skeleton");
+    copy.head = *rest_head;
+    copy.tail = *rest_tail;
+  }
   if (done_ < 1) prepare();
   // The body's inside test (with its under layers) tells the height the garment was made for.
   support();
-  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, body_skeleton_, support_inside_.get());
+  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, copy, support_inside_.get());
   garment_skeleton_ = embedding_.skeleton;
   garment_skeleton_set_ = true;
   deformer_ready_ = false;

@@ -42,8 +42,11 @@ class Fitter {
   void set_garment(TriMesh garment);
   // Garment skeleton S_G: same joints and parents as the body's. Unset: a copy of S_H.
   void set_garment_skeleton(const MatX3& head, const MatX3& tail);
-  // Automatic S_G (skeleton_embed.h); returns the embedding.
-  const Embedding& auto_garment_skeleton();
+  // Automatic S_G (skeleton_embed.h); returns the embedding. `rest_head`/`rest_tail` (optional):
+  // the body skeleton in its rest pose, the copy to fit into a garment made in that pose when
+  // the body is posed.
+  const Embedding& auto_garment_skeleton(const MatX3* rest_head = nullptr,
+                                         const MatX3* rest_tail = nullptr);
   // Embeds a dragged skeleton along view_dir (§4.1) and makes it S_G.
   const Embedding& embed_garment_skeleton(const MatX3& head, const MatX3& tail, const Vec3& view);
   // Per body vertex loading coefficient; empty: default regions from the skeleton.

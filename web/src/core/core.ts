@@ -3,6 +3,7 @@
 // typed arrays, and heap views are re-created after every call (the heap may grow).
 import type { GarmentFitModule } from './wasm/garment_fit_core.mjs';
 import type { MeshData, SkeletonData } from '../io/types';
+import { restPose } from '../io/skeleton';
 
 export const STATUS_NAMES = [
   'ok', 'invalid_argument', 'degenerate_input', 'no_overlap', 'not_ready', 'solver_failed',
@@ -82,6 +83,8 @@ export class FitSession {
   private handle: number;
   private bodyVertices = 0;
   private joints = 0;
+  /** The body skeleton turned back to its rest pose (when it says how it is posed). */
+  private bodyRest: { heads: Float64Array; tails: Float64Array } | null = null;
 
   constructor(private readonly m: GarmentFitModule) {
     this.handle = m._gf_session_create();
@@ -102,6 +105,7 @@ export class FitSession {
         a.put(f64(s.tails)), n, a.putString(s.names.join('\n'))),
     );
     this.joints = n;
+    this.bodyRest = restPose(s);
   }
 
   addUnderLayer(mesh: MeshData): void {
@@ -122,9 +126,15 @@ export class FitSession {
     this.call((a) => this.m._gf_set_garment_skeleton(this.handle, a.put(f64(heads)), a.put(f64(tails)), n));
   }
 
-  /** The automatic garment skeleton (a scaled, placed and embedded copy of the body's). */
+  /**
+   * The automatic garment skeleton: a scaled, placed and embedded copy of the body's, taken in
+   * the body's rest pose when its skeleton says how it is posed (a garment is made at rest).
+   */
   autoGarmentSkeleton(): EmbeddedSkeleton {
-    this.call(() => this.m._gf_auto_garment_skeleton(this.handle));
+    const rest = this.bodyRest;
+    this.call((a) => rest
+      ? this.m._gf_auto_garment_skeleton(this.handle, a.put(rest.heads), a.put(rest.tails), this.joints)
+      : this.m._gf_auto_garment_skeleton(this.handle, 0, 0, 0));
     return this.garmentSkeleton();
   }
 
