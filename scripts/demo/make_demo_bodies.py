@@ -14,8 +14,8 @@ Rerun (deterministic: the same inputs give byte-identical files):
     .venv-demo/bin/pip install --no-deps -r scripts/demo/requirements.txt
     .venv-demo/bin/python scripts/demo/make_demo_bodies.py            # writes public/demo/
     # options: --mpfb2 DIR (an unpacked anny/data/mpfb2), --out DIR
-    .venv-demo/bin/python scripts/demo/make_demo_bodies.py --eval-poses --out /tmp/poses
-    npm run eval -- --glb /tmp/poses    # harder poses than ../shared/data has (EVAL_POSES)
+    .venv-demo/bin/python scripts/demo/make_demo_bodies.py --eval-poses --out .eval/poses
+    npm run eval -- --glb .eval/poses  # harder poses than ../shared/data has (EVAL_POSES)
 
 What each GLB holds (glTF 2.0, binary):
 - one skinned mesh: the hm08 body only (13380 vertices, 26756 triangles: each quad split

@@ -140,14 +140,9 @@ GF_EXPORT int gf_set_garment_skeleton(int h, const double* head, const double* t
 GF_EXPORT int gf_auto_garment_skeleton(int h, const double* rest_head, const double* rest_tail,
                                        int nj) {
   return guarded([&] {
-    if (!rest_head && !rest_tail) {
-      session(h).auto_garment_skeleton();
-      return;
-    }
-    if (!rest_head || !rest_tail)
-      throw gf::Error(gf::Status::invalid_argument, "a rest skeleton needs both heads and tails");
-    const gf::MatX3 head = positions(rest_head, nj), tail = positions(rest_tail, nj);
-    session(h).auto_garment_skeleton(&head, &tail);
+    const gf::MatX3 head = rest_head ? positions(rest_head, nj) : gf::MatX3();
+    const gf::MatX3 tail = rest_tail ? positions(rest_tail, nj) : gf::MatX3();
+    session(h).auto_garment_skeleton(rest_head ? &head : nullptr, rest_tail ? &tail : nullptr);
   });
 }
 

@@ -745,6 +745,12 @@ ClosestPoint InsideTest::closest_exposed(const Vec3& p, double max_distance) con
   return c;
 }
 
+ClosestPoint InsideTest::way_out(const Vec3& p, const ClosestPoint& closest) const {
+  if (closest.triangle < 0 || !buried(closest.triangle)) return closest;
+  const ClosestPoint exposed = closest_exposed(p);
+  return exposed.triangle >= 0 ? exposed : closest;
+}
+
 // A watertight mesh that intersects itself (MakeHuman's toes and armpits, a seated body's thighs
 // and belly) has sheets inside other parts. The pseudo-normal of such a buried sheet says
 // "outside" for points that are inside the other part, so those points need the winding number.

@@ -103,6 +103,9 @@ class InsideTest {
   // on that sheet. The plain closest point where nothing is buried.
   ClosestPoint closest_exposed(const Vec3& p,
                                double max_distance = std::numeric_limits<double>::infinity()) const;
+  // Where p, inside with `closest` its closest point, gets out: `closest`, or the closest
+  // exposed point when `closest` lies on a buried sheet.
+  ClosestPoint way_out(const Vec3& p, const ClosestPoint& closest) const;
 
  private:
   TriangleBvh bvh_;

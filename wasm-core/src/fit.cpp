@@ -449,10 +449,7 @@ Vec3 Fitter::outside_support(const Vec3& p, double offset) const {
   ClosestPoint cp;
   const double sd = support_inside_->signed_distance(p, &cp);
   if (sd >= offset || cp.triangle < 0) return p;
-  if (sd < 0 && support_inside_->buried(cp.triangle)) {
-    const ClosestPoint exposed = support_inside_->closest_exposed(p);
-    if (exposed.triangle >= 0) cp = exposed;
-  }
+  if (sd < 0) cp = support_inside_->way_out(p, cp);
   Vec3 out = sd < 0 ? Vec3(cp.point - p) : Vec3(p - cp.point);
   if (!(out.norm() > 1e-9))
     out = interpolated_normal(support_.F, support_normals_, cp.triangle, cp.bary);

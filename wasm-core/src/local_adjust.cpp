@@ -327,13 +327,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       if (sd < margin && cp.triangle >= 0) {
         // Inside under a sheet another part buries (a seated thigh in the belly): out through
         // the nearest exposed surface, not onto the buried sheet (still inside the body).
-        ClosestPoint out = cp;
-        double depth = -sd;
-        if (sd < 0 && body_inside.buried(cp.triangle)) {
-          out = body_inside.closest_exposed(X.row(i).transpose());
-          if (out.triangle < 0) out = cp;
-          depth = out.distance;
-        }
+        const ClosestPoint out = sd < 0 ? body_inside.way_out(X.row(i).transpose(), cp) : cp;
+        const double depth = sd < 0 ? out.distance : -sd;
         // Out along the way to the exit point: in a crease where an arm overlaps the torso the
         // vertex normals there average both sides and would point back into the body.
         Vec3 nh = interpolated_normal(body.F, body_normals, out.triangle, out.bary);
