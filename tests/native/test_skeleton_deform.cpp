@@ -319,6 +319,38 @@ TEST(SkeletonDeform, SlerpIsContinuousAcrossJoints) {
   EXPECT_GT(r.rotation(0, 0.5).angularDistance(r.rotation(2, 0.5)), 0.5);
 }
 
+TEST(SkeletonDeform, RigRotationsSetTheTwist) {
+  // The rig turns the tube's bones by 90 degrees about an axis off their perpendicular, as a
+  // seated body turns a splayed thigh. The shortest arc between the bone directions turns about
+  // another axis and twists the bones; with the rig's rotation they turn exactly as the rig did.
+  TubeCase c;
+  const Quat turn(Eigen::AngleAxisd(-M_PI / 2, Vec3(0.3, 0, 1).normalized()));
+  Skeleton body = c.skel;
+  for (int b = 0; b < 2; ++b) {
+    body.head.row(b) = turn * Vec3(c.skel.head.row(b));
+    body.tail.row(b) = turn * Vec3(c.skel.tail.row(b));
+  }
+  gf::SkeletonDeformer d;
+  d.precompute(c.vol, c.skel, 0.02);
+  EXPECT_GT(d.bone_rotations(body).rotation(0, 0.5).angularDistance(turn), 0.1);  // needs the rig
+  body.rotation.assign(2, turn);
+  for (int b = 0; b < 2; ++b)
+    EXPECT_LT(d.bone_rotations(body).rotation(b, 0.5).angularDistance(turn), 1e-9);
+
+  // A garment skeleton already in the body's pose is not turned at all.
+  // (Its rig says it came there from another rest pose.)
+  Skeleton same = c.skel;
+  same.rotation.assign(2, turn);
+  for (int b = 0; b < 2; ++b)
+    EXPECT_LT(d.bone_rotations(same).rotation(b, 0.5).angularDistance(Quat::Identity()), 1e-9);
+
+  // A rig that only twists the bones about themselves: nothing but the rig can tell.
+  const Quat about_itself(Eigen::AngleAxisd(1.0, Vec3::UnitX()));
+  same.rotation.assign(2, about_itself);
+  for (int b = 0; b < 2; ++b)
+    EXPECT_LT(d.bone_rotations(same).rotation(b, 0.5).angularDistance(about_itself), 1e-9);
+}
+
 TEST(SkeletonDeform, BonesOutsideTheVolumeAreInactive) {
   TubeCase c;
   // Bones 0, 1: the tube's chain. 2: a "finger" leaving the tube's end. 3: a zero-length bone.

@@ -91,6 +91,39 @@ describe('global alignment', () => {
     session.dispose();
   });
 
+  it("turns a sleeve about the arm as the body's rig twists the forearm", () => {
+    // Joint positions cannot show a bone turning about itself; the rig's rotations can. The
+    // forearm and wrist turn 90 degrees about the arm's axis, so the sleeve's forearm part
+    // turns with them, and stays put when the skeleton carries no rotations.
+    const garment = sleeve();
+    const twist = [Math.SQRT1_2, 0, 0, Math.SQRT1_2];
+    const turnAt = (rotations?: Float64Array) => {
+      const body = armSkeleton(0);
+      if (rotations) body.rotations = rotations;
+      const session = core.createSession();
+      session.setBody(armBody(0));
+      session.setBodySkeleton(body);
+      session.setGarment(garment);
+      session.setGarmentSkeleton(armSkeleton(0).heads, armSkeleton(0).tails);
+      session.run('align');
+      const fitted = session.result();
+      session.dispose();
+      const turns: number[] = [];
+      for (let i = 0; i < fitted.length / 3; i++) {
+        const [x, y, z] = vertex(garment, i);
+        if (x < 0.47) continue;
+        const [, fy, fz] = vertex(fitted, i);
+        const d = Math.atan2(fz, fy) - Math.atan2(z, y);
+        turns.push((Math.atan2(Math.sin(d), Math.cos(d)) * 180) / Math.PI);
+      }
+      return turns;
+    };
+    const twisted = turnAt(Float64Array.from([0, 0, 0, 1, ...twist, ...twist]));
+    expect(twisted.length).toBeGreaterThan(50);
+    for (const t of twisted) expect(Math.abs(t - 90)).toBeLessThan(20);
+    for (const t of turnAt()) expect(Math.abs(t)).toBeLessThan(2);
+  });
+
   it('leaves a garment in place when the skeletons agree', () => {
     const garment = sleeve();
     const session = core.createSession();

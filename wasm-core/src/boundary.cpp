@@ -105,8 +105,10 @@ GF_EXPORT int gf_set_body(int h, const double* V, int nv, const uint32_t* F, int
   return guarded([&] { session(h).set_body(mesh(V, nv, F, nf)); });
 }
 
+// rotation: 4 per joint (x, y, z, w), each bone's rotation from its rest pose, or null.
 GF_EXPORT int gf_set_body_skeleton(int h, const int32_t* parent, const double* head,
-                                   const double* tail, int nj, const char* names) {
+                                   const double* tail, int nj, const char* names,
+                                   const double* rotation) {
   return guarded([&] {
     gf::Skeleton s;
     if (nj > 0 && !parent) throw gf::Error(gf::Status::invalid_argument, "missing parents");
@@ -116,6 +118,10 @@ GF_EXPORT int gf_set_body_skeleton(int h, const int32_t* parent, const double* h
     s.names = split_lines(names);
     if (!s.names.empty() && int(s.names.size()) != nj)
       throw gf::Error(gf::Status::invalid_argument, "skeleton names do not match the joint count");
+    for (int j = 0; rotation && j < nj; ++j) {
+      const double* q = rotation + 4 * j;
+      s.rotation.emplace_back(q[3], q[0], q[1], q[2]);
+    }
     session(h).set_body_skeleton(std::move(s));
   });
 }

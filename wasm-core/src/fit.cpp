@@ -95,6 +95,18 @@ void Fitter::set_body_skeleton(Skeleton skeleton) {
       throw Error(Status::invalid_argument, "body skeleton joint " + std::to_string(i) +
                                                 " has parent " + std::to_string(skeleton.parent[i]) +
                                                 ": parents must come before their children");
+  if (!skeleton.rotation.empty()) {
+    if (int(skeleton.rotation.size()) != n)
+      throw Error(Status::invalid_argument, "body skeleton rotations do not match the joint count");
+    for (int i = 0; i < n; ++i) {
+      Quat& q = skeleton.rotation[i];
+      const double norm = q.norm();
+      if (!std::isfinite(norm) || std::abs(norm - 1) > 1e-3)
+        throw Error(Status::invalid_argument, "body skeleton joint " + std::to_string(i) +
+                                                  " has a rotation that is not a unit quaternion");
+      q.normalize();
+    }
+  }
   body_skeleton_ = std::move(skeleton);
   if (!garment_skeleton_set_) garment_skeleton_ = body_skeleton_;
   if (garment_skeleton_.size() != n) {

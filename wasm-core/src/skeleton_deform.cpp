@@ -457,11 +457,34 @@ BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) co
   r.mid = r.tail = r.head;
   r.head_scale.assign(nb, 1.0);
   r.mid_scale = r.tail_scale = r.head_scale;
+  // Q_i turns S_G's bone onto S_H's by the shortest arc, which leaves the twist about the bone
+  // to chance: 14 degrees on a seated thigh, splayed out and turned about a tilted axis. A rig
+  // that says how each bone turned from its rest pose settles it. A garment made at rest turns
+  // as the rig did, after the short arc from its bone to the rig's rest bone; one already in the
+  // body's pose needs the short arc alone. Which of the two the garment skeleton is nearer, as
+  // a whole (a bone that only twists cannot tell), blends them.
+  const bool rig = !body_skeleton.rotation.empty();
+  std::vector<Quat> from_rest(nb, Quat::Identity());
+  double to_rest = 0, to_pose = 0;
+  const auto angle = [](const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); };
   for (int b : active_bones_) {
     const Vec3 dg = garment_tail_.row(b) - garment_head_.row(b);
     const Vec3 dh = body_skeleton.tail.row(b) - body_skeleton.head.row(b);
-    if (dh.norm() > kMinBoneLength_m) r.mid[b] = Quat::FromTwoVectors(dg, dh).normalized();
+    if (dh.norm() > kMinBoneLength_m) {
+      r.mid[b] = Quat::FromTwoVectors(dg, dh).normalized();
+      if (rig) {
+        const Quat& turn = body_skeleton.rotation[b];
+        const Vec3 rest = turn.conjugate() * dh;
+        from_rest[b] = (turn * Quat::FromTwoVectors(dg, rest)).normalized();
+        to_rest += angle(dg, rest);
+        to_pose += angle(dg, dh);
+      }
+    }
     r.mid_scale[b] = std::clamp(dh.norm() / dg.norm(), 1 / kMaxStretch, kMaxStretch);
+  }
+  if (rig) {
+    const double at_rest = to_rest + to_pose > 1e-9 ? to_pose / (to_rest + to_pose) : 1.0;
+    for (int b : active_bones_) r.mid[b] = r.mid[b].slerp(at_rest, from_rest[b]).normalized();
   }
   // A joint gets the mean of its adjacent active bones, weighted by how much of each the volume
   // holds: a bone that barely enters does not turn the joint.

@@ -11,8 +11,9 @@
 namespace gf {
 
 // Rotation (and axial stretch) along every bone for one body skeleton S_H (§4.2): Q_i at the
-// bone's midpoint (shortest arc from the S_G bone to the S_H bone: twist cannot be known from
-// joint positions), the mean of the adjacent active bones at each joint, slerped in between.
+// bone's midpoint (shortest arc from the S_G bone to the S_H bone, twisted as S_H's rig turned
+// the bone when S_H carries rotations: joint positions cannot tell twist), the mean of the
+// adjacent active bones at each joint, slerped in between.
 // Inactive bones carry the identity.
 struct BoneRotations {
   std::vector<Quat> head, mid, tail;               // per bone

@@ -34,6 +34,9 @@ struct Skeleton {
   MatX3 head;
   MatX3 tail;
   std::vector<std::string> names;  // may be empty; used only to find landmarks (loading regions)
+  // May be empty: each bone's rotation from its rest pose, as a rig gives it. Joint positions
+  // alone cannot tell how a bone is twisted about itself; this can.
+  std::vector<Quat> rotation;
   int size() const { return int(parent.size()); }
 };
 

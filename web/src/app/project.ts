@@ -12,7 +12,7 @@ export const PROJECT_VERSION = 1;
 interface Snapshot<A> {
   format: typeof PROJECT_FORMAT;
   version: number;
-  body: { name: string; demoId?: string; mesh: MeshOf<A>; skeleton: { names: string[]; parents: A; heads: A; tails: A } };
+  body: { name: string; demoId?: string; mesh: MeshOf<A>; skeleton: { names: string[]; parents: A; heads: A; tails: A; rotations?: A } };
   garment: { name: string; demo?: boolean; objText?: string; mesh: MeshOf<A> };
   garmentSkeleton: { heads: A; tails: A; constrained: A } | null;
   regions: A | null;
@@ -39,7 +39,7 @@ export function snapshot(w: Work): WorkSnapshot | null {
       name: w.body.name,
       demoId: w.body.demoId,
       mesh: { positions: w.body.mesh.positions, indices: w.body.mesh.indices },
-      skeleton: { names: w.body.skeleton.names, parents: w.body.skeleton.parents, heads: w.body.skeleton.heads, tails: w.body.skeleton.tails },
+      skeleton: { names: w.body.skeleton.names, parents: w.body.skeleton.parents, heads: w.body.skeleton.heads, tails: w.body.skeleton.tails, rotations: w.body.skeleton.rotations },
     },
     garment: {
       name: w.garment.name,
@@ -68,6 +68,7 @@ export function restore(s: WorkSnapshot, what = 'the saved work'): LoadedWork {
     heads: f64(sk.heads, 3 * nj, 'skeleton heads'),
     tails: f64(sk.tails, 3 * nj, 'skeleton tails'),
   };
+  if (sk.rotations) skeleton.rotations = f64(sk.rotations, 4 * nj, 'skeleton rotations');
   const garmentMesh: MeshData = {
     positions: f64(s.garment?.mesh?.positions, null, 'garment positions'),
     indices: typed(s.garment?.mesh?.indices, Uint32Array, null, `${what}: garment faces`),

@@ -100,9 +100,10 @@ export class FitSession {
     const n = s.parents.length;
     checkLength(s.heads, 3 * n, 'skeleton heads');
     checkLength(s.tails, 3 * n, 'skeleton tails');
+    if (s.rotations) checkLength(s.rotations, 4 * n, 'skeleton rotations');
     this.call((a) =>
       this.m._gf_set_body_skeleton(this.handle, a.put(Int32Array.from(s.parents)), a.put(f64(s.heads)),
-        a.put(f64(s.tails)), n, a.putString(s.names.join('\n'))),
+        a.put(f64(s.tails)), n, a.putString(s.names.join('\n')), s.rotations ? a.put(f64(s.rotations)) : 0),
     );
     this.joints = n;
     this.bodyRest = restPose(s);

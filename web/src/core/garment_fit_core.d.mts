@@ -11,7 +11,7 @@ export interface GarmentFitModule {
   _gf_session_create(): number;
   _gf_session_destroy(h: number): void;
   _gf_set_body(h: number, V: number, nv: number, F: number, nf: number): number;
-  _gf_set_body_skeleton(h: number, parent: number, head: number, tail: number, nj: number, names: number): number;
+  _gf_set_body_skeleton(h: number, parent: number, head: number, tail: number, nj: number, names: number, rotation: number): number;
   _gf_add_under_layer(h: number, V: number, nv: number, F: number, nf: number): number;
   _gf_clear_under_layers(h: number): number;
   _gf_set_garment(h: number, V: number, nv: number, F: number, nf: number): number;
