@@ -324,7 +324,7 @@ TEST(SkeletonDeform, RigRotationsSetTheTwist) {
   // seated body turns a splayed thigh. The shortest arc between the bone directions turns about
   // another axis and twists the bones; with the rig's rotation they turn exactly as the rig did.
   TubeCase c;
-  const Quat turn(Eigen::AngleAxisd(-M_PI / 2, Vec3(0.3, 0, 1).normalized()));
+  const Quat turn(Eigen::AngleAxisd(-M_PI / 2, Vec3(0.15, 0, 1).normalized()));  // 17 deg twist
   Skeleton body = c.skel;
   for (int b = 0; b < 2; ++b) {
     body.head.row(b) = turn * Vec3(c.skel.head.row(b));
@@ -344,11 +344,16 @@ TEST(SkeletonDeform, RigRotationsSetTheTwist) {
   for (int b = 0; b < 2; ++b)
     EXPECT_LT(d.bone_rotations(same).rotation(b, 0.5).angularDistance(Quat::Identity()), 1e-9);
 
-  // A rig that only twists the bones about themselves: nothing but the rig can tell.
-  const Quat about_itself(Eigen::AngleAxisd(1.0, Vec3::UnitX()));
+  // A rig that only twists the bones about themselves: nothing but the rig can tell. Cloth
+  // follows a small twist, and of a large one (a forearm turned 80 degrees) 20 degrees.
+  const Quat about_itself(Eigen::AngleAxisd(0.3, Vec3::UnitX()));
   same.rotation.assign(2, about_itself);
   for (int b = 0; b < 2; ++b)
     EXPECT_LT(d.bone_rotations(same).rotation(b, 0.5).angularDistance(about_itself), 1e-9);
+  same.rotation.assign(2, Quat(Eigen::AngleAxisd(1.4, Vec3::UnitX())));
+  const Quat followed = d.bone_rotations(same).rotation(0, 0.5);
+  EXPECT_NEAR(followed.angularDistance(Quat::Identity()), 20 * M_PI / 180, 1e-9);
+  EXPECT_GT((followed * Vec3::UnitY()).z(), 0);  // the rig's way round
 }
 
 TEST(SkeletonDeform, BonesOutsideTheVolumeAreInactive) {

@@ -93,10 +93,11 @@ describe('global alignment', () => {
 
   it("turns a sleeve about the arm as the body's rig twists the forearm", () => {
     // Joint positions cannot show a bone turning about itself; the rig's rotations can. The
-    // forearm and wrist turn 90 degrees about the arm's axis, so the sleeve's forearm part
+    // forearm and wrist turn 16 degrees about the arm's axis, so the sleeve's forearm part
     // turns with them, and stays put when the skeleton carries no rotations.
     const garment = sleeve();
-    const twist = [Math.SQRT1_2, 0, 0, Math.SQRT1_2];
+    const half = (16 / 2) * (Math.PI / 180);
+    const twist = [Math.sin(half), 0, 0, Math.cos(half)];
     const turnAt = (rotations?: Float64Array) => {
       const body = armSkeleton(0);
       if (rotations) body.rotations = rotations;
@@ -120,7 +121,7 @@ describe('global alignment', () => {
     };
     const twisted = turnAt(Float64Array.from([0, 0, 0, 1, ...twist, ...twist]));
     expect(twisted.length).toBeGreaterThan(50);
-    for (const t of twisted) expect(Math.abs(t - 90)).toBeLessThan(20);
+    for (const t of twisted) expect(Math.abs(t - 16)).toBeLessThan(4);
     for (const t of turnAt()) expect(Math.abs(t)).toBeLessThan(2);
   });
 

@@ -9,6 +9,7 @@ namespace gf {
 namespace {
 
 constexpr double kMinBoneLength_m = 1e-6;  // shorter bones are skipped (zero-length bones)
+constexpr double kMaxTwist = 20 * M_PI / 180;  // of a rig's twist, the most that cloth follows
 constexpr double kJointTolerance_m = 1e-3;  // bone ends closer than this are one joint
 constexpr int kMaxSamplesPerBone = 1000;    // caps the work for a tiny sample spacing
 constexpr double kMaxStretch = 2.0;         // axial stretch of T_i is clamped to [1/2, 2]
@@ -462,7 +463,9 @@ BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) co
   // that says how each bone turned from its rest pose settles it. A garment made at rest turns
   // as the rig did, after the short arc from its bone to the rig's rest bone; one already in the
   // body's pose needs the short arc alone. Which of the two the garment skeleton is nearer, as
-  // a whole (a bone that only twists cannot tell), blends them.
+  // a whole (a bone that only twists cannot tell), blends them. Cloth is not skin: a sleeve
+  // over a forearm turned 80 degrees about itself does not turn with it, so the twist followed
+  // is at most kMaxTwist.
   const bool rig = !body_skeleton.rotation.empty();
   std::vector<Quat> from_rest(nb, Quat::Identity());
   double to_rest = 0, to_pose = 0;
@@ -484,7 +487,11 @@ BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) co
   }
   if (rig) {
     const double at_rest = to_rest + to_pose > 1e-9 ? to_pose / (to_rest + to_pose) : 1.0;
-    for (int b : active_bones_) r.mid[b] = r.mid[b].slerp(at_rest, from_rest[b]).normalized();
+    for (int b : active_bones_) {
+      const double twist = r.mid[b].angularDistance(from_rest[b]);
+      const double follow = twist > kMaxTwist ? kMaxTwist / twist : 1.0;
+      r.mid[b] = r.mid[b].slerp(at_rest * follow, from_rest[b]).normalized();
+    }
   }
   // A joint gets the mean of its adjacent active bones, weighted by how much of each the volume
   // holds: a bone that barely enters does not turn the joint.
