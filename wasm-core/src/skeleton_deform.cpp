@@ -29,7 +29,7 @@ constexpr double kFreeWeight = 1e-2;
 // still accepted when the cap is hit.
 constexpr double kSolveTolerance = 1e-6;
 // Refinement passes but the last stop earlier: the next pass's frames change the system anyway.
-constexpr double kPassTolerance = 1e-4;
+constexpr double kPassTolerance = 1e-3;
 constexpr int kRotationSteps = 6;
 constexpr int kMaxIterations = 2000;
 constexpr double kAcceptableError = 1e-4;
@@ -583,7 +583,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
       last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, pulls + rotated_edges(), x,
                                               &error, tolerance);
       // Not converged within the cap: still a usable alignment if the residual is small.
-      if (!(error <= kAcceptableError))
+      if (!(error <= std::max(tolerance, kAcceptableError)))
         throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
     };
     x = rigid;
