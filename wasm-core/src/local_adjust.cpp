@@ -191,6 +191,7 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
   solver_.analyzePattern(K_);
   if (solver_.info() != Eigen::Success)
     throw Error(Status::solver_failed, "could not analyse the local adjustment system");
+  flow_ = CurvatureFlow(rest, kSmoothingStep);
 
   // Vertex adjacency (CSR).
   {
@@ -395,7 +396,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
 
     // §5.2: matching pairs from the aligned garment, with normals of its smoothed copy (turned
     // outward); the pairs in loading regions pull G onto the body with the weights of Eq. 8.
-    MatX3 normals = smoothed_normals(start_mesh, kSmoothingIterations, kSmoothingStep);
+    MatX3 normals = flow_.smoothed_normals(start, kSmoothingIterations);
     {
       VecX vertex_side = VecX::Zero(n_);
       for (int f = 0; f < nf; ++f)

@@ -107,6 +107,7 @@ class LocalAdjuster {
   SparseMat K_;                 // K0_ plus this iteration's A^T Lambda A (same pattern)
   std::vector<int> diagonal_;   // index of entry (i, i) in K_'s values
   Eigen::SimplicialLDLT<SparseMat> solver_;
+  CurvatureFlow flow_;          // smoothing for the matching normals, on the rest garment
   std::vector<char> boundary_;  // vertices on an open boundary of G
   std::vector<int> adjacency_start_, adjacency_;   // vertex neighbours (CSR)
   std::vector<int> patch_;      // consistently oriented patch of each face (pieces of G split

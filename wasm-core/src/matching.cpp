@@ -7,37 +7,43 @@
 
 namespace gf {
 
-MatX3 smoothed_normals(const TriMesh& garment, int iterations, double step) {
-  const int n = int(garment.V.rows());
-  if (garment.F.rows() > 0 && (garment.F.minCoeff() < 0 || garment.F.maxCoeff() >= n))
+CurvatureFlow::CurvatureFlow(const TriMesh& shape, double step) : F_(shape.F) {
+  const int n = int(shape.V.rows());
+  if (shape.F.rows() > 0 && (shape.F.minCoeff() < 0 || shape.F.maxCoeff() >= n))
     throw Error(Status::invalid_argument, "garment face indices are out of range");
-  if (iterations < 0 || iterations > 1000 || !(step >= 0))
-    throw Error(Status::invalid_argument, "smoothing needs 0..1000 iterations and a step >= 0");
-  MatX3 V = garment.V;
-  if (n == 0 || garment.F.rows() == 0 || iterations == 0 || step == 0)
-    return vertex_normals(V, garment.F);
+  if (!(step >= 0)) throw Error(Status::invalid_argument, "smoothing needs a step >= 0");
+  if (n == 0 || shape.F.rows() == 0 || step == 0) return;
   double h = 0;
-  const auto edges = mesh_edges(garment.F);
-  for (const auto& e : edges) h += (V.row(e[0]) - V.row(e[1])).norm();
+  const auto edges = mesh_edges(shape.F);
+  for (const auto& e : edges) h += (shape.V.row(e[0]) - shape.V.row(e[1])).norm();
   h = edges.empty() ? 0 : h / double(edges.size());
-  // Implicit curvature flow (Desbrun et al. 1999): (M - dt C) V' = M V, C the cotangent
-  // matrix. dt in units of the squared mean edge length, so that each step smooths over about
-  // sqrt(step) edge rings whatever the garment's resolution. C and M are kept from the input
-  // shape (Desbrun's linearised flow): one factorization serves all steps.
   const double dt = step * h * h;
-  const SparseMat C = cotangent_matrix(V, garment.F);
-  const VecX area = vertex_areas(V, garment.F);
+  const SparseMat C = cotangent_matrix(shape.V, shape.F);
+  area_ = vertex_areas(shape.V, shape.F);
   SparseMat A = -dt * C;
-  for (int i = 0; i < n; ++i) A.coeffRef(i, i) += std::max(area[i], 1e-12 * h * h) + 1e-12;
-  Eigen::SimplicialLDLT<SparseMat> solver(A);
-  if (solver.info() != Eigen::Success) return vertex_normals(V, garment.F);
-  for (int it = 0; it < iterations; ++it) {
-    const MatX3 rhs = area.asDiagonal() * V;
-    MatX3 next = solver.solve(rhs);
+  for (int i = 0; i < n; ++i) A.coeffRef(i, i) += std::max(area_[i], 1e-12 * h * h) + 1e-12;
+  auto solver = std::make_shared<Eigen::SimplicialLDLT<SparseMat>>(A);
+  if (solver->info() == Eigen::Success) solver_ = solver;
+}
+
+MatX3 CurvatureFlow::smoothed_normals(const MatX3& positions, int iterations) const {
+  if (iterations < 0 || iterations > 1000)
+    throw Error(Status::invalid_argument, "smoothing needs 0..1000 iterations");
+  if (solver_ && positions.rows() != area_.size())
+    throw Error(Status::invalid_argument, "smoothing needs the flow's vertex count");
+  MatX3 V = positions;
+  for (int it = 0; solver_ && it < iterations; ++it) {
+    MatX3 next = solver_->solve(MatX3(area_.asDiagonal() * V));
     if (!next.allFinite()) break;   // keep the last good copy
     V = next;
   }
-  return vertex_normals(V, garment.F);
+  return vertex_normals(V, F_);
+}
+
+MatX3 smoothed_normals(const TriMesh& garment, int iterations, double step) {
+  if (iterations < 0 || iterations > 1000)
+    throw Error(Status::invalid_argument, "smoothing needs 0..1000 iterations and a step >= 0");
+  return CurvatureFlow(garment, step).smoothed_normals(garment.V, iterations);
 }
 
 MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment_normals,

@@ -1,17 +1,37 @@
 // Matching pairs between garment and body (paper §5.2, Eqs. 6-8).
 #pragma once
+#include <Eigen/SparseCholesky>
+#include <memory>
 #include "bvh.h"
+#include "laplacian.h"
 #include "types.h"
 
 namespace gf {
 
 // Normals of G taken from a copy smoothed by curvature flow (Desbrun et al. 1999, implicit
 // steps (M - dt C) V' = M V with the cotangent matrix C and vertex areas M of G), so that
-// wrinkles and ruffles do not disturb matching (§5.2).
-// @param[in] iterations  implicit steps (0..1000; 0 gives G's own vertex normals)
-// @param[in] step        dt of each step in units of G's squared mean edge length: a step
-//                        smooths over about sqrt(step) edge rings, whatever the resolution
-// \note Normals follow G's face orientation (unit length; zero for isolated vertices).
+// wrinkles and ruffles do not disturb matching (§5.2). C and M are those of the shape the flow
+// is built on (Desbrun's linearised flow), so one factorization serves every step, and every
+// later pose of the same garment (alignment barely stretches it).
+class CurvatureFlow {
+ public:
+  CurvatureFlow() = default;
+  // @param[in] shape  G's topology and the shape whose C and M the flow keeps
+  // @param[in] step   dt of each step in units of the shape's squared mean edge length: a step
+  //                   smooths over about sqrt(step) edge rings, whatever the resolution
+  CurvatureFlow(const TriMesh& shape, double step);
+  // Vertex normals of positions V (same topology) after `iterations` steps (0..1000; 0 gives
+  // V's own). \note Normals follow the face orientation (unit length; zero for isolated
+  // vertices).
+  MatX3 smoothed_normals(const MatX3& V, int iterations) const;
+
+ private:
+  MatX3i F_;
+  VecX area_;
+  std::shared_ptr<Eigen::SimplicialLDLT<SparseMat>> solver_;   // null: no smoothing
+};
+
+// CurvatureFlow(garment, step).smoothed_normals(garment.V, iterations).
 MatX3 smoothed_normals(const TriMesh& garment, int iterations = 5, double step = 0.5);
 
 struct MatchingPairs {
