@@ -360,7 +360,7 @@ void Fitter::prepare() {
 void Fitter::align() {
   if (!deformer_ready_) {
     const auto t0 = Clock::now();
-    deformer_ = std::make_unique<SkeletonDeformer>();
+    if (!deformer_) deformer_ = std::make_unique<SkeletonDeformer>();
     deformer_->precompute(volume_, garment_skeleton_, mean_edge_length(welded_.mesh));
     deformer_ready_ = true;
     timings_ms_["align_precompute"] = ms_since(t0);

@@ -397,7 +397,16 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   // Quality on the same fits: rotated_edges gives lower garment strain (t-shirt to arms-up:
   // p95 0.24 vs 0.31) and fewer inverted tets in the seated pose; laplacian_coordinates
   // lands joints closer (0.4 vs 1.2 mm), and is kept for comparison.
-  SparseMat smooth = tet_graph_laplacian(volume.T, n, edges_);
+  // The tet graph depends on the volume alone: kept for another skeleton (a dragged joint).
+  if (graph_tets_.rows() != volume.T.rows() || graph_.rows() != n || graph_tets_ != volume.T) {
+    graph_ = tet_graph_laplacian(volume.T, n, edges_);
+    UnionFind uf(n);
+    for (const auto& e : edges_) uf.unite(e[0], e[1]);
+    graph_component_.resize(n);
+    for (int i = 0; i < n; ++i) graph_component_[i] = uf.find(i);
+    graph_tets_ = volume.T;
+  }
+  SparseMat smooth = graph_;
   if (energy_ == AlignEnergy::laplacian_coordinates) {
     laplacian_ = uniform_laplacian(n, edges_);
     laplacian_coords_ = laplacian_ * rest_;
@@ -413,14 +422,12 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   // Components of the tet graph that no constraint touches get the weak rigid pull.
   free_vertices_.clear();
   {
-    UnionFind uf(n);
-    for (const auto& e : edges_) uf.unite(e[0], e[1]);
     std::vector<char> held(n, 0);
     for (int k = 0; k < constraint_matrix_t_.outerSize(); ++k)
       for (SparseMat::InnerIterator it(constraint_matrix_t_, k); it; ++it)
-        held[uf.find(int(it.row()))] = 1;
+        held[graph_component_[int(it.row())]] = 1;
     for (int i = 0; i < n; ++i)
-      if (!held[uf.find(i)]) free_vertices_.push_back(i);
+      if (!held[graph_component_[i]]) free_vertices_.push_back(i);
   }
 
   system_ = smooth + lambda_ * SparseMat(constraint_matrix_t_ * constraint_weight_.asDiagonal() *

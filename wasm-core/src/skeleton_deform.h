@@ -91,6 +91,11 @@ class SkeletonDeformer {
 
   MatX3 rest_;                              // tet vertices V
   std::vector<Eigen::Vector2i> edges_;      // tet edges
+  // The tet graph of the last volume (its Laplacian K and connected components): a new
+  // skeleton on the same volume reuses it.
+  MatX4i graph_tets_;
+  SparseMat graph_;
+  std::vector<int> graph_component_;
   SparseMat laplacian_;                     // L (laplacian_coordinates only)
   MatX3 laplacian_coords_;                  // d = L V (laplacian_coordinates only)
   SparseMat constraint_matrix_t_;           // A^T, #N by #C, barycentric weights (Eq. 2)
