@@ -350,6 +350,8 @@ TEST(SkeletonDeform, RigRotationsSetTheTwist) {
   same.rotation.assign(2, about_itself);
   for (int b = 0; b < 2; ++b)
     EXPECT_LT(d.bone_rotations(same).rotation(b, 0.5).angularDistance(about_itself), 1e-9);
+  same.rotation.assign(1, about_itself);
+  EXPECT_THROW(d.bone_rotations(same), gf::Error);
   same.rotation.assign(2, Quat(Eigen::AngleAxisd(1.4, Vec3::UnitX())));
   const Quat followed = d.bone_rotations(same).rotation(0, 0.5);
   EXPECT_NEAR(followed.angularDistance(Quat::Identity()), 20 * M_PI / 180, 1e-9);

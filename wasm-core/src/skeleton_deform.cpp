@@ -474,6 +474,8 @@ BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) co
   // over a forearm turned 80 degrees about itself does not turn with it, so the twist followed
   // is at most kMaxTwist.
   const bool rig = !body_skeleton.rotation.empty();
+  if (rig && int(body_skeleton.rotation.size()) != nb)
+    throw Error(Status::invalid_argument, "the body skeleton's rotations do not match its bones");
   std::vector<Quat> from_rest(nb, Quat::Identity());
   double to_rest = 0, to_pose = 0;
   const auto angle = [](const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); };
