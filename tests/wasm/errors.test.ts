@@ -65,4 +65,18 @@ describe('boundary errors', () => {
     );
     s.dispose();
   });
+
+  it('refuses skeleton rotations that are not unit quaternions, or too few of them', () => {
+    const s = core.createSession();
+    const sk = spineSkeleton();
+    const n = sk.parents.length;
+    const rotations = new Float64Array(4 * n);
+    for (let j = 0; j < n; j++) rotations[4 * j + 3] = 1;
+    rotations[3] = 2;
+    expectCoreError(() => s.setBodySkeleton({ ...sk, rotations }), 'invalid_argument', /not a unit quaternion/);
+    expect(() => s.setBodySkeleton({ ...sk, rotations: new Float64Array(4 * n - 4) })).toThrow(/rotations/);
+    rotations[3] = 1;
+    s.setBodySkeleton({ ...sk, rotations });   // and the session still takes a good one
+    s.dispose();
+  });
 });
