@@ -52,7 +52,7 @@ double closest_on_triangle_brute(const Vec3& p, const Vec3& a, const Vec3& b, co
 TEST(Matching, SmoothedNormalsIgnoreRuffles) {
   const gf::TriMesh sheet = ruffled_sheet(40, 1.0, 0.01, 0.1);   // 4 edges per wavelength
   const MatX3 raw = gf::vertex_normals(sheet.V, sheet.F);
-  const MatX3 smooth = gf::smoothed_normals(sheet, 5, 2.0);
+  const MatX3 smooth = gf::CurvatureFlow(sheet, 2.0).smoothed_normals(sheet.V, 5);
   double raw_dev = 0, smooth_dev = 0;
   int count = 0;
   for (int i = 0; i < sheet.V.rows(); ++i) {
@@ -218,7 +218,7 @@ TEST(Matching, RejectsMismatchedInput) {
   EXPECT_THROW(gf::match_garment_to_body(garment, gn.topRows(3), body, bn, bvh, t), gf::Error);
   EXPECT_THROW(gf::match_garment_to_body(garment, gn, body, bn, bvh, gf::VecX::Ones(3)), gf::Error);
   EXPECT_THROW(gf::match_garment_to_body(garment, gn, body, bn, gf::TriangleBvh(), t), gf::Error);
-  EXPECT_THROW(gf::smoothed_normals(garment, -1, 0.5), gf::Error);
+  EXPECT_THROW(gf::CurvatureFlow(garment, 0.5).smoothed_normals(garment.V, -1), gf::Error);
 }
 
 }  // namespace

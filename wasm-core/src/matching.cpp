@@ -22,8 +22,8 @@ CurvatureFlow::CurvatureFlow(const TriMesh& shape, double step) : F_(shape.F) {
   area_ = vertex_areas(shape.V, shape.F);
   SparseMat A = -dt * C;
   for (int i = 0; i < n; ++i) A.coeffRef(i, i) += std::max(area_[i], 1e-12 * h * h) + 1e-12;
-  auto solver = std::make_shared<Eigen::SimplicialLDLT<SparseMat>>(A);
-  if (solver->info() == Eigen::Success) solver_ = solver;
+  auto solver = std::make_unique<Eigen::SimplicialLDLT<SparseMat>>(A);
+  if (solver->info() == Eigen::Success) solver_ = std::move(solver);
 }
 
 MatX3 CurvatureFlow::smoothed_normals(const MatX3& positions, int iterations) const {
@@ -38,12 +38,6 @@ MatX3 CurvatureFlow::smoothed_normals(const MatX3& positions, int iterations) co
     V = next;
   }
   return vertex_normals(V, F_);
-}
-
-MatX3 smoothed_normals(const TriMesh& garment, int iterations, double step) {
-  if (iterations < 0 || iterations > 1000)
-    throw Error(Status::invalid_argument, "smoothing needs 0..1000 iterations and a step >= 0");
-  return CurvatureFlow(garment, step).smoothed_normals(garment.V, iterations);
 }
 
 MatchingPairs match_garment_to_body(const TriMesh& garment, const MatX3& garment_normals,

@@ -28,11 +28,8 @@ class CurvatureFlow {
  private:
   MatX3i F_;
   VecX area_;
-  std::shared_ptr<Eigen::SimplicialLDLT<SparseMat>> solver_;   // null: no smoothing
+  std::unique_ptr<Eigen::SimplicialLDLT<SparseMat>> solver_;   // null: no smoothing
 };
-
-// CurvatureFlow(garment, step).smoothed_normals(garment.V, iterations).
-MatX3 smoothed_normals(const TriMesh& garment, int iterations = 5, double step = 0.5);
 
 struct MatchingPairs {
   MatX3 point;      // p_i on the body, per garment vertex
@@ -51,7 +48,7 @@ struct MatchingPairs {
 // 0 where t(p_i) = 0 or nothing lies within the search radius (then triangle = -1 and point
 // is the plain closest point).
 // @param[in] garment         G (current positions)
-// @param[in] garment_normals from smoothed_normals(), turned to face away from the body
+// @param[in] garment_normals from CurvatureFlow::smoothed_normals(), turned to face away from the body
 // @param[in] body            H; body_normals its vertex normals
 // @param[in] body_bvh        BVH over H
 // @param[in] region_t        per body vertex loading coefficient (may be empty: all 0)
