@@ -180,6 +180,9 @@ TEST(LocalAdjust, CoarseGarmentCoversTheBodyVerticesPokingThrough) {
   EXPECT_GT(report.body_outside_start, 100);
   EXPECT_EQ(report.body_outside, 0);
   EXPECT_GT(report.cover_constraints, 0);
+  // Passes that only re-weight a few constraints solve with the factors they have.
+  EXPECT_GE(report.factorizations, 1);
+  EXPECT_LT(report.factorizations, report.iterations);
   EXPECT_EQ(poking(X), 0);
   EXPECT_GE(min_signed_distance(X, body), 0.0);
   EXPECT_EQ(flipped_faces(garment, X), 0);

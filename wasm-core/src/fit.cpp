@@ -450,6 +450,7 @@ void Fitter::adjust() {
     timings_ms_["ease_solve"] = adjust_report_.ms_solve;
   }
   counts_["penetration_iterations"] = adjust_report_.iterations;
+  counts_["penetration_factorizations"] = adjust_report_.factorizations;
   counts_["penetration_converged"] = adjust_report_.converged ? 1 : 0;
   counts_["loading_constraints"] = adjust_report_.loading_constraints;
   welded_result_ = adjusted;

@@ -16,6 +16,11 @@ constexpr double kRegularization = 1e-9;
 constexpr double kMaxPenetrationWeight = 1e5;
 // A penetration that persists after a solve is pulled this much harder on the next.
 constexpr double kGrowth = 4.0;
+// Changed constraints up to which a pass solves with the factors it has (rank-one terms). A
+// term on a new point of G costs a sparse solve, about a hundredth of a factorization on the
+// demo dress (3.5k vertices: 0.1 vs 14 ms); all of them together a dense system of their count.
+constexpr size_t kMaxUpdateTerms = 256;
+constexpr int kMaxNewUpdateTerms = 96;
 // Smoothed copy for the matching normals (§5.2): 5 implicit steps of 2 squared edge lengths.
 constexpr int kSmoothingIterations = 5;
 constexpr double kSmoothingStep = 2.0;
@@ -563,6 +568,9 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   std::vector<int> pen_of(n_, -1), cover_of(nb, -1);
   VecX vertex_shift = VecX::Zero(n_);
   std::vector<SurfaceConstraint> pen, cover;
+  // The constraints as solver_'s factors have them (pen: the weights).
+  std::vector<double> factored_pen;
+  std::vector<SurfaceConstraint> factored_cover;
   if (warm) {
     pen = warm_->pen;
     cover = warm_->cover;
@@ -629,28 +637,64 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     // Normal equations of beta ||L x - L start||^2 + mu ||x - start||^2 + sum lambda ||A x - b||^2
     // (Eq. 4 with T_i = I), for the displacement u = x - start:
     // (beta L^T L + mu I + A^T Lambda A) u = A^T Lambda (b - A start). Same pattern every time:
-    // numeric factorization only.
-    const double beta = options.laplacian_weight;
-    std::transform(K0_.valuePtr(), K0_.valuePtr() + K0_.nonZeros(), K_.valuePtr(),
-                   [beta](double v) { return beta * v; });
-    const double anchor = std::max(options.anchor_weight, kRegularization);
-    for (int i = 0; i < n_; ++i) K_.valuePtr()[diagonal_[i]] += anchor;
-    MatX3 rhs = MatX3::Zero(n_, 3);
-    auto add = [&](const SurfaceConstraint& c) {
-      add_constraint_terms(c);
-      Vec3 r = c.target;
-      for (int k = 0; k < 3; ++k)
-        if (c.vertex[k] >= 0) r -= c.weight[k] * start.row(c.vertex[k]).transpose();
-      for (int k = 0; k < 3; ++k)
-        if (c.vertex[k] >= 0) rhs.row(c.vertex[k]) += (c.lambda * c.weight[k] * r).transpose();
+    // numeric factorization only, and only when more than a few constraints changed since the
+    // last one (a late pass re-weights a handful: those are rank-one terms on its factors).
+    std::vector<RankOneTerm> terms;
+    bool refactor = it == 0;
+    for (size_t k = 0; k < pen.size() && !refactor; ++k) {
+      const double before = k < factored_pen.size() ? factored_pen[k] : 0.0;
+      if (pen[k].lambda != before) terms.push_back({pen[k].vertex, pen[k].weight, pen[k].lambda - before});
+    }
+    for (size_t k = 0; k < cover.size() && !refactor; ++k) {
+      const SurfaceConstraint& c = cover[k];
+      if (k >= factored_cover.size()) {
+        terms.push_back({c.vertex, c.weight, c.lambda});
+        continue;
+      }
+      const SurfaceConstraint& f = factored_cover[k];
+      if (f.vertex == c.vertex && f.weight == c.weight) {
+        if (c.lambda != f.lambda) terms.push_back({c.vertex, c.weight, c.lambda - f.lambda});
+      } else {   // followed G's point nearest its body vertex to another one
+        terms.push_back({f.vertex, f.weight, -f.lambda});
+        terms.push_back({c.vertex, c.weight, c.lambda});
+      }
+    }
+    refactor = refactor || terms.size() > kMaxUpdateTerms ||
+               updated_solver_.unknown_terms(terms) > kMaxNewUpdateTerms;
+    auto right_hand_side = [&] {
+      MatX3 rhs = MatX3::Zero(n_, 3);
+      auto add = [&](const SurfaceConstraint& c) {
+        Vec3 r = c.target;
+        for (int k = 0; k < 3; ++k)
+          if (c.vertex[k] >= 0) r -= c.weight[k] * start.row(c.vertex[k]).transpose();
+        for (int k = 0; k < 3; ++k)
+          if (c.vertex[k] >= 0) rhs.row(c.vertex[k]) += (c.lambda * c.weight[k] * r).transpose();
+      };
+      for (const auto& c : fixed) add(c);
+      for (const auto& c : pen) add(c);
+      for (const auto& c : cover) add(c);
+      return rhs;
     };
-    for (const auto& c : fixed) add(c);
-    for (const auto& c : pen) add(c);
-    for (const auto& c : cover) add(c);
-    solver_.factorize(K_);
-    if (solver_.info() != Eigen::Success)
-      throw Error(Status::solver_failed, "the local adjustment system could not be factorized");
-    const MatX3 u = solver_.solve(rhs);
+    MatX3 u;
+    if (refactor || !updated_solver_.solve(solver_, terms, right_hand_side(), u)) {
+      const double beta = options.laplacian_weight;
+      std::transform(K0_.valuePtr(), K0_.valuePtr() + K0_.nonZeros(), K_.valuePtr(),
+                     [beta](double v) { return beta * v; });
+      const double anchor = std::max(options.anchor_weight, kRegularization);
+      for (int i = 0; i < n_; ++i) K_.valuePtr()[diagonal_[i]] += anchor;
+      for (const auto& c : fixed) add_constraint_terms(c);
+      for (const auto& c : pen) add_constraint_terms(c);
+      for (const auto& c : cover) add_constraint_terms(c);
+      solver_.factorize(K_);
+      if (solver_.info() != Eigen::Success)
+        throw Error(Status::solver_failed, "the local adjustment system could not be factorized");
+      updated_solver_.reset();
+      factored_pen.clear();
+      for (const auto& c : pen) factored_pen.push_back(c.lambda);
+      factored_cover = cover;
+      ++rep.factorizations;
+      u = solver_.solve(right_hand_side());
+    }
     if (!u.allFinite())
       throw Error(Status::solver_failed, "the local adjustment solve gave non-finite positions");
     X = start + u;

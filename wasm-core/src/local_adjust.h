@@ -21,6 +21,7 @@
 #include <memory>
 #include "bvh.h"
 #include "laplacian.h"
+#include "low_rank_update.h"
 #include "matching.h"
 
 namespace gf {
@@ -58,6 +59,7 @@ struct AdjustOptions {
 
 struct AdjustReport {
   int iterations = 0;
+  int factorizations = 0;          // of those, the ones whose system changed
   bool converged = false;          // no garment vertex inside, no covered body vertex outside
   int garment_inside = 0;          // at the end
   int body_outside = 0;
@@ -107,6 +109,7 @@ class LocalAdjuster {
   SparseMat K_;                 // K0_ plus this iteration's A^T Lambda A (same pattern)
   std::vector<int> diagonal_;   // index of entry (i, i) in K_'s values
   Eigen::SimplicialLDLT<SparseMat> solver_;
+  RankOneUpdatedSolver updated_solver_;   // solver_'s factors plus constraints changed since
   CurvatureFlow flow_;          // smoothing for the matching normals, on the rest garment
   std::vector<char> boundary_;  // vertices on an open boundary of G
   std::vector<int> adjacency_start_, adjacency_;   // vertex neighbours (CSR)
