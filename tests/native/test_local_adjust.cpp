@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "local_adjust.h"
 #include "test_meshes.h"
@@ -65,11 +66,11 @@ struct Body {
 };
 
 MatX3 run(const gf::TriMesh& garment, const Body& body, const gf::VecX& t,
-          gf::AdjustReport* report, const std::vector<gf::SurfaceConstraint>& extra = {}) {
+          gf::AdjustReport* report, const std::vector<gf::SurfaceConstraint>& extra = {},
+          const gf::AdjustOptions& options = {}) {
   gf::LocalAdjuster adjuster;
   adjuster.precompute(garment);
-  return adjuster.adjust(garment.V, body.mesh, body.inside, body.normals, t, gf::AdjustOptions{},
-                         extra, report);
+  return adjuster.adjust(garment.V, body.mesh, body.inside, body.normals, t, options, extra, report);
 }
 
 double min_signed_distance(const MatX3& X, const Body& body) {
@@ -180,12 +181,33 @@ TEST(LocalAdjust, CoarseGarmentCoversTheBodyVerticesPokingThrough) {
   EXPECT_GT(report.body_outside_start, 100);
   EXPECT_EQ(report.body_outside, 0);
   EXPECT_GT(report.cover_constraints, 0);
-  // Passes that only re-weight a few constraints solve with the factors they have.
-  EXPECT_GE(report.factorizations, 1);
-  EXPECT_LT(report.factorizations, report.iterations);
   EXPECT_EQ(poking(X), 0);
   EXPECT_GE(min_signed_distance(X, body), 0.0);
   EXPECT_EQ(flipped_faces(garment, X), 0);
+}
+
+TEST(LocalAdjust, PassesOnTheFactorsTheyHaveGiveTheSameFit) {
+  // A wavy tube around a torso, cutting into an arm beside it: after the first passes, each
+  // pass changes a few constraints and solves with the factors it has. Four passes, before the
+  // symmetric case's ties (equidistant closest points) make the two runs pick differently.
+  gf::TriMesh arm = cylinder_body(0.04, 0.0, 1.0, 40, 24);
+  for (int i = 0; i < arm.V.rows(); ++i) arm.V(i, 0) += 0.14;
+  const Body body(gf::test::concat(cylinder_body(0.12, 0.0, 1.0, 40, 48), arm));
+  const gf::TriMesh garment = tube(0.3, 0.7, 16, 40, [](double th, double y) {
+    return 0.125 + 0.004 * std::sin(5 * th) * std::sin(9 * y);
+  });
+  gf::AdjustOptions updating, factorizing;
+  updating.max_iterations = factorizing.max_iterations = 4;
+  factorizing.max_new_update_terms = 0;
+  gf::AdjustReport updated, factorized;
+  const MatX3 X = run(garment, body, gf::VecX(), &updated, {}, updating);
+  const MatX3 Y = run(garment, body, gf::VecX(), &factorized, {}, factorizing);
+  EXPECT_EQ(updated.iterations, 4);
+  EXPECT_EQ(factorized.iterations, 4);
+  EXPECT_EQ(factorized.factorizations, 4);
+  EXPECT_LT(updated.factorizations, 4);
+  EXPECT_GT(updated.penetration_constraints + updated.cover_constraints, 100);
+  EXPECT_LT((X - Y).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(LocalAdjust, LooseGarmentKeepsItsEase) {

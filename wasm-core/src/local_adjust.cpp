@@ -16,11 +16,9 @@ constexpr double kRegularization = 1e-9;
 constexpr double kMaxPenetrationWeight = 1e5;
 // A penetration that persists after a solve is pulled this much harder on the next.
 constexpr double kGrowth = 4.0;
-// Changed constraints up to which a pass solves with the factors it has (rank-one terms). A
-// term on a new point of G costs a sparse solve, about a hundredth of a factorization on the
-// demo dress (3.5k vertices: 0.1 vs 14 ms); all of them together a dense system of their count.
+// Changed constraints up to which a pass solves with the factors it has (rank-one terms; new
+// ones: AdjustOptions::max_new_update_terms): all of them make a dense system of their count.
 constexpr size_t kMaxUpdateTerms = 256;
-constexpr int kMaxNewUpdateTerms = 96;
 // Smoothed copy for the matching normals (§5.2): 5 implicit steps of 2 squared edge lengths.
 constexpr int kSmoothingIterations = 5;
 constexpr double kSmoothingStep = 2.0;
@@ -660,7 +658,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       }
     }
     refactor = refactor || terms.size() > kMaxUpdateTerms ||
-               updated_solver_.unknown_terms(terms) > kMaxNewUpdateTerms;
+               updated_solver_.unknown_terms(terms) > options.max_new_update_terms;
     auto right_hand_side = [&] {
       MatX3 rhs = MatX3::Zero(n_, 3);
       auto add = [&](const SurfaceConstraint& c) {
