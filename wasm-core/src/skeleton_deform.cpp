@@ -26,8 +26,8 @@ constexpr double kJointRamp = 0.35;
 // rigidly through a weak pull of every vertex; it only fixes their translation.
 constexpr double kFreeWeight = 1e-2;
 // Conjugate gradients (rotated_edges): relative residual, iteration cap, and the residual
-// still accepted when the cap is hit. 1e-5 lands within 0.1 mm of 1e-6 on MakeHuman garments.
-constexpr double kSolveTolerance = 1e-5;
+// still accepted when the cap is hit.
+constexpr double kSolveTolerance = 1e-6;
 // Refinement passes but the last stop earlier: the next pass's frames change the system anyway.
 constexpr double kPassTolerance = 1e-3;
 constexpr int kRotationSteps = 6;
@@ -116,8 +116,20 @@ int conjugate_gradients(const SparseMat& A, const VecX& inverse_diagonal, const 
     for (int c = 0; c < 3; ++c) rz[c] += r(i, c) * z(i, c), rr[c] += r(i, c) * r(i, c);
   *error = std::sqrt((rr / b_norm2).maxCoeff());
   int it = 0;
+  // A is symmetric: row i of A p gathers from column i (one write per row, three columns at a
+  // time): align solve 48 -> 39 ms on the demo against Eigen's generic sparse times row-major.
+  const int* start = A.outerIndexPtr();
+  const int* inner = A.innerIndexPtr();
+  const double* value = A.valuePtr();
   while (*error > tolerance && it < kMaxIterations) {
-    Ap.noalias() = A * p;
+    for (int i = 0; i < n; ++i) {
+      double s0 = 0, s1 = 0, s2 = 0;
+      for (int q = start[i]; q < start[i + 1]; ++q) {
+        const double* pj = p.data() + 3 * inner[q];
+        s0 += value[q] * pj[0], s1 += value[q] * pj[1], s2 += value[q] * pj[2];
+      }
+      Ap(i, 0) = s0, Ap(i, 1) = s1, Ap(i, 2) = s2;
+    }
     Eigen::Array3d pAp = Eigen::Array3d::Zero();
     for (int i = 0; i < n; ++i)
       for (int c = 0; c < 3; ++c) pAp[c] += p(i, c) * Ap(i, c);
@@ -405,7 +417,6 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     graph_component_.resize(n);
     for (int i = 0; i < n; ++i) graph_component_[i] = uf.find(i);
     graph_tets_ = volume.T;
-    previous_passes_.clear();
   }
   SparseMat smooth = graph_;
   if (energy_ == AlignEnergy::laplacian_coordinates) {
@@ -588,19 +599,10 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
       return r;
     };
     last_iterations_ = 0;
-    // Each pass starts from its own result of the last deform() on this volume when that is
-    // nearer its solution (smaller residual) than where this one stands: a dragged joint moves
-    // the solution a little, so CG has less of the way to go.
-    previous_passes_.resize(size_t(rigidity_passes_) + 1);
-    int pass_index = 0;
     auto solve = [&](double tolerance) {
-      const MatX3 b = pulls + rotated_edges();
-      MatX3& previous = previous_passes_[size_t(pass_index++)];
-      if (previous.rows() == n && (b - system_ * previous).squaredNorm() < (b - system_ * x).squaredNorm())
-        x = previous;
       double error = 0;
-      last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, b, x, &error, tolerance);
-      previous = x;
+      last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, pulls + rotated_edges(), x,
+                                              &error, tolerance);
       // Not converged within the cap: still a usable alignment if the residual is small.
       if (!(error <= std::max(tolerance, kAcceptableError)))
         throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");

@@ -109,7 +109,6 @@ class SkeletonDeformer {
   VecX inverse_diagonal_;  // its Jacobi preconditioner
   std::unique_ptr<Eigen::SimplicialLDLT<SparseMat>> ldlt_;  // laplacian_coordinates
   mutable int last_iterations_ = 0;
-  mutable std::vector<MatX3> previous_passes_;  // per pass, its solution in the last deform()
   int rigidity_passes_ = 0;
 };
 
