@@ -107,6 +107,19 @@ struct CoverHit {
   bool penetrating;
 };
 
+// A constraint's w as a key: vertices, then weights.
+bool key_less(const RankOneTerm& a, const RankOneTerm& b) {
+  for (int k = 0; k < 3; ++k) {
+    if (a.vertex[k] != b.vertex[k]) return a.vertex[k] < b.vertex[k];
+    if (a.weight[k] != b.weight[k]) return a.weight[k] < b.weight[k];
+  }
+  return false;
+}
+
+bool same_key(const RankOneTerm& a, const RankOneTerm& b) {
+  return a.vertex == b.vertex && a.weight == b.weight;
+}
+
 }  // namespace
 
 // What one adjust() leaves for the next from the same start on the same body (an edit of the
@@ -191,6 +204,8 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
   K_ = K0_;
   diagonal_.resize(n);
   for (int i = 0; i < n; ++i) diagonal_[i] = entry(i, i);
+  factored_ = Factored{};
+  updated_solver_.reset();
   solver_.analyzePattern(K_);
   if (solver_.info() != Eigen::Success)
     throw Error(Status::solver_failed, "could not analyse the local adjustment system");
@@ -258,6 +273,45 @@ int LocalAdjuster::entry(int row, int col) const {
     throw Error(Status::invalid_argument,
                 "a surface constraint's vertices must belong to one face of the garment");
   return int(it - inner);
+}
+
+// The constraints' lambda summed per w (their part of the system), sorted by w.
+std::vector<RankOneTerm> LocalAdjuster::constraint_weights(
+    const std::vector<SurfaceConstraint>& fixed, const std::vector<SurfaceConstraint>& pen,
+    const std::vector<SurfaceConstraint>& cover) {
+  std::vector<RankOneTerm> w;
+  w.reserve(fixed.size() + pen.size() + cover.size());
+  for (const auto* list : {&fixed, &pen, &cover})
+    for (const auto& c : *list)
+      if (c.lambda != 0) w.push_back({c.vertex, c.weight, c.lambda});
+  std::sort(w.begin(), w.end(), key_less);
+  size_t out = 0;
+  for (size_t i = 0; i < w.size(); ++i) {
+    if (out > 0 && same_key(w[out - 1], w[i])) w[out - 1].delta += w[i].delta;
+    else w[out++] = w[i];
+  }
+  w.resize(out);
+  return w;
+}
+
+// now - before, per w (both sorted by w); equal weights give no term.
+std::vector<RankOneTerm> LocalAdjuster::weight_changes(const std::vector<RankOneTerm>& before,
+                                                       const std::vector<RankOneTerm>& now) {
+  std::vector<RankOneTerm> terms;
+  size_t i = 0, j = 0;
+  while (i < before.size() || j < now.size()) {
+    if (j == now.size() || (i < before.size() && key_less(before[i], now[j]))) {
+      terms.push_back(before[i++]);
+      terms.back().delta = -terms.back().delta;
+    } else if (i == before.size() || key_less(now[j], before[i])) {
+      terms.push_back(now[j++]);
+    } else {
+      if (now[j].delta != before[i].delta)
+        terms.push_back({now[j].vertex, now[j].weight, now[j].delta - before[i].delta});
+      ++i, ++j;
+    }
+  }
+  return terms;
 }
 
 void LocalAdjuster::add_constraint_terms(const SurfaceConstraint& c) {
@@ -566,9 +620,6 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   std::vector<int> pen_of(n_, -1), cover_of(nb, -1);
   VecX vertex_shift = VecX::Zero(n_);
   std::vector<SurfaceConstraint> pen, cover;
-  // The constraints as solver_'s factors have them (pen: the weights).
-  std::vector<double> factored_pen;
-  std::vector<SurfaceConstraint> factored_cover;
   if (warm) {
     pen = warm_->pen;
     cover = warm_->cover;
@@ -636,29 +687,19 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     // (Eq. 4 with T_i = I), for the displacement u = x - start:
     // (beta L^T L + mu I + A^T Lambda A) u = A^T Lambda (b - A start). Same pattern every time:
     // numeric factorization only, and only when more than a few constraints changed since the
-    // last one (a late pass re-weights a handful: those are rank-one terms on its factors).
+    // last one. A^T Lambda A is lambda w w^T summed over the constraints, so the changes are
+    // the differences of the weights per w: rank-one terms on the factors (a late pass
+    // re-weights a handful; an edit's first pass starts from the last call's factors).
+    const double beta = options.laplacian_weight;
+    const double anchor = std::max(options.anchor_weight, kRegularization);
+    std::vector<RankOneTerm> weights = constraint_weights(fixed, pen, cover);
     std::vector<RankOneTerm> terms;
-    bool refactor = it == 0;
-    for (size_t k = 0; k < pen.size() && !refactor; ++k) {
-      const double before = k < factored_pen.size() ? factored_pen[k] : 0.0;
-      if (pen[k].lambda != before) terms.push_back({pen[k].vertex, pen[k].weight, pen[k].lambda - before});
+    bool refactor = !(factored_.valid && factored_.beta == beta && factored_.anchor == anchor);
+    if (!refactor) {
+      terms = weight_changes(factored_.weights, weights);
+      refactor = terms.size() > kMaxUpdateTerms ||
+                 updated_solver_.unknown_terms(terms) > options.max_new_update_terms;
     }
-    for (size_t k = 0; k < cover.size() && !refactor; ++k) {
-      const SurfaceConstraint& c = cover[k];
-      if (k >= factored_cover.size()) {
-        terms.push_back({c.vertex, c.weight, c.lambda});
-        continue;
-      }
-      const SurfaceConstraint& f = factored_cover[k];
-      if (f.vertex == c.vertex && f.weight == c.weight) {
-        if (c.lambda != f.lambda) terms.push_back({c.vertex, c.weight, c.lambda - f.lambda});
-      } else {   // followed G's point nearest its body vertex to another one
-        terms.push_back({f.vertex, f.weight, -f.lambda});
-        terms.push_back({c.vertex, c.weight, c.lambda});
-      }
-    }
-    refactor = refactor || terms.size() > kMaxUpdateTerms ||
-               updated_solver_.unknown_terms(terms) > options.max_new_update_terms;
     auto right_hand_side = [&] {
       MatX3 rhs = MatX3::Zero(n_, 3);
       auto add = [&](const SurfaceConstraint& c) {
@@ -675,21 +716,16 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     };
     MatX3 u;
     if (refactor || !updated_solver_.solve(solver_, terms, right_hand_side(), u)) {
-      const double beta = options.laplacian_weight;
       std::transform(K0_.valuePtr(), K0_.valuePtr() + K0_.nonZeros(), K_.valuePtr(),
                      [beta](double v) { return beta * v; });
-      const double anchor = std::max(options.anchor_weight, kRegularization);
       for (int i = 0; i < n_; ++i) K_.valuePtr()[diagonal_[i]] += anchor;
-      for (const auto& c : fixed) add_constraint_terms(c);
-      for (const auto& c : pen) add_constraint_terms(c);
-      for (const auto& c : cover) add_constraint_terms(c);
+      for (const auto& w : weights) add_constraint_terms({w.vertex, w.weight, Vec3::Zero(), w.delta});
+      factored_.valid = false;
       solver_.factorize(K_);
       if (solver_.info() != Eigen::Success)
         throw Error(Status::solver_failed, "the local adjustment system could not be factorized");
+      factored_ = {true, beta, anchor, std::move(weights)};
       updated_solver_.reset();
-      factored_pen.clear();
-      for (const auto& c : pen) factored_pen.push_back(c.lambda);
-      factored_cover = cover;
       ++rep.factorizations;
       u = solver_.solve(right_hand_side());
     }

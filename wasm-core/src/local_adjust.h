@@ -114,7 +114,19 @@ class LocalAdjuster {
   SparseMat K_;                 // K0_ plus this iteration's A^T Lambda A (same pattern)
   std::vector<int> diagonal_;   // index of entry (i, i) in K_'s values
   Eigen::SimplicialLDLT<SparseMat> solver_;
-  RankOneUpdatedSolver updated_solver_;   // solver_'s factors plus constraints changed since
+  // What solver_'s factors hold (kept across calls: an edit's first pass starts from them),
+  // and the solver for those factors plus the constraints changed since.
+  struct Factored {
+    bool valid = false;
+    double beta = 0, anchor = 0;
+    std::vector<RankOneTerm> weights;   // constraint_weights() at the factorization
+  } factored_;
+  RankOneUpdatedSolver updated_solver_;
+  static std::vector<RankOneTerm> constraint_weights(const std::vector<SurfaceConstraint>& fixed,
+                                                     const std::vector<SurfaceConstraint>& pen,
+                                                     const std::vector<SurfaceConstraint>& cover);
+  static std::vector<RankOneTerm> weight_changes(const std::vector<RankOneTerm>& before,
+                                                 const std::vector<RankOneTerm>& now);
   CurvatureFlow flow_;          // smoothing for the matching normals, on the rest garment
   std::vector<char> boundary_;  // vertices on an open boundary of G
   std::vector<int> adjacency_start_, adjacency_;   // vertex neighbours (CSR)
