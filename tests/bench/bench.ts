@@ -1,11 +1,14 @@
 // npm run bench: times each stage of the fit in WASM under Node, median of several runs, on
 // procedural cases the size of the paper's Table 1 (garments of 2.0k-4.4k vertices on bodies of
 // 7k-26k), plus the named real cases of ../shared/data when it is present, and the re-solve
-// after an edit (a region, a girth target). The native numbers come from build/native/bench_native.
+// after an edit (a region, a girth target), and the demo's joint drag (the app's slowest edit).
+// The native numbers come from build/native/bench_native.
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { loadCoreNode } from '../../web/src/core/node';
 import type { FitSession, GarmentFitCore } from '../../web/src/core/core';
+import { makeDemoDress } from '../../web/src/demo/dress';
+import { readGltf } from '../../web/src/io/gltf';
 import { parseObj } from '../../web/src/io/obj';
 import { parseSkeletonJson } from '../../web/src/io/skeleton';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
@@ -118,6 +121,39 @@ async function main() {
   console.log('\nre-solves after an edit, their parts (ms; median)\n');
   console.log('| case | region: penetration tests | solves | iterations | girth: ease pass | penetration tests | solves | iterations |\n|---|---|---|---|---|---|---|---|');
   for (const line of splits) console.log(line);
+  benchJointDrag(core);
+}
+
+// The app's slowest edit: a dragged garment-skeleton joint on the demo (the dress on the
+// average body) is embedded again, aligned and adjusted from cold. spine03 moved 2 cm sideways,
+// alternately left and right, as the e2e measurement drags it.
+function benchJointDrag(core: GarmentFitCore): void {
+  const { mesh, skeleton } = readGltf(new Uint8Array(readFileSync(new URL('../../public/demo/average.glb', import.meta.url))), 'average.glb');
+  const dress = makeDemoDress(mesh);
+  const s = core.createSession();
+  s.setBody(mesh);
+  s.setBodySkeleton(skeleton!);
+  s.setGarment({ positions: dress.positions, indices: dress.indices });
+  const auto = s.autoGarmentSkeleton();
+  s.run('adjust');
+  const joint = skeleton!.names.indexOf('spine03');
+  const rows: Record<string, number[]> = {};
+  for (let k = 0; k < 2 * RUNS + 1; k++) {
+    const heads = Float64Array.from(auto.heads);
+    heads[3 * joint] += (k % 2 ? -1 : 1) * 0.02;
+    const t0 = performance.now();
+    s.embedGarmentSkeleton(heads, auto.tails, [0, 0, -1]);
+    s.run('adjust');
+    const r = s.report();
+    (rows.total ??= []).push(performance.now() - t0);
+    for (const k2 of ['align_solve', 'adjust_detect', 'adjust_match', 'adjust_solve']) (rows[k2] ??= []).push(r.timings_ms[k2] ?? 0);
+    for (const k2 of ['penetration_iterations', 'penetration_factorizations']) (rows[k2] ??= []).push(r.counts[k2] ?? 0);
+  }
+  s.dispose();
+  const keys = Object.keys(rows);
+  console.log(`\njoint drag on the demo (${dress.positions.length / 3}-vertex dress, ${mesh.positions.length / 3}-vertex body; ms, median of ${2 * RUNS + 1})\n`);
+  console.log(`| ${keys.join(' | ')} |\n|${keys.map(() => '---').join('|')}|`);
+  console.log(`| ${keys.map((k) => (k.startsWith('penetration') ? String(median(rows[k])) : median(rows[k]).toFixed(1))).join(' | ')} |`);
 }
 
 function bbox(p: Float64Array) {
