@@ -278,6 +278,37 @@ TEST(SkeletonDeform, RigidityPassesKeepRigidMotionsAndEaseTheBend) {
   EXPECT_LT(worst_strain(4), worst_strain(0));
 }
 
+TEST(SkeletonDeform, RigidityPassesStiffenTetsTheyFindInverted) {
+  // A tube bent by 150 and 165 degrees at its elbow: the inner side is crushed, and frames fold
+  // tets over there. Passes that find tets inverted stiffen their edges: at most half as many
+  // stay inverted as with the skeleton's frames alone (without stiffening, 4 passes left 30 and
+  // 41 of them).
+  TubeCase c;
+  for (double degrees : {150.0, 165.0}) {
+    const double a = degrees * M_PI / 180;
+    const Skeleton bent = chain({Vec3(0, 0, 0), Vec3(0.3, 0, 0), Vec3(0.3 + 0.3 * std::cos(a), 0.3 * std::sin(a), 0)});
+    auto inverted = [&](int passes) {
+      gf::SkeletonDeformer d;
+      d.set_rigidity_passes(passes);
+      d.precompute(c.vol, c.skel, 0.02);
+      const MatX3 out = d.deform(bent);
+      int count = 0;
+      for (int t = 0; t < c.vol.T.rows(); ++t) {
+        auto volume = [&](const MatX3& X) {
+          const Vec3 p0 = X.row(c.vol.T(t, 0)), p1 = X.row(c.vol.T(t, 1));
+          const Vec3 p2 = X.row(c.vol.T(t, 2)), p3 = X.row(c.vol.T(t, 3));
+          return (p1 - p0).cross(p2 - p0).dot(p3 - p0);
+        };
+        count += volume(out) * volume(c.vol.V) <= 0;
+      }
+      return count;
+    };
+    const int before = inverted(0), after = inverted(4);
+    EXPECT_GT(before, 0) << degrees;
+    EXPECT_LE(2 * after, before) << degrees;
+  }
+}
+
 TEST(SkeletonDeform, LongerBodyBoneStretchesAlongIt) {
   TubeCase c;
   const Skeleton body = chain({Vec3(0, 0, 0), Vec3(0.36, 0, 0), Vec3(0.72, 0, 0)});  // +20%

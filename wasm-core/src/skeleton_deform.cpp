@@ -30,6 +30,8 @@ constexpr double kFreeWeight = 1e-2;
 constexpr double kSolveTolerance = 1e-6;
 // Refinement passes but the last stop earlier: the next pass's frames change the system anyway.
 constexpr double kPassTolerance = 1e-3;
+// An as-rigid-as-possible pass that leaves a tet inverted multiplies its edges' weight by this.
+constexpr double kStiffening = 4.0;
 constexpr int kRotationSteps = 6;
 constexpr int kMaxIterations = 2000;
 constexpr double kAcceptableError = 1e-4;
@@ -417,6 +419,22 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     graph_component_.resize(n);
     for (int i = 0; i < n; ++i) graph_component_[i] = uf.find(i);
     graph_tets_ = volume.T;
+    // Edge k at its entries of K, for edge_between().
+    edge_at_.assign(size_t(graph_.nonZeros()), -1);
+    for (size_t k = 0; k < edges_.size(); ++k)
+      for (int c = 0; c < 2; ++c) {
+        const int col = edges_[k][c], row = edges_[k][1 - c];
+        const int* begin = graph_.innerIndexPtr() + graph_.outerIndexPtr()[col];
+        const int* end = graph_.innerIndexPtr() + graph_.outerIndexPtr()[col + 1];
+        const int* at = std::lower_bound(begin, end, row);
+        if (at != end && *at == row) edge_at_[size_t(at - graph_.innerIndexPtr())] = int(k);
+      }
+  }
+  rest_orientation_.resize(size_t(volume.T.rows()));
+  for (int t = 0; t < volume.T.rows(); ++t) {
+    const Vec3 a = rest_.row(volume.T(t, 0)), b = rest_.row(volume.T(t, 1));
+    const Vec3 c = rest_.row(volume.T(t, 2)), d = rest_.row(volume.T(t, 3));
+    rest_orientation_[size_t(t)] = (b - a).cross(c - a).dot(d - a) > 0 ? 1 : -1;
   }
   SparseMat smooth = graph_;
   if (energy_ == AlignEnergy::laplacian_coordinates) {
@@ -537,6 +555,13 @@ BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) co
   return r;
 }
 
+int SkeletonDeformer::edge_between(int i, int j) const {
+  const int* begin = graph_.innerIndexPtr() + graph_.outerIndexPtr()[j];
+  const int* end = graph_.innerIndexPtr() + graph_.outerIndexPtr()[j + 1];
+  const int* at = std::lower_bound(begin, end, i);
+  return at != end && *at == i ? edge_at_[size_t(at - graph_.innerIndexPtr())] : -1;
+}
+
 MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
   const BoneRotations rot = bone_rotations(body_skeleton);
   const int n = int(rest_.rows());
@@ -588,11 +613,16 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     x = MatX3(ldlt_->solve(Eigen::MatrixXd(pulls + laplacian_.transpose() * delta)));
     last_iterations_ = 0;
   } else {
+    // Edge weights: 1, raised on the edges of tets that a pass left inverted.
+    std::vector<double> weight;
+    SparseMat stiffened;
+    VecX stiffened_inverse_diagonal;
     auto rotated_edges = [&] {
       MatX3 r = MatX3::Zero(n, 3);
-      for (const auto& e : edges_) {
+      for (size_t k = 0; k < edges_.size(); ++k) {
+        const auto& e = edges_[k];
         const Vec3 rest_edge = rest_.row(e[0]) - rest_.row(e[1]);
-        const Vec3 d = 0.5 * (T[e[0]] + T[e[1]]) * rest_edge;
+        const Vec3 d = (weight.empty() ? 0.5 : 0.5 * weight[k]) * (T[e[0]] + T[e[1]]) * rest_edge;
         r.row(e[0]) += d.transpose();
         r.row(e[1]) -= d.transpose();
       }
@@ -601,8 +631,9 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     last_iterations_ = 0;
     auto solve = [&](double tolerance) {
       double error = 0;
-      last_iterations_ += conjugate_gradients(system_, inverse_diagonal_, pulls + rotated_edges(), x,
-                                              &error, tolerance);
+      last_iterations_ += conjugate_gradients(weight.empty() ? system_ : stiffened,
+                                              weight.empty() ? inverse_diagonal_ : stiffened_inverse_diagonal,
+                                              pulls + rotated_edges(), x, &error, tolerance);
       // Not converged within the cap: still a usable alignment if the residual is small.
       if (!(error <= std::max(tolerance, kAcceptableError)))
         throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");
@@ -614,7 +645,40 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     // solved again from there. Where two bones bend the volume against itself (the front of a
     // hip in a seated pose) the skeleton's frames disagree and fold tets over; frames fitted
     // to the solved shape unfold them, while far from joints they stay the bone's rotation.
+    auto stiffen_inverted = [&] {
+      std::vector<int> inverted;
+      for (int t = 0; t < graph_tets_.rows(); ++t) {
+        const int a = graph_tets_(t, 0), b = graph_tets_(t, 1), c = graph_tets_(t, 2), d = graph_tets_(t, 3);
+        const double v = (x.row(b) - x.row(a)).cross(x.row(c) - x.row(a)).dot(x.row(d) - x.row(a));
+        if (v * rest_orientation_[size_t(t)] <= 0) inverted.push_back(t);
+      }
+      if (inverted.empty()) return;
+      if (weight.empty()) weight.assign(edges_.size(), 1.0);
+      std::vector<char> raised(edges_.size(), 0);
+      for (int t : inverted)
+        for (int a = 0; a < 4; ++a)
+          for (int b = a + 1; b < 4; ++b) {
+            const int k = edge_between(graph_tets_(t, a), graph_tets_(t, b));
+            if (k >= 0) raised[size_t(k)] = 1;
+          }
+      std::vector<Eigen::Triplet<double>> trip;
+      for (size_t k = 0; k < edges_.size(); ++k) {
+        if (raised[k]) weight[k] *= kStiffening;
+        if (weight[k] == 1.0) continue;
+        const double extra = weight[k] - 1.0;
+        const int i = edges_[k][0], j = edges_[k][1];
+        trip.emplace_back(i, i, extra);
+        trip.emplace_back(j, j, extra);
+        trip.emplace_back(i, j, -extra);
+        trip.emplace_back(j, i, -extra);
+      }
+      SparseMat add(n, n);
+      add.setFromTriplets(trip.begin(), trip.end());
+      stiffened = system_ + add;
+      stiffened_inverse_diagonal = stiffened.diagonal().cwiseInverse();
+    };
     for (int pass = 0; pass < rigidity_passes_; ++pass) {
+      stiffen_inverted();
       std::vector<Eigen::Matrix3d> cov(n, Eigen::Matrix3d::Zero());
       for (const auto& e : edges_) {
         const Vec3 now = x.row(e[0]) - x.row(e[1]);
