@@ -645,6 +645,9 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     // solved again from there. Where two bones bend the volume against itself (the front of a
     // hip in a seated pose) the skeleton's frames disagree and fold tets over; frames fitted
     // to the solved shape unfold them, while far from joints they stay the bone's rotation.
+    // Where a crease crushes the volume (inside a sharp bend) even those fold some over: the
+    // edges of the tets a pass finds inverted weigh kStiffening times more from the next pass
+    // on, so that the volume there keeps its shape against the bones' pull.
     auto stiffen_inverted = [&] {
       std::vector<int> inverted;
       for (int t = 0; t < graph_tets_.rows(); ++t) {
