@@ -89,6 +89,9 @@ TEST(RankOneUpdatedSolver, MatchesAFactorizationOfTheChangedSystem) {
   ASSERT_TRUE(solver.solve(factors, terms, B, X));
   const MatX3 expected2 = direct(with_terms(K, terms), B);
   EXPECT_LT((X - expected2).norm(), 1e-8 * expected2.norm());
+  EXPECT_EQ(solver.kept_terms(), 31);
+  solver.reset();
+  EXPECT_EQ(solver.kept_terms(), 0);
 }
 
 TEST(RankOneUpdatedSolver, RemovingATermThatIsInTheFactorsIsExact) {

@@ -19,6 +19,8 @@ constexpr double kGrowth = 4.0;
 // Changed constraints up to which a pass solves with the factors it has (rank-one terms; new
 // ones: AdjustOptions::max_new_update_terms): all of them make a dense system of their count.
 constexpr size_t kMaxUpdateTerms = 256;
+// ... and what is kept for them across passes and edits (their dense system grows as its square).
+constexpr int kMaxKeptTerms = 1024;
 // Smoothed copy for the matching normals (§5.2): 5 implicit steps of 2 squared edge lengths.
 constexpr int kSmoothingIterations = 5;
 constexpr double kSmoothingStep = 2.0;
@@ -697,8 +699,9 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     bool refactor = !(factored_.valid && factored_.beta == beta && factored_.anchor == anchor);
     if (!refactor) {
       terms = weight_changes(factored_.weights, weights);
-      refactor = terms.size() > kMaxUpdateTerms ||
-                 updated_solver_.unknown_terms(terms) > options.max_new_update_terms;
+      const int unknown = updated_solver_.unknown_terms(terms);
+      refactor = terms.size() > kMaxUpdateTerms || unknown > options.max_new_update_terms ||
+                 updated_solver_.kept_terms() + unknown > kMaxKeptTerms;
     }
     auto right_hand_side = [&] {
       MatX3 rhs = MatX3::Zero(n_, 3);

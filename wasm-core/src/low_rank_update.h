@@ -32,6 +32,7 @@ class RankOneUpdatedSolver {
 
   // Terms whose w are not kept yet, of `terms`: what a solve() would add.
   int unknown_terms(const std::vector<RankOneTerm>& terms) const;
+  int kept_terms() const { return int(z_.size()); }   // kept since reset()
 
   // X = (K + sum terms)^-1 B. False, X unset, when the terms' system is singular (factorize
   // the new K instead).
