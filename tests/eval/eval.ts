@@ -5,13 +5,15 @@
 //   --option=name=value           a core option (FitSession.setOption), repeatable
 //   --auto-skeleton  the garment skeleton from FitSession.autoGarmentSkeleton (the body's own rig
 //                  fitted into the garment) instead of the base body's
+//   --body-obj B.obj [--body-skeleton S.json]   one OBJ body instead (skeleton: base's), e.g. a
+//                  remeshed body from tests/eval/remesh_body.py (a mesh that is not MakeHuman's)
 //   --glb DIR      bodies = the rigged GLBs in DIR, posed as their skins say, instead of the
 //                  shared bodies (no references): poses the shared data lacks, e.g. the ones
 //                  `scripts/demo/make_demo_bodies.py --eval-poses --out DIR` writes. The garment
 //                  skeleton is DIR/average.glb's (MakeHuman's base body, the garments' own).
 // Skips cleanly (exit 0) when ../shared/data is absent.
 import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from 'node:fs';
-import { join } from 'node:path';
+import { basename, join } from 'node:path';
 import { loadCoreNode } from '../../web/src/core/node';
 import type { FitReport } from '../../web/src/core/core';
 import { readGltf } from '../../web/src/io/gltf';
@@ -71,12 +73,16 @@ async function main() {
     if (!skeleton) throw new Error(`${file} has no skin`);
     return { mesh, skeleton };
   };
+  const objBody = option('body-obj');
+  const objSkeleton = option('body-skeleton') ?? join(DATA, 'bodies/base.skeleton.json');
   const allBodies = glbDir
     ? readdirSync(glbDir).filter((f) => f.endsWith('.glb') && f !== 'average.glb').map((f) => f.slice(0, -4)).sort()
     : readdirSync(join(DATA, 'bodies')).filter((f) => f.endsWith('.skeleton.json')).map((f) => f.replace('.skeleton.json', '')).sort();
   const garments = option('garments')?.split(',') ?? allGarments;
-  const bodies = option('bodies')?.split(',') ?? (mode === 'align' && !glbDir ? POSED : allBodies);
-  const loadBody = (b: string): { mesh: MeshData; skeleton: SkeletonData } => glbDir
+  const bodies = objBody ? [basename(objBody, '.obj')] : option('bodies')?.split(',') ?? (mode === 'align' && !glbDir ? POSED : allBodies);
+  const loadBody = (b: string): { mesh: MeshData; skeleton: SkeletonData } => objBody
+    ? { mesh: parseObj(readFileSync(objBody), objBody), skeleton: parseSkeletonJson(readFileSync(objSkeleton, 'utf8'), objSkeleton) }
+    : glbDir
     ? readGlb(join(glbDir, `${b}.glb`))
     : { mesh: parseObj(readFileSync(join(DATA, `bodies/${b}.obj`)), `${b}.obj`),
         skeleton: parseSkeletonJson(readFileSync(join(DATA, `bodies/${b}.skeleton.json`), 'utf8'), `${b}.skeleton.json`) };
