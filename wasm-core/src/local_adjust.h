@@ -39,9 +39,11 @@ struct AdjustOptions {
   int max_iterations = 8;          // penetration iterations (reported when hit)
   // A pass that changes constraints on at most this many new points of G solves with the
   // factors it has instead of factorizing again (same result). Each costs a sparse solve, about
-  // a hundredth of a factorization on the demo dress (3.5k vertices: 0.1 vs 14 ms). 0: always
-  // factorize.
-  int max_new_update_terms = 96;
+  // a hundredth of a factorization on the demo dress (3.5k vertices: 0.1 vs 14 ms), less for
+  // larger garments (a factorization grows faster than a path of its elimination tree): 96 and
+  // 384 time the same on the demo, 192 fits the 8.4k-vertex onepiece 12 % faster than 96.
+  // 0: always factorize.
+  int max_new_update_terms = 192;
   double offset_m = 0.002;         // how far outside the body penetrating vertices are put
   double search_radius_m = 0.05;
   double cover_distance_m = 0.05;  // a body vertex this near G (off its boundary) is covered
