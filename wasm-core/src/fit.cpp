@@ -374,13 +374,7 @@ void Fitter::align() {
   aligned_ = decode_garment(volume_, tet_positions);
   timings_ms_["align_solve"] = ms_since(t0);
   // Inverted tets are what folds a garment at an armpit or crotch: count them.
-  int inverted = 0;
-  for (int t = 0; t < volume_.T.rows(); ++t) {
-    const Vec3 a = tet_positions.row(volume_.T(t, 0)), b = tet_positions.row(volume_.T(t, 1)),
-               c = tet_positions.row(volume_.T(t, 2)), d = tet_positions.row(volume_.T(t, 3));
-    if ((b - a).cross(c - a).dot(d - a) <= 0) ++inverted;
-  }
-  counts_["inverted_tets"] = inverted;
+  counts_["inverted_tets"] = int(inverted_tets(volume_.T, tet_positions).size());
   welded_result_ = aligned_;
   result_ = unweld(welded_, aligned_);
   done_ = 2;

@@ -33,6 +33,14 @@ std::vector<Eigen::Vector2i> tet_edges(const MatX4i& T) {
   return unique_edges(std::move(e));
 }
 
+int sparse_entry(const SparseMat& A, int row, int col) {
+  const int* inner = A.innerIndexPtr();
+  const int* begin = inner + A.outerIndexPtr()[col];
+  const int* end = inner + A.outerIndexPtr()[col + 1];
+  const int* at = std::lower_bound(begin, end, row);
+  return at != end && *at == row ? int(at - inner) : -1;
+}
+
 SparseMat uniform_laplacian(int n, const std::vector<Eigen::Vector2i>& edges) {
   std::vector<int> degree(n, 0);
   for (const auto& e : edges) {

@@ -11,6 +11,9 @@ using SparseMat = Eigen::SparseMatrix<double>;
 std::vector<Eigen::Vector2i> mesh_edges(const MatX3i& F);
 std::vector<Eigen::Vector2i> tet_edges(const MatX4i& T);
 
+// Index in A's values of entry (row, col), -1 when A does not store it (compressed A).
+int sparse_entry(const SparseMat& A, int row, int col);
+
 // Uniform graph Laplacian L = I - W with w_ij = 1/n_i (Eq. 3, used on the tet mesh).
 // @param[in] n       vertex count
 // @param[in] edges   unique undirected edges

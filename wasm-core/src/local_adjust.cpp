@@ -109,17 +109,43 @@ struct CoverHit {
   bool penetrating;
 };
 
-// A constraint's w as a key: vertices, then weights.
-bool key_less(const RankOneTerm& a, const RankOneTerm& b) {
-  for (int k = 0; k < 3; ++k) {
-    if (a.vertex[k] != b.vertex[k]) return a.vertex[k] < b.vertex[k];
-    if (a.weight[k] != b.weight[k]) return a.weight[k] < b.weight[k];
+// The constraints' lambda summed per w (their part of the system), sorted by w.
+std::vector<RankOneTerm> constraint_weights(const std::vector<SurfaceConstraint>& fixed,
+                                           const std::vector<SurfaceConstraint>& pen,
+                                           const std::vector<SurfaceConstraint>& cover) {
+  std::vector<RankOneTerm> w;
+  w.reserve(fixed.size() + pen.size() + cover.size());
+  for (const auto* list : {&fixed, &pen, &cover})
+    for (const auto& c : *list)
+      if (c.lambda != 0) w.push_back({c.vertex, c.weight, c.lambda});
+  std::sort(w.begin(), w.end(), w_less);
+  size_t out = 0;
+  for (size_t i = 0; i < w.size(); ++i) {
+    if (out > 0 && same_w(w[out - 1], w[i])) w[out - 1].delta += w[i].delta;
+    else w[out++] = w[i];
   }
-  return false;
+  w.resize(out);
+  return w;
 }
 
-bool same_key(const RankOneTerm& a, const RankOneTerm& b) {
-  return a.vertex == b.vertex && a.weight == b.weight;
+// now - before, per w (both sorted by w); equal weights give no term.
+std::vector<RankOneTerm> weight_changes(const std::vector<RankOneTerm>& before,
+                                       const std::vector<RankOneTerm>& now) {
+  std::vector<RankOneTerm> terms;
+  size_t i = 0, j = 0;
+  while (i < before.size() || j < now.size()) {
+    if (j == now.size() || (i < before.size() && w_less(before[i], now[j]))) {
+      terms.push_back(before[i++]);
+      terms.back().delta = -terms.back().delta;
+    } else if (i == before.size() || w_less(now[j], before[i])) {
+      terms.push_back(now[j++]);
+    } else {
+      if (now[j].delta != before[i].delta)
+        terms.push_back({now[j].vertex, now[j].weight, now[j].delta - before[i].delta});
+      ++i, ++j;
+    }
+  }
+  return terms;
 }
 
 }  // namespace
@@ -268,52 +294,11 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
 }
 
 int LocalAdjuster::entry(int row, int col) const {
-  const int* inner = K_.innerIndexPtr();
-  const int begin = K_.outerIndexPtr()[col], end = K_.outerIndexPtr()[col + 1];
-  const int* it = std::lower_bound(inner + begin, inner + end, row);
-  if (it == inner + end || *it != row)
+  const int at = sparse_entry(K_, row, col);
+  if (at < 0)
     throw Error(Status::invalid_argument,
                 "a surface constraint's vertices must belong to one face of the garment");
-  return int(it - inner);
-}
-
-// The constraints' lambda summed per w (their part of the system), sorted by w.
-std::vector<RankOneTerm> LocalAdjuster::constraint_weights(
-    const std::vector<SurfaceConstraint>& fixed, const std::vector<SurfaceConstraint>& pen,
-    const std::vector<SurfaceConstraint>& cover) {
-  std::vector<RankOneTerm> w;
-  w.reserve(fixed.size() + pen.size() + cover.size());
-  for (const auto* list : {&fixed, &pen, &cover})
-    for (const auto& c : *list)
-      if (c.lambda != 0) w.push_back({c.vertex, c.weight, c.lambda});
-  std::sort(w.begin(), w.end(), key_less);
-  size_t out = 0;
-  for (size_t i = 0; i < w.size(); ++i) {
-    if (out > 0 && same_key(w[out - 1], w[i])) w[out - 1].delta += w[i].delta;
-    else w[out++] = w[i];
-  }
-  w.resize(out);
-  return w;
-}
-
-// now - before, per w (both sorted by w); equal weights give no term.
-std::vector<RankOneTerm> LocalAdjuster::weight_changes(const std::vector<RankOneTerm>& before,
-                                                       const std::vector<RankOneTerm>& now) {
-  std::vector<RankOneTerm> terms;
-  size_t i = 0, j = 0;
-  while (i < before.size() || j < now.size()) {
-    if (j == now.size() || (i < before.size() && key_less(before[i], now[j]))) {
-      terms.push_back(before[i++]);
-      terms.back().delta = -terms.back().delta;
-    } else if (i == before.size() || key_less(now[j], before[i])) {
-      terms.push_back(now[j++]);
-    } else {
-      if (now[j].delta != before[i].delta)
-        terms.push_back({now[j].vertex, now[j].weight, now[j].delta - before[i].delta});
-      ++i, ++j;
-    }
-  }
-  return terms;
+  return at;
 }
 
 void LocalAdjuster::add_constraint_terms(const SurfaceConstraint& c) {

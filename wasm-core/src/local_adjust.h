@@ -124,11 +124,6 @@ class LocalAdjuster {
     std::vector<RankOneTerm> weights;   // constraint_weights() at the factorization
   } factored_;
   RankOneUpdatedSolver updated_solver_;
-  static std::vector<RankOneTerm> constraint_weights(const std::vector<SurfaceConstraint>& fixed,
-                                                     const std::vector<SurfaceConstraint>& pen,
-                                                     const std::vector<SurfaceConstraint>& cover);
-  static std::vector<RankOneTerm> weight_changes(const std::vector<RankOneTerm>& before,
-                                                 const std::vector<RankOneTerm>& now);
   CurvatureFlow flow_;          // smoothing for the matching normals, on the rest garment
   std::vector<char> boundary_;  // vertices on an open boundary of G
   std::vector<int> adjacency_start_, adjacency_;   // vertex neighbours (CSR)

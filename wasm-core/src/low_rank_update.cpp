@@ -6,10 +6,10 @@
 
 namespace gf {
 
-bool RankOneUpdatedSolver::KeyLess::operator()(const Key& a, const Key& b) const {
+bool w_less(const RankOneTerm& a, const RankOneTerm& b) {
   for (int s = 0; s < 3; ++s) {
-    if (a.first[s] != b.first[s]) return a.first[s] < b.first[s];
-    if (a.second[s] != b.second[s]) return a.second[s] < b.second[s];
+    if (a.vertex[s] != b.vertex[s]) return a.vertex[s] < b.vertex[s];
+    if (a.weight[s] != b.weight[s]) return a.weight[s] < b.weight[s];
   }
   return false;
 }
@@ -23,7 +23,7 @@ void RankOneUpdatedSolver::reset() {
 
 int RankOneUpdatedSolver::unknown_terms(const std::vector<RankOneTerm>& terms) const {
   int unknown = 0;
-  for (const auto& t : terms) unknown += index_.count({t.vertex, t.weight}) == 0;
+  for (const auto& t : terms) unknown += index_.count(t) == 0;
   return unknown;
 }
 
@@ -32,8 +32,7 @@ int RankOneUpdatedSolver::unknown_terms(const std::vector<RankOneTerm>& terms) c
 // parent): a tenth or so of the rows for a garment vertex.
 int RankOneUpdatedSolver::column(const Eigen::SimplicialLDLT<SparseMat>& factors,
                                  const RankOneTerm& term) {
-  const Key key{term.vertex, term.weight};
-  const auto found = index_.find(key);
+  const auto found = index_.find(term);
   if (found != index_.end()) return found->second;
 
   const SparseMat& L = factors.matrixL().nestedExpression();   // strictly lower, unit diagonal
@@ -83,8 +82,8 @@ int RankOneUpdatedSolver::column(const Eigen::SimplicialLDLT<SparseMat>& factors
     work[j] = 0;
     seen[j] = 0;
   }
-  keys_.push_back(key);
-  index_.emplace(key, k);
+  keys_.push_back(term);
+  index_.emplace(term, k);
   return k;
 }
 
@@ -121,9 +120,9 @@ bool RankOneUpdatedSolver::solve(const Eigen::SimplicialLDLT<SparseMat>& factors
     const int ca = columns[used[a]];
     for (int b = 0; b < k; ++b) M(a, b) = gram_(ca, columns[used[b]]);
     M(a, a) += 1.0 / delta[used[a]];
-    const Key& w = keys_[ca];
+    const RankOneTerm& w = keys_[ca];
     for (int s = 0; s < 3; ++s)
-      if (w.first[s] >= 0) U.row(a) += w.second[s] * Y.row(w.first[s]);
+      if (w.vertex[s] >= 0) U.row(a) += w.weight[s] * Y.row(w.vertex[s]);
   }
   // M is symmetric but indefinite where a term removes a constraint: LU, checked by its residual.
   const Eigen::PartialPivLU<Eigen::MatrixXd> lu(M);
@@ -131,9 +130,9 @@ bool RankOneUpdatedSolver::solve(const Eigen::SimplicialLDLT<SparseMat>& factors
   if (!c.allFinite() || !((M * c - U).norm() <= 1e-8 * (M.norm() * c.norm() + U.norm()))) return false;
   MatX3 R = MatX3::Zero(B.rows(), 3);
   for (int a = 0; a < k; ++a) {
-    const Key& w = keys_[columns[used[a]]];
+    const RankOneTerm& w = keys_[columns[used[a]]];
     for (int s = 0; s < 3; ++s)
-      if (w.first[s] >= 0) R.row(w.first[s]) += w.second[s] * c.row(a);
+      if (w.vertex[s] >= 0) R.row(w.vertex[s]) += w.weight[s] * c.row(a);
   }
   X = Y - factors.solve(R);
   return true;

@@ -21,6 +21,12 @@ struct RankOneTerm {
   double delta;
 };
 
+// An order of the w (vertices, then weights; delta aside), to sort and merge terms by their w.
+bool w_less(const RankOneTerm& a, const RankOneTerm& b);
+inline bool same_w(const RankOneTerm& a, const RankOneTerm& b) {
+  return a.vertex == b.vertex && a.weight == b.weight;
+}
+
 // Solves (K + sum_a delta_a w_a w_a^T) X = B with the factors of K: two solves with K, a sparse
 // forward solve per distinct w (along K's elimination tree) and a dense system of their count.
 // What depends on the w alone is kept for the next solve with the same factors, so a pass that
@@ -40,15 +46,14 @@ class RankOneUpdatedSolver {
              const MatX3& B, MatX3& X);
 
  private:
-  using Key = std::pair<Eigen::Vector3i, Vec3>;
-  struct KeyLess {
-    bool operator()(const Key& a, const Key& b) const;
+  struct WLess {
+    bool operator()(const RankOneTerm& a, const RankOneTerm& b) const { return w_less(a, b); }
   };
   // Index of w in the kept ones, added if new.
   int column(const Eigen::SimplicialLDLT<SparseMat>& factors, const RankOneTerm& term);
 
-  std::map<Key, int, KeyLess> index_;
-  std::vector<Key> keys_;
+  std::map<RankOneTerm, int, WLess> index_;   // kept w (their delta unused) -> column
+  std::vector<RankOneTerm> keys_;
   std::vector<std::vector<std::pair<int, double>>> z_;   // L^-1 P w, sparse, by column
   Eigen::MatrixXd gram_;   // w_a^T K^-1 w_b of the kept w (top left block; room to grow)
   VecX work_;               // zero between uses

@@ -421,20 +421,10 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     graph_tets_ = volume.T;
     // Edge k at its entries of K, for edge_between().
     edge_at_.assign(size_t(graph_.nonZeros()), -1);
-    for (size_t k = 0; k < edges_.size(); ++k)
-      for (int c = 0; c < 2; ++c) {
-        const int col = edges_[k][c], row = edges_[k][1 - c];
-        const int* begin = graph_.innerIndexPtr() + graph_.outerIndexPtr()[col];
-        const int* end = graph_.innerIndexPtr() + graph_.outerIndexPtr()[col + 1];
-        const int* at = std::lower_bound(begin, end, row);
-        if (at != end && *at == row) edge_at_[size_t(at - graph_.innerIndexPtr())] = int(k);
-      }
-  }
-  rest_orientation_.resize(size_t(volume.T.rows()));
-  for (int t = 0; t < volume.T.rows(); ++t) {
-    const Vec3 a = rest_.row(volume.T(t, 0)), b = rest_.row(volume.T(t, 1));
-    const Vec3 c = rest_.row(volume.T(t, 2)), d = rest_.row(volume.T(t, 3));
-    rest_orientation_[size_t(t)] = (b - a).cross(c - a).dot(d - a) > 0 ? 1 : -1;
+    for (size_t k = 0; k < edges_.size(); ++k) {
+      edge_at_[size_t(sparse_entry(graph_, edges_[k][0], edges_[k][1]))] = int(k);
+      edge_at_[size_t(sparse_entry(graph_, edges_[k][1], edges_[k][0]))] = int(k);
+    }
   }
   SparseMat smooth = graph_;
   if (energy_ == AlignEnergy::laplacian_coordinates) {
@@ -556,10 +546,8 @@ BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) co
 }
 
 int SkeletonDeformer::edge_between(int i, int j) const {
-  const int* begin = graph_.innerIndexPtr() + graph_.outerIndexPtr()[j];
-  const int* end = graph_.innerIndexPtr() + graph_.outerIndexPtr()[j + 1];
-  const int* at = std::lower_bound(begin, end, i);
-  return at != end && *at == i ? edge_at_[size_t(at - graph_.innerIndexPtr())] : -1;
+  const int at = sparse_entry(graph_, i, j);
+  return at < 0 ? -1 : edge_at_[size_t(at)];
 }
 
 MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
@@ -649,12 +637,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
     // edges of the tets a pass finds inverted weigh kStiffening times more from the next pass
     // on, so that the volume there keeps its shape against the bones' pull.
     auto stiffen_inverted = [&] {
-      std::vector<int> inverted;
-      for (int t = 0; t < graph_tets_.rows(); ++t) {
-        const int a = graph_tets_(t, 0), b = graph_tets_(t, 1), c = graph_tets_(t, 2), d = graph_tets_(t, 3);
-        const double v = (x.row(b) - x.row(a)).cross(x.row(c) - x.row(a)).dot(x.row(d) - x.row(a));
-        if (v * rest_orientation_[size_t(t)] <= 0) inverted.push_back(t);
-      }
+      const std::vector<int> inverted = inverted_tets(graph_tets_, x);
       if (inverted.empty()) return;
       if (weight.empty()) weight.assign(edges_.size(), 1.0);
       std::vector<char> raised(edges_.size(), 0);

@@ -98,7 +98,6 @@ class SkeletonDeformer {
   std::vector<int> graph_component_;
   std::vector<int> edge_at_;   // per non-zero of graph_: its edge in edges_, -1 on the diagonal
   int edge_between(int i, int j) const;   // index in edges_, -1 if i and j share none
-  std::vector<signed char> rest_orientation_;   // per tet: sign of its rest volume
   SparseMat laplacian_;                     // L (laplacian_coordinates only)
   MatX3 laplacian_coords_;                  // d = L V (laplacian_coordinates only)
   SparseMat constraint_matrix_t_;           // A^T, #N by #C, barycentric weights (Eq. 2)

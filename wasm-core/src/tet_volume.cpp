@@ -452,6 +452,15 @@ double default_voxel_size(const TriMesh& garment) {
   return std::max(h, floor_h);
 }
 
+std::vector<int> inverted_tets(const MatX4i& T, const MatX3& X) {
+  std::vector<int> inverted;
+  for (int t = 0; t < T.rows(); ++t) {
+    const Vec3 a = X.row(T(t, 0)), b = X.row(T(t, 1)), c = X.row(T(t, 2)), d = X.row(T(t, 3));
+    if (!((b - a).cross(c - a).dot(d - a) > 0)) inverted.push_back(t);
+  }
+  return inverted;
+}
+
 MatX3 decode_garment(const TetVolume& vol, const MatX3& tet_vertices) {
   if (tet_vertices.rows() != vol.V.rows())
     throw Error(Status::invalid_argument,

@@ -39,6 +39,9 @@ TetVolume build_tet_volume(const TriMesh& garment, double voxel_size_m,
 // large enough to keep the volume near a node budget (the volumetric solve grows fast with it).
 double default_voxel_size(const TriMesh& garment);
 
+// The tets of T that positions X turn inside out (volume <= 0; T is positively oriented).
+std::vector<int> inverted_tets(const MatX4i& T, const MatX3& X);
+
 // G from deformed tet vertices (Eq. 2): v_i = sum_k bary_ik * tetV(T(tet_i, k)).
 MatX3 decode_garment(const TetVolume& vol, const MatX3& tet_vertices);
 
