@@ -7,6 +7,8 @@
 //                  fitted into the garment) instead of the base body's
 //   --body-obj B.obj [--body-skeleton S.json]   one OBJ body instead (skeleton: base's), e.g. a
 //                  remeshed body from tests/eval/remesh_body.py (a mesh that is not MakeHuman's)
+//   --body-glb     the shared bodies read from their GLB (the skin as skeleton, tails guessed)
+//                  instead of OBJ + skeleton JSON, as the CLI reads them
 //   --glb DIR      bodies = the rigged GLBs in DIR, posed as their skins say, instead of the
 //                  shared bodies (no references): poses the shared data lacks, e.g. the ones
 //                  `scripts/demo/make_demo_bodies.py --eval-poses --out DIR` writes. The garment
@@ -19,7 +21,7 @@ import type { FitReport } from '../../web/src/core/core';
 import { readGltf } from '../../web/src/io/gltf';
 import { parseObj, writeObj } from '../../web/src/io/obj';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
-import { parseSkeletonJson } from '../../web/src/io/skeleton';
+import { matchSkeletons, parseSkeletonJson } from '../../web/src/io/skeleton';
 
 const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
 const POSED = ['base_arms_up40', 'base_arms_down35', 'base_walk', 'base_sit', 'female_heavy_walk'];
@@ -82,19 +84,21 @@ async function main() {
   const bodies = objBody ? [basename(objBody, '.obj')] : option('bodies')?.split(',') ?? (mode === 'align' && !glbDir ? POSED : allBodies);
   const loadBody = (b: string): { mesh: MeshData; skeleton: SkeletonData } => objBody
     ? { mesh: parseObj(readFileSync(objBody), objBody), skeleton: parseSkeletonJson(readFileSync(objSkeleton, 'utf8'), objSkeleton) }
-    : glbDir
-    ? readGlb(join(glbDir, `${b}.glb`))
+    : glbDir || process.argv.includes('--body-glb')
+    ? readGlb(glbDir ? join(glbDir, `${b}.glb`) : join(DATA, `bodies/${b}.glb`))
     : { mesh: parseObj(readFileSync(join(DATA, `bodies/${b}.obj`)), `${b}.obj`),
         skeleton: parseSkeletonJson(readFileSync(join(DATA, `bodies/${b}.skeleton.json`), 'utf8'), `${b}.skeleton.json`) };
   const core = await loadCoreNode();
-  const garmentSkeleton = glbDir
+  const skeletonOfGarments = glbDir
     ? readGlb(join(glbDir, 'average.glb')).skeleton
     : parseSkeletonJson(readFileSync(join(DATA, 'bodies/base.skeleton.json'), 'utf8'), 'base.skeleton.json');
   const rows: Record<string, string | number>[] = [];
   const results: Record<string, unknown>[] = [];
 
   for (const b of bodies) {
-    const { mesh: body, skeleton } = loadBody(b);
+    const { mesh: body, skeleton: bodySkeleton } = loadBody(b);
+    // As the CLI does: tails one skeleton had to guess are found the same way in the other.
+    const { body: skeleton, garment: garmentSkeleton } = matchSkeletons(skeletonOfGarments, bodySkeleton);
     const session = core.createSession();
     session.setBody(body);
     session.setBodySkeleton(skeleton);

@@ -2,7 +2,7 @@
 import { describe, expect, it } from 'vitest';
 import {
   MAX_VERTICES, checkMesh, detectUnits, matchSkeletons, parseObj, parseSkeletonJson,
-  readMesh, replaceObjPositions, restPose, skeletonToJson, writeObj, type MeshData,
+  readMesh, replaceObjPositions, restPose, skeletonToJson, writeObj, TAIL_CONTINUES_PARENT, type MeshData,
 } from '../../web/src/io/index';
 import { expectInputError } from './expect_input_error';
 
@@ -162,7 +162,9 @@ describe('skeleton JSON', () => {
     const s = parseSkeletonJson(text, 'r.json');
     expect(Array.from(s.rotations!)).toEqual([0, 0, 0, 1, 0, 0.6, 0, 0.8]);
     const back = parseSkeletonJson(skeletonToJson(s, { pose: 'x' }), 'back.json');
-    expect(back).toEqual(s);
+    const { tailFrom, ...given } = s; // every tail is written, so read back as given
+    expect(Array.from(tailFrom!)).toEqual([1, -1]);
+    expect(back).toEqual(given);
     expect(JSON.parse(skeletonToJson(s, { pose: 'x' })).pose).toBe('x');
   });
 
@@ -195,6 +197,26 @@ describe('skeleton JSON', () => {
     expectInputError(() => matchSkeletons(a, renamed), /joint 2 is 'y' in the garment skeleton but 'z' in the body's/);
     const reparented = parseSkeletonJson(skelDoc([J('root', -1, [0, 0, 0]), J('x', 0, [0, 1, 0]), J('y', 1, [1, 0, 0])]), 'e');
     expectInputError(() => matchSkeletons(a, reparented), /joint 2 'y' has parent 'root'/);
+  });
+
+  it('matchSkeletons finds a tail one side had to guess the same way on the other', () => {
+    // A glTF skin has no tails: its leaf bone continues the parent. A given tail that points
+    // elsewhere would turn the bone by the difference, so the garment's is found the same way.
+    const guessed = parseSkeletonJson(skelDoc([J('root', -1, [0, 0, 0]), J('spine', 0, [0, 1, 0]), J('breast', 1, [0, 1.2, 0])]), 'body');
+    expect(Array.from(guessed.tailFrom!)).toEqual([1, 2, TAIL_CONTINUES_PARENT]);
+    const given = parseSkeletonJson(skelDoc([J('root', -1, [0, 0, 0], { tail: [0, 1, 0] }), J('spine', 0, [0, 1, 0], { tail: [0, 1.2, 0] }),
+      J('breast', 1, [0, 1.2, 0], { tail: [0, 1.2, 0.3] })]), 'garment');
+    expect(given.tailFrom).toBeUndefined();
+    const m = matchSkeletons(given, guessed);
+    expect(m.body).toBe(guessed);
+    expect(Array.from(m.garment.tails)).toEqual([0, 1, 0, 0, 1.2, 0, 0, 1.4, 0]);
+    expect(given.tails[8]).toBe(0.3); // the input is left as it was
+    // The other way round: the body's given tail is found by the garment's rule.
+    const back = matchSkeletons(guessed, given);
+    expect(back.garment).toBe(guessed);
+    expect(Array.from(back.body.tails.subarray(6))).toEqual([0, 1.4, 0]);
+    // Both given: nothing changes.
+    expect(matchSkeletons(given, given).garment).toBe(given);
   });
 });
 

@@ -3,6 +3,9 @@
 import { existsSync, readFileSync, readdirSync } from 'node:fs';
 import { describe, expect, it } from 'vitest';
 import { checkMesh, detectUnits, matchSkeletons, parseObj, parseSkeletonJson, readGltf } from '../../web/src/io/index';
+import type { MeshData, SkeletonData } from '../../web/src/io/types';
+import { loadCoreNode } from '../../web/src/core/node';
+import { fitMeshes } from '../../web/src/lib/fit_meshes';
 
 const DATA = process.env.GARMENT_FIT_DATA ?? new URL('../../../shared/data', import.meta.url).pathname;
 const BODIES = `${DATA}/bodies`;
@@ -64,4 +67,22 @@ describe(`shared data${why}`, () => {
     expect(helpers.positions.length / 3).toBe(19158);
     expect(helpers.pieces![0]).toEqual({ name: 'body', firstTriangle: 0, triangleCount: 26756 });
   }, 60_000);
+
+  it.skipIf(!hasData)(`a garment skeleton JSON fits a GLB body as it fits the body's OBJ and JSON${why}`, async () => {
+    // The GLB's skin has no tails (breast and foot bones are guessed): the fit must not turn them.
+    const core = await loadCoreNode();
+    const shirt = { mesh: parseObj(readFileSync(`${DATA}/garments/shirt.obj`), 'shirt.obj'), name: 'shirt.obj' };
+    const json = () => parseSkeletonJson(readFileSync(`${BODIES}/base.skeleton.json`, 'utf8'), 'base.skeleton.json');
+    const glb = readGltf(readFileSync(`${BODIES}/base.glb`), 'base.glb');
+    const fit = (body: MeshData, bodySkeleton: SkeletonData) =>
+      fitMeshes(core, { body: { mesh: body, name: 'base' }, bodySkeleton, garment: shirt, garmentSkeleton: json() }, () => {});
+    const a = fit(glb.mesh, glb.skeleton!), b = fit(parseObj(readFileSync(`${BODIES}/base.obj`), 'base.obj'), json());
+    expect(a.report.metrics!.flipped_faces).toBeLessThanOrEqual(5);
+    expect(a.report.metrics!.edge_strain_p95).toBeLessThan(1.2 * b.report.metrics!.edge_strain_p95);
+    let sum = 0;
+    const p = a.fitted.positions, q = b.fitted.positions;
+    for (let i = 0; i < p.length; i += 3) sum += Math.hypot(p[i] - q[i], p[i + 1] - q[i + 1], p[i + 2] - q[i + 2]);
+    expect(sum / (p.length / 3)).toBeLessThan(0.002); // m
+  }, 60_000);
 });
+

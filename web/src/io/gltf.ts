@@ -645,12 +645,13 @@ function skinSkeleton(skin: GSkin, nodes: GNode[], parent: Int32Array, world: Ma
     heads[3 * i] = w[12]; heads[3 * i + 1] = w[13]; heads[3 * i + 2] = w[14];
     rotations.set(rotationOf(skinMats[k]), 4 * i);
   });
+  let tailFrom: Int32Array | undefined;
   if (bindHeads) {
     // Tails found in the bind pose and carried by each bone's skinning matrix: a leaf bone
     // then points where its bone turned, not along its parent's posed direction.
     const bh = new Float64Array(3 * n);
     order.forEach((k, i) => bh.set(bindHeads.subarray(3 * k, 3 * k + 3), 3 * i));
-    fillTails(bh, parents, tails);
+    tailFrom = fillTails(bh, parents, tails);
     order.forEach((k, i) => {
       const m = skinMats[k];
       const x = tails[3 * i], y = tails[3 * i + 1], z = tails[3 * i + 2];
@@ -659,9 +660,9 @@ function skinSkeleton(skin: GSkin, nodes: GNode[], parent: Int32Array, world: Ma
       tails[3 * i + 2] = m[2] * x + m[6] * y + m[10] * z + m[14];
     });
   } else {
-    fillTails(heads, parents, tails);
+    tailFrom = fillTails(heads, parents, tails);
   }
-  return { names, parents, heads, tails, rotations };
+  return { names, parents, heads, tails, rotations, ...(tailFrom && { tailFrom }) };
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -5,7 +5,7 @@ export { parseObj, writeObj, replaceObjPositions, MAX_VERTICES } from './obj';
 export type { WriteObjOptions } from './obj';
 export { readGltf, writeGlb, gltfExternalUris, vertexNormals } from './gltf';
 export type { ReadGltfOptions, GltfReadResult, WriteGlbOptions, GlbSkin } from './gltf';
-export { parseSkeletonJson, skeletonToJson, matchSkeletons, fillTails, restPose } from './skeleton';
+export { parseSkeletonJson, skeletonToJson, matchSkeletons, fillTails, restPose, TAIL_CONTINUES_PARENT } from './skeleton';
 export { detectUnits, UNIT_TO_METRES } from './units';
 export type { LengthUnit, UnitsResult, DetectUnitsOptions } from './units';
 export { checkMesh, countDegenerateTriangles } from './mesh_check';

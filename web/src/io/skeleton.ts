@@ -10,6 +10,9 @@ const UNIT_SCALE: Record<string, number> = {
   mm: 0.001, millimeter: 0.001, millimeters: 0.001, millimetre: 0.001, millimetres: 0.001,
 };
 
+/** SkeletonData.tailFrom values other than a joint index. */
+export const TAIL_GIVEN = -1, TAIL_CONTINUES_PARENT = -2, TAIL_AT_HEAD = -3;
+
 /**
  * Fills the tails that are not given (NaN in `tails`). A bone ends at the head of the child
  * that best continues it: its only child; among several, the one most aligned with the
@@ -18,8 +21,9 @@ const UNIT_SCALE: Record<string, number> = {
  * On the MakeHuman rig this reproduces the stored tails of the spine, neck and wrists and,
  * on most bodies, the head (the mean of the children would miss chest-to-neck by 5 cm).
  * A leaf continues its parent's direction by the parent's length; a lone joint: tail = head.
+ * Returns how each tail was found (SkeletonData.tailFrom), or undefined when all were given.
  */
-export function fillTails(heads: Float64Array, parents: Int32Array, tails: Float64Array): void {
+export function fillTails(heads: Float64Array, parents: Int32Array, tails: Float64Array): Int32Array | undefined {
   const n = parents.length;
   const dist = (a: number, b: number) =>
     Math.hypot(heads[3 * a] - heads[3 * b], heads[3 * a + 1] - heads[3 * b + 1], heads[3 * a + 2] - heads[3 * b + 2]);
@@ -46,14 +50,23 @@ export function fillTails(heads: Float64Array, parents: Int32Array, tails: Float
     const cos = ((heads[3 * c] - heads[3 * j]) * ux + (heads[3 * c + 1] - heads[3 * j + 1]) * uy + (heads[3 * c + 2] - heads[3 * j + 2]) * uz) / len;
     if (cos > bestCos[j] + 1e-12) { bestCos[j] = cos; best[j] = c; }
   }
+  let from: Int32Array | undefined;
   for (let j = 0; j < n; j++) {
     if (!Number.isNaN(tails[3 * j])) continue;
-    const c = best[j], p = parents[j];
-    for (let k = 0; k < 3; k++) {
-      if (c >= 0) tails[3 * j + k] = heads[3 * c + k];
-      else if (p >= 0) tails[3 * j + k] = 2 * heads[3 * j + k] - heads[3 * p + k];
-      else tails[3 * j + k] = heads[3 * j + k];
-    }
+    from ??= new Int32Array(n).fill(TAIL_GIVEN);
+    from[j] = best[j] >= 0 ? best[j] : parents[j] >= 0 ? TAIL_CONTINUES_PARENT : TAIL_AT_HEAD;
+    deriveTail(heads, parents, tails, j, from[j]);
+  }
+  return from;
+}
+
+/** Tail of joint j by a fillTails rule, from `heads`. */
+function deriveTail(heads: Float64Array, parents: Int32Array, tails: Float64Array, j: number, rule: number): void {
+  const p = parents[j];
+  for (let k = 0; k < 3; k++) {
+    if (rule >= 0) tails[3 * j + k] = heads[3 * rule + k];
+    else if (rule === TAIL_CONTINUES_PARENT && p >= 0) tails[3 * j + k] = 2 * heads[3 * j + k] - heads[3 * p + k];
+    else tails[3 * j + k] = heads[3 * j + k];
   }
 }
 
@@ -138,8 +151,9 @@ export function parseSkeletonJson(text: string, name: string): SkeletonData {
       for (let k = 0; k < 4; k++) rotations[4 * j + k] = r[k] / len;
     }
   }
-  fillTails(heads, parents, tails);
+  const tailFrom = fillTails(heads, parents, tails);
   const skel: SkeletonData = { names, parents, heads, tails };
+  if (tailFrom) skel.tailFrom = tailFrom;
   if (rotations) skel.rotations = rotations;
   return skel;
 }
@@ -166,8 +180,12 @@ export function skeletonToJson(skel: SkeletonData, extra: Record<string, unknown
  * Checks that the garment skeleton S_G and the body skeleton S_H describe the same rig
  * (same joint count, same names in the same order); throws InputError otherwise.
  * Parents must match too, since the fit maps each bone of S_G onto the same bone of S_H.
+ * Returns the two with their tails made comparable: a bone turns by the angle between its two
+ * tails, so a tail one side had to guess (a glTF skin has no tails) is found the same way on
+ * the other side, from its heads; a given tail against a guessed one would turn the bone by
+ * whatever the guess missed (26 cm at MakeHuman's breast bones). The inputs are not changed.
  */
-export function matchSkeletons(garment: SkeletonData, body: SkeletonData): void {
+export function matchSkeletons(garment: SkeletonData, body: SkeletonData): { garment: SkeletonData; body: SkeletonData } {
   const n = garment.names.length, m = body.names.length;
   if (n !== m) throw new InputError(`garment skeleton has ${n} joints, body skeleton has ${m}`);
   for (let j = 0; j < n; j++) {
@@ -181,6 +199,16 @@ export function matchSkeletons(garment: SkeletonData, body: SkeletonData): void 
       throw new InputError(`joint ${j} '${garment.names[j]}' has parent ${pn(garment)} in the garment skeleton but ${pn(body)} in the body's`);
     }
   }
+  let gTails: Float64Array | undefined, bTails: Float64Array | undefined;
+  for (let j = 0; j < n; j++) {
+    const g = garment.tailFrom?.[j] ?? TAIL_GIVEN, b = body.tailFrom?.[j] ?? TAIL_GIVEN;
+    if (b !== TAIL_GIVEN && g !== b) deriveTail(garment.heads, garment.parents, gTails ??= garment.tails.slice(), j, b);
+    else if (g !== TAIL_GIVEN && b === TAIL_GIVEN) deriveTail(body.heads, body.parents, bTails ??= body.tails.slice(), j, g);
+  }
+  return {
+    garment: gTails ? { ...garment, tails: gTails } : garment,
+    body: bTails ? { ...body, tails: bTails } : body,
+  };
 }
 
 /**

@@ -21,6 +21,11 @@ export interface SkeletonData {
   parents: Int32Array;
   heads: Float64Array; // 3 per joint: the joint = head of its bone, metres
   tails: Float64Array; // 3 per joint: end of the bone, always filled
+  /**
+   * Optional, per joint: how a tail that was not given was found (fillTails): TAIL_GIVEN, the
+   * index of the joint whose head it is, TAIL_CONTINUES_PARENT or TAIL_AT_HEAD. Absent: all given.
+   */
+  tailFrom?: Int32Array;
   /** Optional, 4 per joint: global rotation of the bone against the rest pose, quaternion x,y,z,w. */
   rotations?: Float64Array;
 }

@@ -47,15 +47,15 @@ export type StageListener = (stage: Stage, phase: 'start' | 'end') => void;
  * With `onStage`, stages run one at a time and the report's timings are their sum.
  */
 export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (line: string) => void, onStage?: StageListener): FitMeshesOutput {
-  const { body, garment, bodySkeleton } = input;
+  const { body, garment } = input;
   checkMesh(body.mesh, body.name);
   checkMesh(garment.mesh, garment.name);
   for (const u of input.under ?? []) checkMesh(u.mesh, u.name);
   // Metres everywhere inside; inputs in other units are converted, with a note.
-  const units = normaliseUnits(body.mesh, bodySkeleton, garment.mesh, body.name, garment.name);
+  const units = normaliseUnits(body.mesh, input.bodySkeleton, garment.mesh, body.name, garment.name);
   for (const note of units.notes) log(`note: ${note}`);
-  const garmentSkeleton = input.garmentSkeleton;
-  if (typeof garmentSkeleton === 'object') matchSkeletons(garmentSkeleton, bodySkeleton);
+  let { bodySkeleton, garmentSkeleton } = input;
+  if (typeof garmentSkeleton === 'object') ({ garment: garmentSkeleton, body: bodySkeleton } = matchSkeletons(garmentSkeleton, bodySkeleton));
 
   const session = core.createSession();
   try {
