@@ -92,6 +92,28 @@ describe('garment-fit fit', () => {
     });
   }
 
+  const turned = (f: (x: number, y: number, z: number) => number[]) => {
+    const b = cylinderBody();
+    const p = b.positions.slice();
+    for (let i = 0; i < p.length; i += 3) p.set(f(p[i], p[i + 1], p[i + 2]), i);
+    return writeObj({ ...b, positions: p }, 'body');
+  };
+  const badBodies: [string, () => string, RegExp][] = [
+    ['a Z-up body with a Y-up skeleton', () => turned((x, y, z) => [x, -z, y]), /the body is Z-up, garment-fit takes \+Y up/],
+    ['a body 2 m beside its skeleton', () => turned((x, y, z) => [x + 2, y, z]), /joints lie outside the body/],
+  ];
+  for (const [what, body, message] of badBodies) {
+    it(`refuses ${what}`, () => {
+      const out = join(dir, `bad-body-${what.replace(/\W+/g, '_')}.obj`);
+      const b = file(`body-${what.replace(/\W+/g, '_')}.obj`, body());
+      const r = run('fit', '--body', b, '--body-skeleton', join(dir, 'body.skeleton.json'), '--garment', join(dir, 'garment.obj'), '--out', out);
+      expect(r.code).not.toBe(0);
+      expect(r.stderr.split('\n')).toHaveLength(1);
+      expect(r.stderr).toMatch(message);
+      expect(existsSync(out)).toBe(false);
+    });
+  }
+
   const badSkeletons: [string, string, RegExp][] = [
     ['not JSON', '{"joints": [', /JSON/],
     ['no joints', '{"units":"m","joints":[]}', /joints/],

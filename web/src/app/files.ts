@@ -4,7 +4,7 @@
 import { gltfExternalUris } from '../io/gltf';
 import { checkMesh } from '../io/mesh_check';
 import { readMesh } from '../io/read_mesh';
-import { parseSkeletonJson } from '../io/skeleton';
+import { checkSkeletonFitsBody, parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import { detectUnits, extents } from '../io/units';
 import type { BodyInput, GarmentInput } from '../editor/work';
@@ -84,23 +84,9 @@ export async function readBodyFiles(files: File[], current: BodyInput | null): P
         : `body ${meshFile!.name} has no skin (no skeleton): use a rigged glTF, or an .obj with a skeleton .json`,
     );
   }
-  checkSkeletonFitsBody(skeleton, mesh, skeletonFile?.name ?? name);
+  checkSkeletonFitsBody(skeleton, mesh.positions, skeletonFile?.name ?? name);
   warnings.push(...checkMesh(mesh, `body ${name}`).warnings);
   return { body: { name: baseName(name), mesh, skeleton }, warnings };
-}
-
-// A skeleton in other units or of another body would make the fit fail later with a vaguer message.
-function checkSkeletonFitsBody(s: SkeletonData, mesh: MeshData, what: string): void {
-  const [, h] = extents(mesh.positions);
-  let lo = Infinity, hi = -Infinity;
-  for (let j = 1; j < s.heads.length; j += 3) {
-    lo = Math.min(lo, s.heads[j]);
-    hi = Math.max(hi, s.heads[j]);
-  }
-  const sh = hi - lo;
-  if (s.names.length > 1 && (sh > 2 * h || sh < 0.2 * h)) {
-    throw new InputError(`${what}: the skeleton is ${sh.toFixed(2)} m tall but the body ${h.toFixed(2)} m: they do not belong together (or use other units)`);
-  }
 }
 
 /** A garment from one .obj/.glb/.gltf file (plus .bin files of a .gltf); `body` decides its units. */

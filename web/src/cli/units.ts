@@ -1,6 +1,7 @@
 // Units of the CLI's inputs (the core works in metres): detection by io/units.ts; a conversion
 // is reported as a one-line note, never made silently.
 import { detectUnits } from '../io/units';
+import { checkSkeletonFitsBody } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
 
 export interface Units {
@@ -25,6 +26,7 @@ export function normaliseUnits(body: MeshData, skeleton: SkeletonData, garment: 
   if (b.scale !== 1 && heightOf(skeleton.heads) > 3) {
     for (let i = 0; i < skeleton.heads.length; i++) skeleton.heads[i] *= b.scale, skeleton.tails[i] *= b.scale;
   }
+  checkSkeletonFitsBody(skeleton, b.mesh.positions, bodyName);
   return {
     body: b.mesh,
     garment: g.mesh,

@@ -247,3 +247,44 @@ export function restPose(skel: SkeletonData): { heads: Float64Array; tails: Floa
   }
   return { heads, tails };
 }
+
+/** Lower and upper corners of points stored 3 per entry. */
+function bounds(p: Float64Array): [number[], number[]] {
+  const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < p.length; i += 3)
+    for (let k = 0; k < 3; k++) lo[k] = Math.min(lo[k], p[i + k]), hi[k] = Math.max(hi[k], p[i + k]);
+  return [lo, hi];
+}
+
+/**
+ * Checks that a skeleton belongs to the body mesh (same units, same place, same up axis):
+ * its height is within 0.2-2 times the body's and at least 90 % of its joints lie in the
+ * body's bounding box grown by a tenth of its size. Throws InputError otherwise, saying when
+ * the body would fit the skeleton turned from Z-up to Y-up. A mismatch would only surface
+ * later as a vaguer error or a garment pulled apart.
+ */
+export function checkSkeletonFitsBody(s: SkeletonData, body: Float64Array, what: string): void {
+  const n = s.names.length;
+  if (n < 2) return;
+  const [lo, hi] = bounds(body), [slo, shi] = bounds(s.heads);
+  const h = hi[1] - lo[1], sh = shi[1] - slo[1];
+  const inBox = (x: number, y: number, z: number) => {
+    const p = [x, y, z];
+    return p.every((v, k) => Math.abs(v - (lo[k] + hi[k]) / 2) <= 0.6 * (hi[k] - lo[k]) + 1e-6);
+  };
+  const inside = (turn: boolean) => {
+    let count = 0;
+    for (let j = 0; j < n; j++) {
+      const [x, y, z] = s.heads.subarray(3 * j, 3 * j + 3);
+      count += +(turn ? inBox(x, -z, y) : inBox(x, y, z)); // Y-up joint (x, y, z) in a Z-up body
+    }
+    return count;
+  };
+  const fits = inside(false);
+  if (sh <= 2 * h && sh >= 0.2 * h && fits >= 0.9 * n) return;
+  const zUp = inside(true) >= 0.9 * n ? ': the body is Z-up, garment-fit takes +Y up (turn it by -90 degrees about X)' : '';
+  if (zUp || sh > 2 * h || sh < 0.2 * h) {
+    throw new InputError(`${what}: the skeleton is ${sh.toFixed(2)} m tall but the body ${h.toFixed(2)} m${zUp || ': they do not belong together (or use other units)'}`);
+  }
+  throw new InputError(`${what}: ${n - fits} of ${n} skeleton joints lie outside the body: the skeleton belongs to another body or another place`);
+}
