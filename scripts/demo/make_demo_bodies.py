@@ -15,6 +15,7 @@ Rerun (deterministic: the same inputs give byte-identical files):
     .venv-demo/bin/python scripts/demo/make_demo_bodies.py            # writes public/demo/
     # options: --mpfb2 DIR (an unpacked anny/data/mpfb2), --out DIR
     .venv-demo/bin/python scripts/demo/make_demo_bodies.py --eval-poses --out .eval/poses
+    .venv-demo/bin/python scripts/demo/make_demo_bodies.py --eval-shapes --out .eval/shapes
     npm run eval -- --glb .eval/poses  # harder poses than ../shared/data has (EVAL_POSES)
 
 What each GLB holds (glTF 2.0, binary):
@@ -117,10 +118,22 @@ EVAL_POSES = {
         "upperleg01.L": [("z", 15.0)]}},
 }
 POSES.update(EVAL_POSES)
+# Shapes beyond the shared data's, at rest (`--eval-shapes`; never shipped either).
+EVAL_SHAPES = {
+    "male_heavy": {"label": "Heavy man", "params": {"gender": 1.0, "weight": 1.0, "muscle": 0.3, "height": 0.5}},
+    "female_thin": {"label": "Thin woman", "params": {"gender": 0.0, "weight": 0.0, "muscle": 0.3, "height": 0.6}},
+    "male_strong": {"label": "Muscular man", "params": {"gender": 1.0, "weight": 0.7, "muscle": 1.0, "height": 0.7}},
+    "female_curvy": {"label": "Curvy woman", "params": {"gender": 0.0, "weight": 0.8, "cupsize": 1.0, "proportions": 1.0}},
+    "young_short": {"label": "Young, short", "params": {"gender": 0.5, "age": 0.25, "height": 0.1, "weight": 0.4}},
+    "old_man": {"label": "Older man", "params": {"gender": 1.0, "age": 1.0, "weight": 0.7, "muscle": 0.2}},
+}
+SHAPES.update(EVAL_SHAPES)
 # The average body at rest (the garment skeleton of `npm run eval -- --glb DIR`), then every
 # shape in every harder pose.
 EVAL_BODIES = [("average", "average", "rest")] + [
-    (f"{shape}_{pose}", shape, pose) for shape in SHAPES for pose in EVAL_POSES]
+    (f"{shape}_{pose}", shape, pose) for shape in SHAPES if shape not in EVAL_SHAPES for pose in EVAL_POSES]
+EVAL_SHAPE_BODIES = [("average", "average", "rest")] + [(s, s, "rest") for s in EVAL_SHAPES] + [
+    (f"{s}_walk", s, "walk") for s in ("male_heavy", "female_curvy")]
 
 # (file stem, shape, pose): what goes into public/demo/.
 BODIES = [
@@ -523,10 +536,12 @@ def main():
     ap.add_argument("--out", default=str(REPO / "public" / "demo"))
     ap.add_argument("--eval-poses", action="store_true",
                     help="write the harder-pose bodies for `npm run eval -- --glb OUT` instead")
+    ap.add_argument("--eval-shapes", action="store_true",
+                    help="write bodies of more extreme shapes for `npm run eval -- --glb OUT` instead")
     args = ap.parse_args()
     mpfb2 = find_mpfb2(args.mpfb2)
     out = Path(args.out)
-    if args.eval_poses and out.resolve() == (REPO / "public" / "demo").resolve():
+    if (args.eval_poses or args.eval_shapes) and out.resolve() == (REPO / "public" / "demo").resolve():
         sys.exit("--eval-poses bodies are for measuring, not for the app: give --out DIR")
     out.mkdir(parents=True, exist_ok=True)
 
@@ -547,7 +562,8 @@ def main():
              "garment": {"generator": "web/src/demo/dress.ts makeDemoDress",
                          "designed_on": BODIES[0][0]},
              "bodies": []}
-    for stem, shape_name, pose_name in (EVAL_BODIES if args.eval_poses else BODIES):
+    todo = EVAL_BODIES if args.eval_poses else EVAL_SHAPE_BODIES if args.eval_shapes else BODIES
+    for stem, shape_name, pose_name in todo:
         shape, pose = SHAPES[shape_name], POSES[pose_name]
         verts = base.copy()
         for rel, w in sorted(macro_target_weights(shape["params"]).items()):

@@ -126,6 +126,44 @@ TEST(LocalAdjust, GarmentLeavesTheOverlapOfAnArmAndTheTorso) {
   EXPECT_GE(min_signed_distance(X, body), -0.001);
 }
 
+// A body with a bump the garment was not cut for (a large bust under a shirt made for a small
+// one): a torso with a half ball 7 cm high in front, a tube 1 cm off the torso. The closest
+// way out of most of the tube's front is up, down or sideways off the bulge, which would part
+// the cloth around it; the cloth has to stretch over it instead.
+TEST(LocalAdjust, GarmentStretchesOverABumpInsteadOfPartingAroundIt) {
+  const double front = 1.5 * M_PI;   // tube() puts theta = 3 pi / 2 at +z
+  gf::TriMesh torso = cylinder_body(0.12, 0.0, 1.0, 60, 72);
+  for (int i = 0; i < torso.V.rows(); ++i) {
+    const Vec3 p = torso.V.row(i);
+    const double r = std::hypot(p.x(), p.z());
+    if (r < 0.1) continue;   // the caps' centres
+    double th = std::atan2(-p.z(), p.x());
+    if (th < 0) th += 2 * M_PI;
+    const double s = 0.12 * (th - front), dy = p.y() - 0.5;
+    const double bulge = std::sqrt(std::max(0.0, 0.07 * 0.07 - s * s - dy * dy));
+    torso.V(i, 0) *= (r + bulge) / r;
+    torso.V(i, 2) *= (r + bulge) / r;
+  }
+  const Body body(torso);
+  const gf::TriMesh garment = tube(0.3, 0.7, 30, 56, [](double, double) { return 0.13; });
+  ASSERT_LT(min_signed_distance(garment.V, body), -0.02);
+  gf::AdjustReport report;
+  const MatX3 X = run(garment, body, gf::VecX(), &report);
+  EXPECT_EQ(report.garment_inside, 0);
+  // Every vertex of the bulge's front has cloth in front of it.
+  const gf::TriangleBvh cloth(gf::TriMesh{X, garment.F});
+  int bare = 0, bulge = 0;
+  for (int b = 0; b < body.mesh.V.rows(); ++b) {
+    const Vec3 q = body.mesh.V.row(b);
+    if (q.z() < 0.14) continue;
+    ++bulge;
+    bare += cloth.raycast(q, Vec3(0, 0, 1), 0.1).triangle < 0;
+  }
+  EXPECT_GT(bulge, 20);
+  EXPECT_EQ(bare, 0);
+  EXPECT_EQ(flipped_faces(garment, X), 0);
+}
+
 TEST(LocalAdjust, RuffleKeepsItsAmplitude) {
   // A flounce whose troughs cut 1.2 cm into the body: pushed out, it keeps its folds.
   const Body body(cylinder_body(0.15, 0.0, 1.0, 40, 64));

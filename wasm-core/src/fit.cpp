@@ -445,6 +445,7 @@ void Fitter::adjust() {
   }
   counts_["penetration_iterations"] = adjust_report_.iterations;
   counts_["penetration_factorizations"] = adjust_report_.factorizations;
+  counts_["penetration_normal_exits"] = adjust_report_.normal_exits;
   counts_["penetration_converged"] = adjust_report_.converged ? 1 : 0;
   counts_["loading_constraints"] = adjust_report_.loading_constraints;
   welded_result_ = adjusted;

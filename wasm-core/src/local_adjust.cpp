@@ -29,6 +29,12 @@ constexpr double kCandidateMargin = 0.03;
 constexpr double kSlackMargin = 0.0005;
 // A penetrating patch moves out by its deepest part within this distance (§5.3, keeping folds).
 constexpr double kPatchRadius = 0.03;
+// A vertex deeper than this whose way out to the closest body point turns more than 45 degrees
+// from G's outward normal goes out along that normal instead, when the body ends within
+// kNormalExitReach of the closest depth (twice it, plus 2 cm).
+constexpr double kNormalExitDepth = 0.01;
+constexpr double kNormalExitCos = 0.7071;
+constexpr double kNormalExitReach = 0.02;
 
 // Wall-clock laps into report fields (ms).
 struct Timer {
@@ -97,6 +103,7 @@ struct InsideHit {
   double depth;       // -signed distance (negative for a near miss outside)
   Vec3 surface;       // closest body point, pushed out by the offset
   Vec3 normal;        // body normal there
+  bool overlap;       // the closest body point lies inside another part (see InsideTest::way_out)
 };
 
 // A covered body vertex outside G (§5.3, second case): the point of G closest to it (Eq. 1,
@@ -163,6 +170,7 @@ struct LocalAdjuster::WarmStart {
   std::vector<InsideHit> inside;
   int inside_count = 0;
   std::vector<double> side;
+  MatX3 outward;
   MatchingPairs pairs;
   TriangleBvh garment_bvh;
   std::vector<CoverHit> outside;
@@ -359,6 +367,52 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   // along do not sink in on the next solve.
   const double margin = 0.5 * options.offset_m;
   int inside_count = 0, outside_count = 0;
+  // §5.3 pushes a vertex inside the body to its closest body point. Where the body is much
+  // bigger than the garment's (a large bust under a shirt cut for a small one) that point is
+  // off to the side: the cloth would part around the bump and let it through. Cloth pushed
+  // out moves along its normal, so a deep vertex whose closest way out turns away from G's
+  // outward normal leaves along that normal, through the first exit there. The normals are
+  // those of matching (§5.2, smoothed, turned outward): a button or a ruffle moves as the
+  // cloth under it does, not along its own small faces.
+  // Where G's own faces turn away from that normal (the rim of a button, a strap's edge) the
+  // closest way out stays.
+  MatX3 outward;   // set below, with the matching pairs
+  std::vector<double> side;   // outward side of G's faces (+1: along the face normal)
+  MatX3 vertex_out;
+  auto aim_along_garment = [&](const MatX3& X) {
+    if (outward.rows() != n_) return;
+    bool deep = false;
+    for (const auto& hit : inside) deep = deep || hit.depth > kNormalExitDepth;
+    if (!deep) return;
+    vertex_out.setZero(n_, 3);
+    for (int f = 0; f < nf; ++f) {
+      const Vec3 a = X.row(F_(f, 0)), b = X.row(F_(f, 1)), c = X.row(F_(f, 2));
+      const Vec3 n2 = side[size_t(f)] * (b - a).cross(c - a);
+      for (int k = 0; k < 3; ++k) vertex_out.row(F_(f, k)) += n2.transpose();
+    }
+    for (auto& hit : inside) {
+      // Where two parts of the body overlap (an arm pressed into the torso) the cloth between
+      // them goes out between them, the closest way: along its normal it would cross the arm.
+      if (hit.depth <= kNormalExitDepth || hit.overlap) continue;
+      const int v = hit.vertex;
+      const Vec3 ng = outward.row(v).transpose();
+      const Vec3 x = X.row(v).transpose();
+      const Vec3 way = hit.surface - x;
+      if (!(ng.norm() > 0.5) || way.dot(ng) > kNormalExitCos * way.norm()) continue;
+      const Vec3 own = vertex_out.row(v).transpose();
+      if (!(own.dot(ng) > kNormalExitCos * own.norm())) continue;
+      // The first crossing only, through a surface facing that way, into the open: not
+      // through an arm pressed against the torso to its far side.
+      const RayHit h = body_bvh.raycast(x, ng, 2 * hit.depth + kNormalExitReach);
+      if (h.triangle < 0) continue;
+      const Vec3 nh = interpolated_normal(body.F, body_normals, h.triangle, h.bary);
+      const Vec3 beyond = x + (h.t + options.offset_m) * ng;
+      if (!(nh.dot(ng) > kNormalExitCos) || body_inside.signed_distance(beyond) <= 0) continue;
+      hit.surface = beyond;   // depth stays the closest one: it sets the patch's shift
+      hit.normal = ng;
+      ++rep.normal_exits;
+    }
+  };
   auto detect_inside = [&](const MatX3& X, bool first) {
     inside.clear();
     inside_count = 0;
@@ -379,10 +433,11 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
         Vec3 nh = interpolated_normal(body.F, body_normals, out.triangle, out.bary);
         const Vec3 exit = out.point - X.row(i).transpose();
         if (sd < 0 && exit.norm() > 1e-6 && exit.dot(nh) > 0) nh = exit.normalized();
-        inside.push_back({i, depth, out.point + options.offset_m * nh, nh});
+        inside.push_back({i, depth, out.point + options.offset_m * nh, nh, out.triangle != cp.triangle});
         inside_count += sd < 0;
       }
     }
+    aim_along_garment(X);
   };
   // An edit of the loading regions or girths starts where the last call left off.
   const bool warm = warm_ && warm_->matches(start, body, options);
@@ -402,11 +457,11 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   // area-weighted vote of its faces against the body normal at their vertices' closest body
   // points; a face near the body that clearly disagrees with its patch (the upper layer of a
   // folded collar or lapel, which faces the body) follows the body instead.
-  std::vector<double> side;
   const TriMesh start_mesh{start, F_};
   MatchingPairs pairs;
   if (warm) {
     side = warm_->side;
+    outward = warm_->outward;
     pairs = warm_->pairs;
     set_loading_weights(pairs, body, region_t);
   } else {
@@ -448,6 +503,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       for (int i = 0; i < n_; ++i)
         if (vertex_side[i] < 0) normals.row(i) *= -1.0;
     }
+    outward = normals;
+    aim_along_garment(start);
     timer.lap(rep.ms_match);
     pairs = match_garment_to_body(start_mesh, normals, body, body_normals, body_bvh, region_t,
                                   options.search_radius_m);
@@ -566,6 +623,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     w.inside = inside;
     w.inside_count = inside_count;
     w.side = side;
+    w.outward = outward;
     w.pairs = pairs;
     w.garment_bvh = garment_bvh;
     w.outside = outside;

@@ -73,6 +73,8 @@ struct AdjustReport {
   int loading_constraints = 0;
   int penetration_constraints = 0; // garment vertices pulled out of the body (all iterations)
   int cover_constraints = 0;       // body vertices that pulled G over them (all iterations)
+  int normal_exits = 0;            // penetrations sent out along G's normal, not to the
+                                   // closest body point (all iterations)
   int garment_inside_start = 0;    // before the first solve
   int body_outside_start = 0;
   double ms_match = 0;             // smoothed normals, matching pairs, loading constraints
