@@ -278,6 +278,7 @@ const VecX& Fitter::region_t() {
 const TriMesh& Fitter::support() {
   if (!support_ready_) {
     // The body plus the under layers (§6): one surface the garment must stay outside of.
+    const auto t0 = Clock::now();
     int nv = int(body_.V.rows()), nf = int(body_.F.rows());
     for (const auto& u : under_) nv += int(u.V.rows()), nf += int(u.F.rows());
     support_.V.resize(nv, 3);
@@ -300,6 +301,7 @@ const TriMesh& Fitter::support() {
     support_inside_ = std::make_unique<InsideTest>(support_);
     support_normals_ = vertex_normals(support_.V, support_.F);
     support_ready_ = true;
+    timings_ms_["body_bvh"] = ms_since(t0);   // and its inside test, once per body and layers
     support_t_ready_ = false;
   }
   if (!support_t_ready_) {
@@ -477,8 +479,9 @@ void Fitter::run(Stage last) {
   require_inputs();
   const auto t0 = Clock::now();
   for (const auto key : {"weld", "tet_volume", "garment_bvh", "align_precompute", "align_solve",
-                         "regions", "adjust_precompute", "adjust", "adjust_match", "adjust_detect",
-                         "adjust_solve", "ease", "ease_detect", "ease_solve", "metrics"})
+                         "regions", "body_bvh", "adjust_precompute", "adjust", "adjust_match",
+                         "adjust_detect", "adjust_solve", "ease", "ease_detect", "ease_solve",
+                         "metrics"})
     timings_ms_.erase(key);
   if (done_ < 1) prepare();
   if (last >= Stage::align && done_ < 2) align();
