@@ -435,7 +435,7 @@ void TriangleBvh::refit(const MatX3& V) {
 
 bool TriangleBvh::empty() const { return nodes_.empty(); }
 
-ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance) const {
+ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance, const char* skip) const {
   ClosestPoint result;
   if (nodes_.empty() || !p.allFinite() || !(max_distance >= 0)) return result;
   // Strict comparisons against a bound just above max_distance^2 keep max_distance inclusive.
@@ -455,6 +455,7 @@ ClosestPoint TriangleBvh::closest(const Vec3& p, double max_distance) const {
     const Node& node = nodes_[current];
     if (node.leaf()) {
       for (int t = node.index; t < node.index + node.count; ++t) {
+        if (skip && skip[order_[t]]) continue;
         const double* c = &corners_[9 * size_t(t)];
         const double d2 = closest_on_triangle(p, Map3(c), Map3(c + 3), Map3(c + 6), q, bary);
         if (d2 < best) {
@@ -727,22 +728,12 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
   }
   buried_.assign(nf, 0);
   if (watertight_) find_buried(neighbour);
-  if (buried_count_ > 0 && buried_count_ < nf) {
-    TriMesh exposed{V, MatX3i(nf - buried_count_, 3)};
-    for (int f = 0; f < nf; ++f)
-      if (!buried_[f]) {
-        exposed.F.row(int(exposed_triangle_.size())) = F.row(f);
-        exposed_triangle_.push_back(f);
-      }
-    exposed_bvh_ = TriangleBvh(exposed);
-  }
 }
 
 ClosestPoint InsideTest::closest_exposed(const Vec3& p, double max_distance) const {
-  if (exposed_triangle_.empty()) return bvh_.closest(p, max_distance);
-  ClosestPoint c = exposed_bvh_.closest(p, max_distance);
-  if (c.triangle >= 0) c.triangle = exposed_triangle_[size_t(c.triangle)];
-  return c;
+  // All buried: nothing is exposed to prefer.
+  if (buried_count_ == 0 || buried_count_ == int(buried_.size())) return bvh_.closest(p, max_distance);
+  return bvh_.closest(p, max_distance, buried_.data());
 }
 
 ClosestPoint InsideTest::way_out(const Vec3& p, const ClosestPoint& closest) const {

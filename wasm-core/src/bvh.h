@@ -36,9 +36,11 @@ class TriangleBvh {
   void refit(const MatX3& V);
 
   bool empty() const;
-  // Closest point on the mesh to p, searching only within max_distance.
+  // Closest point on the mesh to p, searching only within max_distance; with skip (one flag
+  // per triangle of the mesh), among the triangles not flagged.
   ClosestPoint closest(const Vec3& p,
-                       double max_distance = std::numeric_limits<double>::infinity()) const;
+                       double max_distance = std::numeric_limits<double>::infinity(),
+                       const char* skip = nullptr) const;
   // First hit of the ray origin + t * dir, 0 <= t <= t_max (dir need not be unit; t and t_max
   // are distances along the unit direction). Returns triangle -1 when nothing is hit.
   RayHit raycast(const Vec3& origin, const Vec3& dir,
@@ -115,8 +117,6 @@ class InsideTest {
   bool watertight_ = false;
   std::vector<char> buried_;     // per triangle (see buried_triangles())
   int buried_count_ = 0;
-  TriangleBvh exposed_bvh_;      // over the triangles not buried (when some are)
-  std::vector<int> exposed_triangle_;   // its triangles' indices in the mesh
   void find_buried(const std::vector<int>& neighbour);
   // Per BVH node, for the far-field expansion of the winding number (Barill et al. 2018):
   // area-weighted normal N = sum a_t n_t, area-weighted centre c, radius r around c, and the
