@@ -10,6 +10,7 @@ const STAGE_LABELS: Record<string, string> = {
   garment_bvh: 'Garment search tree',
   align_precompute: 'Alignment set-up',
   align_solve: 'Skeleton alignment',
+  body_bvh: 'Body search tree',
   regions: 'Loading regions',
   adjust_precompute: 'Adjustment set-up',
   adjust: 'Contact and penetrations',
