@@ -248,6 +248,28 @@ TEST(LocalAdjust, PassesOnTheFactorsTheyHaveGiveTheSameFit) {
   EXPECT_LT((X - Y).cwiseAbs().maxCoeff(), 1e-9);
 }
 
+TEST(LocalAdjust, PassesPastTheFoldFreeCountNeitherFoldNorLoseGround) {
+  // The wavy tube cutting into an arm, as above: after fold_free_after passes, more go on only
+  // while they flip no more faces, and the result is never worse than at that pass.
+  gf::TriMesh arm = cylinder_body(0.04, 0.0, 1.0, 40, 24);
+  for (int i = 0; i < arm.V.rows(); ++i) arm.V(i, 0) += 0.14;
+  const Body body(gf::test::concat(cylinder_body(0.12, 0.0, 1.0, 40, 48), arm));
+  const gf::TriMesh garment = tube(0.3, 0.7, 16, 40, [](double th, double y) {
+    return 0.125 + 0.004 * std::sin(5 * th) * std::sin(9 * y);
+  });
+  gf::AdjustOptions two, more;
+  two.max_iterations = 2;
+  more.max_iterations = 8;
+  more.fold_free_after = 2;
+  gf::AdjustReport at_two, after;
+  const MatX3 X2 = run(garment, body, gf::VecX(), &at_two, {}, two);
+  const MatX3 X = run(garment, body, gf::VecX(), &after, {}, more);
+  EXPECT_FALSE(at_two.converged);
+  EXPECT_GT(after.iterations, 2);
+  EXPECT_LE(flipped_faces(garment, X), flipped_faces(garment, X2));
+  EXPECT_LE(after.garment_inside + after.body_outside, at_two.garment_inside + at_two.body_outside);
+}
+
 TEST(LocalAdjust, LooseGarmentKeepsItsEase) {
   // 5 cm of ease everywhere, and the whole body a loading region: nothing pulls it in.
   const Body body(cylinder_body(0.15, 0.0, 1.0, 40, 48));

@@ -20,7 +20,7 @@ enum class Stage : int { prepare = 0, align = 1, adjust = 2, metrics = 3 };
 
 struct FitOptions {
   double voxel_size_m = 0;          // 0: default_voxel_size(garment)
-  int max_penetration_iterations = 8;
+  int max_penetration_iterations = 16;
   double penetration_offset_m = 0.002;
   double weld_tolerance_m = 1e-5;
   double cover_depth_m = AdjustOptions().cover_depth_m;  // see local_adjust.h

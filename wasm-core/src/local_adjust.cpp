@@ -205,6 +205,10 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
     throw Error(Status::invalid_argument, "garment positions are not finite");
   n_ = n;
   F_ = rest.F;
+  rest_normal_.resize(rest.F.rows(), 3);
+  for (int f = 0; f < rest.F.rows(); ++f)
+    rest_normal_.row(f) = (rest.V.row(rest.F(f, 1)) - rest.V.row(rest.F(f, 0)))
+                              .cross(rest.V.row(rest.F(f, 2)) - rest.V.row(rest.F(f, 0)));
   ready_ = false;
   warm_.reset();
 
@@ -677,6 +681,19 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   // instead of converging: the pass with the fewest penetrations is the result.
   MatX3 best_x;
   int best_count = std::numeric_limits<int>::max(), best_inside = 0, best_outside = 0;
+  // Small features (a nipple, toes under coarse cloth) can take more passes than most fits;
+  // where constraints pile up instead (a bent elbow) late passes fold the cloth. So passes
+  // past fold_free_after go on only while they flip no more faces than it did.
+  auto flipped = [&](const MatX3& Y) {   // against G as given
+    int count = 0;
+    for (int f = 0; f < nf; ++f) {
+      const Vec3 a = Y.row(F_(f, 0)), b = Y.row(F_(f, 1)), c = Y.row(F_(f, 2));
+      count += (b - a).cross(c - a).dot(rest_normal_.row(f).transpose()) <= 0;
+    }
+    return count;
+  };
+  int flipped_at_cap = 0;
+  bool folding = false;
   for (int it = 0; it < max_iterations; ++it) {
     // A warm start solves first with the constraints it inherited (the start's penetrations
     // are what they fixed).
@@ -783,13 +800,22 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
 
     // Detect on the new positions: body vertices whose slack G's move nearby has not used up
     // are skipped (an edit moves G only near its region or girth). The last pass is exact.
-    const bool exact = it + 1 == max_iterations;
+    const bool exact = it + 1 == max_iterations || it + 1 == options.fold_free_after;
     detect_inside(X, false);
     timer.lap(rep.ms_detect);
     const MovementGrid grid(detected_at, X, cell);
     detect_outside(X, true, &grid, exact);
     detected_at = X;
     timer.lap(rep.ms_detect);
+    if (it + 1 >= options.fold_free_after && it + 1 < max_iterations) {
+      const int flips = flipped(X);
+      if (it + 1 == options.fold_free_after) {
+        flipped_at_cap = flips;
+      } else if (flips > flipped_at_cap) {
+        folding = true;   // this pass is not a candidate
+        break;
+      }
+    }
     if (inside_count + outside_count <= best_count) {
       best_count = inside_count + outside_count;
       best_x = X;
@@ -797,7 +823,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       best_outside = outside_count;
     }
   }
-  if (best_x.rows() == n_ && inside_count + outside_count > best_count) {
+  if (best_x.rows() == n_ && (folding || inside_count + outside_count > best_count)) {
     X = best_x;
     inside_count = best_inside;
     outside_count = best_outside;

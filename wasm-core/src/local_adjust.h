@@ -36,7 +36,9 @@ struct SurfaceConstraint {
 };
 
 struct AdjustOptions {
-  int max_iterations = 8;          // penetration iterations (reported when hit)
+  int max_iterations = 16;         // penetration iterations (reported when hit)
+  int fold_free_after = 8;         // passes after this many go on only while they flip no
+                                   // more faces (against G as given) than it did
   // A pass that changes constraints on at most this many new points of G solves with the
   // factors it has instead of factorizing again (same result). Each costs a sparse solve, about
   // a hundredth of a factorization on the demo dress (3.5k vertices: 0.1 vs 14 ms), less for
@@ -129,6 +131,7 @@ class LocalAdjuster {
   CurvatureFlow flow_;          // smoothing for the matching normals, on the rest garment
   std::vector<char> boundary_;  // vertices on an open boundary of G
   std::vector<int> adjacency_start_, adjacency_;   // vertex neighbours (CSR)
+  MatX3 rest_normal_;           // face normals of G as given (area-weighted), for the fold test
   std::vector<int> patch_;      // consistently oriented patch of each face (pieces of G split
   int patches_ = 0;             // where neighbouring faces disagree on their winding)
   bool ready_ = false;
