@@ -732,7 +732,8 @@ InsideTest::InsideTest(const TriMesh& mesh) : bvh_(mesh) {
 
 ClosestPoint InsideTest::closest_exposed(const Vec3& p, double max_distance) const {
   // All buried: nothing is exposed to prefer.
-  if (buried_count_ == 0 || buried_count_ == int(buried_.size())) return bvh_.closest(p, max_distance);
+  if (buried_count_ == 0 || buried_count_ == int(buried_.size()))
+    return bvh_.closest(p, max_distance);
   return bvh_.closest(p, max_distance, buried_.data());
 }
 

@@ -437,7 +437,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
         Vec3 nh = interpolated_normal(body.F, body_normals, out.triangle, out.bary);
         const Vec3 exit = out.point - X.row(i).transpose();
         if (sd < 0 && exit.norm() > 1e-6 && exit.dot(nh) > 0) nh = exit.normalized();
-        inside.push_back({i, depth, out.point + options.offset_m * nh, nh, out.triangle != cp.triangle});
+        const bool overlap = out.triangle != cp.triangle;
+        inside.push_back({i, depth, out.point + options.offset_m * nh, nh, overlap});
         inside_count += sd < 0;
       }
     }
