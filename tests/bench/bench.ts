@@ -67,7 +67,7 @@ async function main() {
     proceduralCase(2000, 7000), proceduralCase(3000, 13000), proceduralCase(4400, 26000),
     ...[dataCase('tshirt', 'base'), dataCase('suit_jacket', 'base_25k'), dataCase('outfit_shirt_jeans_onepiece', 'base_walk')].filter((c): c is Case => !!c),
   ];
-  const stageKeys = ['tet_volume', 'align_precompute', 'align_solve', 'regions', 'adjust_precompute', 'adjust', 'metrics', 'total'];
+  const stageKeys = ['tet_volume', 'align_precompute', 'align_solve', 'body_bvh', 'regions', 'adjust_precompute', 'adjust', 'metrics', 'total'];
   console.log(`WASM under Node ${process.version}, median of ${RUNS} runs (ms)\n`);
   console.log(`| case | garment v | body v | tet v | ${stageKeys.join(' | ')} | align total | re-solve region | re-solve girth |`);
   console.log(`|---|---|---|---|${stageKeys.map(() => '---').join('|')}|---|---|---|`);
