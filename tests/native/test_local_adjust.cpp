@@ -56,6 +56,20 @@ gf::TriMesh cylinder_body(double r, double y0, double y1, int rings, int segment
   return m;
 }
 
+// A torso (r 12 cm) with an arm (r 4 cm) hanging beside it, overlapping it by 2 cm, as posed
+// bodies do at the armpit.
+gf::TriMesh torso_and_arm() {
+  gf::TriMesh arm = cylinder_body(0.04, 0.0, 1.0, 40, 24);
+  for (int i = 0; i < arm.V.rows(); ++i) arm.V(i, 0) += 0.14;
+  return gf::test::concat(cylinder_body(0.12, 0.0, 1.0, 40, 48), arm);
+}
+
+// A wavy tube around that torso, cutting into the arm.
+gf::TriMesh wavy_tube() {
+  return tube(0.3, 0.7, 16, 40, [](double th, double y) {
+    return 0.125 + 0.004 * std::sin(5 * th) * std::sin(9 * y);
+  });
+}
 
 struct Body {
   gf::TriMesh mesh;
@@ -115,9 +129,7 @@ TEST(LocalAdjust, TubeInsideACylinderEndsOutsideIt) {
 // do this at the armpit). A tube around the torso, cutting into both, has to end outside the
 // union: inside the overlap the normals of the two buried sheets point back into the body.
 TEST(LocalAdjust, GarmentLeavesTheOverlapOfAnArmAndTheTorso) {
-  gf::TriMesh arm = cylinder_body(0.04, 0.0, 1.0, 40, 24);
-  for (int i = 0; i < arm.V.rows(); ++i) arm.V(i, 0) += 0.14;
-  const Body body(gf::test::concat(cylinder_body(0.12, 0.0, 1.0, 40, 48), arm));
+  const Body body(torso_and_arm());
   const gf::TriMesh garment = tube(0.3, 0.7, 16, 40, [](double, double) { return 0.115; });
   ASSERT_LT(min_signed_distance(garment.V, body), -0.004);
   gf::AdjustReport report;
@@ -225,15 +237,11 @@ TEST(LocalAdjust, CoarseGarmentCoversTheBodyVerticesPokingThrough) {
 }
 
 TEST(LocalAdjust, PassesOnTheFactorsTheyHaveGiveTheSameFit) {
-  // A wavy tube around a torso, cutting into an arm beside it: after the first passes, each
-  // pass changes a few constraints and solves with the factors it has. Four passes, before the
-  // symmetric case's ties (equidistant closest points) make the two runs pick differently.
-  gf::TriMesh arm = cylinder_body(0.04, 0.0, 1.0, 40, 24);
-  for (int i = 0; i < arm.V.rows(); ++i) arm.V(i, 0) += 0.14;
-  const Body body(gf::test::concat(cylinder_body(0.12, 0.0, 1.0, 40, 48), arm));
-  const gf::TriMesh garment = tube(0.3, 0.7, 16, 40, [](double th, double y) {
-    return 0.125 + 0.004 * std::sin(5 * th) * std::sin(9 * y);
-  });
+  // After the first passes, each pass changes a few constraints and solves with the factors
+  // it has. Four passes, before the symmetric case's ties (equidistant closest points) make the
+  // two runs pick differently.
+  const Body body(torso_and_arm());
+  const gf::TriMesh garment = wavy_tube();
   gf::AdjustOptions updating, factorizing;
   updating.max_iterations = factorizing.max_iterations = 4;
   factorizing.max_new_update_terms = 0;
@@ -249,14 +257,10 @@ TEST(LocalAdjust, PassesOnTheFactorsTheyHaveGiveTheSameFit) {
 }
 
 TEST(LocalAdjust, PassesPastTheFoldFreeCountNeitherFoldNorLoseGround) {
-  // The wavy tube cutting into an arm, as above: after fold_free_after passes, more go on only
-  // while they flip no more faces, and the result is never worse than at that pass.
-  gf::TriMesh arm = cylinder_body(0.04, 0.0, 1.0, 40, 24);
-  for (int i = 0; i < arm.V.rows(); ++i) arm.V(i, 0) += 0.14;
-  const Body body(gf::test::concat(cylinder_body(0.12, 0.0, 1.0, 40, 48), arm));
-  const gf::TriMesh garment = tube(0.3, 0.7, 16, 40, [](double th, double y) {
-    return 0.125 + 0.004 * std::sin(5 * th) * std::sin(9 * y);
-  });
+  // After fold_free_after passes, more go on only while they flip no more faces, and the result
+  // is never worse than at that pass.
+  const Body body(torso_and_arm());
+  const gf::TriMesh garment = wavy_tube();
   gf::AdjustOptions two, more;
   two.max_iterations = 2;
   more.max_iterations = 8;

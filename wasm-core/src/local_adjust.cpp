@@ -6,6 +6,8 @@
 #include <limits>
 #include <unordered_map>
 
+#include "metrics.h"
+
 namespace gf {
 
 namespace {
@@ -205,10 +207,7 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
     throw Error(Status::invalid_argument, "garment positions are not finite");
   n_ = n;
   F_ = rest.F;
-  rest_normal_.resize(rest.F.rows(), 3);
-  for (int f = 0; f < rest.F.rows(); ++f)
-    rest_normal_.row(f) = (rest.V.row(rest.F(f, 1)) - rest.V.row(rest.F(f, 0)))
-                              .cross(rest.V.row(rest.F(f, 2)) - rest.V.row(rest.F(f, 0)));
+  rest_V_ = rest.V;
   ready_ = false;
   warm_.reset();
 
@@ -685,14 +684,6 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   // Small features (a nipple, toes under coarse cloth) can take more passes than most fits;
   // where constraints pile up instead (a bent elbow) late passes fold the cloth. So passes
   // past fold_free_after go on only while they flip no more faces than it did.
-  auto flipped = [&](const MatX3& Y) {   // against G as given
-    int count = 0;
-    for (int f = 0; f < nf; ++f) {
-      const Vec3 a = Y.row(F_(f, 0)), b = Y.row(F_(f, 1)), c = Y.row(F_(f, 2));
-      count += (b - a).cross(c - a).dot(rest_normal_.row(f).transpose()) <= 0;
-    }
-    return count;
-  };
   int flipped_at_cap = 0;
   bool folding = false;
   for (int it = 0; it < max_iterations; ++it) {
@@ -809,7 +800,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     detected_at = X;
     timer.lap(rep.ms_detect);
     if (it + 1 >= options.fold_free_after && it + 1 < max_iterations) {
-      const int flips = flipped(X);
+      const int flips = flipped_faces(F_, rest_V_, X);   // against G as given
       if (it + 1 == options.fold_free_after) {
         flipped_at_cap = flips;
       } else if (flips > flipped_at_cap) {

@@ -131,7 +131,7 @@ class LocalAdjuster {
   CurvatureFlow flow_;          // smoothing for the matching normals, on the rest garment
   std::vector<char> boundary_;  // vertices on an open boundary of G
   std::vector<int> adjacency_start_, adjacency_;   // vertex neighbours (CSR)
-  MatX3 rest_normal_;           // face normals of G as given (area-weighted), for the fold test
+  MatX3 rest_V_;                // G as given, for the fold test
   std::vector<int> patch_;      // consistently oriented patch of each face (pieces of G split
   int patches_ = 0;             // where neighbouring faces disagree on their winding)
   bool ready_ = false;

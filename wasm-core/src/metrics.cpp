@@ -215,12 +215,18 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
     m.edge_strain_mean = std::accumulate(strain.begin(), strain.end(), 0.0) / double(strain.size());
     m.edge_strain_p95 = percentile(strain, 95);
   }
-  for (int f = 0; f < nf; ++f) {
-    const Vec3 a0 = rest.V.row(F(f, 0)), b0 = rest.V.row(F(f, 1)), c0 = rest.V.row(F(f, 2));
-    const Vec3 a1 = fitted.row(F(f, 0)), b1 = fitted.row(F(f, 1)), c1 = fitted.row(F(f, 2));
-    m.flipped_faces += (b0 - a0).cross(c0 - a0).dot((b1 - a1).cross(c1 - a1)) <= 0;
-  }
+  m.flipped_faces = flipped_faces(F, rest.V, fitted);
   return m;
+}
+
+int flipped_faces(const MatX3i& F, const MatX3& before, const MatX3& after) {
+  int count = 0;
+  for (int f = 0; f < F.rows(); ++f) {
+    const Vec3 a0 = before.row(F(f, 0)), b0 = before.row(F(f, 1)), c0 = before.row(F(f, 2));
+    const Vec3 a1 = after.row(F(f, 0)), b1 = after.row(F(f, 1)), c1 = after.row(F(f, 2));
+    count += (b0 - a0).cross(c0 - a0).dot((b1 - a1).cross(c1 - a1)) <= 0;
+  }
+  return count;
 }
 
 }  // namespace gf

@@ -26,4 +26,7 @@ struct FitMetrics {
 FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& body,
                        const InsideTest& body_inside, const VecX& region_t);
 
+// Faces of F whose normal turned by 90 degrees or more from `before` to `after`.
+int flipped_faces(const MatX3i& F, const MatX3& before, const MatX3& after);
+
 }  // namespace gf

@@ -1,6 +1,7 @@
 // Skeleton JSON (DESIGN.md "Contracts"): {"units":"m","joints":[{"name","parent","position",
 // ["tail"],["rotation"]}]}, parents before children. Also the tails rule shared with glTF skins.
 import { InputError, type SkeletonData } from './types';
+import { bounds } from './units';
 
 /** Scale to metres of the unit names a skeleton file may declare (MakeHuman's own unit is the decimetre). */
 const UNIT_SCALE: Record<string, number> = {
@@ -246,14 +247,6 @@ export function restPose(skel: SkeletonData): { heads: Float64Array; tails: Floa
     for (let k = 0; k < 3; k++) tails[3 * j + k] = heads[3 * j + k] + bone[k];
   }
   return { heads, tails };
-}
-
-/** Lower and upper corners of points stored 3 per entry. */
-function bounds(p: Float64Array): [number[], number[]] {
-  const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
-  for (let i = 0; i < p.length; i += 3)
-    for (let k = 0; k < 3; k++) lo[k] = Math.min(lo[k], p[i + k]), hi[k] = Math.max(hi[k], p[i + k]);
-  return [lo, hi];
 }
 
 /**

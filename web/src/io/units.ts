@@ -28,7 +28,8 @@ export interface DetectUnitsOptions {
   bodyHeight?: number;
 }
 
-export function extents(positions: Float64Array): [number, number, number] {
+/** Lower and upper corners of the box around points stored 3 per entry. */
+export function bounds(positions: Float64Array): [number[], number[]] {
   const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
   for (let i = 0; i < positions.length; i += 3) {
     for (let k = 0; k < 3; k++) {
@@ -37,6 +38,11 @@ export function extents(positions: Float64Array): [number, number, number] {
       if (v > hi[k]) hi[k] = v;
     }
   }
+  return [lo, hi];
+}
+
+export function extents(positions: Float64Array): [number, number, number] {
+  const [lo, hi] = bounds(positions);
   return [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
 }
 
