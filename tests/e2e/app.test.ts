@@ -166,6 +166,9 @@ describe('garment-fit app', () => {
     const report = await validator.validateBytes(glb, { uri: 'exported.glb' });
     expect(report.issues.messages.filter((m) => m.severity === 0)).toEqual([]);
     expect(report.issues.numErrors).toBe(0);
+    // The demo body is a rigged glTF: the garment comes rigged on its skeleton, shown as fitted.
+    expect(read.skeleton?.names.length).toBe((await hook(h.page, (g) => g.state().body))!.joints);
+    expect(read.skinWeights).toBeDefined();
 
     const [objDownload] = await Promise.all([h.page.waitForEvent('download'), h.page.locator('#export-obj').click()]);
     const objPath = join(OUT, objDownload.suggestedFilename());

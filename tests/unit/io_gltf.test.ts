@@ -137,6 +137,29 @@ describe('readGltf: skinned meshes are read in their pose', () => {
     expect(r.notes.join(' ')).toMatch(/reordered/);
   });
 
+  it('keeps the skin weights (in skeleton order) and the joint nodes, and writes them back as a rig', async () => {
+    for (const reversed of [false, true]) {
+      const { b, expected } = skinnedStrip(reversed);
+      const r = readGltf(b.glb(), 'strip.glb');
+      // Vertices 0-3 belong to b0, 6-9 to b1 (skeleton joints 0 and 1 whatever the skin's order).
+      expect(Array.from(r.skinWeights!.joints.subarray(0, 4))).toEqual([0, 0, 0, 0]);
+      expect(r.skinWeights!.joints[4 * 8]).toBe(1);
+      expect(Array.from(r.skinWeights!.weights.subarray(4 * 8, 4 * 8 + 4))).toEqual([1, 0, 0, 0]);
+      expect(r.rig!.names).toEqual(['b0', 'b1']);
+      expect(r.rig!.rootFrameName).toBe('Armature');
+      expect(r.rig!.local[1]).toEqual({ translation: [1, 0, 0], rotation: [0, 0, S45, S45], scale: [1, 1, 1] });
+      // The posed strip rigged on that rig: shown as posed, and b1 turned back moves it back.
+      const bytes = writeGlb(r.mesh, { skin: { skeleton: r.rig!, ...r.skinWeights! } });
+      const { serious } = await validate(bytes);
+      expect(serious).toEqual([]);
+      expectClose(readGltf(bytes, 'rigged.glb').mesh.positions, expected, 1e-6);
+      const json = JSON.parse(new TextDecoder().decode(bytes.subarray(20, 20 + new DataView(bytes.buffer).getUint32(12, true))));
+      json.nodes.find((n: { name: string }) => n.name === 'b1').rotation = [0, 0, 0, 1];
+      const straight = readGltf(JSON.stringify({ ...json, buffers: [{ byteLength: json.buffers[0].byteLength, uri: `data:application/octet-stream;base64,${Buffer.from(bytes.subarray(28 + new DataView(bytes.buffer).getUint32(12, true))).toString('base64')}` }] }), 'straight.gltf');
+      for (let v = 6; v < 10; v++) expect(straight.mesh.positions[3 * v + 1]).toBeCloseTo(v % 2 ? 2.2 : 2, 5);
+    }
+  });
+
   it('reads external buffers given by the caller, and says which file is missing', () => {
     const { b, expected } = skinnedStrip();
     const { text, bin } = b.gltfExternal('strip%20data.bin');

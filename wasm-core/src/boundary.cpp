@@ -255,6 +255,23 @@ GF_EXPORT int gf_get_result(int h, double* V, int nv) {
   });
 }
 
+// Skin weights of the result (nv garment vertices, 4 joints and 4 weights each) from the
+// body's (nb vertices, 4 each): the fitted garment on the body's rig.
+GF_EXPORT int gf_skin_weights(int h, const int32_t* body_joint, const double* body_weight, int nb,
+                              int32_t* joint, double* weight, int nv) {
+  return guarded([&] {
+    if (nb < 0 || (nb > 0 && (!body_joint || !body_weight)))
+      throw gf::Error(gf::Status::invalid_argument, "missing body skin weights");
+    gf::SkinWeights body{Eigen::Map<const gf::MatX4i>(body_joint, nb, 4),
+                         Eigen::Map<const gf::MatX4>(body_weight, nb, 4)};
+    const gf::SkinWeights w = session(h).skin_weights(body);
+    if (w.joint.rows() != nv)
+      throw gf::Error(gf::Status::invalid_argument, "the garment has a different vertex count");
+    Eigen::Map<gf::MatX4i>(joint, nv, 4) = w.joint;
+    Eigen::Map<gf::MatX4>(weight, nv, 4) = w.weight;
+  });
+}
+
 // DESIGN.md's metrics of garment positions V (input vertex order) on the session's body;
 // gf_measured_json() then gives them as JSON, valid until the next call.
 GF_EXPORT int gf_measure(int h, const double* V, int nv) {

@@ -455,6 +455,30 @@ void Fitter::adjust() {
   done_ = 3;
 }
 
+SkinWeights Fitter::skin_weights(const SkinWeights& body) {
+  require_inputs();
+  if (result_.rows() != garment_.V.rows())
+    throw Error(Status::not_ready, "no fitted result yet (run a stage first)");
+  if (body.joint.rows() == body_.V.rows() && body.joint.size() &&
+      (body.joint.minCoeff() < 0 || body.joint.maxCoeff() >= body_skeleton_.size()))
+    throw Error(Status::invalid_argument, "the body's skin weights name joints its skeleton (" +
+                                              std::to_string(body_skeleton_.size()) + " joints) does not have");
+  support();
+  // The body alone: a garment over an under layer moves with the body under both.
+  TriangleBvh body_only;
+  if (!under_.empty()) body_only = TriangleBvh(body_);
+  const TriangleBvh& bvh = under_.empty() ? support_inside_->bvh() : body_only;
+  TriMesh welded = welded_.mesh;
+  for (int i = 0; i < result_.rows(); ++i) welded.V.row(welded_.to_welded[i]) = result_.row(i);
+  const SkinWeights w = transfer_skin_weights(welded, body_, bvh, body);
+  SkinWeights out{MatX4i(result_.rows(), 4), MatX4(result_.rows(), 4)};
+  for (int i = 0; i < result_.rows(); ++i) {
+    out.joint.row(i) = w.joint.row(welded_.to_welded[i]);
+    out.weight.row(i) = w.weight.row(welded_.to_welded[i]);
+  }
+  return out;
+}
+
 Vec3 Fitter::outside_support(const Vec3& p, double offset) const {
   ClosestPoint cp;
   const double sd = support_inside_->signed_distance(p, &cp);

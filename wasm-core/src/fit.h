@@ -11,6 +11,7 @@
 #include "metrics.h"
 #include "skeleton_deform.h"
 #include "skeleton_embed.h"
+#include "skin_transfer.h"
 #include "tet_volume.h"
 #include "weld.h"
 
@@ -67,6 +68,9 @@ class Fitter {
   // Girth curve of the current result in a plane (for the editor): the fitted curve plus
   // the garment and body girth lengths.
   GirthCurve girth_curve(const Plane& plane, int control_points, double* garment_m, double* body_m);
+  // Skin weights of the current result (input vertex order) from the body's, one row per body
+  // vertex: the fitted garment then animates with the body's rig (skin_transfer.h).
+  SkinWeights skin_weights(const SkinWeights& body);
   std::string report_json() const;
   // DESIGN.md's metrics of any positions of the garment (input vertex order) on the body and
   // its under layers: the garment as designed, another tool's fit. JSON like the report's.

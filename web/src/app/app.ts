@@ -469,21 +469,29 @@ export class App {
 
   // ---------------------------------------------------------------- output
 
-  /** The fitted garment as a file: GLB (glTF binary) or OBJ (the input's own OBJ text kept). */
-  exportBytes(format: 'glb' | 'obj'): { name: string; data: Uint8Array | string; type: string } {
+  /**
+   * The fitted garment as a file: GLB (glTF binary; rigged on the body's skeleton when the body
+   * is a skinned glTF, so that it animates with it) or OBJ (the input's own OBJ text kept).
+   */
+  async exportBytes(format: 'glb' | 'obj'): Promise<{ name: string; data: Uint8Array | string; type: string }> {
     const g = this.work.garment;
     if (!g || !this.lastFit) throw new InputError('there is no fitted garment yet');
     const fitted = { ...g.mesh, positions: this.lastFit.positions };
     const name = `${g.name.replace(/[^\w.-]+/g, '_')}_fitted`;
-    if (format === 'glb') return { name: `${name}.glb`, data: writeGlb(fitted, { name: g.name }), type: 'model/gltf-binary' };
+    if (format === 'glb') {
+      const skin = this.work.body?.skin;
+      const weights = skin ? await this.client.skinWeights(skin.weights) : undefined;
+      const data = skin && weights ? writeGlb(fitted, { name: g.name, skin: { skeleton: skin.rig, ...weights } }) : writeGlb(fitted, { name: g.name });
+      return { name: `${name}.glb`, data, type: 'model/gltf-binary' };
+    }
     const header = `fitted by garment-fit onto ${this.work.body?.name ?? 'a body'}`;
     const text = g.objText ? replaceObjPositions(g.objText, g.name, this.lastFit.positions) : writeObj(fitted, header);
     return { name: `${name}.obj`, data: text, type: 'text/plain' };
   }
 
-  export(format: 'glb' | 'obj'): void {
+  async export(format: 'glb' | 'obj'): Promise<void> {
     try {
-      const f = this.exportBytes(format);
+      const f = await this.exportBytes(format);
       download(f.name, f.data as BlobPart, f.type);
       this.setStatus(this.status, `Exported ${f.name}.`);
     } catch (e) {

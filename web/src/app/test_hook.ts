@@ -12,7 +12,7 @@ export interface GarmentFitHook {
   pixelStats(): ReturnType<App['viewer']['pixelStats']>;
   perf(): App['perf'] & { frames: { start: number; duration: number }[] };
   project(): string;
-  exportFile(format: 'glb' | 'obj'): { name: string; base64: string };
+  exportFile(format: 'glb' | 'obj'): Promise<{ name: string; base64: string }>;
   /** Client (CSS pixel) coordinates of a scene point. */
   toScreen(p: [number, number, number]): { x: number; y: number };
   /** Screen position of a shown garment-skeleton joint, by name. */
@@ -87,8 +87,8 @@ export function installTestHook(app: App): void {
     pixelStats: () => app.viewer.pixelStats(),
     perf: () => ({ ...app.perf, frames: app.viewer.frames }),
     project: () => projectJson(app.work),
-    exportFile: (format) => {
-      const f = app.exportBytes(format);
+    exportFile: async (format) => {
+      const f = await app.exportBytes(format);
       const bytes = typeof f.data === 'string' ? new TextEncoder().encode(f.data) : f.data;
       let s = '';
       for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));

@@ -5,7 +5,7 @@ import { basename, dirname, extname } from 'node:path';
 import type { FitReport, GirthTarget } from '../core/core';
 import { loadCoreNode } from '../core/node';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
-import { readGltf, writeGlb } from '../io/gltf';
+import { readGltf, writeGlb, type GltfReadResult } from '../io/gltf';
 import { parseObj, writeObj } from '../io/obj';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
@@ -25,6 +25,8 @@ export interface FitJob {
   stages?: 'align' | 'all';
   voxelSize?: number;
   report?: string;
+  /** A .glb output of a fit on a rigged glTF body is rigged on the body's skeleton unless set. */
+  noRig?: boolean;
 }
 
 const MESH_EXTENSIONS = ['.obj', '.glb', '.gltf'];
@@ -41,7 +43,7 @@ export function readFileChecked(path: string, what: string): Uint8Array {
   return readFileSync(path);
 }
 
-export function loadMeshFile(path: string, what: string): { mesh: MeshData; skeleton?: SkeletonData } {
+export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, 'skeleton' | 'skinWeights' | 'rig'> & { mesh: MeshData } {
   const ext = extname(path).toLowerCase();
   if (!MESH_EXTENSIONS.includes(ext))
     throw new InputError(`${what} file ${path}: unknown extension '${ext || '(none)'}' (expected .obj, .glb or .gltf)`);
@@ -49,7 +51,7 @@ export function loadMeshFile(path: string, what: string): { mesh: MeshData; skel
   const name = `${what} ${basename(path)}`;
   if (ext === '.obj') return { mesh: parseObj(bytes, name) };
   const g = readGltf(bytes, name);
-  return { mesh: g.mesh, skeleton: g.skeleton };
+  return { mesh: g.mesh, skeleton: g.skeleton, skinWeights: g.skinWeights, rig: g.rig };
 }
 
 /** Runs one fit; `log` gets the notes and warnings (one line each). */
@@ -75,19 +77,31 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     : null;
   const girths: GirthTarget[] = job.ease ? parseEaseJson(readFileChecked(job.ease, 'ease'), `ease ${basename(job.ease)}`) : [];
   const readMs = performance.now() - t0;
+  // A GLB fitted onto a rigged glTF body is rigged on its skeleton, to animate with it.
+  let rig = outExt === '.glb' && !job.noRig && !job.bodySkeleton ? body.rig : undefined;
+  if (rig && !body.skinWeights) {
+    log(`note: ${basename(job.out)} is not rigged: some vertices of body ${basename(job.body)} have no skin weights`);
+    rig = undefined;
+  }
 
-  const { fitted, toGarmentUnits, report } = fitMeshes(await loadCoreNode(), {
+  const { fitted, toGarmentUnits, report, skin, bodyScale } = fitMeshes(await loadCoreNode(), {
     body: { mesh: body.mesh, name: `body ${basename(job.body)}` },
     bodySkeleton,
     garment: { mesh: garment.mesh, name: `garment ${basename(job.garment)}` },
     garmentSkeleton, regions, girths, under,
     stages: job.stages,
     coreOptions: job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {},
+    ...(rig && { bodySkin: body.skinWeights }),
   }, log);
   report.timings_ms.read_inputs = readMs;
-  writeAtomic(job.out, outExt === '.obj'
-    ? new TextEncoder().encode(writeObj(toGarmentUnits(fitted), `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`))
-    : writeGlb(fitted, { name: basename(job.garment, extname(job.garment)) }));
+  const name = basename(job.garment, extname(job.garment));
+  let glb: Uint8Array | undefined;
+  if (outExt === '.glb') {
+    // Rigged, the garment is in the body file's units, as the joints are.
+    const inBodyUnits = bodyScale === 1 ? fitted : { ...fitted, positions: fitted.positions.map((x) => x / bodyScale) };
+    glb = rig && skin ? writeGlb(inBodyUnits, { name, skin: { skeleton: rig, ...skin } }) : writeGlb(fitted, { name });
+  }
+  writeAtomic(job.out, glb ?? new TextEncoder().encode(writeObj(toGarmentUnits(fitted), `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`)));
   if (job.report) writeAtomic(job.report, new TextEncoder().encode(JSON.stringify(report, null, 2) + '\n'));
   return report;
 }

@@ -8,7 +8,8 @@ import { batchCommand } from './batch';
 
 const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json]
          [--garment-skeleton S.json | --auto-skeleton] [--regions R.json] [--ease E.json]
-         [--under FITTED.obj ...] [--stages align|all] [--voxel-size M] --out OUT.(obj|glb) [--report REPORT.json]
+         [--under FITTED.obj ...] [--stages align|all] [--voxel-size M] [--no-rig] --out OUT.(obj|glb)
+         [--report REPORT.json]
        garment-fit batch --garments DIR --bodies DIR --out DIR [--garment-skeleton S.json | --auto-skeleton]
          [--format obj|glb] [--jobs N] [--shard K/N]`;
 
@@ -34,7 +35,7 @@ async function fitCommand(argv: string[]): Promise<void> {
   const args = parseArgs(
     argv,
     ['garment', 'body', 'body-skeleton', 'garment-skeleton', 'regions', 'ease', 'under', 'out', 'report', 'stages', 'voxel-size'],
-    ['auto-skeleton'],
+    ['auto-skeleton', 'no-rig'],
   );
   const garment = one(args, 'garment'), body = one(args, 'body'), out = one(args, 'out');
   if (!garment) throw new UsageError('--garment is required');
@@ -54,5 +55,6 @@ async function fitCommand(argv: string[]): Promise<void> {
     ease: one(args, 'ease'),
     under: args.values.get('under') ?? [],
     report: one(args, 'report'),
+    noRig: args.flags.has('no-rig'),
   }, (line) => console.error(`garment-fit: ${line}`));
 }

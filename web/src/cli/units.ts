@@ -8,6 +8,8 @@ export interface Units {
   body: MeshData;
   garment: MeshData;
   notes: string[];
+  /** Metres per unit of the body file (1 unless it was converted). */
+  bodyScale: number;
   /** The fitted garment back in the garment file's own units. */
   toGarmentUnits(m: MeshData): MeshData;
 }
@@ -31,6 +33,7 @@ export function normaliseUnits(body: MeshData, skeleton: SkeletonData, garment: 
     body: b.mesh,
     garment: g.mesh,
     notes,
+    bodyScale: b.scale,
     toGarmentUnits(m) {
       if (g.scale === 1) return m;
       return { ...m, positions: m.positions.map((x) => x / g.scale) };

@@ -56,6 +56,12 @@ export interface EmbeddedSkeleton {
   constrained: Uint8Array;
 }
 
+/** Linear blend skin weights: 4 joint indices and 4 weights (summing to 1) per vertex. */
+export interface SkinWeights {
+  joints: Uint16Array;
+  weights: Float32Array;
+}
+
 export interface Plane {
   point: [number, number, number];
   normal: [number, number, number];
@@ -234,6 +240,24 @@ export class FitSession {
 
   /** DESIGN.md's metrics of any positions of the garment (input vertex order) on the body,
    *  e.g. the garment as designed or another tool's fit, on the same scale as report().metrics. */
+  /**
+   * Skin weights of the current result from the body's (4 joints and 4 weights per vertex, joint
+   * indices into the body skeleton), so that the fitted garment animates with the body's rig.
+   */
+  skinWeights(body: SkinWeights): SkinWeights {
+    const nb = body.joints.length / 4;
+    checkLength(body.weights, 4 * nb, 'body skin weights');
+    const n = this.m._gf_garment_vertex_count(this.handle);
+    let out!: SkinWeights;
+    this.call((a) => {
+      const j = a.alloc(16 * Math.max(n, 0)), w = a.alloc(32 * Math.max(n, 0));
+      const status = this.m._gf_skin_weights(this.handle, a.put(Int32Array.from(body.joints)), a.put(f64(body.weights)), nb, j, w, n);
+      out = { joints: new Uint16Array(new Int32Array(this.m.HEAPU8.buffer.slice(j, j + 16 * n))), weights: Float32Array.from(a.getF64(w, 4 * n)) };
+      return status;
+    });
+    return out;
+  }
+
   measure(positions: Float64Array | Float32Array): NonNullable<FitReport['metrics']> {
     if (positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');
     this.call((a) => this.m._gf_measure(this.handle, a.put(f64(positions)), positions.length / 3));

@@ -29,6 +29,7 @@ export interface GarmentFitModule {
   _gf_get_result(h: number, V: number, nv: number): number;
   _gf_report_json(h: number): number;
   _gf_measure(h: number, V: number, nv: number): number;
+  _gf_skin_weights(h: number, bodyJoint: number, bodyWeight: number, nb: number, joint: number, weight: number, nv: number): number;
   _gf_measured_json(): number;
 }
 export interface ModuleOptions {

@@ -2,6 +2,7 @@
 // regions, girths). Everything else (the fitted result, metrics) is derived by the core.
 // Arrays here are never mutated in place: an edit replaces them (history keeps the old ones).
 import type { EmbeddedSkeleton, GirthCurve, Plane } from '../core/core';
+import type { BodySkin } from '../io/read_mesh';
 import type { MeshData, SkeletonData } from '../io/types';
 
 export interface BodyInput {
@@ -10,6 +11,8 @@ export interface BodyInput {
   skeleton: SkeletonData;
   /** Id of a built-in demo body (public/demo/index.json), if it is one. */
   demoId?: string;
+  /** The glTF's rig, when the body is a skinned glTF in metres: a GLB export is rigged on it. */
+  skin?: BodySkin;
 }
 
 export interface GarmentInput {

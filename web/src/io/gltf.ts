@@ -87,6 +87,15 @@ function rotationOf(m: Mat4): [number, number, number, number] {
   return [sign * x / len, sign * y / len, sign * z / len, sign * w / len];
 }
 
+/** Translation, rotation and scale of an affine matrix without shear. */
+function decompose(m: Mat4): NodeTRS {
+  const det = m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
+  const sx = Math.hypot(m[0], m[1], m[2]) * (det < 0 ? -1 : 1), sy = Math.hypot(m[4], m[5], m[6]), sz = Math.hypot(m[8], m[9], m[10]);
+  const r = Float64Array.from(m);
+  for (let k = 0; k < 3; k++) { r[k] /= sx || 1; r[4 + k] /= sy || 1; r[8 + k] /= sz || 1; }
+  return { translation: [m[12], m[13], m[14]], rotation: rotationOf(r), scale: [sx, sy, sz] };
+}
+
 // ---------------------------------------------------------------------------------------------
 // The JSON document (only the parts read here).
 
@@ -199,9 +208,35 @@ export interface GltfReadResult {
   mesh: MeshData;
   /** The skin's joints, posed, when the mesh is skinned. */
   skeleton?: SkeletonData;
+  /** The skin's weights, when every vertex has some: 4 per vertex, joints index `skeleton`. */
+  skinWeights?: { joints: Uint16Array; weights: Float32Array };
+  /** The skin's joint nodes as the file has them, to rig what is fitted onto this body. */
+  rig?: GltfRig;
   meshName: string;
   /** One line each: what was chosen or ignored, for the user. */
   notes: string[];
+}
+
+/** A node transform, glTF's way (quaternion x, y, z, w). */
+export interface NodeTRS {
+  translation: number[];
+  rotation: number[];
+  scale: number[];
+}
+
+/**
+ * The joints of a skin as nodes, per skeleton joint (SkeletonData order): names, local
+ * transforms relative to the parent joint (a root's relative to `rootFrame`), in the pose the
+ * file shows. Written out again with a mesh fitted in that pose, they make its skin: an
+ * animation of the body's joints (by name) then moves it as it moves the body.
+ */
+export interface GltfRig {
+  names: string[];
+  parents: Int32Array;
+  local: NodeTRS[];
+  /** World matrix (column-major) of the node the root joints hang from; identity when none. */
+  rootFrame: number[];
+  rootFrameName?: string;
 }
 
 class GltfReader {
@@ -452,6 +487,7 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
   // Vertices: primitives sharing the same attribute accessors share vertices.
   const vertexSets = new Map<string, number>();
   const posChunks: Float64Array[] = [];
+  const weightChunks: { j: Uint16Array; w: Float32Array }[] = [];
   const triChunks: Uint32Array[] = [];
   const primPieces: { name: string; count: number }[] = [];
   let nv = 0;
@@ -486,6 +522,7 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
           if (st.j.ncomp !== 4 || st.w.ncomp !== 4 || st.j.count < pos.count || st.w.count < pos.count) fail(`${what}: JOINTS/WEIGHTS must be VEC4 with one per vertex`);
         }
         const nj = skinMats.length;
+        const top = { j: new Uint16Array(4 * pos.count), w: new Float32Array(4 * pos.count) };
         for (let v = 0; v < pos.count; v++) {
           const x = pos.data[3 * v], y = pos.data[3 * v + 1], z = pos.data[3 * v + 2];
           let ox = 0, oy = 0, oz = 0, wsum = 0;
@@ -495,6 +532,10 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
               if (w === 0) continue;
               const ji = st.j.data[4 * v + k];
               if (ji >= nj) fail(`${what}: vertex ${v} uses joint ${ji}, but the skin has ${nj}`);
+              // The four largest weights of all sets, for a rig of what is fitted onto the body.
+              let slot = -1;
+              for (let q = 0; q < 4; q++) if (top.w[4 * v + q] < w && (slot < 0 || top.w[4 * v + q] < top.w[4 * v + slot])) slot = q;
+              if (slot >= 0) { top.w[4 * v + slot] = w; top.j[4 * v + slot] = ji; }
               const m = skinMats[ji];
               ox += w * (m[0] * x + m[4] * y + m[8] * z + m[12]);
               oy += w * (m[1] * x + m[5] * y + m[9] * z + m[13]);
@@ -510,6 +551,7 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
             out[3 * v] = x; out[3 * v + 1] = y; out[3 * v + 2] = z;
           }
         }
+        weightChunks.push(top);
       } else {
         if (skinMats) rigidPrims++;
         const m = skinMats ? identity() : meshWorld;
@@ -581,7 +623,21 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
   }
 
   const result: GltfReadResult = { mesh, meshName, notes };
-  if (skin && skinMats) result.skeleton = skinSkeleton(skin, nodes, parent, world, skinMats, bindHeads, notes, name);
+  if (skin && skinMats) {
+    const { skeleton, slotOf } = skinSkeleton(skin, nodes, parent, world, skinMats, bindHeads, notes, name);
+    result.skeleton = skeleton;
+    result.rig = skinRig(skin, skeleton, slotOf, nodes, parent, world);
+    if (weightChunks.length === posChunks.length && !unweighted) {
+      const joints = new Uint16Array(4 * nv), weights = new Float32Array(4 * nv);
+      o = 0;
+      for (const c of weightChunks) {
+        for (let i = 0; i < c.j.length; i++) joints[o + i] = c.w[i] > 0 ? slotOf[c.j[i]] : 0;
+        weights.set(c.w, o);
+        o += c.j.length;
+      }
+      result.skinWeights = { joints, weights };
+    }
+  }
   return result;
 }
 
@@ -603,7 +659,7 @@ function piecesFromExtras(v: unknown, ntri: number): MeshPiece[] | undefined {
  * heads = posed joint positions; rotations = rotation part of each skinning matrix (bind -> pose).
  */
 function skinSkeleton(skin: GSkin, nodes: GNode[], parent: Int32Array, world: Mat4[], skinMats: Mat4[],
-  bindHeads: Float64Array | undefined, notes: string[], name: string): SkeletonData {
+  bindHeads: Float64Array | undefined, notes: string[], name: string): { skeleton: SkeletonData; slotOf: Int32Array } {
   const joints = skin.joints;
   const n = joints.length;
   const slot = new Map<number, number>();
@@ -662,7 +718,33 @@ function skinSkeleton(skin: GSkin, nodes: GNode[], parent: Int32Array, world: Ma
   } else {
     tailFrom = fillTails(heads, parents, tails);
   }
-  return { names, parents, heads, tails, rotations, ...(tailFrom && { tailFrom }) };
+  return { skeleton: { names, parents, heads, tails, rotations, ...(tailFrom && { tailFrom }) }, slotOf: newIndex };
+}
+
+/** The skin's joint nodes in skeleton order, with their transforms as the file has them. */
+function skinRig(skin: GSkin, skeleton: SkeletonData, slotOf: Int32Array, nodes: GNode[], parent: Int32Array, world: Mat4[]): GltfRig {
+  const n = skin.joints.length;
+  const nodeOf = new Int32Array(n);
+  skin.joints.forEach((node, k) => { nodeOf[slotOf[k]] = node; });
+  const firstRoot = skeleton.parents.indexOf(-1);
+  const frameNode = parent[nodeOf[firstRoot]];
+  const frame = frameNode >= 0 ? world[frameNode] : identity();
+  const inverseFrame = invertAffine(frame) ?? identity();
+  const local = Array.from({ length: n }, (_, i): NodeTRS => {
+    const node = nodes[nodeOf[i]];
+    const p = skeleton.parents[i];
+    const hangsFrom = p >= 0 ? nodeOf[p] : frameNode;
+    if (parent[nodeOf[i]] === hangsFrom && !node.matrix) {
+      return { translation: node.translation ?? [0, 0, 0], rotation: node.rotation ?? [0, 0, 0, 1], scale: node.scale ?? [1, 1, 1] };
+    }
+    // Other nodes between this joint and its parent joint (or a matrix): folded into one TRS.
+    const above = p >= 0 ? invertAffine(world[nodeOf[p]]) ?? identity() : inverseFrame;
+    return decompose(multiply(above, world[nodeOf[i]]));
+  });
+  return {
+    names: skeleton.names, parents: skeleton.parents, local, rootFrame: Array.from(frame),
+    ...(frameNode >= 0 && nodes[frameNode].name ? { rootFrameName: nodes[frameNode].name } : {}),
+  };
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -691,8 +773,11 @@ export function vertexNormals(mesh: MeshData): Float32Array {
 }
 
 export interface GlbSkin {
-  /** The bind pose: the skeleton in the pose the mesh is in (joints get no rotation). */
-  skeleton: SkeletonData;
+  /**
+   * The joints in the pose the mesh is in: a rig read from a glTF (its nodes' transforms kept,
+   * so that the body's animations drive the mesh), or a skeleton (joints get no rotation).
+   */
+  skeleton: SkeletonData | GltfRig;
   /** 4 joint indices per vertex (into skeleton joints). */
   joints: Uint8Array | Uint16Array;
   /** 4 weights per vertex, summing to 1 (renormalized here). */
@@ -755,6 +840,7 @@ export function writeGlb(mesh: MeshData, options: WriteGlbOptions = {}): Uint8Ar
   if (options.skin) {
     const { skeleton, joints, weights } = options.skin;
     const nj = skeleton.names.length;
+    const rig = 'local' in skeleton ? skeleton : undefined;
     if (joints.length !== 4 * n || weights.length !== 4 * n) throw new Error('writeGlb: skin joints and weights need 4 values per vertex');
     const w = Float32Array.from(weights);
     for (let v = 0; v < n; v++) {
@@ -770,18 +856,33 @@ export function writeGlb(mesh: MeshData, options: WriteGlbOptions = {}): Uint8Ar
     attributes.JOINTS_0 = addAccessor({ bufferView: addView(jointsOut, 34962), componentType: nj <= 256 ? 5121 : 5123, count: n, type: 'VEC4' });
     attributes.WEIGHTS_0 = addAccessor({ bufferView: addView(w, 34962), componentType: 5126, count: n, type: 'VEC4' });
     const ibm = new Float32Array(16 * nj);
-    const h = skeleton.heads;
     const jointNodes: number[] = [];
     const armature = nodes.length;
-    nodes.push({ name: 'Armature', children: [] });
+    const frame = rig ? Float64Array.from(rig.rootFrame) : identity();
+    nodes.push({ name: rig?.rootFrameName ?? 'Armature', children: [], ...(isIdentity(frame) ? {} : { matrix: Array.from(frame) }) });
     sceneNodes.push(armature);
+    // Each joint bound where it is now: IBM = inverse of its world matrix, as a viewer finds it
+    // from the nodes written here, so the mesh shows as given until the joints move.
+    const jointWorld: Mat4[] = [];
     for (let j = 0; j < nj; j++) {
       const p = skeleton.parents[j];
-      const t = p >= 0 ? [h[3 * j] - h[3 * p], h[3 * j + 1] - h[3 * p + 1], h[3 * j + 2] - h[3 * p + 2]] : [h[3 * j], h[3 * j + 1], h[3 * j + 2]];
+      let trs: Record<string, number[]>;
+      if (rig) {
+        const l = rig.local[j];
+        trs = { translation: l.translation, rotation: l.rotation, scale: l.scale };
+        if (l.rotation.every((v, k) => v === (k === 3 ? 1 : 0))) delete trs.rotation;
+        if (l.scale.every((v) => v === 1)) delete trs.scale;
+        if (l.translation.every((v) => v === 0)) delete trs.translation;
+      } else {
+        const h = (skeleton as SkeletonData).heads;
+        trs = { translation: p >= 0 ? [h[3 * j] - h[3 * p], h[3 * j + 1] - h[3 * p + 1], h[3 * j + 2] - h[3 * p + 2]] : [h[3 * j], h[3 * j + 1], h[3 * j + 2]] };
+      }
+      jointWorld.push(multiply(p >= 0 ? jointWorld[p] : frame, fromTRS(trs.translation, trs.rotation, trs.scale)));
+      const inverse = invertAffine(jointWorld[j]);
+      if (!inverse) throw new Error(`writeGlb: joint '${skeleton.names[j]}' has a singular transform`);
+      ibm.set(inverse, 16 * j);
       jointNodes.push(nodes.length);
-      nodes.push({ name: skeleton.names[j], translation: t });
-      ibm[16 * j] = ibm[16 * j + 5] = ibm[16 * j + 10] = ibm[16 * j + 15] = 1;
-      ibm[16 * j + 12] = -h[3 * j]; ibm[16 * j + 13] = -h[3 * j + 1]; ibm[16 * j + 14] = -h[3 * j + 2];
+      nodes.push({ name: skeleton.names[j], ...trs });
     }
     for (let j = 0; j < nj; j++) {
       const p = skeleton.parents[j];

@@ -1,14 +1,22 @@
 // One entry point for "a mesh file the user gave": picks the reader by extension (or content).
 import { InputError, type FileInput, type MeshData, type SkeletonData } from './types';
 import { parseObj } from './obj';
-import { readGltf, type ReadGltfOptions } from './gltf';
+import { readGltf, type GltfReadResult, type ReadGltfOptions } from './gltf';
 
 export interface ReadMeshResult {
   mesh: MeshData;
   /** From a skinned glTF. */
   skeleton?: SkeletonData;
+  /** From a skinned glTF whose vertices all have weights: to rig what is fitted onto it. */
+  skin?: BodySkin;
   format: 'obj' | 'gltf';
   notes: string[];
+}
+
+/** A rigged body's joints and weights, as its glTF has them. */
+export interface BodySkin {
+  rig: NonNullable<GltfReadResult['rig']>;
+  weights: NonNullable<GltfReadResult['skinWeights']>;
 }
 
 function looksLikeGlb(input: FileInput): boolean {
@@ -24,6 +32,7 @@ export function readMesh(name: string, input: FileInput, options: ReadGltfOption
     const r = readGltf(input, name, options);
     const out: ReadMeshResult = { mesh: r.mesh, format: 'gltf', notes: r.notes };
     if (r.skeleton) out.skeleton = r.skeleton;
+    if (r.rig && r.skinWeights) out.skin = { rig: r.rig, weights: r.skinWeights };
     return out;
   }
   if (ext === 'obj') return { mesh: parseObj(input, name), format: 'obj', notes: [] };

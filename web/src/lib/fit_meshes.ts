@@ -1,7 +1,7 @@
 // One fit of parsed inputs through a FitSession: checks, units, skeletons, side inputs, the run.
 // Shared by the CLI (files in, files out) and the library's workers (bytes or URLs in, typed
 // arrays out), so that both fit the same way.
-import type { FitReport, GarmentFitCore, GirthTarget, Stage } from '../core/core';
+import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
 import { STAGES } from '../core/core';
 import { checkMesh } from '../io/mesh_check';
 import { matchSkeletons } from '../io/skeleton';
@@ -29,6 +29,9 @@ export interface FitMeshesInput {
   stages?: 'align' | 'all';
   /** Core options by name (e.g. voxel_size_m). */
   coreOptions?: Record<string, number>;
+  /** The body's skin weights (4 per vertex, joints index bodySkeleton): the output then has the
+   *  fitted garment's, to rig it on the body's skeleton. */
+  bodySkin?: SkinWeights;
 }
 
 export interface FitMeshesOutput {
@@ -37,6 +40,10 @@ export interface FitMeshesOutput {
   /** Converts a garment mesh in metres back to the garment input's own units. */
   toGarmentUnits(m: MeshData): MeshData;
   report: FitReport;
+  /** Skin weights of the fitted garment, when the body's were given. */
+  skin?: SkinWeights;
+  /** Metres per unit of the body as given (1 unless it was converted). */
+  bodyScale: number;
 }
 
 /** Called as each stage starts and ends (a fit run stage by stage, for progress bars). */
@@ -90,7 +97,10 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     if (timings) report.timings_ms = timings;
     if (autoMs) report.timings_ms.auto_skeleton = autoMs;
     for (const w of report.warnings) log(`warning: ${w}`);
-    return { fitted, toGarmentUnits: units.toGarmentUnits, report };
+    const t = performance.now();
+    const skin = input.bodySkin ? session.skinWeights(input.bodySkin) : undefined;
+    if (skin) report.timings_ms.skin_weights = performance.now() - t;
+    return { fitted, toGarmentUnits: units.toGarmentUnits, report, bodyScale: units.bodyScale, ...(skin && { skin }) };
   } finally {
     session.dispose();
   }

@@ -90,6 +90,11 @@ class FitWorkerHost {
       case 'run':
         s.run(req.stage);
         return null;
+      case 'skinWeights': {
+        const w = s.skinWeights(req.body);
+        transfer.push(w.joints.buffer, w.weights.buffer);
+        return w;
+      }
     }
   }
 

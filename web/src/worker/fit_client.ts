@@ -2,7 +2,7 @@
 // cancel = terminate + restart with the latest inputs re-sent (the only way to stop a WASM
 // call mid-way). Inputs are mirrored here for that restart, so callers must treat the arrays
 // they send as immutable; outputs arrive as transferred buffers.
-import type { EmbeddedSkeleton, FitReport, GirthTarget, Plane, Stage } from '../core/core';
+import type { EmbeddedSkeleton, FitReport, GirthTarget, Plane, SkinWeights, Stage } from '../core/core';
 import type { MeshData, SkeletonData } from '../io/types';
 import type { FitOutput, FitReplies, FitRequestBody, FitResponse } from './protocol';
 
@@ -101,6 +101,11 @@ export class FitClient {
   /** Runs the metrics stage on the last fit; resolves to the report with them. */
   metrics(progress?: ProgressListener): Promise<FitReport> {
     return this.send({ op: 'metrics' }, progress);
+  }
+
+  /** Skin weights of the last fit from the body's, to rig it on the body's skeleton. */
+  skinWeights(body: SkinWeights): Promise<SkinWeights> {
+    return this.send({ op: 'skinWeights', body });
   }
 
   /** Drops every request in flight (they reject with CancelledError) and restarts the worker. */

@@ -1,6 +1,6 @@
 // Messages between the page and the fit worker. One request, one reply (same id); a fit also
 // sends progress messages per stage before its reply. Typed arrays travel as transfers.
-import type { EmbeddedSkeleton, FitReport, GirthCurve, GirthTarget, Plane, Stage } from '../core/core';
+import type { EmbeddedSkeleton, FitReport, GirthCurve, GirthTarget, Plane, SkinWeights, Stage } from '../core/core';
 import type { MeshData, SkeletonData } from '../io/types';
 
 export type FitRequestBody =
@@ -18,7 +18,9 @@ export type FitRequestBody =
   /** The metrics stage alone, on the last fit (run after its result is shown). */
   | { op: 'metrics' }
   /** Brings the session's stages up to `stage` without returning a result (after a kept fit is shown). */
-  | { op: 'run'; stage: Stage };
+  | { op: 'run'; stage: Stage }
+  /** Skin weights of the last fit from the body's (for a rigged export). */
+  | { op: 'skinWeights'; body: SkinWeights };
 
 export type FitRequest = FitRequestBody & { id: number };
 
@@ -50,6 +52,7 @@ export interface FitReplies {
   fit: FitOutput;
   metrics: FitReport;
   run: null;
+  skinWeights: SkinWeights;
 }
 
 export type FitResponse =
