@@ -8,6 +8,7 @@ import { validateBytes } from 'gltf-validator';
 import { beforeAll, describe, expect, it } from 'vitest';
 import { readGltf, writeGlb } from '../../web/src/io/gltf';
 import { writeObj } from '../../web/src/io/obj';
+import { fitGarment } from '../../web/src/lib/node';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
 import { armBody, armSkeleton, sleeve } from './fixtures';
 
@@ -111,5 +112,17 @@ describe('rigged GLB output', () => {
       checked++;
     }
     expect(checked).toBeGreaterThan(100);
+  });
+
+  it('comes from the library too (fitGarment with glb), rigged as the CLI rigs it', async () => {
+    const r = await fitGarment(join(dir, 'sleeve.obj'), join(dir, 'arm.glb'), { garmentSkeleton: 'body', glb: true });
+    const json = glbJson(r.glb!);
+    expect(json.skins[0].joints.map((j: number) => json.nodes[j].name)).toEqual(['upperarm.L', 'lowerarm.L', 'wrist.L']);
+    const shown = readGltf(r.glb!, 'sleeve.glb').mesh.positions;
+    let worst = 0;
+    for (let i = 0; i < shown.length; i++) worst = Math.max(worst, Math.abs(shown[i] - r.positions[i]));
+    expect(worst).toBeLessThan(1e-5);
+    const plain = await fitGarment(join(dir, 'sleeve.obj'), join(dir, 'arm.glb'), { garmentSkeleton: 'body' });
+    expect(plain.glb).toBeUndefined();
   });
 });

@@ -5,11 +5,11 @@ import { basename, dirname, extname } from 'node:path';
 import type { FitReport, GirthTarget } from '../core/core';
 import { loadCoreNode } from '../core/node';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
-import { readGltf, writeGlb, type GltfReadResult } from '../io/gltf';
+import { readGltf, type GltfReadResult } from '../io/gltf';
 import { parseObj, writeObj } from '../io/obj';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
-import { fitMeshes } from '../lib/fit_meshes';
+import { fitMeshes, fittedGlb } from '../lib/fit_meshes';
 import { UsageError } from './args';
 
 export interface FitJob {
@@ -84,7 +84,7 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     rig = undefined;
   }
 
-  const { fitted, toGarmentUnits, report, skin, bodyScale } = fitMeshes(await loadCoreNode(), {
+  const fit = fitMeshes(await loadCoreNode(), {
     body: { mesh: body.mesh, name: `body ${basename(job.body)}` },
     bodySkeleton,
     garment: { mesh: garment.mesh, name: `garment ${basename(job.garment)}` },
@@ -93,15 +93,11 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     coreOptions: job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {},
     ...(rig && { bodySkin: body.skinWeights }),
   }, log);
+  const { fitted, toGarmentUnits, report } = fit;
   report.timings_ms.read_inputs = readMs;
-  const name = basename(job.garment, extname(job.garment));
-  let glb: Uint8Array | undefined;
-  if (outExt === '.glb') {
-    // Rigged, the garment is in the body file's units, as the joints are.
-    const inBodyUnits = bodyScale === 1 ? fitted : { ...fitted, positions: fitted.positions.map((x) => x / bodyScale) };
-    glb = rig && skin ? writeGlb(inBodyUnits, { name, skin: { skeleton: rig, ...skin } }) : writeGlb(fitted, { name });
-  }
-  writeAtomic(job.out, glb ?? new TextEncoder().encode(writeObj(toGarmentUnits(fitted), `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`)));
+  writeAtomic(job.out, outExt === '.glb'
+    ? fittedGlb(fit, basename(job.garment, extname(job.garment)), rig)
+    : new TextEncoder().encode(writeObj(toGarmentUnits(fitted), `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`)));
   if (job.report) writeAtomic(job.report, new TextEncoder().encode(JSON.stringify(report, null, 2) + '\n'));
   return report;
 }

@@ -47,6 +47,11 @@ export interface FitGarmentOptions {
   wasmUrl?: string | URL;
   /** Also return the body mesh as fitted against (metres, posed), e.g. to draw it. */
   includeBody?: boolean;
+  /**
+   * Also return the fitted garment as a GLB file: rigged on the body's skeleton when the body
+   * is a skinned glTF (bound in the fitted pose, so the body's animations drive it).
+   */
+  glb?: boolean;
   /** Called as loading and each stage of the fit start and end. */
   onProgress?: (progress: FitProgress) => void;
   /** Aborting stops the worker at once; the promise rejects with an AbortError. */
@@ -71,6 +76,8 @@ export interface FitGarmentResult {
   notes: string[];
   /** With `includeBody`: the body as the fit saw it. */
   body?: MeshData;
+  /** With `glb`: the fitted garment as a GLB file. */
+  glb?: Uint8Array;
 }
 
 /** A fit that failed: bad input (`status` 'invalid_argument'), or the core's status name. */
@@ -117,6 +124,7 @@ export async function fitGarmentIn(env: FitEnvironment, garment: MeshSource, bod
     coreOptions: options.coreOptions ?? {},
     wasmUrl: options.wasmUrl === undefined ? undefined : env.absoluteUrl(options.wasmUrl),
     includeBody: options.includeBody ?? false,
+    glb: options.glb ?? false,
   };
   signal?.throwIfAborted();
 
@@ -137,7 +145,7 @@ export async function fitGarmentIn(env: FitEnvironment, garment: MeshSource, bod
         return;
       }
       finish();
-      if (m.kind === 'done') resolve({ positions: m.positions, indices: m.indices, report: m.report, notes: m.notes, ...(m.body ? { body: m.body } : {}) });
+      if (m.kind === 'done') resolve({ positions: m.positions, indices: m.indices, report: m.report, notes: m.notes, ...(m.body ? { body: m.body } : {}), ...(m.glb ? { glb: m.glb } : {}) });
       else reject(new FitGarmentError(m.message, m.status));
     }, (message) => {
       finish();

@@ -4,10 +4,10 @@
 import { CoreError, type GarmentFitCore } from '../core/core';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
 import { gltfExternalUris } from '../io/gltf';
-import { readMesh } from '../io/read_mesh';
+import { readMesh, type BodySkin } from '../io/read_mesh';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type FileInput, type MeshData, type SkeletonData } from '../io/types';
-import { fitMeshes, type NamedMesh } from './fit_meshes';
+import { fitMeshes, fittedGlb, type NamedMesh } from './fit_meshes';
 import type { FitWorkerMessage, FitWorkerRequest, WireFile, WireMesh } from './protocol';
 
 export interface FitHostEnvironment {
@@ -49,10 +49,13 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
     progress('load', 'end');
 
     const notes: string[] = [];
-    const { fitted, report } = fitMeshes(core, {
+    // A rig needs the skin's own joints: not with a body skeleton given beside the glTF.
+    const rig = req.glb && !bodySkeleton ? body.skin : undefined;
+    const fit = fitMeshes(core, {
       body, bodySkeleton: skeleton, garment, garmentSkeleton, regions, girths: girths || [], under,
-      stages: req.stages, coreOptions: req.coreOptions,
+      stages: req.stages, coreOptions: req.coreOptions, ...(rig && { bodySkin: rig.weights }),
     }, (line) => notes.push(line), (stage, phase) => progress(stage, phase));
+    const { fitted, report } = fit;
     report.timings_ms.load_inputs = loadMs;
     const positions = fitted.positions, indices = Uint32Array.from(fitted.indices);
     const transfer: ArrayBuffer[] = [positions.buffer as ArrayBuffer, indices.buffer as ArrayBuffer];
@@ -62,7 +65,9 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
       bodyOut = { positions: Float64Array.from(body.mesh.positions), indices: Uint32Array.from(body.mesh.indices) };
       transfer.push(bodyOut.positions.buffer as ArrayBuffer, bodyOut.indices.buffer as ArrayBuffer);
     }
-    post({ kind: 'done', positions, indices, body: bodyOut, report, notes }, transfer);
+    const glb = req.glb ? fittedGlb(fit, garment.name, rig?.rig) : undefined;
+    if (glb) transfer.push(glb.buffer as ArrayBuffer);
+    post({ kind: 'done', positions, indices, body: bodyOut, glb, report, notes }, transfer);
   } catch (e) {
     const status = e instanceof CoreError ? e.status : e instanceof InputError ? 'invalid_argument' : 'internal';
     post({ kind: 'error', message: e instanceof Error ? e.message : String(e), status }, []);
@@ -75,7 +80,7 @@ async function readFile(f: WireFile, env: FitHostEnvironment): Promise<{ input: 
   return { input: await env.readBytes(f.url), name: f.name };
 }
 
-async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<NamedMesh & { skeleton?: SkeletonData }> {
+async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<NamedMesh & { skeleton?: SkeletonData; skin?: BodySkin }> {
   if (m.kind === 'mesh') return { mesh: m.mesh, skeleton: m.skeleton, name: m.name };
   const { input, name } = await readFile(m, env);
   // A .gltf fetched from a URL brings its buffers from beside it.
@@ -86,7 +91,7 @@ async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<Name
     externalBuffers = Object.fromEntries(uris.map((u, i) => [u, bytes[i]]));
   }
   const r = readMesh(withFormat(name, input), input, { externalBuffers });
-  return { mesh: r.mesh, skeleton: r.skeleton, name };
+  return { mesh: r.mesh, skeleton: r.skeleton, name, ...(r.skin && { skin: r.skin }) };
 }
 
 const GLB_MAGIC = [0x67, 0x6c, 0x54, 0x46]; // "glTF"

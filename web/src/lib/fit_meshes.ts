@@ -3,6 +3,7 @@
 // arrays out), so that both fit the same way.
 import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
 import { STAGES } from '../core/core';
+import { writeGlb, type GltfRig } from '../io/gltf';
 import { checkMesh } from '../io/mesh_check';
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
@@ -104,4 +105,15 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
   } finally {
     session.dispose();
   }
+}
+
+/**
+ * The fitted garment as a GLB: rigged on `rig` (the body's skin) when the fit has skin weights
+ * for it, and then in the body file's units, as its joints are; otherwise static, in metres.
+ */
+export function fittedGlb(out: FitMeshesOutput, name: string, rig?: GltfRig): Uint8Array {
+  const { fitted, skin, bodyScale } = out;
+  if (!rig || !skin) return writeGlb(fitted, { name });
+  const inBodyUnits = bodyScale === 1 ? fitted : { ...fitted, positions: fitted.positions.map((x) => x / bodyScale) };
+  return writeGlb(inBodyUnits, { name, skin: { skeleton: rig, ...skin } });
 }

@@ -30,6 +30,8 @@ export interface FitWorkerRequest {
   wasmUrl?: string;
   /** Also send back the body mesh as the fit saw it (metres, posed), e.g. to draw it. */
   includeBody: boolean;
+  /** Also send back the fitted garment as a GLB, rigged on the body's skin when it has one. */
+  glb: boolean;
 }
 
 /** `load` covers fetching and parsing the inputs; the core's stages follow. */
@@ -37,5 +39,5 @@ export type FitPhase = 'load' | Stage;
 
 export type FitWorkerMessage =
   | { kind: 'progress'; stage: FitPhase; phase: 'start' | 'end'; ms: number }
-  | { kind: 'done'; positions: Float64Array; indices: Uint32Array; body?: MeshData; report: FitReport; notes: string[] }
+  | { kind: 'done'; positions: Float64Array; indices: Uint32Array; body?: MeshData; glb?: Uint8Array; report: FitReport; notes: string[] }
   | { kind: 'error'; message: string; status: string };
