@@ -92,6 +92,33 @@ TEST(SkinTransfer, ClothBetweenTwoLegsBlendsInsteadOfTearing) {
   }
 }
 
+class SkinTransferArm : public testing::TestWithParam<double> {};
+
+TEST_P(SkinTransferArm, ClothBetweenAnArmAndTheTorsoMovesWithTheTorso) {
+  // A torso (joint 0) with an arm (joint 1) hanging beside it, and a shirt 1 cm off the torso:
+  // along the arm the shirt comes within 2 mm of it (closer than to the torso it covers), or,
+  // where the arm cuts into the torso as posed bodies do, runs inside the arm.
+  gf::TriMesh body = cylinder(0.15, 0, 1, 20, 48);
+  const gf::TriMesh arm = cylinder(0.04, 0.1, 0.9, 16, 16, GetParam());
+  const int nt = int(body.V.rows());
+  body.V.conservativeResize(nt + arm.V.rows(), 3);
+  body.V.bottomRows(arm.V.rows()) = arm.V;
+  body.F.conservativeResize(body.F.rows() + arm.F.rows(), 3);
+  body.F.bottomRows(arm.F.rows()) = arm.F.array() + nt;
+  gf::SkinWeights w{gf::MatX4i::Zero(body.V.rows(), 4), gf::MatX4::Zero(body.V.rows(), 4)};
+  for (int i = 0; i < body.V.rows(); ++i) w.joint(i, 0) = i < nt ? 0 : 1, w.weight(i, 0) = 1;
+  const gf::TriangleBvh bvh(body);
+  const gf::TriMesh shirt = cylinder(0.16, 0.2, 0.8, 12, 48);
+  const gf::SkinWeights out = gf::transfer_skin_weights(shirt, body, bvh, w);
+  for (int i = 0; i < shirt.V.rows(); ++i) {
+    double torso = 0;
+    for (int k = 0; k < 4; ++k) torso += out.joint(i, k) == 0 ? out.weight(i, k) : 0;
+    EXPECT_GT(torso, 0.95) << "vertex " << i << " at " << shirt.V.row(i);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BesideOrCuttingIn, SkinTransferArm, testing::Values(0.202, 0.18));
+
 TEST(SkinTransfer, BadWeightsAreRefused) {
   const gf::TriMesh body = cylinder(0.1, 0, 1, 4, 8);
   const gf::TriangleBvh bvh(body);

@@ -40,14 +40,58 @@ SkinWeights transfer_skin_weights(const TriMesh& garment, const TriMesh& body,
                   "body vertex " + std::to_string(v) + " has no skin weight (no joint moves it)");
   }
 
-  // Closest-point weights, over the joints any of them uses (columns).
+  // The garment's inward side, per connected piece: where most of its vertices see the body.
+  const MatX3 normal = vertex_normals(garment.V, garment.F);
+  const auto edges = mesh_edges(garment.F);
+  std::vector<int> piece(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) piece[size_t(i)] = i;
+  auto root = [&](int x) {
+    while (piece[size_t(x)] != x) x = piece[size_t(x)] = piece[size_t(piece[size_t(x)])];
+    return x;
+  };
+  for (const auto& e : edges) piece[size_t(root(e[0]))] = root(e[1]);
+  std::vector<ClosestPoint> closest(static_cast<size_t>(n));
+  VecX facing = VecX::Zero(n);
+  for (int i = 0; i < n; ++i) {
+    closest[size_t(i)] = body_bvh.closest(garment.V.row(i).transpose());
+    if (closest[size_t(i)].triangle < 0) throw Error(Status::invalid_argument, "skin transfer found no body point");
+    facing[root(i)] += normal.row(i).dot(closest[size_t(i)].point - garment.V.row(i).transpose());
+  }
+
+  // The body point a vertex covers: the first body surface behind the cloth, where that is not
+  // much farther than the closest point. Cloth pressed between two parts of the body (a shirt's
+  // side under an arm hanging against it) is closer to the arm at places, but covers the torso.
+  // Where the two parts overlap (the arm cuts into the torso) the cloth may lie inside the arm:
+  // the first surface entered behind it, past the arm's.
+  std::vector<RayHit> hits;
+  auto covered = [&](int i) {
+    ClosestPoint cp = closest[size_t(i)];
+    const Vec3 x = garment.V.row(i).transpose();
+    const Vec3 inward = (facing[root(i)] >= 0 ? 1.0 : -1.0) * normal.row(i).transpose();
+    if (!(inward.norm() > 0.5)) return cp;
+    body_bvh.line_hits(x, inward, hits);
+    for (const RayHit& h : hits) {
+      if (h.t < 0) continue;
+      if (h.t > cp.distance + options.free_m) break;
+      const Vec3 a = body.V.row(body.F(h.triangle, 0)), b = body.V.row(body.F(h.triangle, 1)),
+                 c = body.V.row(body.F(h.triangle, 2));
+      if (!((b - a).cross(c - a).dot(inward) < 0)) continue;   // leaving a part of the body
+      cp.triangle = h.triangle;
+      cp.bary = h.bary;
+      cp.point = x + h.t * inward;
+      cp.distance = h.t;
+      break;
+    }
+    return cp;
+  };
+
+  // Their weights, over the joints any of them uses (columns).
   std::unordered_map<int, int> column;
   std::vector<int> joint_of;
   std::vector<std::vector<std::pair<int, double>>> sparse(static_cast<size_t>(n));
   VecX data(n);
   for (int i = 0; i < n; ++i) {
-    const ClosestPoint cp = body_bvh.closest(garment.V.row(i).transpose());
-    if (cp.triangle < 0) throw Error(Status::invalid_argument, "skin transfer found no body point");
+    const ClosestPoint cp = covered(i);
     auto& row = sparse[size_t(i)];
     for (int c = 0; c < 3; ++c) {
       const int v = body.F(cp.triangle, c);
@@ -70,7 +114,6 @@ SkinWeights transfer_skin_weights(const TriMesh& garment, const TriMesh& body,
   // [0, 1] and sum to 1.
   const int nj = int(joint_of.size());
   std::vector<Eigen::Triplet<double>> trip;
-  const auto edges = mesh_edges(garment.F);
   for (const auto& e : edges) {
     trip.emplace_back(e[0], e[1], -1.0);
     trip.emplace_back(e[1], e[0], -1.0);
