@@ -207,6 +207,9 @@ describe('garment-fit app', () => {
     expect(after.girths[0].target_m).toBeCloseTo(before.girths[0].target_m!, 6);
     expect(after.garmentSkeleton?.heads).toEqual(before.garmentSkeleton?.heads);
     expect(await h.page.locator('#status-line').innerText()).toMatch(/Fitted/);
+    // The body's rig is saved too: a GLB export after the reload is still rigged.
+    const glb = await hook(h.page, (g) => g.exportFile('glb'));
+    expect(readGltf(new Uint8Array(Buffer.from(glb.base64, 'base64')), glb.name).skinWeights).toBeDefined();
   });
 
   it('cancel stops a fit, and the worker restarts with the inputs re-sent', async () => {

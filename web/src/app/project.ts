@@ -2,6 +2,8 @@
 // JSON document, typed arrays as little-endian base64. Autosave stores the same object with
 // the arrays as they are (IndexedDB clones typed arrays natively).
 import type { EmbeddedSkeleton } from '../core/core';
+import type { NodeTRS } from '../io/gltf';
+import type { BodySkin } from '../io/read_mesh';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import type { Girth, Work } from '../editor/work';
 
@@ -12,7 +14,11 @@ export const PROJECT_VERSION = 1;
 interface Snapshot<A> {
   format: typeof PROJECT_FORMAT;
   version: number;
-  body: { name: string; demoId?: string; mesh: MeshOf<A>; skeleton: { names: string[]; parents: A; heads: A; tails: A; rotations?: A } };
+  body: {
+    name: string; demoId?: string; mesh: MeshOf<A>; skeleton: { names: string[]; parents: A; heads: A; tails: A; rotations?: A };
+    /** A skinned glTF body's rig (joints as the skeleton's), to rig a GLB export. */
+    skin?: { joints: A; weights: A; local: NodeTRS[]; rootFrame: number[]; rootFrameName?: string };
+  };
   garment: { name: string; demo?: boolean; objText?: string; mesh: MeshOf<A> };
   garmentSkeleton: { heads: A; tails: A; constrained: A } | null;
   regions: A | null;
@@ -40,6 +46,10 @@ export function snapshot(w: Work): WorkSnapshot | null {
       demoId: w.body.demoId,
       mesh: { positions: w.body.mesh.positions, indices: w.body.mesh.indices },
       skeleton: { names: w.body.skeleton.names, parents: w.body.skeleton.parents, heads: w.body.skeleton.heads, tails: w.body.skeleton.tails, rotations: w.body.skeleton.rotations },
+      ...(w.body.skin && { skin: {
+        joints: Uint32Array.from(w.body.skin.weights.joints), weights: Float64Array.from(w.body.skin.weights.weights),
+        local: w.body.skin.rig.local, rootFrame: w.body.skin.rig.rootFrame, rootFrameName: w.body.skin.rig.rootFrameName,
+      } }),
     },
     garment: {
       name: w.garment.name,
@@ -84,12 +94,27 @@ export function restore(s: WorkSnapshot, what = 'the saved work'): LoadedWork {
     tilt_deg: [Number(g.tilt_deg?.[0]) || 0, Number(g.tilt_deg?.[1]) || 0],
     target: g.target ? f64(g.target, 48, `girth ${i + 1} target`) : null,
   }));
+  const skin = s.body.skin ? restoreSkin(s.body.skin, skeleton, nb, what) : undefined;
   return {
-    body: { name: String(s.body.name ?? 'body'), mesh: bodyMesh, skeleton, demoId: s.body.demoId },
+    body: { name: String(s.body.name ?? 'body'), mesh: bodyMesh, skeleton, demoId: s.body.demoId, ...(skin && { skin }) },
     garment: { name: String(s.garment.name ?? 'garment'), mesh: garmentMesh, demo: !!s.garment.demo, objText: s.garment.objText },
     garmentSkeleton,
     regions: s.regions ? f64(s.regions, nb, 'regions') : null,
     girths,
+  };
+}
+
+function restoreSkin(s: NonNullable<WorkSnapshot['body']['skin']>, skeleton: SkeletonData, nb: number, what: string): BodySkin {
+  const nj = skeleton.names.length;
+  const numbers = (a: unknown, n: number) => Array.isArray(a) && a.length === n && a.every(Number.isFinite);
+  if (!Array.isArray(s.local) || s.local.length !== nj || !s.local.every((l) => numbers(l?.translation, 3) && numbers(l?.rotation, 4) && numbers(l?.scale, 3)) || !numbers(s.rootFrame, 16)) {
+    throw new InputError(`${what}: the body's rig does not match its ${nj} joints`);
+  }
+  const joints = typed(s.joints, Uint32Array, 4 * nb, `${what}: skin joints`);
+  if (joints.some((j) => j >= nj)) throw new InputError(`${what}: the body's skin names joints its skeleton does not have`);
+  return {
+    rig: { names: skeleton.names, parents: skeleton.parents, local: s.local, rootFrame: s.rootFrame, ...(s.rootFrameName !== undefined && { rootFrameName: String(s.rootFrameName) }) },
+    weights: { joints: Uint16Array.from(joints), weights: Float32Array.from(typed(s.weights, Float64Array, 4 * nb, `${what}: skin weights`)) },
   };
 }
 
