@@ -63,6 +63,9 @@ beforeAll(() => {
     weights.set([1 - s, s, 0, 0], 4 * v);
   }
   writeFileSync(join(dir, 'arm.glb'), writeGlb(body, { name: 'arm', skin: { skeleton: uprightSkeleton(armSkeleton(0)), joints, weights } }));
+  // The same arm with one vertex that no joint moves.
+  weights.fill(0, 0, 4);
+  writeFileSync(join(dir, 'arm_unweighted.glb'), writeGlb(body, { name: 'arm', skin: { skeleton: uprightSkeleton(armSkeleton(0)), joints, weights } }));
   writeFileSync(join(dir, 'sleeve.obj'), writeObj(uprightMesh(sleeve()), 'sleeve'));
 });
 
@@ -112,6 +115,15 @@ describe('rigged GLB output', () => {
       checked++;
     }
     expect(checked).toBeGreaterThan(100);
+  });
+
+  it('writes a static GLB, and says why, when some body vertices have no skin weights', () => {
+    const out = join(dir, 'static.glb');
+    const r = spawnSync(process.execPath, [BIN, 'fit', '--body', join(dir, 'arm_unweighted.glb'), '--garment', join(dir, 'sleeve.obj'), '--out', out],
+      { encoding: 'utf8', timeout: 60_000 });
+    expect(r.status, r.stderr).toBe(0);
+    expect(r.stderr).toMatch(/static\.glb is not rigged: some vertices of body arm_unweighted\.glb have no skin weights/);
+    expect(glbJson(new Uint8Array(readFileSync(out))).skins).toBeUndefined();
   });
 
   it('comes from the library too (fitGarment with glb), rigged as the CLI rigs it', async () => {
