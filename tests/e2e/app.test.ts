@@ -169,6 +169,7 @@ describe('garment-fit app', () => {
     // The demo body is a rigged glTF: the garment comes rigged on its skeleton, shown as fitted.
     expect(read.skeleton?.names.length).toBe((await hook(h.page, (g) => g.state().body))!.joints);
     expect(read.skinWeights).toBeDefined();
+    expect(await h.page.locator('#status-line').innerText()).toMatch(/rigged on the body's \d+ joints/);
 
     const [objDownload] = await Promise.all([h.page.waitForEvent('download'), h.page.locator('#export-obj').click()]);
     const objPath = join(OUT, objDownload.suggestedFilename());

@@ -473,7 +473,7 @@ export class App {
    * The fitted garment as a file: GLB (glTF binary; rigged on the body's skeleton when the body
    * is a skinned glTF, so that it animates with it) or OBJ (the input's own OBJ text kept).
    */
-  async exportBytes(format: 'glb' | 'obj'): Promise<{ name: string; data: Uint8Array | string; type: string }> {
+  async exportBytes(format: 'glb' | 'obj'): Promise<{ name: string; data: Uint8Array | string; type: string; riggedJoints?: number }> {
     const g = this.work.garment;
     if (!g || !this.lastFit) throw new InputError('there is no fitted garment yet');
     const fitted = { ...g.mesh, positions: this.lastFit.positions };
@@ -482,7 +482,7 @@ export class App {
       const skin = this.work.body?.skin;
       const weights = skin ? await this.client.skinWeights(skin.weights) : undefined;
       const data = skin && weights ? writeGlb(fitted, { name: g.name, skin: { skeleton: skin.rig, ...weights } }) : writeGlb(fitted, { name: g.name });
-      return { name: `${name}.glb`, data, type: 'model/gltf-binary' };
+      return { name: `${name}.glb`, data, type: 'model/gltf-binary', ...(skin && weights && { riggedJoints: skin.rig.names.length }) };
     }
     const header = `fitted by garment-fit onto ${this.work.body?.name ?? 'a body'}`;
     const text = g.objText ? replaceObjPositions(g.objText, g.name, this.lastFit.positions) : writeObj(fitted, header);
@@ -493,7 +493,7 @@ export class App {
     try {
       const f = await this.exportBytes(format);
       download(f.name, f.data as BlobPart, f.type);
-      this.setStatus(this.status, `Exported ${f.name}.`);
+      this.setStatus(this.status, f.riggedJoints ? `Exported ${f.name}, rigged on the body's ${f.riggedJoints} joints.` : `Exported ${f.name}.`);
     } catch (e) {
       this.showError(`Export failed: ${(e as Error).message}`);
     }
