@@ -18,7 +18,7 @@ import { existsSync, mkdirSync, readFileSync, readdirSync, writeFileSync } from 
 import { basename, join } from 'node:path';
 import { loadCoreNode } from '../../web/src/core/node';
 import type { FitReport } from '../../web/src/core/core';
-import { readGltf } from '../../web/src/io/gltf';
+import { readGltf, type BindPose } from '../../web/src/io/gltf';
 import { parseObj, writeObj } from '../../web/src/io/obj';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
 import { matchSkeletons, parseSkeletonJson } from '../../web/src/io/skeleton';
@@ -71,9 +71,9 @@ async function main() {
   const allGarments = readdirSync(join(DATA, 'garments')).filter((f) => f.endsWith('.obj')).map((f) => f.slice(0, -4)).sort();
   const glbDir = option('glb');
   const readGlb = (file: string) => {
-    const { mesh, skeleton } = readGltf(readFileSync(file), file);
+    const { mesh, skeleton, bindPose } = readGltf(readFileSync(file), file);
     if (!skeleton) throw new Error(`${file} has no skin`);
-    return { mesh, skeleton };
+    return { mesh, skeleton, bindPose };
   };
   const objBody = option('body-obj');
   const objSkeleton = option('body-skeleton') ?? join(DATA, 'bodies/base.skeleton.json');
@@ -82,7 +82,7 @@ async function main() {
     : readdirSync(join(DATA, 'bodies')).filter((f) => f.endsWith('.skeleton.json')).map((f) => f.replace('.skeleton.json', '')).sort();
   const garments = option('garments')?.split(',') ?? allGarments;
   const bodies = objBody ? [basename(objBody, '.obj')] : option('bodies')?.split(',') ?? (mode === 'align' && !glbDir ? POSED : allBodies);
-  const loadBody = (b: string): { mesh: MeshData; skeleton: SkeletonData } => objBody
+  const loadBody = (b: string): { mesh: MeshData; skeleton: SkeletonData; bindPose?: BindPose } => objBody
     ? { mesh: parseObj(readFileSync(objBody), objBody), skeleton: parseSkeletonJson(readFileSync(objSkeleton, 'utf8'), objSkeleton) }
     : glbDir || process.argv.includes('--body-glb')
     ? readGlb(glbDir ? join(glbDir, `${b}.glb`) : join(DATA, `bodies/${b}.glb`))
@@ -96,12 +96,13 @@ async function main() {
   const results: Record<string, unknown>[] = [];
 
   for (const b of bodies) {
-    const { mesh: body, skeleton: bodySkeleton } = loadBody(b);
+    const { mesh: body, skeleton: bodySkeleton, bindPose } = loadBody(b);
     // As the CLI does: tails one skeleton had to guess are found the same way in the other.
     const { body: skeleton, garment: garmentSkeleton } = matchSkeletons(skeletonOfGarments, bodySkeleton);
     const session = core.createSession();
     session.setBody(body);
     session.setBodySkeleton(skeleton);
+    if (bindPose) session.setBodyBindPose(bindPose);
     for (const g of garments) {
       const garment = parseObj(readFileSync(join(DATA, `garments/${g}.obj`)), `${g}.obj`);
       let report: FitReport, fitted: Float64Array;

@@ -9,8 +9,10 @@ import { beforeAll, describe, expect, it } from 'vitest';
 import { readGltf, writeGlb } from '../../web/src/io/gltf';
 import { writeObj } from '../../web/src/io/obj';
 import { fitGarment } from '../../web/src/lib/node';
+import type { BindPose } from '../../web/src/io/gltf';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
-import { armBody, armSkeleton, sleeve } from './fixtures';
+import { loadCoreNode } from '../../web/src/core/node';
+import { armBody, armSkeleton, cylinderBody, cylinderGarment, sleeve, spineSkeleton } from './fixtures';
 
 // The fixtures' arm runs along +X; upright (+Y) it passes the CLI's check that the skeleton
 // stands as the body does. (x, y, z) -> (-y, x, z).
@@ -36,6 +38,11 @@ function turned(bytes: Uint8Array, name: string, deg: number): Uint8Array {
   const node = json.nodes.find((n: { name?: string }) => n.name === name);
   const h = (deg * Math.PI) / 360;
   node.rotation = [0, 0, Math.sin(h), Math.cos(h)];   // the fixture's joints have no rotation
+  return withJson(bytes, json);
+}
+
+/** The GLB with its JSON chunk replaced. */
+function withJson(bytes: Uint8Array, json: unknown): Uint8Array {
   let text = JSON.stringify(json);
   while (text.length % 4) text += ' ';
   const jsonBytes = new TextEncoder().encode(text);
@@ -136,5 +143,40 @@ describe('rigged GLB output', () => {
     expect(worst).toBeLessThan(1e-5);
     const plain = await fitGarment(join(dir, 'sleeve.obj'), join(dir, 'arm.glb'), { garmentSkeleton: 'body' });
     expect(plain.glb).toBeUndefined();
+  });
+});
+
+describe('bind pose', () => {
+  it('the automatic garment skeleton is found on the body as modelled, not as posed', async () => {
+    // A torso skinned to its root joint, posed 20 cm lower (a crouch): the garment was made for
+    // it standing. Its skeleton is the standing one, found against the bind pose.
+    const body = cylinderBody();
+    const n = body.positions.length / 3;
+    const joints = new Uint16Array(4 * n), weights = new Float32Array(4 * n);
+    for (let v = 0; v < n; v++) weights[4 * v] = 1;
+    const skeleton = spineSkeleton();
+    const bytes = writeGlb(body, { name: 'torso', skin: { skeleton, joints, weights } });
+    const json = glbJson(bytes);
+    json.nodes.find((n: { name?: string }) => n.name === 'spine01').translation[1] -= 0.2;
+    const posed = readGltf(withJson(bytes, json), 'crouch.glb');
+    expect(posed.mesh.positions[1]).toBeCloseTo(body.positions[1] - 0.2, 5);
+    const core = await loadCoreNode();
+    const heads = (b: MeshData, s: SkeletonData, bind?: BindPose) => {
+      const session = core.createSession();
+      session.setBody(b);
+      session.setBodySkeleton(s);
+      if (bind) session.setBodyBindPose(bind);
+      session.setGarment(cylinderGarment(() => 0.17));
+      const e = session.autoGarmentSkeleton();
+      session.dispose();
+      return e.heads;
+    };
+    const standing = heads(body, skeleton);
+    const fromBind = heads(posed.mesh, posed.skeleton!, posed.bindPose);
+    const fromPose = heads(posed.mesh, posed.skeleton!);
+    const apart = (a: Float64Array, b: Float64Array) => Math.max(...Array.from(a, (x, i) => Math.abs(x - b[i])));
+    expect(apart(fromBind, standing)).toBeLessThan(0.005);
+    // Against the posed body it comes out elsewhere.
+    expect(apart(fromPose, standing)).toBeGreaterThan(0.05);
   });
 });

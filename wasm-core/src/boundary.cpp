@@ -143,12 +143,15 @@ GF_EXPORT int gf_set_garment_skeleton(int h, const double* head, const double* t
 }
 
 // rest_head/rest_tail: the body skeleton in its rest pose (nj joints), or both null.
+// rest_body (nv vertices, or null): the body in the rest pose of rest_head/rest_tail.
 GF_EXPORT int gf_auto_garment_skeleton(int h, const double* rest_head, const double* rest_tail,
-                                       int nj) {
+                                       int nj, const double* rest_body, int nv) {
   return guarded([&] {
     const gf::MatX3 head = rest_head ? positions(rest_head, nj) : gf::MatX3();
     const gf::MatX3 tail = rest_tail ? positions(rest_tail, nj) : gf::MatX3();
-    session(h).auto_garment_skeleton(rest_head ? &head : nullptr, rest_tail ? &tail : nullptr);
+    const gf::MatX3 body = rest_body ? positions(rest_body, nv) : gf::MatX3();
+    session(h).auto_garment_skeleton(rest_head ? &head : nullptr, rest_tail ? &tail : nullptr,
+                                     rest_body ? &body : nullptr);
   });
 }
 

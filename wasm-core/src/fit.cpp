@@ -150,7 +150,8 @@ void Fitter::set_garment_skeleton(const MatX3& head, const MatX3& tail) {
   invalidate(Stage::align);
 }
 
-const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const MatX3* rest_tail) {
+const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const MatX3* rest_tail,
+                                               const MatX3* rest_body) {
   require_inputs();
   Skeleton copy = body_skeleton_;
   if (rest_head || rest_tail) {
@@ -160,10 +161,20 @@ const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const Mat
     copy.head = *rest_head;
     copy.tail = *rest_tail;
   }
+  std::unique_ptr<InsideTest> rest_inside;
+  if (rest_body) {
+    if (!rest_head) throw Error(Status::invalid_argument, "a rest body needs its rest skeleton");
+    if (rest_body->rows() != body_.V.rows())
+      throw Error(Status::invalid_argument, "the rest body has " + std::to_string(rest_body->rows()) +
+                                                " vertices, the body " + std::to_string(body_.V.rows()));
+    rest_inside = std::make_unique<InsideTest>(TriMesh{*rest_body, body_.F});
+  }
   if (done_ < 1) prepare();
-  // The body's inside test (with its under layers) tells the height the garment was made for.
+  // The body's inside test (with its under layers, or the body at rest) tells the height the
+  // garment was made for.
   support();
-  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, copy, support_inside_.get());
+  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, copy,
+                                         rest_inside ? rest_inside.get() : support_inside_.get());
   garment_skeleton_ = embedding_.skeleton;
   garment_skeleton_set_ = true;
   deformer_ready_ = false;

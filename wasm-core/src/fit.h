@@ -45,9 +45,12 @@ class Fitter {
   void set_garment_skeleton(const MatX3& head, const MatX3& tail);
   // Automatic S_G (skeleton_embed.h); returns the embedding. `rest_head`/`rest_tail` (optional):
   // the body skeleton in its rest pose, the copy to fit into a garment made in that pose when
-  // the body is posed.
+  // the body is posed; `rest_body` (optional): the body's vertices in that pose (a rigged
+  // body's bind pose), against which the height the garment was made for is judged (a squat
+  // is shorter than the body standing).
   const Embedding& auto_garment_skeleton(const MatX3* rest_head = nullptr,
-                                         const MatX3* rest_tail = nullptr);
+                                         const MatX3* rest_tail = nullptr,
+                                         const MatX3* rest_body = nullptr);
   // Embeds a dragged skeleton along view_dir (§4.1) and makes it S_G.
   const Embedding& embed_garment_skeleton(const MatX3& head, const MatX3& tail, const Vec3& view);
   // Per body vertex loading coefficient; empty: default regions from the skeleton.

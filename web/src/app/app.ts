@@ -217,7 +217,7 @@ export class App {
     this.inputsGeneration++;
     // Inputs go to the worker first: it works while the page draws them.
     const sent = [
-      this.client.setBody(w.body.mesh, w.body.skeleton),
+      this.client.setBody(w.body.mesh, w.body.skeleton, w.body.bindPose),
       this.client.setGarment(w.garment.mesh),
       this.client.setRegions(w.regions),
     ];

@@ -1,9 +1,9 @@
 // Reading the user's files into inputs: a body (rigged glTF, or OBJ + skeleton JSON) or a
 // garment (OBJ or glTF; a .gltf may come with its .bin files). Every failure is an
 // InputError with one line naming the file; the caller shows it and keeps the previous inputs.
-import { gltfExternalUris } from '../io/gltf';
+import { gltfExternalUris, type BindPose } from '../io/gltf';
 import { checkMesh } from '../io/mesh_check';
-import { readMesh, type BodySkin } from '../io/read_mesh';
+import { readMesh, type BodySkin, type ReadMeshResult } from '../io/read_mesh';
 import { checkSkeletonFitsBody, parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import { detectUnits, extents } from '../io/units';
@@ -25,7 +25,7 @@ async function bytesOf(f: File): Promise<Uint8Array> {
 }
 
 /** Reads one mesh file; a .gltf takes its external buffers from `others` (by file name). */
-async function readMeshFile(file: File, others: File[], what: string): Promise<{ mesh: MeshData; skeleton?: SkeletonData; skin?: BodySkin; notes: string[] }> {
+async function readMeshFile(file: File, others: File[], what: string): Promise<ReadMeshResult> {
   const bytes = await bytesOf(file);
   const externalBuffers: Record<string, Uint8Array> = {};
   if (extension(file.name) === 'gltf') {
@@ -60,7 +60,7 @@ export async function readBodyFiles(files: File[], current: BodyInput | null): P
   if (!meshFile && !skeletonFile) throw new InputError('no body file was given');
 
   const warnings: string[] = [];
-  let mesh: MeshData, skeleton: SkeletonData | undefined, name: string, skin: BodySkin | undefined;
+  let mesh: MeshData, skeleton: SkeletonData | undefined, name: string, skin: BodySkin | undefined, bindPose: BindPose | undefined;
   if (meshFile) {
     const r = await readMeshFile(meshFile, buffers, 'body');
     name = meshFile.name;
@@ -70,6 +70,8 @@ export async function readBodyFiles(files: File[], current: BodyInput | null): P
     if (units.warning) warnings.push(units.warning);
     // A skeleton from the same glTF shares the mesh's units.
     if (units.scale === 1) skin = r.skin;
+    const b = r.bindPose, k = units.scale;
+    if (b) bindPose = k === 1 ? b : { positions: scaleInPlace(b.positions, k), heads: scaleInPlace(b.heads, k), tails: scaleInPlace(b.tails, k) };
     if (r.skeleton) skeleton = units.scale === 1 ? r.skeleton : { ...r.skeleton, heads: scaleInPlace(r.skeleton.heads, units.scale), tails: scaleInPlace(r.skeleton.tails, units.scale) };
     warnings.push(...r.notes);
   } else {
@@ -88,7 +90,7 @@ export async function readBodyFiles(files: File[], current: BodyInput | null): P
   checkSkeletonFitsBody(skeleton, mesh.positions, skeletonFile?.name ?? name);
   warnings.push(...checkMesh(mesh, `body ${name}`).warnings);
   // A skeleton .json of its own replaces the skin's joints: nothing to rig on then.
-  return { body: { name: baseName(name), mesh, skeleton, ...(skin && !skeletonFile ? { skin } : {}) }, warnings };
+  return { body: { name: baseName(name), mesh, skeleton, ...(skin && !skeletonFile ? { skin } : {}), ...(bindPose && !skeletonFile ? { bindPose } : {}) }, warnings };
 }
 
 /** A garment from one .obj/.glb/.gltf file (plus .bin files of a .gltf); `body` decides its units. */

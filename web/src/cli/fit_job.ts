@@ -43,7 +43,7 @@ export function readFileChecked(path: string, what: string): Uint8Array {
   return readFileSync(path);
 }
 
-export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, 'skeleton' | 'skinWeights' | 'rig'> & { mesh: MeshData } {
+export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, 'skeleton' | 'skinWeights' | 'rig' | 'bindPose'> & { mesh: MeshData } {
   const ext = extname(path).toLowerCase();
   if (!MESH_EXTENSIONS.includes(ext))
     throw new InputError(`${what} file ${path}: unknown extension '${ext || '(none)'}' (expected .obj, .glb or .gltf)`);
@@ -51,7 +51,7 @@ export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, '
   const name = `${what} ${basename(path)}`;
   if (ext === '.obj') return { mesh: parseObj(bytes, name) };
   const g = readGltf(bytes, name);
-  return { mesh: g.mesh, skeleton: g.skeleton, skinWeights: g.skinWeights, rig: g.rig };
+  return { mesh: g.mesh, skeleton: g.skeleton, skinWeights: g.skinWeights, rig: g.rig, bindPose: g.bindPose };
 }
 
 /** Runs one fit; `log` gets the notes and warnings (one line each). */
@@ -92,6 +92,8 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     stages: job.stages,
     coreOptions: job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {},
     ...(rig && { bodySkin: body.skinWeights }),
+    // The skin's bind pose belongs to its own joints, not to a skeleton given beside it.
+    ...(body.bindPose && !job.bodySkeleton && { bodyBindPose: body.bindPose }),
   }, log);
   const { fitted, toGarmentUnits, report } = fit;
   report.timings_ms.read_inputs = readMs;

@@ -2,6 +2,7 @@
 // touches the Emscripten module. Inputs are copied into the heap, outputs copied out into fresh
 // typed arrays, and heap views are re-created after every call (the heap may grow).
 import type { GarmentFitModule } from './wasm/garment_fit_core.mjs';
+import type { BindPose } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
 import { restPose } from '../io/skeleton';
 
@@ -91,6 +92,7 @@ export class FitSession {
   private joints = 0;
   /** The body skeleton turned back to its rest pose (when it says how it is posed). */
   private bodyRest: { heads: Float64Array; tails: Float64Array } | null = null;
+  private bodyBind: BindPose | null = null;
 
   constructor(private readonly m: GarmentFitModule) {
     this.handle = m._gf_session_create();
@@ -100,6 +102,20 @@ export class FitSession {
   setBody(mesh: MeshData): void {
     this.callMesh('_gf_set_body', mesh);
     this.bodyVertices = mesh.positions.length / 3;
+    this.bodyBind = null;
+  }
+
+  /**
+   * The body and its skeleton in their bind pose (a rigged glTF's), for autoGarmentSkeleton():
+   * a garment is matched to the body as it was modelled, not as it is posed (set after setBody).
+   */
+  setBodyBindPose(bind: BindPose | null): void {
+    if (bind) {
+      checkLength(bind.positions, 3 * this.bodyVertices, 'bind pose positions');
+      checkLength(bind.heads, 3 * this.joints, 'bind pose joints');
+      checkLength(bind.tails, 3 * this.joints, 'bind pose tails');
+    }
+    this.bodyBind = bind;
   }
 
   setBodySkeleton(s: SkeletonData): void {
@@ -138,10 +154,11 @@ export class FitSession {
    * the body's rest pose when its skeleton says how it is posed (a garment is made at rest).
    */
   autoGarmentSkeleton(): EmbeddedSkeleton {
-    const rest = this.bodyRest;
+    const bind = this.bodyBind, rest = bind ?? this.bodyRest;
     this.call((a) => rest
-      ? this.m._gf_auto_garment_skeleton(this.handle, a.put(rest.heads), a.put(rest.tails), this.joints)
-      : this.m._gf_auto_garment_skeleton(this.handle, 0, 0, 0));
+      ? this.m._gf_auto_garment_skeleton(this.handle, a.put(f64(rest.heads)), a.put(f64(rest.tails)), this.joints,
+        bind ? a.put(f64(bind.positions)) : 0, bind ? this.bodyVertices : 0)
+      : this.m._gf_auto_garment_skeleton(this.handle, 0, 0, 0, 0, 0));
     return this.garmentSkeleton();
   }
 

@@ -16,7 +16,7 @@ export interface GarmentFitModule {
   _gf_clear_under_layers(h: number): number;
   _gf_set_garment(h: number, V: number, nv: number, F: number, nf: number): number;
   _gf_set_garment_skeleton(h: number, head: number, tail: number, nj: number): number;
-  _gf_auto_garment_skeleton(h: number, restHead: number, restTail: number, nj: number): number;
+  _gf_auto_garment_skeleton(h: number, restHead: number, restTail: number, nj: number, restBody: number, nv: number): number;
   _gf_embed_garment_skeleton(h: number, head: number, tail: number, nj: number, view: number): number;
   _gf_get_garment_skeleton(h: number, head: number, tail: number, constrained: number, nj: number): number;
   _gf_set_regions(h: number, t: number, nv: number): number;

@@ -2,6 +2,7 @@
 // regions, girths). Everything else (the fitted result, metrics) is derived by the core.
 // Arrays here are never mutated in place: an edit replaces them (history keeps the old ones).
 import type { EmbeddedSkeleton, GirthCurve, Plane } from '../core/core';
+import type { BindPose } from '../io/gltf';
 import type { BodySkin } from '../io/read_mesh';
 import type { MeshData, SkeletonData } from '../io/types';
 
@@ -13,6 +14,8 @@ export interface BodyInput {
   demoId?: string;
   /** The glTF's rig, when the body is a skinned glTF in metres: a GLB export is rigged on it. */
   skin?: BodySkin;
+  /** A skinned glTF body as modelled (in metres): the automatic garment skeleton is found on it. */
+  bindPose?: BindPose;
 }
 
 export interface GarmentInput {

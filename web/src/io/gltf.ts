@@ -212,9 +212,18 @@ export interface GltfReadResult {
   skinWeights?: { joints: Uint16Array; weights: Float32Array };
   /** The skin's joint nodes as the file has them, to rig what is fitted onto this body. */
   rig?: GltfRig;
+  /** The skinned mesh and its skeleton in the bind pose (the pose it was modelled in). */
+  bindPose?: BindPose;
   meshName: string;
   /** One line each: what was chosen or ignored, for the user. */
   notes: string[];
+}
+
+/** A rigged body in its bind pose: vertex positions and the skeleton's joints and tails. */
+export interface BindPose {
+  positions: Float64Array;
+  heads: Float64Array;
+  tails: Float64Array;
 }
 
 /** A node transform, glTF's way (quaternion x, y, z, w). */
@@ -487,6 +496,7 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
   // Vertices: primitives sharing the same attribute accessors share vertices.
   const vertexSets = new Map<string, number>();
   const posChunks: Float64Array[] = [];
+  const bindChunks: Float64Array[] = [];
   const weightChunks: { j: Uint16Array; w: Float32Array }[] = [];
   const triChunks: Uint32Array[] = [];
   const primPieces: { name: string; count: number }[] = [];
@@ -552,6 +562,7 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
           }
         }
         weightChunks.push(top);
+        bindChunks.push(pos.data.subarray(0, 3 * pos.count));
       } else {
         if (skinMats) rigidPrims++;
         const m = skinMats ? identity() : meshWorld;
@@ -624,8 +635,14 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
 
   const result: GltfReadResult = { mesh, meshName, notes };
   if (skin && skinMats) {
-    const { skeleton, slotOf } = skinSkeleton(skin, nodes, parent, world, skinMats, bindHeads, notes, name);
+    const { skeleton, slotOf, bind } = skinSkeleton(skin, nodes, parent, world, skinMats, bindHeads, notes, name);
     result.skeleton = skeleton;
+    if (bind && bindChunks.length === posChunks.length) {
+      const positions = new Float64Array(3 * nv);
+      o = 0;
+      for (const c of bindChunks) { positions.set(c, o); o += c.length; }
+      result.bindPose = { positions, ...bind };
+    }
     result.rig = skinRig(skin, skeleton, slotOf, nodes, parent, world);
     if (weightChunks.length === posChunks.length && !unweighted) {
       const joints = new Uint16Array(4 * nv), weights = new Float32Array(4 * nv);
@@ -659,7 +676,7 @@ function piecesFromExtras(v: unknown, ntri: number): MeshPiece[] | undefined {
  * heads = posed joint positions; rotations = rotation part of each skinning matrix (bind -> pose).
  */
 function skinSkeleton(skin: GSkin, nodes: GNode[], parent: Int32Array, world: Mat4[], skinMats: Mat4[],
-  bindHeads: Float64Array | undefined, notes: string[], name: string): { skeleton: SkeletonData; slotOf: Int32Array } {
+  bindHeads: Float64Array | undefined, notes: string[], name: string): { skeleton: SkeletonData; slotOf: Int32Array; bind?: { heads: Float64Array; tails: Float64Array } } {
   const joints = skin.joints;
   const n = joints.length;
   const slot = new Map<number, number>();
@@ -702,12 +719,14 @@ function skinSkeleton(skin: GSkin, nodes: GNode[], parent: Int32Array, world: Ma
     rotations.set(rotationOf(skinMats[k]), 4 * i);
   });
   let tailFrom: Int32Array | undefined;
+  let bind: { heads: Float64Array; tails: Float64Array } | undefined;
   if (bindHeads) {
     // Tails found in the bind pose and carried by each bone's skinning matrix: a leaf bone
     // then points where its bone turned, not along its parent's posed direction.
     const bh = new Float64Array(3 * n);
     order.forEach((k, i) => bh.set(bindHeads.subarray(3 * k, 3 * k + 3), 3 * i));
     tailFrom = fillTails(bh, parents, tails);
+    bind = { heads: bh, tails: Float64Array.from(tails) };
     order.forEach((k, i) => {
       const m = skinMats[k];
       const x = tails[3 * i], y = tails[3 * i + 1], z = tails[3 * i + 2];
@@ -718,7 +737,7 @@ function skinSkeleton(skin: GSkin, nodes: GNode[], parent: Int32Array, world: Ma
   } else {
     tailFrom = fillTails(heads, parents, tails);
   }
-  return { skeleton: { names, parents, heads, tails, rotations, ...(tailFrom && { tailFrom }) }, slotOf: newIndex };
+  return { skeleton: { names, parents, heads, tails, rotations, ...(tailFrom && { tailFrom }) }, slotOf: newIndex, ...(bind && { bind }) };
 }
 
 /** The skin's joint nodes in skeleton order, with their transforms as the file has them. */

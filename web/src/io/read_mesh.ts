@@ -1,7 +1,7 @@
 // One entry point for "a mesh file the user gave": picks the reader by extension (or content).
 import { InputError, type FileInput, type MeshData, type SkeletonData } from './types';
 import { parseObj } from './obj';
-import { readGltf, type GltfReadResult, type ReadGltfOptions } from './gltf';
+import { readGltf, type BindPose, type GltfReadResult, type ReadGltfOptions } from './gltf';
 
 export interface ReadMeshResult {
   mesh: MeshData;
@@ -9,6 +9,8 @@ export interface ReadMeshResult {
   skeleton?: SkeletonData;
   /** From a skinned glTF whose vertices all have weights: to rig what is fitted onto it. */
   skin?: BodySkin;
+  /** From a skinned glTF: the body as modelled (its bind pose). */
+  bindPose?: BindPose;
   format: 'obj' | 'gltf';
   notes: string[];
 }
@@ -33,6 +35,7 @@ export function readMesh(name: string, input: FileInput, options: ReadGltfOption
     const out: ReadMeshResult = { mesh: r.mesh, format: 'gltf', notes: r.notes };
     if (r.skeleton) out.skeleton = r.skeleton;
     if (r.rig && r.skinWeights) out.skin = { rig: r.rig, weights: r.skinWeights };
+    if (r.bindPose) out.bindPose = r.bindPose;
     return out;
   }
   if (ext === 'obj') return { mesh: parseObj(input, name), format: 'obj', notes: [] };

@@ -3,7 +3,7 @@
 // The environment supplies the two things that differ: how the core loads and how bytes are read.
 import { CoreError, type GarmentFitCore } from '../core/core';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
-import { gltfExternalUris } from '../io/gltf';
+import { gltfExternalUris, type BindPose } from '../io/gltf';
 import { readMesh, type BodySkin } from '../io/read_mesh';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type FileInput, type MeshData, type SkeletonData } from '../io/types';
@@ -54,6 +54,7 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
     const fit = fitMeshes(core, {
       body, bodySkeleton: skeleton, garment, garmentSkeleton, regions, girths: girths || [], under,
       stages: req.stages, coreOptions: req.coreOptions, ...(rig && { bodySkin: rig.weights }),
+      ...(body.bindPose && !bodySkeleton && { bodyBindPose: body.bindPose }),
     }, (line) => notes.push(line), (stage, phase) => progress(stage, phase));
     const { fitted, report } = fit;
     report.timings_ms.load_inputs = loadMs;
@@ -80,7 +81,7 @@ async function readFile(f: WireFile, env: FitHostEnvironment): Promise<{ input: 
   return { input: await env.readBytes(f.url), name: f.name };
 }
 
-async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<NamedMesh & { skeleton?: SkeletonData; skin?: BodySkin }> {
+async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<NamedMesh & { skeleton?: SkeletonData; skin?: BodySkin; bindPose?: BindPose }> {
   if (m.kind === 'mesh') return { mesh: m.mesh, skeleton: m.skeleton, name: m.name };
   const { input, name } = await readFile(m, env);
   // A .gltf fetched from a URL brings its buffers from beside it.
@@ -91,7 +92,7 @@ async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<Name
     externalBuffers = Object.fromEntries(uris.map((u, i) => [u, bytes[i]]));
   }
   const r = readMesh(withFormat(name, input), input, { externalBuffers });
-  return { mesh: r.mesh, skeleton: r.skeleton, name, ...(r.skin && { skin: r.skin }) };
+  return { mesh: r.mesh, skeleton: r.skeleton, name, ...(r.skin && { skin: r.skin }), ...(r.bindPose && { bindPose: r.bindPose }) };
 }
 
 const GLB_MAGIC = [0x67, 0x6c, 0x54, 0x46]; // "glTF"

@@ -3,7 +3,7 @@
 // arrays out), so that both fit the same way.
 import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
 import { STAGES } from '../core/core';
-import { writeGlb, type GltfRig } from '../io/gltf';
+import { writeGlb, type BindPose, type GltfRig } from '../io/gltf';
 import { checkMesh } from '../io/mesh_check';
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
@@ -33,6 +33,8 @@ export interface FitMeshesInput {
   /** The body's skin weights (4 per vertex, joints index bodySkeleton): the output then has the
    *  fitted garment's, to rig it on the body's skeleton. */
   bodySkin?: SkinWeights;
+  /** A rigged body's bind pose (its file's units), for the 'auto' garment skeleton. */
+  bodyBindPose?: BindPose;
 }
 
 export interface FitMeshesOutput {
@@ -69,6 +71,8 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
   try {
     session.setBody(units.body);
     session.setBodySkeleton(bodySkeleton);
+    const bind = input.bodyBindPose, s = units.bodyScale;
+    if (bind) session.setBodyBindPose(s === 1 ? bind : { positions: bind.positions.map((x) => x * s), heads: bind.heads.map((x) => x * s), tails: bind.tails.map((x) => x * s) });
     session.setGarment(units.garment);
     for (const [name, value] of Object.entries(input.coreOptions ?? {})) session.setOption(name, value);
     for (const u of input.under ?? []) session.addUnderLayer(u.mesh);

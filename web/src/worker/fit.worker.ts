@@ -51,6 +51,7 @@ class FitWorkerHost {
       case 'setBody':
         s.setBody(req.mesh);
         s.setBodySkeleton(req.skeleton);
+        s.setBodyBindPose(req.bindPose ?? null);
         this.body = { positions: req.mesh.positions, indices: req.mesh.indices };
         this.field = null;
         return null;

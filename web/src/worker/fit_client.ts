@@ -3,6 +3,7 @@
 // call mid-way). Inputs are mirrored here for that restart, so callers must treat the arrays
 // they send as immutable; outputs arrive as transferred buffers.
 import type { EmbeddedSkeleton, FitReport, GirthTarget, Plane, SkinWeights, Stage } from '../core/core';
+import type { BindPose } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
 import type { FitOutput, FitReplies, FitRequestBody, FitResponse } from './protocol';
 
@@ -57,8 +58,8 @@ export class FitClient {
     return [...this.pending.values()].map((p) => p.op);
   }
 
-  setBody(mesh: MeshData, skeleton: SkeletonData): Promise<null> {
-    return this.send({ op: 'setBody', mesh, skeleton });
+  setBody(mesh: MeshData, skeleton: SkeletonData, bindPose?: BindPose): Promise<null> {
+    return this.send({ op: 'setBody', mesh, skeleton, ...(bindPose && { bindPose }) });
   }
   setGarment(mesh: MeshData): Promise<null> {
     return this.send({ op: 'setGarment', mesh });

@@ -1,10 +1,11 @@
 // Messages between the page and the fit worker. One request, one reply (same id); a fit also
 // sends progress messages per stage before its reply. Typed arrays travel as transfers.
 import type { EmbeddedSkeleton, FitReport, GirthCurve, GirthTarget, Plane, SkinWeights, Stage } from '../core/core';
+import type { BindPose } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
 
 export type FitRequestBody =
-  | { op: 'setBody'; mesh: MeshData; skeleton: SkeletonData }
+  | { op: 'setBody'; mesh: MeshData; skeleton: SkeletonData; bindPose?: BindPose }
   | { op: 'setGarment'; mesh: MeshData }
   | { op: 'setGarmentSkeleton'; heads: Float64Array; tails: Float64Array }
   | { op: 'autoSkeleton' }
