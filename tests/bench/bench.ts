@@ -52,6 +52,26 @@ function dataCase(garment: string, body: string): Case | undefined {
 
 const median = (xs: number[]) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 
+// Skin weights for a body without any (the bench's bodies are OBJs): each vertex wholly on its
+// nearest bone. Enough to time the transfer, whose cost is the vertices and the joints in use.
+function nearestBoneWeights(body: MeshData, s: SkeletonData): { joints: Uint16Array; weights: Float32Array } {
+  const n = body.positions.length / 3, nj = s.names.length;
+  const joints = new Uint16Array(4 * n), weights = new Float32Array(4 * n);
+  for (let v = 0; v < n; v++) {
+    const p = [body.positions[3 * v], body.positions[3 * v + 1], body.positions[3 * v + 2]];
+    let best = Infinity;
+    for (let j = 0; j < nj; j++) {
+      const a = [s.heads[3 * j], s.heads[3 * j + 1], s.heads[3 * j + 2]], d = [s.tails[3 * j] - a[0], s.tails[3 * j + 1] - a[1], s.tails[3 * j + 2] - a[2]];
+      const dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      const t = dd > 0 ? Math.min(1, Math.max(0, ((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1] + (p[2] - a[2]) * d[2]) / dd)) : 0;
+      const e = Math.hypot(p[0] - a[0] - t * d[0], p[1] - a[1] - t * d[1], p[2] - a[2] - t * d[2]);
+      if (e < best) best = e, joints[4 * v] = j;
+    }
+    weights[4 * v] = 1;
+  }
+  return { joints, weights };
+}
+
 function fresh(core: GarmentFitCore, c: Case): FitSession {
   const s = core.createSession();
   s.setBody(c.body);
@@ -73,10 +93,11 @@ async function main() {
   console.log(`|---|---|---|---|${stageKeys.map(() => '---').join('|')}|---|---|---|`);
   // Warm up the engine once (the first call is slower).
   fresh(core, cases[0]).run('metrics');
-  const splits: string[] = [];
+  const splits: string[] = [], skins: string[] = [];
   for (const c of cases) {
     const t: Record<string, number[]> = {};
-    const alignTotals: number[] = [], regionEdits: number[] = [], girthEdits: number[] = [];
+    const alignTotals: number[] = [], regionEdits: number[] = [], girthEdits: number[] = [], skinTimes: number[] = [];
+    const bodyWeights = nearestBoneWeights(c.body, c.skeleton);
     const regionSplit: Record<string, number[]> = {}, girthSplit: Record<string, number[]> = {};
     let counts: Record<string, number> = {};
     for (let r = 0; r < RUNS; r++) {
@@ -89,6 +110,10 @@ async function main() {
       const rep = s.report();
       counts = rep.counts;
       for (const k of stageKeys) (t[k] ??= []).push(rep.timings_ms[k] ?? 0);
+      // A rigged export's skin weights, after the fit.
+      const t1 = performance.now();
+      s.skinWeights(bodyWeights);
+      skinTimes.push(performance.now() - t1);
       // Edits: a painted region (new t values), then a girth target, each re-solved.
       const regions = s.regions();
       for (let i = 0; i < regions.length; i += 7) regions[i] = Math.min(1, regions[i] + 0.2);
@@ -114,6 +139,7 @@ async function main() {
       s.dispose();
     }
     const f = (x: number) => (Number.isFinite(x) ? x.toFixed(1) : '—');
+    skins.push(`| ${c.name} | ${new Set(bodyWeights.joints.filter((_, i) => i % 4 === 0)).size} | ${f(median(skinTimes))} |`);
     splits.push(`| ${c.name} | ${f(median(regionSplit.adjust_detect))} | ${f(median(regionSplit.adjust_solve))} | ${median(regionSplit.iterations)} | ` +
       `${f(median(girthSplit.ease ?? [NaN]))} | ${f(median(girthSplit.ease_detect ?? [NaN]))} | ${f(median(girthSplit.ease_solve ?? [NaN]))} | ${median(girthSplit.iterations ?? [NaN])} |`);
     console.log(`| ${c.name} | ${c.garment.positions.length / 3} | ${c.body.positions.length / 3} | ${counts.tet_vertices} | ${stageKeys.map((k) => f(median(t[k]))).join(' | ')} | ${f(median(alignTotals))} | ${f(median(regionEdits))} | ${f(median(girthEdits))} |`);
@@ -121,6 +147,9 @@ async function main() {
   console.log('\nre-solves after an edit, their parts (ms; median)\n');
   console.log('| case | region: penetration tests | solves | iterations | girth: ease pass | penetration tests | solves | iterations |\n|---|---|---|---|---|---|---|---|');
   for (const line of splits) console.log(line);
+  console.log('\nrigged export: skin weights of the fitted garment from the body\'s (ms; median)\n');
+  console.log('| case | body joints weighted | skin weights |\n|---|---|---|');
+  for (const line of skins) console.log(line);
   benchJointDrag(core);
 }
 
