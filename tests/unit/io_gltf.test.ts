@@ -160,6 +160,22 @@ describe('readGltf: skinned meshes are read in their pose', () => {
     }
   });
 
+  it('folds a node between two joints into the rig, and gives the bind pose', () => {
+    // b1 hangs from b0 through a helper node that carries half of its offset.
+    const { b, expected } = skinnedStrip();
+    const nodes = b.json.nodes as { name: string; children?: number[]; translation?: number[] }[];
+    nodes[2].children = [4];
+    nodes[3].translation = [0.5, 0, 0];
+    nodes.push({ name: 'helper', translation: [0.5, 0, 0], children: [3] });
+    const r = readGltf(b.glb(), 'strip.glb');
+    expectClose(r.mesh.positions, expected);
+    const l = r.rig!.local[1];
+    expectClose([...l.translation, ...l.rotation, ...l.scale], [1, 0, 0, 0, 0, S45, S45, 1, 1, 1], 1e-9);
+    // The bind pose: the strip as stored (straight, at the origin), b1 at x = 1.
+    expectClose(r.bindPose!.positions.subarray(0, 6), [0, 0, 0, 0, 0.2, 0]);
+    expectClose(r.bindPose!.heads, [0, 0, 0, 1, 0, 0]);
+  });
+
   it('reads external buffers given by the caller, and says which file is missing', () => {
     const { b, expected } = skinnedStrip();
     const { text, bin } = b.gltfExternal('strip%20data.bin');
