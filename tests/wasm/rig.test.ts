@@ -143,6 +143,9 @@ describe('rigged GLB output', () => {
     expect(worst).toBeLessThan(1e-5);
     const plain = await fitGarment(join(dir, 'sleeve.obj'), join(dir, 'arm.glb'), { garmentSkeleton: 'body' });
     expect(plain.glb).toBeUndefined();
+    const unweighted = await fitGarment(join(dir, 'sleeve.obj'), join(dir, 'arm_unweighted.glb'), { garmentSkeleton: 'body', glb: true });
+    expect(glbJson(unweighted.glb!).skins).toBeUndefined();
+    expect(unweighted.notes.join('\n')).toMatch(/not rigged: body arm_unweighted\.glb is not a skinned glTF with weights on every vertex/);
   });
 });
 

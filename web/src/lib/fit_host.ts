@@ -67,6 +67,9 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
       transfer.push(bodyOut.positions.buffer as ArrayBuffer, bodyOut.indices.buffer as ArrayBuffer);
     }
     const glb = req.glb ? fittedGlb(fit, garment.name, rig?.rig) : undefined;
+    if (req.glb && !(rig && fit.skin)) {
+      notes.push(`note: the GLB is not rigged: ${bodySkeleton ? 'a body skeleton was given beside the body' : `${body.name} is not a skinned glTF with weights on every vertex`}`);
+    }
     if (glb) transfer.push(glb.buffer as ArrayBuffer);
     post({ kind: 'done', positions, indices, body: bodyOut, glb, report, notes }, transfer);
   } catch (e) {
