@@ -1,11 +1,12 @@
 // Skin weights for a fitted garment from the body it was fitted on, so that it animates with
 // the avatar (DESIGN.md, "Where we aim past the paper"; exported as a rigged glTF).
 //
-// Cloth on the skin moves as the skin under it: a garment vertex takes the weights of its
-// closest body point. Cloth off the body (a skirt between the legs, a loose sleeve) would then
+// Cloth on the skin moves as the skin under it: a garment vertex takes the weights of the body
+// surface it covers (behind it along its inward normal; the closest point where nothing is
+// near behind it). Cloth off the body (a skirt between the legs, a loose sleeve) would then
 // follow whichever leg is closest and tear down the middle, so the weights are blended over the
 // garment's surface where it leaves the body: the smoothest weights (graph Laplacian) that keep
-// the closest point's weights where the cloth touches the body, less the farther it is.
+// the covered point's weights where the cloth touches the body, less the farther it is.
 #pragma once
 #include "bvh.h"
 #include "types.h"
@@ -19,8 +20,9 @@ struct SkinWeights {
 };
 
 struct SkinTransferOptions {
-  double contact_m = 0.01;   // cloth up to this far from the body keeps its closest point's weights
-  double free_m = 0.03;      // ... and from this far on only follows its neighbours
+  double contact_m = 0.01;   // cloth up to this far from the body keeps its covered point's weights
+  double free_m = 0.03;      // ... and from this far on only follows its neighbours (also how far
+                             // behind the closest point a covered surface may lie)
 };
 
 // @param[in] garment      fitted garment (welded: seams get one set of weights)
