@@ -160,6 +160,24 @@ describe('readGltf: skinned meshes are read in their pose', () => {
     }
   });
 
+  it('keeps the four largest skin weights of all JOINTS_n/WEIGHTS_n sets', () => {
+    const b = new Builder();
+    const position = b.accessor(Float32Array.from([0, 0, 0, 1, 0, 0, 0, 1, 0]), 5126, 'VEC3', 3, { min: [0, 0, 0], max: [1, 1, 0] });
+    const JOINTS_0 = b.accessor(Uint8Array.from([0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3]), 5121, 'VEC4', 3);
+    const WEIGHTS_0 = b.accessor(Float32Array.from([0.1, 0.2, 0.05, 0.04, 0.1, 0.2, 0.05, 0.04, 0.1, 0.2, 0.05, 0.04]), 5126, 'VEC4', 3);
+    const JOINTS_1 = b.accessor(Uint8Array.from([4, 0, 0, 0, 4, 0, 0, 0, 4, 0, 0, 0]), 5121, 'VEC4', 3);
+    const WEIGHTS_1 = b.accessor(Float32Array.from([0.61, 0, 0, 0, 0.61, 0, 0, 0, 0.61, 0, 0, 0]), 5126, 'VEC4', 3);
+    Object.assign(b.json, {
+      scene: 0, scenes: [{ nodes: [0, 1] }],
+      nodes: [{ name: 'tri', mesh: 0, skin: 0 }, { name: 'j0', children: [2, 3, 4, 5] }, { name: 'j1' }, { name: 'j2' }, { name: 'j3' }, { name: 'j4' }],
+      meshes: [{ primitives: [{ attributes: { POSITION: position, JOINTS_0, WEIGHTS_0, JOINTS_1, WEIGHTS_1 } }] }],
+      skins: [{ joints: [1, 2, 3, 4, 5] }],
+    });
+    const w = readGltf(b.glb(), 'tri.glb').skinWeights!;
+    const pairs = Array.from({ length: 4 }, (_, k) => [w.joints[k], Math.round(100 * w.weights[k])]).sort((x, y) => y[1] - x[1]);
+    expect(pairs).toEqual([[4, 61], [1, 20], [0, 10], [2, 5]]);
+  });
+
   it('folds a node between two joints into the rig, and gives the bind pose', () => {
     // b1 hangs from b0 through a helper node that carries half of its offset.
     const { b, expected } = skinnedStrip();
