@@ -179,6 +179,28 @@ describe('garment-fit app', () => {
     expect(maxDifference(obj.positions, result!)).toBeLessThan(1e-6);
   });
 
+  it('"Try the rig" turns a joint of the rigged demo body and moves the garment with it, then back', async () => {
+    await h.page.locator('#rig-test').waitFor({ state: 'visible' });
+    const fitted = (await hook(h.page, (g) => g.result()))!;
+    // The demo dress has no sleeves: a thigh moves its skirt.
+    const options = await h.page.locator('#rig-joint option').allTextContents();
+    expect(options[0]).toMatch(/upper_?arm|upper_?leg|thigh/i);
+    await h.page.locator('#rig-joint').selectOption({ label: options.find((o) => /upper_?leg|thigh/i.test(o))! });
+    await h.page.locator('#rig-angle').fill('40');
+    await h.page.waitForFunction((f) => {
+      const p = window.__garmentFit.shownGarment();
+      return p.some((x, i) => Math.abs(x - f[i]) > 0.02);
+    }, fitted);
+    // Part of the garment moved (the limb's), not all of it.
+    const turned = await hook(h.page, (g) => g.shownGarment());
+    let moved = 0;
+    for (let v = 0; v < turned.length / 3; v++) if (Math.hypot(turned[3 * v] - fitted[3 * v], turned[3 * v + 1] - fitted[3 * v + 1]) > 0.01) moved++;
+    expect(moved).toBeGreaterThan(20);
+    expect(moved).toBeLessThan(turned.length / 3);
+    await h.page.locator('#rig-angle').fill('0');
+    await h.page.waitForFunction((f) => window.__garmentFit.shownGarment().every((x, i) => Math.abs(x - f[i]) < 1e-5), fitted);
+  });
+
   it('a malformed file shows a clear error and the page keeps its work', async () => {
     const before = await hook(h.page, (g) => g.state());
     await h.page.locator('#file-garment').setInputFiles({ name: 'broken.obj', mimeType: 'text/plain', buffer: Buffer.from('v 0 0 0\nv 1 0 0\nf 1 2 7\n') });

@@ -3,7 +3,7 @@
 // only the changed input re-sent to the worker -> re-fit (cached stages reused) -> result shown,
 // then measured. A state fitted before (undo, redo) shows its kept fit at once.
 import * as THREE from 'three';
-import type { FitReport, Stage } from '../core/core';
+import type { FitReport, SkinWeights, Stage } from '../core/core';
 import { EditCommand, History } from '../editor/history';
 import { emptyWork, type BodyInput, type EditSlice, type GarmentInput, type Work } from '../editor/work';
 import { writeGlb } from '../io/gltf';
@@ -21,6 +21,7 @@ import { Autosave } from './autosave';
 import { DemoLibrary } from './demo';
 import { FitRunner, type FitOutcome } from './fit_runner';
 import { GirthController } from './girth_controller';
+import { skinPositions, turnMatrices } from './pose_preview';
 import { snapshot, restore, type LoadedWork } from './project';
 import { ResultCache } from './result_cache';
 
@@ -65,6 +66,9 @@ export class App {
   status: FitStatus = 'loading';
   tool: ToolName = 'view';
   lastFit: FitOutput | null = null;
+  /** The joint turn shown by tryRig (0: none), and the skin weights of the fit it moves. */
+  rigAngle = 0;
+  private rigWeights: { fit: FitOutput; weights: SkinWeights } | null = null;
   lastError: string | null = null;
   /** Message of the last failed fit. */
   lastFailure = '';
@@ -578,8 +582,30 @@ export class App {
     this.setStatus('done', fitSummary(this.work, report, this.lastWall_ms));
   }
 
+  /**
+   * Shows the body turned at `joint` by `deg` and the fitted garment moving with it, by the skin
+   * weights a rigged export would carry; 0 shows the fit again.
+   */
+  async tryRig(joint: number, deg: number): Promise<void> {
+    const body = this.work.body, fit = this.lastFit;
+    if (!body?.skin || !fit) return;
+    this.rigAngle = deg;
+    if (deg === 0) {
+      this.viewer.setBodyPositions(body.mesh.positions);
+      this.viewer.setResult(fit.positions, fit.normals, fit.distance, fit.distanceCap_m);
+      return;
+    }
+    if (this.rigWeights?.fit !== fit) this.rigWeights = { fit, weights: await this.client.skinWeights(body.skin.weights) };
+    if (this.lastFit !== fit || this.rigAngle !== deg) return;   // a newer fit or turn came meanwhile
+    const m = turnMatrices(body.skeleton, joint, deg);
+    this.viewer.setBodyPositions(skinPositions(body.mesh.positions, body.skin.weights, m));
+    this.viewer.setResult(skinPositions(fit.positions, this.rigWeights.weights, m), null, null, fit.distanceCap_m);
+  }
+
   /** Shows a fit; `wall_ms` null for a kept one (shown again, not fitted now). */
   private showResult(out: FitOutput, key: string, wall_ms: number | null): void {
+    if (this.rigAngle !== 0 && this.work.body) this.viewer.setBodyPositions(this.work.body.mesh.positions);
+    this.rigAngle = 0;
     this.lastFit = out;
     this.shownKey = key;
     this.lastWall_ms = wall_ms;

@@ -64,6 +64,10 @@ function bindTopBar(app: App): void {
   byId('cancel').addEventListener('click', () => app.cancel());
   byId('export-glb').addEventListener('click', () => app.export('glb'));
   byId('export-obj').addEventListener('click', () => app.export('obj'));
+  const rigJoint = byId<HTMLSelectElement>('rig-joint'), rigAngle = byId<HTMLInputElement>('rig-angle');
+  const turn = () => void app.tryRig(Number(rigJoint.value), Number(rigAngle.value)).catch((e) => app.showError(`The rig could not be tried: ${(e as Error).message}`));
+  rigAngle.addEventListener('input', turn);
+  rigJoint.addEventListener('change', () => { rigAngle.value = '0'; turn(); });
   byId('save-project').addEventListener('click', () => {
     try {
       const name = `${app.work.garment?.name ?? 'garment'}_on_${app.work.body?.name ?? 'body'}`.replace(/[^\w.-]+/g, '_');
@@ -379,6 +383,7 @@ function refresh(app: App): void {
   byId<HTMLButtonElement>('cancel').disabled = !app.runner.busy;
   byId<HTMLButtonElement>('export-glb').disabled = !app.lastFit;
   byId<HTMLButtonElement>('export-obj').disabled = !app.lastFit;
+  refreshRigTest(app);
   byId<HTMLButtonElement>('save-project').disabled = !ready;
   const select = byId<HTMLSelectElement>('demo-body');
   if (select.options.length) select.value = app.work.body?.demoId ?? '';
@@ -391,4 +396,22 @@ function refresh(app: App): void {
     ...[...app.notes.body, ...app.notes.garment].map((note) => el('div', { class: 'note' }, `Note: ${note}`)),
   );
   byId('status-detail').textContent = app.tool === 'skeleton' ? `${app.shownJoints.length} joints shown (fingers, face and far joints hidden)` : '';
+}
+
+// "Try the rig": shown for a rigged body with a fit; its joints (those with bones below them,
+// upper arms and thighs first) listed once per body.
+let rigBody: unknown = null;
+function refreshRigTest(app: App): void {
+  const body = app.work.body;
+  byId('rig-test').hidden = !(body?.skin && app.lastFit);
+  const select = byId<HTMLSelectElement>('rig-joint'), angle = byId<HTMLInputElement>('rig-angle');
+  if (app.rigAngle === 0) angle.value = '0';
+  if (!body?.skin || rigBody === body) return;
+  rigBody = body;
+  const s = body.skeleton;
+  const parents = new Set(Array.from(s.parents));
+  const joints = s.names.map((name, i) => ({ name, i })).filter((j) => parents.has(j.i));
+  const limb = (name: string) => (/upper_?arm|upper_?leg|up_?leg|thigh/i.test(name) ? 0 : 1);
+  joints.sort((a, b) => limb(a.name) - limb(b.name) || a.i - b.i);
+  select.replaceChildren(...joints.map((j) => el('option', { value: String(j.i) }, j.name)));
 }

@@ -13,6 +13,8 @@ export interface GarmentFitHook {
   perf(): App['perf'] & { frames: { start: number; duration: number }[] };
   project(): string;
   exportFile(format: 'glb' | 'obj'): Promise<{ name: string; base64: string }>;
+  /** Garment vertex positions as drawn (the fit, or the fit moved by "Try the rig"). */
+  shownGarment(): number[];
   /** Client (CSS pixel) coordinates of a scene point. */
   toScreen(p: [number, number, number]): { x: number; y: number };
   /** Screen position of a shown garment-skeleton joint, by name. */
@@ -80,6 +82,7 @@ export function installTestHook(app: App): void {
       };
     },
     result: () => (app.lastFit ? Array.from(app.lastFit.positions) : null),
+    shownGarment: () => Array.from(app.viewer.garmentPositions() ?? []),
     regions: () => {
       const t = app.regionValues();
       return t ? Array.from(t) : null;

@@ -161,6 +161,18 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.applyDisplay();
   }
 
+  /** The body's vertices moved (same mesh, e.g. turned by its rig): updated in place. */
+  setBodyPositions(positions: ArrayLike<number>): void {
+    const g = this.body.geometry;
+    const attr = g.getAttribute('position') as THREE.BufferAttribute | undefined;
+    if (!attr || attr.count * 3 !== positions.length) return;
+    (attr.array as Float32Array).set(positions);
+    attr.needsUpdate = true;
+    g.computeVertexNormals();
+    g.computeBoundingSphere();
+    this.requestRender();
+  }
+
   /** The input garment: shown as the ghost, and as the garment until a fit arrives. */
   setGarment(mesh: MeshData): void {
     const g = meshGeometry(mesh);
