@@ -1,7 +1,8 @@
 // npm run bench: times each stage of the fit in WASM under Node, median of several runs, on
 // procedural cases the size of the paper's Table 1 (garments of 2.0k-4.4k vertices on bodies of
 // 7k-26k), plus the named real cases of ../shared/data when it is present, and the re-solve
-// after an edit (a region, a girth target), and the demo's joint drag (the app's slowest edit).
+// after an edit (a region, a first girth target, that target edited again), the skin weights of a
+// rigged export, and the demo's joint drag (the app's slowest edit).
 // The native numbers come from build/native/bench_native.
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -89,14 +90,14 @@ async function main() {
   ];
   const stageKeys = ['tet_volume', 'align_precompute', 'align_solve', 'body_bvh', 'regions', 'adjust_precompute', 'adjust', 'metrics', 'total'];
   console.log(`WASM under Node ${process.version}, median of ${RUNS} runs (ms)\n`);
-  console.log(`| case | garment v | body v | tet v | ${stageKeys.join(' | ')} | align total | re-solve region | re-solve girth |`);
-  console.log(`|---|---|---|---|${stageKeys.map(() => '---').join('|')}|---|---|---|`);
+  console.log(`| case | garment v | body v | tet v | ${stageKeys.join(' | ')} | align total | re-solve region | re-solve girth | girth edited again |`);
+  console.log(`|---|---|---|---|${stageKeys.map(() => '---').join('|')}|---|---|---|---|`);
   // Warm up the engine once (the first call is slower).
   fresh(core, cases[0]).run('metrics');
   const splits: string[] = [], skins: string[] = [];
   for (const c of cases) {
     const t: Record<string, number[]> = {};
-    const alignTotals: number[] = [], regionEdits: number[] = [], girthEdits: number[] = [], skinTimes: number[] = [];
+    const alignTotals: number[] = [], regionEdits: number[] = [], girthEdits: number[] = [], girthAgain: number[] = [], skinTimes: number[] = [];
     const bodyWeights = nearestBoneWeights(c.body, c.skeleton);
     const regionSplit: Record<string, number[]> = {}, girthSplit: Record<string, number[]> = {};
     let counts: Record<string, number> = {};
@@ -133,8 +134,14 @@ async function main() {
         const g = s.report();
         for (const k of ['ease_detect', 'ease_solve', 'ease']) (girthSplit[k] ??= []).push(g.timings_ms[k] ?? 0);
         (girthSplit.iterations ??= []).push(g.counts.penetration_iterations ?? 0);
+        // The same girth's target edited again (the app's drag of a girth's ease or points).
+        t0 = performance.now();
+        s.setGirths([{ plane: { point: [box.cx, box.y0 + 0.6 * (box.y1 - box.y0), box.cz], normal: [0, 1, 0] }, kind: 'ease', value_m: 0.05 }]);
+        s.run('adjust');
+        girthAgain.push(performance.now() - t0);
       } catch {
         girthEdits.push(NaN);
+        girthAgain.push(NaN);
       }
       s.dispose();
     }
@@ -142,7 +149,7 @@ async function main() {
     skins.push(`| ${c.name} | ${new Set(bodyWeights.joints.filter((_, i) => i % 4 === 0)).size} | ${f(median(skinTimes))} |`);
     splits.push(`| ${c.name} | ${f(median(regionSplit.adjust_detect))} | ${f(median(regionSplit.adjust_solve))} | ${median(regionSplit.iterations)} | ` +
       `${f(median(girthSplit.ease ?? [NaN]))} | ${f(median(girthSplit.ease_detect ?? [NaN]))} | ${f(median(girthSplit.ease_solve ?? [NaN]))} | ${median(girthSplit.iterations ?? [NaN])} |`);
-    console.log(`| ${c.name} | ${c.garment.positions.length / 3} | ${c.body.positions.length / 3} | ${counts.tet_vertices} | ${stageKeys.map((k) => f(median(t[k]))).join(' | ')} | ${f(median(alignTotals))} | ${f(median(regionEdits))} | ${f(median(girthEdits))} |`);
+    console.log(`| ${c.name} | ${c.garment.positions.length / 3} | ${c.body.positions.length / 3} | ${counts.tet_vertices} | ${stageKeys.map((k) => f(median(t[k]))).join(' | ')} | ${f(median(alignTotals))} | ${f(median(regionEdits))} | ${f(median(girthEdits))} | ${f(median(girthAgain))} |`);
   }
   console.log('\nre-solves after an edit, their parts (ms; median)\n');
   console.log('| case | region: penetration tests | solves | iterations | girth: ease pass | penetration tests | solves | iterations |\n|---|---|---|---|---|---|---|---|');
