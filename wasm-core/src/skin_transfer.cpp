@@ -131,10 +131,11 @@ SkinWeights transfer_skin_weights(const TriMesh& garment, const TriMesh& body,
   Eigen::SimplicialLDLT<SparseMat> solver(A);
   if (solver.info() != Eigen::Success)
     throw Error(Status::solver_failed, "the skin weight system could not be factorized");
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, nj);
+  // One joint at a time (a column each), so the module needs no dense multi-column solve.
+  std::vector<VecX> W(static_cast<size_t>(nj), VecX::Zero(n));
   for (int i = 0; i < n; ++i)
-    for (const auto& [c, w] : sparse[size_t(i)]) rhs(i, c) += data[i] * w;
-  const Eigen::MatrixXd W = solver.solve(rhs);
+    for (const auto& [c, w] : sparse[size_t(i)]) W[size_t(c)][i] += data[i] * w;
+  for (auto& column : W) column = solver.solve(column).eval();
 
   // The four largest per vertex, normalised.
   SkinWeights out{MatX4i::Zero(n, 4), MatX4::Zero(n, 4)};
@@ -143,11 +144,11 @@ SkinWeights transfer_skin_weights(const TriMesh& garment, const TriMesh& body,
     for (int c = 0; c < nj; ++c) order[size_t(c)] = c;
     const int keep = std::min(4, nj);
     std::partial_sort(order.begin(), order.begin() + keep, order.end(),
-                      [&](int a, int b) { return W(i, a) > W(i, b); });
+                      [&](int a, int b) { return W[size_t(a)][i] > W[size_t(b)][i]; });
     double sum = 0;
-    for (int k = 0; k < keep; ++k) sum += std::max(W(i, order[size_t(k)]), 0.0);
+    for (int k = 0; k < keep; ++k) sum += std::max(W[size_t(order[size_t(k)])][i], 0.0);
     for (int k = 0; k < keep; ++k) {
-      const double w = std::max(W(i, order[size_t(k)]), 0.0);
+      const double w = std::max(W[size_t(order[size_t(k)])][i], 0.0);
       if (!(w > 0)) continue;
       out.joint(i, k) = joint_of[size_t(order[size_t(k)])];
       out.weight(i, k) = w / sum;
