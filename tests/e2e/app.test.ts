@@ -168,7 +168,7 @@ describe('garment-fit app', () => {
     expect(report.issues.numErrors).toBe(0);
     // The demo body is a rigged glTF: the garment comes rigged on its skeleton, shown as fitted.
     expect(read.skeleton?.names.length).toBe((await hook(h.page, (g) => g.state().body))!.joints);
-    expect(read.skinWeights).toBeDefined();
+    expect(read.skin).toBeDefined();
     expect(await h.page.locator('#status-line').innerText()).toMatch(/rigged on the body's \d+ joints/);
 
     const [objDownload] = await Promise.all([h.page.waitForEvent('download'), h.page.locator('#export-obj').click()]);
@@ -232,7 +232,7 @@ describe('garment-fit app', () => {
     expect(await h.page.locator('#status-line').innerText()).toMatch(/Fitted/);
     // The body's rig is saved too: a GLB export after the reload is still rigged.
     const glb = await hook(h.page, (g) => g.exportFile('glb'));
-    expect(readGltf(new Uint8Array(Buffer.from(glb.base64, 'base64')), glb.name).skinWeights).toBeDefined();
+    expect(readGltf(new Uint8Array(Buffer.from(glb.base64, 'base64')), glb.name).skin).toBeDefined();
   });
 
   it('cancel stops a fit, and the worker restarts with the inputs re-sent', async () => {

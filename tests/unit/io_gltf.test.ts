@@ -142,14 +142,14 @@ describe('readGltf: skinned meshes are read in their pose', () => {
       const { b, expected } = skinnedStrip(reversed);
       const r = readGltf(b.glb(), 'strip.glb');
       // Vertices 0-3 belong to b0, 6-9 to b1 (skeleton joints 0 and 1 whatever the skin's order).
-      expect(Array.from(r.skinWeights!.joints.subarray(0, 4))).toEqual([0, 0, 0, 0]);
-      expect(r.skinWeights!.joints[4 * 8]).toBe(1);
-      expect(Array.from(r.skinWeights!.weights.subarray(4 * 8, 4 * 8 + 4))).toEqual([1, 0, 0, 0]);
-      expect(r.rig!.names).toEqual(['b0', 'b1']);
-      expect(r.rig!.rootFrameName).toBe('Armature');
-      expect(r.rig!.local[1]).toEqual({ translation: [1, 0, 0], rotation: [0, 0, S45, S45], scale: [1, 1, 1] });
+      expect(Array.from(r.skin!.weights.joints.subarray(0, 4))).toEqual([0, 0, 0, 0]);
+      expect(r.skin!.weights.joints[4 * 8]).toBe(1);
+      expect(Array.from(r.skin!.weights.weights.subarray(4 * 8, 4 * 8 + 4))).toEqual([1, 0, 0, 0]);
+      expect(r.skin!.rig.names).toEqual(['b0', 'b1']);
+      expect(r.skin!.rig.rootFrameName).toBe('Armature');
+      expect(r.skin!.rig.local[1]).toEqual({ translation: [1, 0, 0], rotation: [0, 0, S45, S45], scale: [1, 1, 1] });
       // The posed strip rigged on that rig: shown as posed, and b1 turned back moves it back.
-      const bytes = writeGlb(r.mesh, { skin: { skeleton: r.rig!, ...r.skinWeights! } });
+      const bytes = writeGlb(r.mesh, { skin: { skeleton: r.skin!.rig, ...r.skin!.weights } });
       const { serious } = await validate(bytes);
       expect(serious).toEqual([]);
       expectClose(readGltf(bytes, 'rigged.glb').mesh.positions, expected, 1e-6);
@@ -173,7 +173,7 @@ describe('readGltf: skinned meshes are read in their pose', () => {
       meshes: [{ primitives: [{ attributes: { POSITION: position, JOINTS_0, WEIGHTS_0, JOINTS_1, WEIGHTS_1 } }] }],
       skins: [{ joints: [1, 2, 3, 4, 5] }],
     });
-    const w = readGltf(b.glb(), 'tri.glb').skinWeights!;
+    const w = readGltf(b.glb(), 'tri.glb').skin!.weights;
     const pairs = Array.from({ length: 4 }, (_, k) => [w.joints[k], Math.round(100 * w.weights[k])]).sort((x, y) => y[1] - x[1]);
     expect(pairs).toEqual([[4, 61], [1, 20], [0, 10], [2, 5]]);
   });
@@ -187,7 +187,7 @@ describe('readGltf: skinned meshes are read in their pose', () => {
     nodes.push({ name: 'helper', translation: [0.5, 0, 0], children: [3] });
     const r = readGltf(b.glb(), 'strip.glb');
     expectClose(r.mesh.positions, expected);
-    const l = r.rig!.local[1];
+    const l = r.skin!.rig.local[1];
     expectClose([...l.translation, ...l.rotation, ...l.scale], [1, 0, 0, 0, 0, S45, S45, 1, 1, 1], 1e-9);
     // The bind pose: the strip as stored (straight, at the origin), b1 at x = 1.
     expectClose(r.bindPose!.positions.subarray(0, 6), [0, 0, 0, 0, 0.2, 0]);

@@ -68,7 +68,7 @@ export class App {
   lastFit: FitOutput | null = null;
   /** The joint turn shown by tryRig (0: none), and the skin weights of the fit it moves. */
   rigAngle = 0;
-  private rigWeights: { fit: FitOutput; weights: SkinWeights } | null = null;
+  private rigWeights: { fit: FitOutput; weights: Promise<SkinWeights> } | null = null;
   lastError: string | null = null;
   /** Message of the last failed fit. */
   lastFailure = '';
@@ -484,9 +484,9 @@ export class App {
     const name = `${g.name.replace(/[^\w.-]+/g, '_')}_fitted`;
     if (format === 'glb') {
       const skin = this.work.body?.skin;
-      const weights = skin ? await this.client.skinWeights(skin.weights) : undefined;
-      const data = skin && weights ? writeGlb(fitted, { name: g.name, skin: { skeleton: skin.rig, ...weights } }) : writeGlb(fitted, { name: g.name });
-      return { name: `${name}.glb`, data, type: 'model/gltf-binary', ...(skin && weights && { riggedJoints: skin.rig.names.length }) };
+      const rig = skin && { skeleton: skin.rig, ...(await this.garmentSkinWeights(this.lastFit)) };
+      const data = writeGlb(fitted, { name: g.name, ...(rig && { skin: rig }) });
+      return { name: `${name}.glb`, data, type: 'model/gltf-binary', ...(skin && { riggedJoints: skin.rig.names.length }) };
     }
     const header = `fitted by garment-fit onto ${this.work.body?.name ?? 'a body'}`;
     const text = g.objText ? replaceObjPositions(g.objText, g.name, this.lastFit.positions) : writeObj(fitted, header);
@@ -595,11 +595,21 @@ export class App {
       this.viewer.setResult(fit.positions, fit.normals, fit.distance, fit.distanceCap_m);
       return;
     }
-    if (this.rigWeights?.fit !== fit) this.rigWeights = { fit, weights: await this.client.skinWeights(body.skin.weights) };
+    const weights = await this.garmentSkinWeights(fit);
     if (this.lastFit !== fit || this.rigAngle !== deg) return;   // a newer fit or turn came meanwhile
     const m = turnMatrices(body.skeleton, joint, deg);
     this.viewer.setBodyPositions(skinPositions(body.mesh.positions, body.skin.weights, m));
-    this.viewer.setResult(skinPositions(fit.positions, this.rigWeights.weights, m), null, null, fit.distanceCap_m);
+    this.viewer.setResult(skinPositions(fit.positions, weights, m), null, null, fit.distanceCap_m);
+  }
+
+  /** Skin weights of a fit from the rigged body's, asked of the worker once per fit. */
+  private async garmentSkinWeights(fit: FitOutput): Promise<SkinWeights> {
+    if (this.rigWeights?.fit !== fit) {
+      const weights = this.client.skinWeights(this.work.body!.skin!.weights);
+      weights.catch(() => { if (this.rigWeights?.weights === weights) this.rigWeights = null; });   // asked again next time
+      this.rigWeights = { fit, weights };
+    }
+    return this.rigWeights.weights;
   }
 
   /** Shows a fit; `wall_ms` null for a kept one (shown again, not fitted now). */

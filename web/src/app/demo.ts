@@ -39,9 +39,9 @@ export class DemoLibrary {
       p = this.list().then(async (index) => {
         const entry = index.bodies.find((b) => b.id === id);
         if (!entry) throw new InputError(`there is no demo body '${id}'`);
-        const { mesh, skeleton, rig, skinWeights, bindPose } = readGltf(await fetchBytes(new URL(entry.file, this.base)), `demo body ${entry.file}`);
+        const { mesh, skeleton, skin, bindPose } = readGltf(await fetchBytes(new URL(entry.file, this.base)), `demo body ${entry.file}`);
         if (!skeleton) throw new InputError(`demo body ${entry.file} has no skeleton`);
-        return { name: entry.label, mesh, skeleton, demoId: id, ...(rig && skinWeights && { skin: { rig, weights: skinWeights } }), ...(bindPose && { bindPose }) };
+        return { name: entry.label, mesh, skeleton, demoId: id, ...(skin && { skin }), ...(bindPose && { bindPose }) };
       });
       p.catch(() => this.bodies.delete(id));
       this.bodies.set(id, p);

@@ -1,9 +1,9 @@
 // Reading the user's files into inputs: a body (rigged glTF, or OBJ + skeleton JSON) or a
 // garment (OBJ or glTF; a .gltf may come with its .bin files). Every failure is an
 // InputError with one line naming the file; the caller shows it and keeps the previous inputs.
-import { gltfExternalUris, type BindPose } from '../io/gltf';
+import { gltfExternalUris, type BindPose, type BodySkin } from '../io/gltf';
 import { checkMesh } from '../io/mesh_check';
-import { readMesh, type BodySkin, type ReadMeshResult } from '../io/read_mesh';
+import { readMesh, type ReadMeshResult } from '../io/read_mesh';
 import { checkSkeletonFitsBody, parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import { detectUnits, extents } from '../io/units';

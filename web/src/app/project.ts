@@ -2,8 +2,7 @@
 // JSON document, typed arrays as little-endian base64. Autosave stores the same object with
 // the arrays as they are (IndexedDB clones typed arrays natively).
 import type { EmbeddedSkeleton } from '../core/core';
-import type { NodeTRS } from '../io/gltf';
-import type { BodySkin } from '../io/read_mesh';
+import type { BodySkin, NodeTRS } from '../io/gltf';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import type { Girth, Work } from '../editor/work';
 

@@ -43,7 +43,7 @@ export function readFileChecked(path: string, what: string): Uint8Array {
   return readFileSync(path);
 }
 
-export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, 'skeleton' | 'skinWeights' | 'rig' | 'bindPose'> & { mesh: MeshData } {
+export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, 'skeleton' | 'skin' | 'bindPose'> & { mesh: MeshData } {
   const ext = extname(path).toLowerCase();
   if (!MESH_EXTENSIONS.includes(ext))
     throw new InputError(`${what} file ${path}: unknown extension '${ext || '(none)'}' (expected .obj, .glb or .gltf)`);
@@ -51,7 +51,7 @@ export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, '
   const name = `${what} ${basename(path)}`;
   if (ext === '.obj') return { mesh: parseObj(bytes, name) };
   const g = readGltf(bytes, name);
-  return { mesh: g.mesh, skeleton: g.skeleton, skinWeights: g.skinWeights, rig: g.rig, bindPose: g.bindPose };
+  return { mesh: g.mesh, skeleton: g.skeleton, skin: g.skin, bindPose: g.bindPose };
 }
 
 /** Runs one fit; `log` gets the notes and warnings (one line each). */
@@ -78,11 +78,10 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
   const girths: GirthTarget[] = job.ease ? parseEaseJson(readFileChecked(job.ease, 'ease'), `ease ${basename(job.ease)}`) : [];
   const readMs = performance.now() - t0;
   // A GLB fitted onto a rigged glTF body is rigged on its skeleton, to animate with it.
-  let rig = outExt === '.glb' && !job.noRig && !job.bodySkeleton ? body.rig : undefined;
-  if (rig && !body.skinWeights) {
+  const rigged = outExt === '.glb' && !job.noRig && !job.bodySkeleton;
+  if (rigged && body.skeleton && !body.skin)
     log(`note: ${basename(job.out)} is not rigged: some vertices of body ${basename(job.body)} have no skin weights`);
-    rig = undefined;
-  }
+  const skin = rigged ? body.skin : undefined;
 
   const fit = fitMeshes(await loadCoreNode(), {
     body: { mesh: body.mesh, name: `body ${basename(job.body)}` },
@@ -91,14 +90,14 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     garmentSkeleton, regions, girths, under,
     stages: job.stages,
     coreOptions: job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {},
-    ...(rig && { bodySkin: body.skinWeights }),
+    ...(skin && { bodySkin: skin.weights }),
     // The skin's bind pose belongs to its own joints, not to a skeleton given beside it.
     ...(body.bindPose && !job.bodySkeleton && { bodyBindPose: body.bindPose }),
   }, log);
   const { fitted, toGarmentUnits, report } = fit;
   report.timings_ms.read_inputs = readMs;
   writeAtomic(job.out, outExt === '.glb'
-    ? fittedGlb(fit, basename(job.garment, extname(job.garment)), rig)
+    ? fittedGlb(fit, basename(job.garment, extname(job.garment)), skin?.rig)
     : new TextEncoder().encode(writeObj(toGarmentUnits(fitted), `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`)));
   if (job.report) writeAtomic(job.report, new TextEncoder().encode(JSON.stringify(report, null, 2) + '\n'));
   return report;

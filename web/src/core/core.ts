@@ -255,8 +255,6 @@ export class FitSession {
     return out;
   }
 
-  /** DESIGN.md's metrics of any positions of the garment (input vertex order) on the body,
-   *  e.g. the garment as designed or another tool's fit, on the same scale as report().metrics. */
   /**
    * Skin weights of the current result from the body's (4 joints and 4 weights per vertex, joint
    * indices into the body skeleton), so that the fitted garment animates with the body's rig.
@@ -275,6 +273,8 @@ export class FitSession {
     return out;
   }
 
+  /** DESIGN.md's metrics of any positions of the garment (input vertex order) on the body,
+   *  e.g. the garment as designed or another tool's fit, on the same scale as report().metrics. */
   measure(positions: Float64Array | Float32Array): NonNullable<FitReport['metrics']> {
     if (positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');
     this.call((a) => this.m._gf_measure(this.handle, a.put(f64(positions)), positions.length / 3));

@@ -2,8 +2,7 @@
 // regions, girths). Everything else (the fitted result, metrics) is derived by the core.
 // Arrays here are never mutated in place: an edit replaces them (history keeps the old ones).
 import type { EmbeddedSkeleton, GirthCurve, Plane } from '../core/core';
-import type { BindPose } from '../io/gltf';
-import type { BodySkin } from '../io/read_mesh';
+import type { BindPose, BodySkin } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
 
 export interface BodyInput {

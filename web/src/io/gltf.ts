@@ -208,15 +208,20 @@ export interface GltfReadResult {
   mesh: MeshData;
   /** The skin's joints, posed, when the mesh is skinned. */
   skeleton?: SkeletonData;
-  /** The skin's weights, when every vertex has some: 4 per vertex, joints index `skeleton`. */
-  skinWeights?: { joints: Uint16Array; weights: Float32Array };
-  /** The skin's joint nodes as the file has them, to rig what is fitted onto this body. */
-  rig?: GltfRig;
+  /** The skin's joint nodes and weights, when every vertex has some: to rig what is fitted onto it. */
+  skin?: BodySkin;
   /** The skinned mesh and its skeleton in the bind pose (the pose it was modelled in). */
   bindPose?: BindPose;
   meshName: string;
   /** One line each: what was chosen or ignored, for the user. */
   notes: string[];
+}
+
+/** A rigged body's skin: its joint nodes as the file has them, and 4 weights per vertex (joints
+ *  index the skeleton read with it). */
+export interface BodySkin {
+  rig: GltfRig;
+  weights: { joints: Uint16Array; weights: Float32Array };
 }
 
 /** A rigged body in its bind pose: vertex positions and the skeleton's joints and tails. */
@@ -643,7 +648,6 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
       for (const c of bindChunks) { positions.set(c, o); o += c.length; }
       result.bindPose = { positions, ...bind };
     }
-    result.rig = skinRig(skin, skeleton, slotOf, nodes, parent, world);
     if (weightChunks.length === posChunks.length && !unweighted) {
       const joints = new Uint16Array(4 * nv), weights = new Float32Array(4 * nv);
       o = 0;
@@ -652,7 +656,7 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
         weights.set(c.w, o);
         o += c.j.length;
       }
-      result.skinWeights = { joints, weights };
+      result.skin = { rig: skinRig(skin, skeleton, slotOf, nodes, parent, world), weights: { joints, weights } };
     }
   }
   return result;

@@ -1,7 +1,7 @@
 // One entry point for "a mesh file the user gave": picks the reader by extension (or content).
 import { InputError, type FileInput, type MeshData, type SkeletonData } from './types';
 import { parseObj } from './obj';
-import { readGltf, type BindPose, type GltfReadResult, type ReadGltfOptions } from './gltf';
+import { readGltf, type BindPose, type BodySkin, type ReadGltfOptions } from './gltf';
 
 export interface ReadMeshResult {
   mesh: MeshData;
@@ -13,12 +13,6 @@ export interface ReadMeshResult {
   bindPose?: BindPose;
   format: 'obj' | 'gltf';
   notes: string[];
-}
-
-/** A rigged body's joints and weights, as its glTF has them. */
-export interface BodySkin {
-  rig: NonNullable<GltfReadResult['rig']>;
-  weights: NonNullable<GltfReadResult['skinWeights']>;
 }
 
 function looksLikeGlb(input: FileInput): boolean {
@@ -34,7 +28,7 @@ export function readMesh(name: string, input: FileInput, options: ReadGltfOption
     const r = readGltf(input, name, options);
     const out: ReadMeshResult = { mesh: r.mesh, format: 'gltf', notes: r.notes };
     if (r.skeleton) out.skeleton = r.skeleton;
-    if (r.rig && r.skinWeights) out.skin = { rig: r.rig, weights: r.skinWeights };
+    if (r.skin) out.skin = r.skin;
     if (r.bindPose) out.bindPose = r.bindPose;
     return out;
   }

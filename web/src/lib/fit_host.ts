@@ -3,8 +3,8 @@
 // The environment supplies the two things that differ: how the core loads and how bytes are read.
 import { CoreError, type GarmentFitCore } from '../core/core';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
-import { gltfExternalUris, type BindPose } from '../io/gltf';
-import { readMesh, type BodySkin } from '../io/read_mesh';
+import { gltfExternalUris, type BindPose, type BodySkin } from '../io/gltf';
+import { readMesh } from '../io/read_mesh';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type FileInput, type MeshData, type SkeletonData } from '../io/types';
 import { fitMeshes, fittedGlb, type NamedMesh } from './fit_meshes';
