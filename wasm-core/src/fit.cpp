@@ -479,9 +479,7 @@ SkinWeights Fitter::skin_weights(const SkinWeights& body) {
   TriangleBvh body_only;
   if (!under_.empty()) body_only = TriangleBvh(body_);
   const TriangleBvh& bvh = under_.empty() ? support_inside_->bvh() : body_only;
-  TriMesh welded = welded_.mesh;
-  for (int i = 0; i < result_.rows(); ++i) welded.V.row(welded_.to_welded[i]) = result_.row(i);
-  const SkinWeights w = transfer_skin_weights(welded, body_, bvh, body);
+  const SkinWeights w = transfer_skin_weights(TriMesh{welded_result_, welded_.mesh.F}, body_, bvh, body);
   SkinWeights out{MatX4i(result_.rows(), 4), MatX4(result_.rows(), 4)};
   for (int i = 0; i < result_.rows(); ++i) {
     out.joint.row(i) = w.joint.row(welded_.to_welded[i]);
