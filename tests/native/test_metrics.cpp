@@ -91,11 +91,13 @@ TEST(MeasureFit, OpenBandExcludesBoundaryAndOrientsOutwards) {
   for (const gf::TriMesh& g : {band(gf::test::uv_sphere(0.98, 24, 32), -0.6, 0.6),
                                reversed(band(gf::test::uv_sphere(0.98, 24, 32), -0.6, 0.6))}) {
     const gf::FitMetrics m = gf::measure_fit(g, g.V, body().mesh, body().inside, gf::VecX());
-    // Body vertices near the band's rims have a closest triangle touching the boundary.
+    // Every triangle of the band's rim strip (latitudes 30-37.5 degrees) touches its boundary,
+    // so the body vertices over it are not covered. Those of latitude 30 sit on a vertex of the
+    // band (the body's rows are twice as fine), which a triangle off the boundary holds too:
+    // covered, whichever triangle a closest-point search returns.
     int within = 0;
     for (int v = 0; v < body().mesh.V.rows(); ++v) within += std::abs(body().mesh.V(v, 1)) < 0.55;
-    EXPECT_GT(m.body_covered_vertices, within / 2);
-    EXPECT_LT(m.body_covered_vertices, within);
+    EXPECT_EQ(m.body_covered_vertices, within);
     EXPECT_DOUBLE_EQ(m.body_outside_garment, 1.0);   // the band is 2 cm inside the body
   }
   const gf::TriMesh loose = band(gf::test::uv_sphere(1.03, 24, 32), -0.6, 0.6);

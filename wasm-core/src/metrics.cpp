@@ -112,6 +112,35 @@ MatX3 oriented_face_normals(const MatX3& V, const MatX3i& F, const std::vector<i
   return n;
 }
 
+// Faces around each vertex.
+std::vector<std::vector<int>> vertex_faces(const MatX3i& F, int nv) {
+  std::vector<std::vector<int>> faces(nv);
+  for (int f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) faces[F(f, k)].push_back(f);
+  return faces;
+}
+
+// The faces that hold the closest point cp: its triangle alone for a point inside it, the faces
+// around the edge or vertex it lies on otherwise.
+void faces_at(const MatX3i& F, const std::vector<std::vector<int>>& faces_of,
+              const ClosestPoint& cp, std::vector<int>& out) {
+  constexpr double kOnFeature = 1e-9;   // barycentric coordinate taken as zero
+  out.clear();
+  int corner[3], count = 0;
+  for (int k = 0; k < 3; ++k)
+    if (cp.bary[k] > kOnFeature) corner[count++] = F(cp.triangle, k);
+  if (count == 3 || count == 0) {
+    out.push_back(cp.triangle);
+    return;
+  }
+  for (int f : faces_of[corner[0]]) {
+    bool holds = true;
+    for (int j = 1; j < count; ++j)
+      holds &= F(f, 0) == corner[j] || F(f, 1) == corner[j] || F(f, 2) == corner[j];
+    if (holds) out.push_back(f);
+  }
+}
+
 // numpy.percentile(x, q) with linear interpolation; x is reordered.
 double percentile(std::vector<double>& x, double q) {
   if (x.empty()) return 0;
@@ -186,15 +215,29 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
   // folded cuff or a neck above a collar (closest point on the fold), a wrist inside a cuff's
   // lining (whose normal the garment's orientation turns towards the body), a hand resting on
   // a flap.
+  // A closest point on an edge or a vertex of G is as close on every face around it, and
+  // which of them decides is arbitrary (eval/metrics.py takes whichever its tree finds first):
+  // the vertex counts as covered, and as outside, if it is so on any of them, an upper bound.
+  const std::vector<std::vector<int>> faces_of = vertex_faces(F, nv);
+  const auto off_boundary = [&](int t) {
+    return !boundary[F(t, 0)] && !boundary[F(t, 1)] && !boundary[F(t, 2)];
+  };
+  std::vector<int> around;
   int covered = 0, through = 0, poking = 0;
   for (int v = 0; v < body.V.rows(); ++v) {
     const Vec3 p = body.V.row(v);
     const ClosestPoint cp = garment_inside.bvh().closest(p, kCoverRadius_m);
     if (cp.triangle < 0 || !(cp.distance < kCoverRadius_m)) continue;
-    const int t = cp.triangle;
-    if (boundary[F(t, 0)] || boundary[F(t, 1)] || boundary[F(t, 2)]) continue;
+    faces_at(F, faces_of, cp, around);
+    bool is_covered = false, is_outside = false;
+    for (int t : around) {
+      if (!off_boundary(t)) continue;
+      is_covered = true;
+      is_outside |= (p - cp.point).dot(normal.row(t).transpose()) > kInsideTolerance_m;
+    }
+    if (!is_covered) continue;
     ++covered;
-    if (!((p - cp.point).dot(normal.row(t).transpose()) > kInsideTolerance_m)) continue;
+    if (!is_outside) continue;
     ++through;
     poking += body_inside.signed_distance(cp.point) < -kInsideTolerance_m;
   }
