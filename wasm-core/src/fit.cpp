@@ -31,6 +31,13 @@ using Clock = std::chrono::steady_clock;
 // 40 meets +2/+4/+8 cm targets within 0.4 mm on the procedural cylinder, while still bowing to penetration fixes.
 constexpr double kGirthLambda = 40.0;
 
+// The fit warns that the body cuts into itself when penetrations exceed this share (DESIGN's
+// bound) and at least kCutTriangles buried body triangles lie within kCutReach_m of the garment
+// (a few buried ones, between touching fingers, are common and harmless).
+constexpr double kPenetrationNote = 0.005;
+constexpr int kCutTriangles = 20;
+constexpr double kCutReach_m = 0.02;
+
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -313,6 +320,9 @@ const TriMesh& Fitter::support() {
     support_normals_ = vertex_normals(support_.V, support_.F);
     support_ready_ = true;
     timings_ms_["body_bvh"] = ms_since(t0);   // and its inside test, once per body and layers
+    int buried = 0;
+    for (int f = 0; f < body_.F.rows(); ++f) buried += support_inside_->buried(f);
+    counts_["body_buried_triangles"] = buried;
     support_t_ready_ = false;
   }
   if (!support_t_ready_) {
@@ -504,6 +514,25 @@ void Fitter::measure() {
   const auto t0 = Clock::now();
   // Measured against what the garment must stay outside of: the body and its under layers.
   metrics_ = measure_fit(garment_, result_, support_, *support_inside_, support_t_);
+  // Where the body cuts into itself under the garment (arms posed into the torso), cloth
+  // between the two parts is inside one of them whatever the fit does: say so when the numbers
+  // show penetrations, so that the user fixes the pose rather than the garment.
+  fit_warnings_.clear();
+  if (metrics_.garment_inside_body > kPenetrationNote || metrics_.body_poking_through > kPenetrationNote) {
+    const TriangleBvh fitted(TriMesh{result_, garment_.F});
+    int cut = 0;
+    for (int f = 0; f < body_.F.rows(); ++f) {
+      if (!support_inside_->buried(f)) continue;
+      const Vec3 c = (body_.V.row(body_.F(f, 0)) + body_.V.row(body_.F(f, 1)) + body_.V.row(body_.F(f, 2))) / 3.0;
+      cut += fitted.closest(c, kCutReach_m).triangle >= 0;
+    }
+    if (cut >= kCutTriangles)
+      fit_warnings_.push_back(
+          "the body cuts into itself under the garment (" + std::to_string(cut) +
+          " of its triangles lie inside another part of it: an arm posed into the torso, a thigh "
+          "into the belly); cloth between the two parts stays inside one of them. Pose them "
+          "apart for a clean fit");
+  }
   timings_ms_["metrics"] = ms_since(t0);
   done_ = 4;
 }
@@ -584,9 +613,11 @@ std::string Fitter::report_json() const {
     out << "]";
   }
   out << ",\"warnings\":[";
-  for (size_t i = 0; i < warnings_.size(); ++i) {
+  std::vector<std::string> warnings = warnings_;
+  if (done_ >= 4) warnings.insert(warnings.end(), fit_warnings_.begin(), fit_warnings_.end());
+  for (size_t i = 0; i < warnings.size(); ++i) {
     out << (i ? "," : "") << '"';
-    for (const char ch : warnings_[i]) {
+    for (const char ch : warnings[i]) {
       if (ch == '"' || ch == '\\') out << '\\';
       if (ch >= 0 && ch < 0x20) continue;
       out << ch;

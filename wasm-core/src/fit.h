@@ -125,7 +125,8 @@ class Fitter {
   FitMetrics metrics_;
   std::map<std::string, double> timings_ms_;
   std::map<std::string, double> counts_;
-  std::vector<std::string> warnings_;
+  std::vector<std::string> warnings_;        // about the inputs (kept until the body changes)
+  std::vector<std::string> fit_warnings_;    // about the last measured fit
 };
 
 }  // namespace gf

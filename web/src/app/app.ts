@@ -699,5 +699,7 @@ function fitSummary(w: Work, report: FitReport, wall_ms: number | null): string 
   const parts = [wall_ms === null ? `Fitted ${what} (kept from before).` : `Fitted ${what} in ${Math.round(wall_ms)} ms.`];
   if (m) parts.push(`${(100 * m.garment_inside_body).toFixed(1)} % inside the body, stretch p95 ${(100 * m.edge_strain_p95).toFixed(1)} %.`);
   else parts.push('Measuring…');
+  const warnings = report.warnings?.length ?? 0;
+  if (warnings) parts.push(`${warnings === 1 ? 'One warning' : `${warnings} warnings`} in the panel.`);
   return parts.join(' ');
 }

@@ -49,6 +49,10 @@ export function renderMetrics(table: HTMLTableElement, report: FitReport | null,
     row('Contact in loading regions', mm(m.loading_contact_mm), 'Mean distance to the body where the garment rests on it (shoulders, waist…)');
     if (m.flipped_faces) row('Flipped faces', String(m.flipped_faces), 'Triangles turned inside out by the fit', true);
   }
+  if (report.warnings?.length) {
+    section('Warnings');
+    for (const w of report.warnings) table.append(el('tr', {}, el('td', { colspan: '2', class: 'warning' }, w)));
+  }
   if (report.girths?.length) {
     section('Edited girths (fitted / target)');
     report.girths.forEach((g, i) =>
