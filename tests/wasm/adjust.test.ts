@@ -26,6 +26,23 @@ function fitOnCylinder(garment: MeshData, setup?: (s: FitSession) => void): { se
 
 const radius = (p: Float64Array, i: number) => Math.hypot(p[3 * i], p[3 * i + 2]);
 
+// Whether segment p[a] -> p[b] passes through triangle (p[i], p[j], p[k]) (Moller-Trumbore).
+function segmentCrossesTriangle(p: Float64Array, a: number, b: number, i: number, j: number, k: number): boolean {
+  const v = (x: number) => [p[3 * x], p[3 * x + 1], p[3 * x + 2]];
+  const sub = (x: number[], y: number[]) => [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+  const cross = (x: number[], y: number[]) => [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
+  const dot = (x: number[], y: number[]) => x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+  const o = v(a), d = sub(v(b), o), t0 = v(i), e1 = sub(v(j), t0), e2 = sub(v(k), t0);
+  const h = cross(d, e2), det = dot(e1, h);
+  if (Math.abs(det) < 1e-30) return false;
+  const s = sub(o, t0), u = dot(s, h) / det;
+  if (u <= 0 || u >= 1) return false;
+  const q = cross(s, e1), w = dot(d, q) / det;
+  if (w <= 0 || u + w >= 1) return false;
+  const t = dot(e2, q) / det;
+  return t > 0 && t < 1;
+}
+
 describe('local adjustment', () => {
   it('pushes a tube that starts 2 cm inside a cylinder body out of it', () => {
     const garment = cylinderGarment(() => BODY_R - 0.02);
@@ -118,5 +135,54 @@ describe('local adjustment', () => {
     // Each coat vertex lies outside the sweater polygon (36 vs 40 segments: allow the chord sag).
     for (let i = 0; i < fitted.length / 3; i++) expect(radius(fitted, i)).toBeGreaterThan(innerR * Math.cos(Math.PI / 40) - 0.001);
     session.dispose();
+  });
+
+  it('keeps a lining under its shell when the body pushes the lining out', () => {
+    // One garment of two nested tubes: a ruffled lining 5-15 mm inside the body and a shell
+    // 5 mm outside it. Pushed out of the body, the ruffle keeps its depth and its crests would
+    // go through the shell.
+    const lining = cylinderGarment((_, a) => BODY_R - 0.005 - 0.005 * (1 + Math.sin(8 * a)), 0.3, 0.7, 21, 64);
+    const shell = cylinderGarment(() => BODY_R + 0.005, 0.25, 0.75, 26, 36);
+    const n = lining.positions.length / 3;
+    const garment: MeshData = {
+      positions: Float64Array.from([...lining.positions, ...shell.positions]),
+      indices: Uint32Array.from([...lining.indices, ...Array.from(shell.indices, (i) => i + n)]),
+    };
+    const fit = (resolve: number) => {
+      const { session, fitted } = fitOnCylinder(garment, (s) => s.setOption('resolve_self_crossings', resolve));
+      const counts = session.report().counts;
+      session.dispose();
+      const liningMax = Math.max(...Array.from({ length: n }, (_, i) => radius(fitted, i)));
+      // Edges of either tube through triangles of the other, counted here: each edge against
+      // the triangles of the other tube in its own and the neighbouring cells of (angle, height).
+      const f = garment.indices, split = lining.indices.length;
+      const cell = (v: number) => [Math.floor(((Math.atan2(fitted[3 * v + 2], fitted[3 * v]) + Math.PI) / (2 * Math.PI)) * 24), Math.floor(fitted[3 * v + 1] / 0.05)];
+      const grid = new Map<string, number[]>();
+      for (let t = 0; t < f.length; t += 3)
+        for (const key of new Set([0, 1, 2].map((k) => cell(f[t + k]).join(',')))) {
+          if (!grid.has(key)) grid.set(key, []);
+          grid.get(key)!.push(t);
+        }
+      let crossings = 0;
+      for (let e = 0; e < f.length; e += 3)
+        for (let k = 0; k < 3; k++) {
+          const a = f[e + k], b = f[e + (k + 1) % 3];
+          const [c, r] = cell(a), seen = new Set<number>();
+          for (let dc = -1; dc <= 1; dc++)
+            for (let dr = -1; dr <= 1; dr++)
+              for (const t of grid.get(`${(c + dc + 24) % 24},${r + dr}`) ?? []) {
+                if ((t < split) === (e < split) || seen.has(t)) continue;
+                seen.add(t);
+                crossings += segmentCrossesTriangle(fitted, a, b, f[t], f[t + 1], f[t + 2]) ? 1 : 0;
+              }
+        }
+      return { counts, liningMax, crossings };
+    };
+    const off = fit(0);
+    expect(off.crossings).toBeGreaterThan(100);   // the case is real: the crests go through
+    const on = fit(1);
+    expect(on.crossings).toBe(0);
+    expect(on.counts.self_crossings).toBe(0);
+    expect(on.liningMax).toBeGreaterThan(off.liningMax - 0.001);   // the ruffle is kept
   });
 });

@@ -609,6 +609,79 @@ void TriangleBvh::triangles_near(const Vec3& p, double radius, std::vector<int>&
   }
 }
 
+void TriangleBvh::overlapping_pairs(std::vector<std::pair<int, int>>& out, const char* moved) const {
+  out.clear();
+  if (nodes_.empty()) return;
+  // Nodes holding a flagged triangle (children come after their parent: one backward sweep).
+  std::vector<char> live(nodes_.size(), 1);
+  if (moved) {
+    for (int i = int(nodes_.size()) - 1; i >= 0; --i) {
+      const Node& node = nodes_[i];
+      live[i] = 0;
+      if (node.leaf()) {
+        for (int t = node.index; t < node.index + node.count && !live[i]; ++t) live[i] = moved[order_[t]];
+      } else {
+        live[i] = live[node.index] || live[node.index + 1];
+      }
+    }
+  }
+  auto overlap = [](const float* alo, const float* ahi, const float* blo, const float* bhi) {
+    return alo[0] <= bhi[0] && blo[0] <= ahi[0] && alo[1] <= bhi[1] && blo[1] <= ahi[1] &&
+           alo[2] <= bhi[2] && blo[2] <= ahi[2];
+  };
+  // Per triangle in order_: its box, for the leaf-level test.
+  const size_t n = order_.size();
+  std::vector<float> box(6 * n);
+  for (size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double* c = &corners_[9 * i];
+      box[6 * i + k] = round_down(std::min(c[k], std::min(c[3 + k], c[6 + k])));
+      box[6 * i + 3 + k] = round_up(std::max(c[k], std::max(c[3 + k], c[6 + k])));
+    }
+  auto leaf_pairs = [&](const Node& a, const Node& b, bool same) {
+    for (int i = a.index; i < a.index + a.count; ++i)
+      for (int j = same ? i + 1 : b.index; j < b.index + b.count; ++j) {
+        if (!overlap(&box[6 * size_t(i)], &box[6 * size_t(i) + 3], &box[6 * size_t(j)], &box[6 * size_t(j) + 3]))
+          continue;
+        const int ti = order_[i], tj = order_[j];
+        if (moved && !moved[ti] && !moved[tj]) continue;
+        bool shared = false;
+        for (int p = 0; p < 3; ++p)
+          for (int q = 0; q < 3; ++q) shared |= F_(ti, p) == F_(tj, q);
+        if (!shared) out.emplace_back(std::min(ti, tj), std::max(ti, tj));
+      }
+  };
+  // Node pairs to visit; (a, a) stands for the pairs within a.
+  std::vector<std::pair<int, int>> stack{{0, 0}};
+  while (!stack.empty()) {
+    const auto [ia, ib] = stack.back();
+    stack.pop_back();
+    const Node& a = nodes_[ia];
+    const Node& b = nodes_[ib];
+    if (!live[ia] && !live[ib]) continue;
+    if (ia == ib) {
+      if (a.leaf()) {
+        leaf_pairs(a, a, true);
+      } else {
+        stack.push_back({a.index, a.index});
+        stack.push_back({a.index + 1, a.index + 1});
+        stack.push_back({a.index, a.index + 1});
+      }
+      continue;
+    }
+    if (!overlap(a.lo, a.hi, b.lo, b.hi)) continue;
+    if (a.leaf() && b.leaf()) {
+      leaf_pairs(a, b, false);
+    } else if (!a.leaf() && (b.leaf() || ia < ib)) {   // descend one side (a parent first)
+      stack.push_back({a.index, ib});
+      stack.push_back({a.index + 1, ib});
+    } else {
+      stack.push_back({ia, b.index});
+      stack.push_back({ia, b.index + 1});
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // InsideTest
 

@@ -53,6 +53,11 @@ class TriangleBvh {
   // out is cleared first.
   void triangles_near(const Vec3& p, double radius, std::vector<int>& out) const;
 
+  // Every pair of triangles (i < j) whose bounding boxes overlap and that share no vertex: the
+  // candidates for the mesh passing through itself. With `moved` (a flag per triangle), only
+  // the pairs with a flagged triangle. out is cleared first.
+  void overlapping_pairs(std::vector<std::pair<int, int>>& out, const char* moved = nullptr) const;
+
   const MatX3& positions() const { return V_; }
   const MatX3i& triangles() const { return F_; }
 

@@ -255,6 +255,9 @@ void Fitter::set_option(const std::string& name, double value) {
   } else if (name == "rigidity_passes") {
     options_.rigidity_passes = std::clamp(int(value), 0, 50);
     invalidate(Stage::align);
+  } else if (name == "resolve_self_crossings") {
+    options_.resolve_self_crossings = value != 0;
+    invalidate(Stage::adjust);
   } else if (name == "weld_tolerance_m") {
     options_.weld_tolerance_m = std::clamp(value, 0.0, 0.01);
     invalidate(Stage::prepare);
@@ -417,6 +420,7 @@ void Fitter::adjust() {
   opts.max_iterations = options_.max_penetration_iterations;
   opts.offset_m = options_.penetration_offset_m;
   opts.cover_depth_m = options_.cover_depth_m;
+  opts.resolve_self_crossings = options_.resolve_self_crossings;
   if (!plain_adjusted_ready_) {
     plain_adjusted_ = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
                                         support_t_, opts, {}, &adjust_report_);
@@ -470,6 +474,8 @@ void Fitter::adjust() {
   counts_["penetration_factorizations"] = adjust_report_.factorizations;
   counts_["penetration_normal_exits"] = adjust_report_.normal_exits;
   counts_["penetration_converged"] = adjust_report_.converged ? 1 : 0;
+  counts_["self_crossings"] = adjust_report_.self_crossings;
+  counts_["apart_constraints"] = adjust_report_.apart_constraints;
   counts_["loading_constraints"] = adjust_report_.loading_constraints;
   welded_result_ = adjusted;
   result_ = unweld(welded_, adjusted);

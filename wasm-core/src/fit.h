@@ -28,6 +28,7 @@ struct FitOptions {
   double max_body_distance_m = 1.0;  // a garment farther than this from the body is refused
   int rigidity_passes = 4;            // as-rigid-as-possible passes of the alignment (0: the
                                       // paper's linear solve alone)
+  bool resolve_self_crossings = AdjustOptions().resolve_self_crossings;
 };
 
 struct GirthReport {

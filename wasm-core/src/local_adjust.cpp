@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "metrics.h"
+#include "self_crossing.h"
 
 namespace gf {
 
@@ -37,6 +38,18 @@ constexpr double kPatchRadius = 0.03;
 constexpr double kNormalExitDepth = 0.01;
 constexpr double kNormalExitCos = 0.7071;
 constexpr double kNormalExitReach = 0.02;
+// A crossing of G through itself is undone by the layer that was outside at rest moving out,
+// when the edge lay on one side of the triangle at rest within this distance of it (nested
+// layers: a turned-in cuff in its sleeve, a lining in its shell).
+constexpr double kNestedReach = 0.05;
+constexpr int kDesignedCrossingRings = 2;
+// Triangles that moved less than this since G's crossings were last found keep their crossings.
+constexpr double kStill_m = 1e-6;
+// Passes go on for crossings of G through itself while they get fewer, or for this many more.
+constexpr int kCrossingPatience = 3;
+// First lambda of a constraint that moves a layer of G off another, against the detail term:
+// a crossing is local, and a local bump costs that term much more than the body's fixes do.
+constexpr double kApartWeight = 0.1;
 
 // Wall-clock laps into report fields (ms).
 struct Timer {
@@ -118,13 +131,23 @@ struct CoverHit {
   bool penetrating;
 };
 
+// A point of G on the wrong side of another layer of G (an edge crossing a triangle), and
+// where it goes. key: the vertex, or nv + triangle * nv + vertex for a point of a triangle.
+struct CrossingHit {
+  long long key;
+  Eigen::Vector3i vertex;
+  Vec3 weight;
+  Vec3 target;
+};
+
 // The constraints' lambda summed per w (their part of the system), sorted by w.
 std::vector<RankOneTerm> constraint_weights(const std::vector<SurfaceConstraint>& fixed,
                                            const std::vector<SurfaceConstraint>& pen,
-                                           const std::vector<SurfaceConstraint>& cover) {
+                                           const std::vector<SurfaceConstraint>& cover,
+                                           const std::vector<SurfaceConstraint>& apart) {
   std::vector<RankOneTerm> w;
-  w.reserve(fixed.size() + pen.size() + cover.size());
-  for (const auto* list : {&fixed, &pen, &cover})
+  w.reserve(fixed.size() + pen.size() + cover.size() + apart.size());
+  for (const auto* list : {&fixed, &pen, &cover, &apart})
     for (const auto& c : *list)
       if (c.lambda != 0) w.push_back({c.vertex, c.weight, c.lambda});
   std::sort(w.begin(), w.end(), w_less);
@@ -168,6 +191,7 @@ struct LocalAdjuster::WarmStart {
   const double* body_data = nullptr;
   Eigen::Index body_rows = 0;
   double search_radius_m = 0, cover_distance_m = 0, cover_depth_m = 0, offset_m = 0;
+  bool resolve_self_crossings = true;
   std::vector<ClosestPoint> start_closest;
   std::vector<InsideHit> inside;
   int inside_count = 0;
@@ -177,8 +201,12 @@ struct LocalAdjuster::WarmStart {
   TriangleBvh garment_bvh;
   std::vector<CoverHit> outside;
   int outside_count = 0;
-  std::vector<SurfaceConstraint> pen, cover;
+  std::vector<CrossingHit> crossing;
+  std::vector<SurfaceConstraint> pen, cover, apart;
   std::vector<int> pen_of, cover_of;
+  std::unordered_map<long long, int> apart_of;
+  std::vector<EdgeCrossing> end_crossings;
+  MatX3 end_crossings_at;
   // The tests' state at the end of the call: an edit's solve moves G from there, only near the
   // edit, so most body vertices' slack still holds and the next call skips them.
   MatX3 end_x, end_last_x;
@@ -189,7 +217,8 @@ struct LocalAdjuster::WarmStart {
   bool matches(const MatX3& s, const TriMesh& body, const AdjustOptions& o) const {
     return body_data == body.V.data() && body_rows == body.V.rows() &&
            search_radius_m == o.search_radius_m && cover_distance_m == o.cover_distance_m &&
-           cover_depth_m == o.cover_depth_m && offset_m == o.offset_m && start.rows() == s.rows() &&
+           cover_depth_m == o.cover_depth_m && offset_m == o.offset_m &&
+           resolve_self_crossings == o.resolve_self_crossings && start.rows() == s.rows() &&
            start == s;
   }
 };
@@ -300,6 +329,22 @@ void LocalAdjuster::precompute(const TriMesh& rest) {
     const int r = find_root(root, f);
     if (id[r] < 0) id[r] = patches_++;
     patch_[f] = id[r];
+  }
+  // Crossings G has as given (layers of an outfit modelled through each other) stay: only those
+  // the fit makes are undone.
+  // The intersection curve of two such layers slides over both as they move, so their
+  // neighbourhood (two rings around the crossing edges and triangles) is left alone too.
+  designed_crossing_.assign(n, 0);
+  for (const EdgeCrossing& c : self_crossings(TriangleBvh(rest))) {
+    designed_crossing_[c.a] = designed_crossing_[c.b] = 1;
+    for (int k = 0; k < 3; ++k) designed_crossing_[rest.F(c.triangle, k)] = 1;
+  }
+  for (int ring = 0; ring < kDesignedCrossingRings; ++ring) {
+    std::vector<char> grown = designed_crossing_;
+    for (int v = 0; v < n; ++v)
+      if (designed_crossing_[v])
+        for (int a = adjacency_start_[v]; a < adjacency_start_[v + 1]; ++a) grown[adjacency_[a]] = 1;
+    designed_crossing_.swap(grown);
   }
   ready_ = true;
 }
@@ -609,11 +654,89 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     }
     candidates.resize(kept);
   };
+  // G through itself (not as given): the layer that was outside at rest moves out over the
+  // other (see kNestedReach). Uses garment_bvh and face_normal as detect_outside left them.
+  std::vector<CrossingHit> crossing;
+  int crossing_count = 0;
+  // Only pairs with a triangle that moved since the last test are tested again.
+  std::vector<EdgeCrossing> crossings;
+  MatX3 crossings_at;   // G where they were found
+  if (warm) crossings = warm_->end_crossings, crossings_at = warm_->end_crossings_at;
+  auto detect_crossings = [&](const MatX3& X) {
+    crossing.clear();
+    crossing_count = 0;
+    if (!options.resolve_self_crossings) return;
+    if (crossings_at.rows() != n_) {
+      crossings = self_crossings(garment_bvh);
+    } else {
+      std::vector<char> moved(n_), moved_face(nf);
+      for (int i = 0; i < n_; ++i)
+        moved[i] = (X.row(i) - crossings_at.row(i)).squaredNorm() > kStill_m * kStill_m;
+      for (int f = 0; f < nf; ++f) moved_face[f] = moved[F_(f, 0)] || moved[F_(f, 1)] || moved[F_(f, 2)];
+      std::vector<EdgeCrossing> found = self_crossings(garment_bvh, moved_face.data());
+      for (const EdgeCrossing& c : crossings)
+        if (!moved[c.a] && !moved[c.b] && !moved_face[c.triangle]) found.push_back(c);
+      sort_crossings(found);
+      crossings.swap(found);
+    }
+    crossings_at = X;
+    // One hit per moved point: the largest move asked of it.
+    std::unordered_map<long long, std::pair<size_t, double>> hit_of;   // key -> (hit, move)
+    auto add = [&](long long key, const Eigen::Vector3i& vertex, const Vec3& weight,
+                   const Vec3& target, double move) {
+      const auto [found, fresh] = hit_of.try_emplace(key, crossing.size(), move);
+      if (fresh) {
+        crossing.push_back({key, vertex, weight, target});
+      } else if (move > found->second.second) {
+        crossing[found->second.first] = {key, vertex, weight, target};
+        found->second.second = move;
+      }
+    };
+    for (const EdgeCrossing& c : crossings) {
+      const int t = c.triangle;
+      if (designed_crossing_[c.a] || designed_crossing_[c.b] || designed_crossing_[F_(t, 0)] ||
+          designed_crossing_[F_(t, 1)] || designed_crossing_[F_(t, 2)])
+        continue;
+      // Inside the body (parts of it cutting into each other) the body's fixes rule.
+      const Vec3 point = (1 - c.t) * X.row(c.a).transpose() + c.t * X.row(c.b).transpose();
+      if (body_inside.signed_distance(point) < 0) continue;
+      // Nested at rest: the edge wholly on one side of the triangle, near it. Parts that were
+      // apart (a sleeve pressed into the side) have no such order, and are left alone.
+      const Vec3 r0 = rest_V_.row(F_(t, 0)), r1 = rest_V_.row(F_(t, 1)), r2 = rest_V_.row(F_(t, 2));
+      const Vec3 rest_out = side[size_t(t)] * (r1 - r0).cross(r2 - r0);
+      const Vec3 rest_a = rest_V_.row(c.a), rest_b = rest_V_.row(c.b);
+      const double ra = (rest_a - r0).dot(rest_out), rb = (rest_b - r0).dot(rest_out);
+      Vec3 cp, bary;
+      if (!(ra * rb > 0) || closest_point_on_triangle(0.5 * (rest_a + rest_b), r0, r1, r2, cp, bary) >=
+                                kNestedReach * kNestedReach)
+        continue;
+      const Vec3 n = face_normal.row(t);
+      if (!(n.squaredNorm() > 0.5)) continue;
+      ++crossing_count;
+      // p: the end of the edge now on the other side of the triangle than at rest.
+      const Vec3 x0 = X.row(F_(t, 0)), x1 = X.row(F_(t, 1)), x2 = X.row(F_(t, 2));
+      const bool outer = ra > 0;   // the edge's layer lay outside the triangle's
+      const double sa = (X.row(c.a).transpose() - x0).dot(n);
+      const int p = (sa > 0) != outer ? c.a : c.b;
+      const Vec3 xp = X.row(p);
+      const double need = std::abs((xp - x0).dot(n)) + options.offset_m;
+      if (outer) {   // p goes back out over the triangle
+        add(p, Eigen::Vector3i(p, -1, -1), Vec3(1, 0, 0), xp + need * n, need);
+      } else {       // the triangle's point under p goes out over it
+        Vec3 q, qb;
+        closest_point_on_triangle(xp, x0, x1, x2, q, qb);
+        add(n_ + (long long)t * n_ + p, Eigen::Vector3i(F_(t, 0), F_(t, 1), F_(t, 2)), qb, q + need * n, need);
+      }
+    }
+  };
   if (warm) {
     outside = warm_->outside;
     outside_count = warm_->outside_count;
+    crossing = warm_->crossing;
+    crossing_count = int(crossing.size());
   } else {
     detect_outside(start, false, nullptr, true);
+    detect_crossings(start);
     warm_ = std::make_unique<WarmStart>();
     WarmStart& w = *warm_;
     w.start = start;
@@ -623,6 +746,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     w.cover_distance_m = options.cover_distance_m;
     w.cover_depth_m = options.cover_depth_m;
     w.offset_m = options.offset_m;
+    w.resolve_self_crossings = options.resolve_self_crossings;
     w.start_closest = start_closest;
     w.inside = inside;
     w.inside_count = inside_count;
@@ -632,9 +756,11 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     w.garment_bvh = garment_bvh;
     w.outside = outside;
     w.outside_count = outside_count;
+    w.crossing = crossing;
   }
   rep.garment_inside_start = inside_count;
   rep.body_outside_start = outside_count;
+  rep.self_crossings_start = crossing_count;
   timer.lap(rep.ms_detect);
 
   // For each hit: (deepest depth among hits of its patch within kPatchRadius) - own depth.
@@ -668,12 +794,15 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
 
   std::vector<int> pen_of(n_, -1), cover_of(nb, -1);
   VecX vertex_shift = VecX::Zero(n_);
-  std::vector<SurfaceConstraint> pen, cover;
+  std::vector<SurfaceConstraint> pen, cover, apart;
+  std::unordered_map<long long, int> apart_of;
   if (warm) {
     pen = warm_->pen;
     cover = warm_->cover;
+    apart = warm_->apart;
     pen_of = warm_->pen_of;
     cover_of = warm_->cover_of;
+    apart_of = warm_->apart_of;
   }
   MatX3 X = start;
   MatX3 detected_at = warm ? warm_->end_x : start;   // G where the outside tests last ran
@@ -681,6 +810,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   // instead of converging: the pass with the fewest penetrations is the result.
   MatX3 best_x;
   int best_count = std::numeric_limits<int>::max(), best_inside = 0, best_outside = 0;
+  int best_crossings = std::numeric_limits<int>::max();
+  int fewest_crossings = std::numeric_limits<int>::max(), stalled = 0;
   // Small features (a nipple, toes under coarse cloth) can take more passes than most fits;
   // where constraints pile up instead (a bent elbow) late passes fold the cloth. So passes
   // past fold_free_after go on only while they flip no more faces than it did.
@@ -690,7 +821,12 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     // A warm start solves first with the constraints it inherited (the start's penetrations
     // are what they fixed).
     const bool inherited = warm && it == 0;
-    if (!inherited && inside_count == 0 && outside_count == 0 && (it > 0 || fixed.empty())) break;
+    // Crossings of G through itself keep the passes going while they get fewer.
+    if (crossing_count < fewest_crossings) fewest_crossings = crossing_count, stalled = 0;
+    else ++stalled;
+    if (!inherited && inside_count == 0 && outside_count == 0 &&
+        (crossing_count == 0 || stalled > kCrossingPatience) && (it > 0 || fixed.empty()))
+      break;
     if (inherited) {
       inside.clear();
       outside.clear();
@@ -736,6 +872,15 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       }
     }
     for (const auto& hit : inside) vertex_shift[hit.vertex] = 0;
+    for (const auto& h : crossing) {
+      const auto [found, fresh] = apart_of.try_emplace(h.key, int(apart.size()));
+      if (fresh) {
+        apart.push_back({h.vertex, h.weight, h.target, kApartWeight * options.laplacian_weight});
+      } else {
+        SurfaceConstraint& c = apart[size_t(found->second)];
+        c = {h.vertex, h.weight, h.target, std::min(kGrowth * c.lambda, kMaxPenetrationWeight)};
+      }
+    }
 
     // Normal equations of beta ||L x - L start||^2 + mu ||x - start||^2 + sum lambda ||A x - b||^2
     // (Eq. 4 with T_i = I), for the displacement u = x - start:
@@ -746,7 +891,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     // re-weights a handful; an edit's first pass starts from the last call's factors).
     const double beta = options.laplacian_weight;
     const double anchor = std::max(options.anchor_weight, kRegularization);
-    std::vector<RankOneTerm> weights = constraint_weights(fixed, pen, cover);
+    std::vector<RankOneTerm> weights = constraint_weights(fixed, pen, cover, apart);
     std::vector<RankOneTerm> terms;
     bool refactor = !(factored_.valid && factored_.beta == beta && factored_.anchor == anchor);
     if (!refactor) {
@@ -767,6 +912,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       for (const auto& c : fixed) add(c);
       for (const auto& c : pen) add(c);
       for (const auto& c : cover) add(c);
+      for (const auto& c : apart) add(c);
       return rhs;
     };
     MatX3 u;
@@ -797,6 +943,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     timer.lap(rep.ms_detect);
     const MovementGrid grid(detected_at, X, cell);
     detect_outside(X, true, &grid, exact);
+    detect_crossings(X);
     detected_at = X;
     timer.lap(rep.ms_detect);
     if (it + 1 >= options.fold_free_after && it + 1 < max_iterations) {
@@ -808,22 +955,32 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
         break;
       }
     }
-    if (inside_count + outside_count <= best_count) {
-      best_count = inside_count + outside_count;
+    // The fewest penetrations of the body, then the fewest crossings of G through itself.
+    const int count = inside_count + outside_count;
+    if (count < best_count || (count == best_count && crossing_count <= best_crossings)) {
+      best_count = count;
+      best_crossings = crossing_count;
       best_x = X;
       best_inside = inside_count;
       best_outside = outside_count;
     }
   }
-  if (best_x.rows() == n_ && (folding || inside_count + outside_count > best_count)) {
+  if (best_x.rows() == n_ &&
+      (folding || inside_count + outside_count > best_count ||
+       (inside_count + outside_count == best_count && crossing_count > best_crossings))) {
     X = best_x;
     inside_count = best_inside;
     outside_count = best_outside;
+    crossing_count = best_crossings;
   }
   warm_->pen = pen;
   warm_->cover = cover;
+  warm_->apart = apart;
   warm_->pen_of = pen_of;
   warm_->cover_of = cover_of;
+  warm_->apart_of = apart_of;
+  warm_->end_crossings = crossings;
+  warm_->end_crossings_at = crossings_at;
   warm_->end_x = detected_at;
   warm_->end_last_x = last_x;
   warm_->end_sd = last_sd;
@@ -834,6 +991,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   rep.body_outside = outside_count;
   rep.penetration_constraints = int(pen.size());
   rep.cover_constraints = int(cover.size());
+  rep.self_crossings = crossing_count;
+  rep.apart_constraints = int(apart.size());
   return X;
 }
 

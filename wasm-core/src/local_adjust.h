@@ -46,6 +46,7 @@ struct AdjustOptions {
   // 384 time the same on the demo, 192 fits the 8.4k-vertex onepiece 12 % faster than 96.
   // 0: always factorize.
   int max_new_update_terms = 192;
+  bool resolve_self_crossings = true;   // undo crossings of G through itself the fit makes
   double offset_m = 0.002;         // how far outside the body penetrating vertices are put
   double search_radius_m = 0.05;
   double cover_distance_m = 0.05;  // a body vertex this near G (off its boundary) is covered
@@ -77,6 +78,10 @@ struct AdjustReport {
   int cover_constraints = 0;       // body vertices that pulled G over them (all iterations)
   int normal_exits = 0;            // penetrations sent out along G's normal, not to the
                                    // closest body point (all iterations)
+  int self_crossings = 0;          // edges of G through its triangles, at the end (those G has
+                                   // as given not counted)
+  int apart_constraints = 0;       // points of G moved off another layer of G (all iterations)
+  int self_crossings_start = 0;
   int garment_inside_start = 0;    // before the first solve
   int body_outside_start = 0;
   double ms_match = 0;             // smoothed normals, matching pairs, loading constraints
@@ -132,6 +137,7 @@ class LocalAdjuster {
   std::vector<char> boundary_;  // vertices on an open boundary of G
   std::vector<int> adjacency_start_, adjacency_;   // vertex neighbours (CSR)
   MatX3 rest_V_;                // G as given, for the fold test
+  std::vector<char> designed_crossing_;   // vertices where G as given passes through itself
   std::vector<int> patch_;      // consistently oriented patch of each face (pieces of G split
   int patches_ = 0;             // where neighbouring faces disagree on their winding)
   bool ready_ = false;

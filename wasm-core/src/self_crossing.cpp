@@ -1,0 +1,59 @@
+#include "self_crossing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+
+namespace gf {
+
+bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                              const Vec3& c, double& t) {
+  // Moller-Trumbore on the segment's direction.
+  const Vec3 d = q - p, e1 = b - a, e2 = c - a;
+  const Vec3 h = d.cross(e2);
+  const double det = e1.dot(h);
+  if (!(std::abs(det) > 1e-30)) return false;   // parallel or degenerate: no crossing
+  const double inv = 1.0 / det;
+  const Vec3 s = p - a;
+  const double u = inv * s.dot(h);
+  if (!(u > 0 && u < 1)) return false;
+  const Vec3 k = s.cross(e1);
+  const double v = inv * d.dot(k);
+  if (!(v > 0 && u + v < 1)) return false;
+  t = inv * e2.dot(k);
+  return t > 0 && t < 1;
+}
+
+void sort_crossings(std::vector<EdgeCrossing>& crossings) {
+  auto key = [](const EdgeCrossing& e) { return std::make_tuple(e.a, e.b, e.triangle); };
+  std::sort(crossings.begin(), crossings.end(),
+            [&](const EdgeCrossing& x, const EdgeCrossing& y) { return key(x) < key(y); });
+  crossings.erase(std::unique(crossings.begin(), crossings.end(),
+                              [&](const EdgeCrossing& x, const EdgeCrossing& y) { return key(x) == key(y); }),
+                  crossings.end());
+}
+
+std::vector<EdgeCrossing> self_crossings(const TriangleBvh& bvh, const char* moved) {
+  const MatX3& V = bvh.positions();
+  const MatX3i& F = bvh.triangles();
+  std::vector<std::pair<int, int>> pairs;
+  bvh.overlapping_pairs(pairs, moved);
+  std::vector<EdgeCrossing> out;
+  auto edges_through = [&](int from, int through) {
+    const Vec3 a = V.row(F(through, 0)), b = V.row(F(through, 1)), c = V.row(F(through, 2));
+    for (int k = 0; k < 3; ++k) {
+      int i = F(from, k), j = F(from, (k + 1) % 3);
+      if (i > j) std::swap(i, j);
+      double t;
+      if (segment_crosses_triangle(V.row(i), V.row(j), a, b, c, t)) out.push_back({i, j, through, t});
+    }
+  };
+  for (const auto& [f, g] : pairs) {
+    edges_through(f, g);
+    edges_through(g, f);
+  }
+  sort_crossings(out);   // an edge of two triangles is found from both
+  return out;
+}
+
+}  // namespace gf
