@@ -113,6 +113,17 @@ bool triangles_intersect(const double* t, const double* u, int corner_t, int cor
   return false;
 }
 
+}  // namespace
+
+bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                              const Vec3& c, double& t) {
+  const double corners[9] = {a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]};
+  Vec3 bary;
+  return intersect_triangle(p, q - p, corners, t, bary) && t > 0 && t < 1 && bary.minCoeff() > 0;
+}
+
+namespace {
+
 template <class N>
 Vec3 box_centre(const N& n) {
   return 0.5 * Vec3(double(n.lo[0]) + n.hi[0], double(n.lo[1]) + n.hi[1], double(n.lo[2]) + n.hi[2]);
@@ -609,15 +620,68 @@ void TriangleBvh::triangles_near(const Vec3& p, double radius, std::vector<int>&
   }
 }
 
+void TriangleBvh::triangle_bounds(std::vector<float>& lo, std::vector<float>& hi) const {
+  const size_t n = order_.size();
+  lo.resize(3 * n);
+  hi.resize(3 * n);
+  for (size_t i = 0; i < n; ++i) {
+    const double* c = &corners_[9 * i];
+    for (int k = 0; k < 3; ++k) {
+      lo[3 * i + k] = round_down(std::min(c[k], std::min(c[3 + k], c[6 + k])));
+      hi[3 * i + k] = round_up(std::max(c[k], std::max(c[3 + k], c[6 + k])));
+    }
+  }
+}
+
+template <class Visit>
+void TriangleBvh::visit_overlapping_leaves(const char* live, Visit visit) const {
+  auto overlap = [](const Node& x, const Node& y) {
+    for (int k = 0; k < 3; ++k)
+      if (x.lo[k] > y.hi[k] || y.lo[k] > x.hi[k]) return false;
+    return true;
+  };
+  // Node pairs to visit; (a, a) stands for the pairs within a.
+  std::vector<std::pair<int, int>> stack{{0, 0}};
+  while (!stack.empty()) {
+    const auto [u, v] = stack.back();
+    stack.pop_back();
+    if (live && !live[u] && !live[v]) continue;
+    const Node& x = nodes_[u];
+    const Node& y = nodes_[v];
+    if (u == v) {
+      if (x.leaf()) {
+        for (int i = x.index; i < x.index + x.count; ++i)
+          for (int j = i + 1; j < x.index + x.count; ++j) visit(i, j);
+      } else {
+        stack.push_back({x.index, x.index});
+        stack.push_back({x.index + 1, x.index + 1});
+        stack.push_back({x.index, x.index + 1});
+      }
+      continue;
+    }
+    if (!overlap(x, y)) continue;
+    if (x.leaf() && y.leaf()) {
+      for (int i = x.index; i < x.index + x.count; ++i)
+        for (int j = y.index; j < y.index + y.count; ++j) visit(i, j);
+    } else if (!x.leaf() && (y.leaf() || u < v)) {   // descend one side (a parent first)
+      stack.push_back({x.index, v});
+      stack.push_back({x.index + 1, v});
+    } else {
+      stack.push_back({u, y.index});
+      stack.push_back({u, y.index + 1});
+    }
+  }
+}
+
 void TriangleBvh::overlapping_pairs(std::vector<std::pair<int, int>>& out, const char* moved) const {
   out.clear();
   if (nodes_.empty()) return;
   // Nodes holding a flagged triangle (children come after their parent: one backward sweep).
-  std::vector<char> live(nodes_.size(), 1);
+  std::vector<char> live;
   if (moved) {
+    live.assign(nodes_.size(), 0);
     for (int i = int(nodes_.size()) - 1; i >= 0; --i) {
       const Node& node = nodes_[i];
-      live[i] = 0;
       if (node.leaf()) {
         for (int t = node.index; t < node.index + node.count && !live[i]; ++t) live[i] = moved[order_[t]];
       } else {
@@ -625,61 +689,18 @@ void TriangleBvh::overlapping_pairs(std::vector<std::pair<int, int>>& out, const
       }
     }
   }
-  auto overlap = [](const float* alo, const float* ahi, const float* blo, const float* bhi) {
-    return alo[0] <= bhi[0] && blo[0] <= ahi[0] && alo[1] <= bhi[1] && blo[1] <= ahi[1] &&
-           alo[2] <= bhi[2] && blo[2] <= ahi[2];
-  };
-  // Per triangle in order_: its box, for the leaf-level test.
-  const size_t n = order_.size();
-  std::vector<float> box(6 * n);
-  for (size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) {
-      const double* c = &corners_[9 * i];
-      box[6 * i + k] = round_down(std::min(c[k], std::min(c[3 + k], c[6 + k])));
-      box[6 * i + 3 + k] = round_up(std::max(c[k], std::max(c[3 + k], c[6 + k])));
-    }
-  auto leaf_pairs = [&](const Node& a, const Node& b, bool same) {
-    for (int i = a.index; i < a.index + a.count; ++i)
-      for (int j = same ? i + 1 : b.index; j < b.index + b.count; ++j) {
-        if (!overlap(&box[6 * size_t(i)], &box[6 * size_t(i) + 3], &box[6 * size_t(j)], &box[6 * size_t(j) + 3]))
-          continue;
-        const int ti = order_[i], tj = order_[j];
-        if (moved && !moved[ti] && !moved[tj]) continue;
-        bool shared = false;
-        for (int p = 0; p < 3; ++p)
-          for (int q = 0; q < 3; ++q) shared |= F_(ti, p) == F_(tj, q);
-        if (!shared) out.emplace_back(std::min(ti, tj), std::max(ti, tj));
-      }
-  };
-  // Node pairs to visit; (a, a) stands for the pairs within a.
-  std::vector<std::pair<int, int>> stack{{0, 0}};
-  while (!stack.empty()) {
-    const auto [ia, ib] = stack.back();
-    stack.pop_back();
-    const Node& a = nodes_[ia];
-    const Node& b = nodes_[ib];
-    if (!live[ia] && !live[ib]) continue;
-    if (ia == ib) {
-      if (a.leaf()) {
-        leaf_pairs(a, a, true);
-      } else {
-        stack.push_back({a.index, a.index});
-        stack.push_back({a.index + 1, a.index + 1});
-        stack.push_back({a.index, a.index + 1});
-      }
-      continue;
-    }
-    if (!overlap(a.lo, a.hi, b.lo, b.hi)) continue;
-    if (a.leaf() && b.leaf()) {
-      leaf_pairs(a, b, false);
-    } else if (!a.leaf() && (b.leaf() || ia < ib)) {   // descend one side (a parent first)
-      stack.push_back({a.index, ib});
-      stack.push_back({a.index + 1, ib});
-    } else {
-      stack.push_back({ia, b.index});
-      stack.push_back({ia, b.index + 1});
-    }
-  }
+  std::vector<float> lo, hi;
+  triangle_bounds(lo, hi);
+  visit_overlapping_leaves(moved ? live.data() : nullptr, [&](int i, int j) {
+    for (int k = 0; k < 3; ++k)
+      if (lo[3 * j + k] > hi[3 * i + k] || hi[3 * j + k] < lo[3 * i + k]) return;
+    const int ti = order_[i], tj = order_[j];
+    if (moved && !moved[ti] && !moved[tj]) return;
+    for (int p = 0; p < 3; ++p)
+      for (int q = 0; q < 3; ++q)
+        if (F_(ti, p) == F_(tj, q)) return;
+    out.emplace_back(std::min(ti, tj), std::max(ti, tj));
+  });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -823,7 +844,6 @@ ClosestPoint InsideTest::way_out(const Vec3& p, const ClosestPoint& closest) con
 // one winding number per region, just off its surface at the triangle farthest from any cut,
 // tells which.
 void InsideTest::find_buried(const std::vector<int>& neighbour) {
-  const auto& nodes = bvh_.nodes_;
   const auto& corners = bvh_.corners_;
   const auto& order = bvh_.order_;
   const MatX3i& F = bvh_.F_;
@@ -831,15 +851,11 @@ void InsideTest::find_buried(const std::vector<int>& neighbour) {
   std::vector<char> cut(nf, 0);
   // Candidate pairs by a simultaneous descent of the hierarchy against itself.
   // Per triangle in leaf order: unit normal (as float) and bounds, for cheap rejections.
-  std::vector<float> unit(3 * size_t(nf)), tlo(3 * size_t(nf)), thi(3 * size_t(nf));
+  std::vector<float> unit(3 * size_t(nf)), tlo, thi;
+  bvh_.triangle_bounds(tlo, thi);
   for (int i = 0; i < nf; ++i) {
-    const double* c = &corners[9 * size_t(i)];
     const Vec3 n = face_normal_.row(order[i]);
-    for (int k = 0; k < 3; ++k) {
-      unit[3 * i + k] = float(n[k]);
-      tlo[3 * i + k] = round_down(std::min(c[k], std::min(c[3 + k], c[6 + k])));
-      thi[3 * i + k] = round_up(std::max(c[k], std::max(c[3 + k], c[6 + k])));
-    }
+    for (int k = 0; k < 3; ++k) unit[3 * i + k] = float(n[k]);
   }
   auto test_pair = [&](int i, int j) {
     // Neighbours on one smooth sheet (normals within 25 degrees) are not two parts crossing:
@@ -863,40 +879,7 @@ void InsideTest::find_buried(const std::vector<int>& neighbour) {
         triangles_intersect(&corners[9 * size_t(i)], &corners[9 * size_t(j)], corner_i, corner_j))
       cut[fi] = cut[fj] = 1;
   };
-  auto boxes_overlap = [](const TriangleBvh::Node& x, const TriangleBvh::Node& y) {
-    for (int k = 0; k < 3; ++k)
-      if (x.lo[k] > y.hi[k] || y.lo[k] > x.hi[k]) return false;
-    return true;
-  };
-  std::vector<std::pair<int, int>> pairs{{0, 0}};
-  while (!pairs.empty()) {
-    const auto [u, v] = pairs.back();
-    pairs.pop_back();
-    const auto& x = nodes[u];
-    const auto& y = nodes[v];
-    if (u == v) {
-      if (x.leaf()) {
-        for (int i = x.index; i < x.index + x.count; ++i)
-          for (int j = i + 1; j < x.index + x.count; ++j) test_pair(i, j);
-      } else {
-        pairs.push_back({x.index, x.index});
-        pairs.push_back({x.index + 1, x.index + 1});
-        pairs.push_back({x.index, x.index + 1});
-      }
-      continue;
-    }
-    if (!boxes_overlap(x, y)) continue;
-    if (x.leaf() && y.leaf()) {
-      for (int i = x.index; i < x.index + x.count; ++i)
-        for (int j = y.index; j < y.index + y.count; ++j) test_pair(i, j);
-    } else if (y.leaf() || (!x.leaf() && x.count == 0 && u < v)) {
-      pairs.push_back({x.index, v});   // descend the inner node that is higher in the tree
-      pairs.push_back({x.index + 1, v});
-    } else {
-      pairs.push_back({u, y.index});
-      pairs.push_back({u, y.index + 1});
-    }
-  }
+  bvh_.visit_overlapping_leaves(nullptr, test_pair);
 
   // Regions: faces joined across edges, never through a cut face. Depth = steps from a cut.
   std::vector<int> region(nf, -1), depth(nf, -1), queue;

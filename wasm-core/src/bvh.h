@@ -19,6 +19,10 @@ struct RayHit {
   Vec3 bary;
 };
 
+// Whether the segment p -> q crosses triangle (a, b, c) strictly inside both; t along p -> q.
+bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                              const Vec3& c, double& t);
+
 // Exact closest point on triangle (a, b, c) to p; returns the squared distance.
 // \note Degenerate (zero-area) triangles fall back to their edges, so no NaN can come out.
 //       Barycentrics of an edge or vertex region are exactly 0 where the point is off them.
@@ -73,6 +77,13 @@ class TriangleBvh {
     bool leaf() const { return count > 0; }
   };
   void update_boxes();
+  // Bounds of each triangle in order_ (3 floats each, rounded outwards).
+  void triangle_bounds(std::vector<float>& lo, std::vector<float>& hi) const;
+  // Descends the hierarchy against itself: visit(i, j) (positions in order_, i < j within a
+  // leaf) for the triangles of every two leaves whose boxes overlap, and within every leaf.
+  // With `live` (a flag per node), only node pairs of which one is live.
+  template <class Visit>
+  void visit_overlapping_leaves(const char* live, Visit visit) const;
   MatX3 V_;
   MatX3i F_;
   std::vector<Node> nodes_;      // nodes_[0] is the root; children come after their parent

@@ -6,24 +6,6 @@
 
 namespace gf {
 
-bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
-                              const Vec3& c, double& t) {
-  // Moller-Trumbore on the segment's direction.
-  const Vec3 d = q - p, e1 = b - a, e2 = c - a;
-  const Vec3 h = d.cross(e2);
-  const double det = e1.dot(h);
-  if (!(std::abs(det) > 1e-30)) return false;   // parallel or degenerate: no crossing
-  const double inv = 1.0 / det;
-  const Vec3 s = p - a;
-  const double u = inv * s.dot(h);
-  if (!(u > 0 && u < 1)) return false;
-  const Vec3 k = s.cross(e1);
-  const double v = inv * d.dot(k);
-  if (!(v > 0 && u + v < 1)) return false;
-  t = inv * e2.dot(k);
-  return t > 0 && t < 1;
-}
-
 void sort_crossings(std::vector<EdgeCrossing>& crossings) {
   auto key = [](const EdgeCrossing& e) { return std::make_tuple(e.a, e.b, e.triangle); };
   std::sort(crossings.begin(), crossings.end(),
