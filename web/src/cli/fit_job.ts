@@ -1,12 +1,13 @@
 // One fit from files to files, shared by `garment-fit fit` and the batch workers: read and
 // check the inputs, run the core, write the outputs atomically.
-import { mkdirSync, readFileSync, renameSync, statSync, unlinkSync, writeFileSync } from 'node:fs';
-import { basename, dirname, extname } from 'node:path';
+import { copyFileSync, existsSync, mkdirSync, readFileSync, renameSync, statSync, unlinkSync, writeFileSync } from 'node:fs';
+import { basename, dirname, extname, join, relative, resolve } from 'node:path';
 import type { FitReport, GirthTarget } from '../core/core';
 import { loadCoreNode } from '../core/node';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
 import { readGltf, type GltfReadResult } from '../io/gltf';
-import { parseObj, writeObj } from '../io/obj';
+import { garmentResources, readGarmentDocument, smoothNormals, type GarmentDocument } from '../io/garment_document';
+import { parseObj, replaceObjPositions, writeObj } from '../io/obj';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import { fitMeshes, fittedGlb } from '../lib/fit_meshes';
@@ -54,6 +55,27 @@ export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, '
   return { mesh: g.mesh, skeleton: g.skeleton, skin: g.skin, bindPose: g.bindPose };
 }
 
+/** The files a garment refers to (buffers, images, .mtl, textures), read from beside it. */
+export function garmentResourcesOnDisk(path: string, bytes: Uint8Array): Promise<Record<string, Uint8Array>> {
+  return garmentResources(basename(path), bytes, async (ref) => {
+    const file = join(dirname(path), safeDecode(ref).replace(/\\/g, '/'));
+    return existsSync(file) && statSync(file).isFile() ? readFileSync(file) : undefined;
+  });
+}
+
+function safeDecode(uri: string): string {
+  try { return decodeURIComponent(uri); } catch { return uri; }
+}
+
+/** Reads a garment file whole (its look kept for the output). */
+export async function loadGarmentFile(path: string): Promise<GarmentDocument> {
+  const ext = extname(path).toLowerCase();
+  if (!MESH_EXTENSIONS.includes(ext))
+    throw new InputError(`garment file ${path}: unknown extension '${ext || '(none)'}' (expected .obj, .glb or .gltf)`);
+  const bytes = readFileChecked(path, 'garment');
+  return readGarmentDocument(`garment ${basename(path)}`, bytes, { resources: await garmentResourcesOnDisk(path, bytes) });
+}
+
 /** Runs one fit; `log` gets the notes and warnings (one line each). */
 export async function runFitJob(job: FitJob, log: (line: string) => void): Promise<FitReport> {
   const outExt = extname(job.out).toLowerCase();
@@ -62,7 +84,8 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
 
   const t0 = performance.now();
   const body = loadMeshFile(job.body, 'body');
-  const garment = loadMeshFile(job.garment, 'garment');
+  const garment = await loadGarmentFile(job.garment);
+  for (const note of garment.notes) log(`note: ${note}`);
   let bodySkeleton = body.skeleton;
   if (job.bodySkeleton)
     bodySkeleton = parseSkeletonJson(text(readFileChecked(job.bodySkeleton, 'body skeleton')), `body skeleton ${basename(job.bodySkeleton)}`);
@@ -96,11 +119,35 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
   }, log);
   const { fitted, toGarmentUnits, report } = fit;
   report.timings_ms.read_inputs = readMs;
-  writeAtomic(job.out, outExt === '.glb'
-    ? fittedGlb(fit, basename(job.garment, extname(job.garment)), skin?.rig)
-    : new TextEncoder().encode(writeObj(toGarmentUnits(fitted), `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`)));
+  report.counts.garment_primitives = garment.primitives;
+  if (outExt === '.glb') writeAtomic(job.out, await fittedGlb(fit, garment, skin?.rig));
+  else {
+    const positions = toGarmentUnits(fitted).positions;
+    if (garment.objText !== undefined) {
+      // An OBJ garment keeps its file: UVs, groups, materials; its .mtl and textures go along.
+      writeAtomic(job.out, new TextEncoder().encode(replaceObjPositions(garment.objText, `garment ${basename(job.garment)}`, positions,
+        { normals: smoothNormals({ positions, indices: fitted.indices }) })));
+      copyBeside(job.garment, job.out, Object.keys(await garmentResourcesOnDisk(job.garment, readFileSync(job.garment))), log);
+    } else {
+      log(`note: ${basename(job.out)} holds the geometry only; write a .glb to keep the garment's materials and textures`);
+      writeAtomic(job.out, new TextEncoder().encode(writeObj({ ...fitted, positions }, `fitted by garment-fit from ${basename(job.garment)} onto ${basename(job.body)}`)));
+    }
+  }
   if (job.report) writeAtomic(job.report, new TextEncoder().encode(JSON.stringify(report, null, 2) + '\n'));
   return report;
+}
+
+// The files an OBJ refers to, copied beside an output in another folder (never over themselves).
+function copyBeside(input: string, output: string, refs: string[], log: (line: string) => void): void {
+  const from = dirname(resolve(input)), to = dirname(resolve(output));
+  if (from === to) return;
+  for (const ref of refs) {
+    const rel = safeDecode(ref).replace(/\\/g, '/');
+    const src = join(from, rel), dst = join(to, rel);
+    if (relative(to, dst).startsWith('..')) { log(`note: ${ref} is outside the garment's folder; not copied`); continue; }
+    mkdirSync(dirname(dst), { recursive: true });
+    copyFileSync(src, dst);
+  }
 }
 
 /** Writes to a temporary file beside the target and renames it: never a half-written output. */

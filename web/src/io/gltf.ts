@@ -4,97 +4,11 @@
 import { InputError, type FileInput, type MeshData, type MeshPiece, type SkeletonData } from './types';
 import { fillTails } from './skeleton';
 import { MAX_VERTICES, countDegenerateTriangles } from './mesh_check';
+import { decompose, fromTRS, identity, invertAffine, isIdentity, multiply, rotationOf, type Mat4, type NodeTRS } from './mat4';
+import { vertexNormals } from './normals';
 
-// ---------------------------------------------------------------------------------------------
-// Small column-major 4x4 matrix helpers (glTF's layout).
-
-type Mat4 = Float64Array;
-
-function identity(): Mat4 {
-  const m = new Float64Array(16);
-  m[0] = m[5] = m[10] = m[15] = 1;
-  return m;
-}
-
-function isIdentity(m: Mat4): boolean {
-  for (let i = 0; i < 16; i++) if (m[i] !== (i % 5 === 0 ? 1 : 0)) return false;
-  return true;
-}
-
-function multiply(a: Mat4, b: Mat4): Mat4 {
-  const out = new Float64Array(16);
-  for (let c = 0; c < 4; c++) {
-    for (let r = 0; r < 4; r++) {
-      out[4 * c + r] = a[r] * b[4 * c] + a[4 + r] * b[4 * c + 1] + a[8 + r] * b[4 * c + 2] + a[12 + r] * b[4 * c + 3];
-    }
-  }
-  return out;
-}
-
-function fromTRS(t: number[] | undefined, q: number[] | undefined, s: number[] | undefined): Mat4 {
-  const [x, y, z, w] = q ?? [0, 0, 0, 1];
-  const [sx, sy, sz] = s ?? [1, 1, 1];
-  const m = new Float64Array(16);
-  m[0] = (1 - 2 * (y * y + z * z)) * sx; m[1] = 2 * (x * y + z * w) * sx; m[2] = 2 * (x * z - y * w) * sx;
-  m[4] = 2 * (x * y - z * w) * sy; m[5] = (1 - 2 * (x * x + z * z)) * sy; m[6] = 2 * (y * z + x * w) * sy;
-  m[8] = 2 * (x * z + y * w) * sz; m[9] = 2 * (y * z - x * w) * sz; m[10] = (1 - 2 * (x * x + y * y)) * sz;
-  const tt = t ?? [0, 0, 0];
-  m[12] = tt[0]; m[13] = tt[1]; m[14] = tt[2]; m[15] = 1;
-  return m;
-}
-
-/** Inverse of an affine matrix (last row 0 0 0 1), or undefined when singular. */
-function invertAffine(m: Mat4): Mat4 | undefined {
-  const a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], k = m[10];
-  const A = e * k - f * h, B = f * g - d * k, C = d * h - e * g;
-  const det = a * A + b * B + c * C;
-  if (!Number.isFinite(det) || Math.abs(det) < 1e-18) return undefined;
-  const r = new Float64Array(16);
-  r[0] = A / det; r[4] = (c * h - b * k) / det; r[8] = (b * f - c * e) / det;
-  r[1] = B / det; r[5] = (a * k - c * g) / det; r[9] = (c * d - a * f) / det;
-  r[2] = C / det; r[6] = (b * g - a * h) / det; r[10] = (a * e - b * d) / det;
-  const tx = m[12], ty = m[13], tz = m[14];
-  r[12] = -(r[0] * tx + r[4] * ty + r[8] * tz);
-  r[13] = -(r[1] * tx + r[5] * ty + r[9] * tz);
-  r[14] = -(r[2] * tx + r[6] * ty + r[10] * tz);
-  r[15] = 1;
-  return r;
-}
-
-/** Quaternion [x,y,z,w] of the rotation part of an affine matrix (columns normalized: scale removed). */
-function rotationOf(m: Mat4): [number, number, number, number] {
-  const c0 = Math.hypot(m[0], m[1], m[2]) || 1, c1 = Math.hypot(m[4], m[5], m[6]) || 1, c2 = Math.hypot(m[8], m[9], m[10]) || 1;
-  const r00 = m[0] / c0, r10 = m[1] / c0, r20 = m[2] / c0;
-  const r01 = m[4] / c1, r11 = m[5] / c1, r21 = m[6] / c1;
-  const r02 = m[8] / c2, r12 = m[9] / c2, r22 = m[10] / c2;
-  const tr = r00 + r11 + r22;
-  let x: number, y: number, z: number, w: number;
-  if (tr > 0) {
-    const s = 2 * Math.sqrt(tr + 1);
-    w = s / 4; x = (r21 - r12) / s; y = (r02 - r20) / s; z = (r10 - r01) / s;
-  } else if (r00 > r11 && r00 > r22) {
-    const s = 2 * Math.sqrt(1 + r00 - r11 - r22);
-    w = (r21 - r12) / s; x = s / 4; y = (r01 + r10) / s; z = (r02 + r20) / s;
-  } else if (r11 > r22) {
-    const s = 2 * Math.sqrt(1 + r11 - r00 - r22);
-    w = (r02 - r20) / s; x = (r01 + r10) / s; y = s / 4; z = (r12 + r21) / s;
-  } else {
-    const s = 2 * Math.sqrt(1 + r22 - r00 - r11);
-    w = (r10 - r01) / s; x = (r02 + r20) / s; y = (r12 + r21) / s; z = s / 4;
-  }
-  const len = Math.hypot(x, y, z, w) || 1;
-  const sign = w < 0 ? -1 : 1; // canonical hemisphere, w >= 0
-  return [sign * x / len, sign * y / len, sign * z / len, sign * w / len];
-}
-
-/** Translation, rotation and scale of an affine matrix without shear. */
-function decompose(m: Mat4): NodeTRS {
-  const det = m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
-  const sx = Math.hypot(m[0], m[1], m[2]) * (det < 0 ? -1 : 1), sy = Math.hypot(m[4], m[5], m[6]), sz = Math.hypot(m[8], m[9], m[10]);
-  const r = Float64Array.from(m);
-  for (let k = 0; k < 3; k++) { r[k] /= sx || 1; r[4 + k] /= sy || 1; r[8 + k] /= sz || 1; }
-  return { translation: [m[12], m[13], m[14]], rotation: rotationOf(r), scale: [sx, sy, sz] };
-}
+export { vertexNormals };
+export type { NodeTRS };
 
 // ---------------------------------------------------------------------------------------------
 // The JSON document (only the parts read here).
@@ -231,12 +145,6 @@ export interface BindPose {
   tails: Float64Array;
 }
 
-/** A node transform, glTF's way (quaternion x, y, z, w). */
-export interface NodeTRS {
-  translation: number[];
-  rotation: number[];
-  scale: number[];
-}
 
 /**
  * The joints of a skin as nodes, per skeleton joint (SkeletonData order): names, local
@@ -772,28 +680,6 @@ function skinRig(skin: GSkin, skeleton: SkeletonData, slotOf: Int32Array, nodes:
 
 // ---------------------------------------------------------------------------------------------
 // Writing.
-
-/** Area-weighted vertex normals (unit length; +Y for vertices no face uses). */
-export function vertexNormals(mesh: MeshData): Float32Array {
-  const p = mesh.positions, ix = mesh.indices;
-  const n = p.length / 3;
-  const acc = new Float64Array(3 * n);
-  for (let t = 0; t < ix.length; t += 3) {
-    const a = 3 * ix[t], b = 3 * ix[t + 1], c = 3 * ix[t + 2];
-    const ux = p[b] - p[a], uy = p[b + 1] - p[a + 1], uz = p[b + 2] - p[a + 2];
-    const vx = p[c] - p[a], vy = p[c + 1] - p[a + 1], vz = p[c + 2] - p[a + 2];
-    const cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
-    for (const q of [a, b, c]) { acc[q] += cx; acc[q + 1] += cy; acc[q + 2] += cz; }
-  }
-  const out = new Float32Array(3 * n);
-  for (let i = 0; i < n; i++) {
-    const x = acc[3 * i], y = acc[3 * i + 1], z = acc[3 * i + 2];
-    const len = Math.hypot(x, y, z);
-    if (len > 0 && Number.isFinite(len)) { out[3 * i] = x / len; out[3 * i + 1] = y / len; out[3 * i + 2] = z / len; }
-    else out[3 * i + 1] = 1;
-  }
-  return out;
-}
 
 export interface GlbSkin {
   /**

@@ -107,14 +107,36 @@ function countLines(b: Uint8Array, len: number): { v: number; f: number } {
   return { v, f };
 }
 
+/** What an OBJ says about its look: UVs per face corner and materials per face. */
+export interface ObjLook {
+  /** u, v per `vt` line. */
+  uvs: Float64Array;
+  /** Per triangle corner (3 per triangle): its `vt` index, -1 where the face gives none. */
+  cornerUv: Int32Array;
+  /** Per triangle: index into `materials` of the `usemtl` in force, -1 before any. */
+  triangleMaterial: Int32Array;
+  /** `usemtl` names, in order of first use. */
+  materials: string[];
+  /** `mtllib` file names. */
+  mtllibs: string[];
+  /** The file has `vn` lines. */
+  hasNormals: boolean;
+}
+
+export interface ParseObjOptions {
+  /** Also read UVs, materials and material libraries (`look` in the result). */
+  look?: boolean;
+}
+
 /**
  * Parses an OBJ mesh: `v` (extra columns such as colours ignored), `f` (polygons triangulated as
- * fans; 1-based, negative = relative indices; vt/vn references ignored), `o`/`g` (pieces).
- * Everything else (vt, vn, usemtl, s, mtllib, l, ...) is ignored. Throws InputError naming the
- * file and line. Pieces are returned when there are two or more: from `o` names if the file has
- * any `o`, else from `g` names; each maximal run of faces of one group is one piece.
+ * fans; 1-based, negative = relative indices), `o`/`g` (pieces); with `look`, also `vt`, the
+ * faces' `vt` references, `usemtl` and `mtllib`. Everything else (vn, s, l, ...) is ignored.
+ * Throws InputError naming the file and line. Pieces are returned when there are two or more:
+ * from `o` names if the file has any `o`, else from `g` names; each maximal run of faces of one
+ * group is one piece.
  */
-export function parseObj(input: FileInput, name: string): MeshData {
+export function parseObj(input: FileInput, name: string, options: ParseObjOptions = {}): MeshData & { look?: ObjLook } {
   const src = toBytes(input);
   const bom = src[0] === 0xef && src[1] === 0xbb && src[2] === 0xbf ? 3 : 0;
   const len = src.length - bom;
@@ -141,6 +163,14 @@ export function parseObj(input: FileInput, name: string): MeshData {
   // o and g names are tracked separately; pieces are cut from whichever kind the file uses.
   const oRuns: { name: string; first: number }[] = [];
   const gRuns: { name: string; first: number }[] = [];
+  // The look (options.look): UVs, per-corner UV references, materials.
+  const wantLook = options.look === true;
+  let uvs = new Float64Array(wantLook ? 64 : 0), nuv = 0;
+  let cornerUv = new Int32Array(wantLook ? Math.max(3 * counted.f, 3) : 0);
+  let triangleMaterial = new Int32Array(wantLook ? Math.max(counted.f, 1) : 0);
+  let polyUv = new Int32Array(64);
+  const materials: string[] = [], mtllibs: string[] = [];
+  let material = -1, hasNormals = false;
 
   let line = 1;
   let i = 0;
@@ -199,7 +229,11 @@ export function parseObj(input: FileInput, name: string): MeshData {
         if (digits === 0 || !(c === SLASH || isTerminator(c) || c === BACKSLASH)) {
           throw new InputError(`${at()}: malformed face index '${shown(b, s, tokenEnd(b, i))}'`);
         }
-        if (c === SLASH) i = tokenEnd(b, i); // texture/normal references are not used
+        let uvIdx = -1;
+        if (c === SLASH) {
+          if (wantLook && b[i + 1] !== SLASH) uvIdx = uvReference(b, i + 1, nuv, at);
+          i = tokenEnd(b, i); // normal references are not used
+        }
         let idx: number;
         if (neg) {
           idx = nv - raw;
@@ -214,7 +248,11 @@ export function parseObj(input: FileInput, name: string): MeshData {
           const grown = new Int32Array(np * 2);
           grown.set(poly);
           poly = grown;
+          const grownUv = new Int32Array(np * 2);
+          grownUv.set(polyUv);
+          polyUv = grownUv;
         }
+        polyUv[np] = uvIdx;
         poly[np++] = idx;
       }
       if (np < 3) throw new InputError(`${at()}: a face needs at least 3 vertices, found ${np}`);
@@ -222,11 +260,23 @@ export function parseObj(input: FileInput, name: string): MeshData {
         const grown = new Uint32Array(Math.max(indices.length * 2, 3 * (nt + np - 2)));
         grown.set(indices);
         indices = grown;
+        if (wantLook) {
+          const grownUv = new Int32Array(indices.length);
+          grownUv.set(cornerUv);
+          cornerUv = grownUv;
+          const grownMat = new Int32Array(indices.length / 3);
+          grownMat.set(triangleMaterial);
+          triangleMaterial = grownMat;
+        }
       }
       for (let k = 1; k + 1 < np; k++) {
         indices[3 * nt] = poly[0];
         indices[3 * nt + 1] = poly[k];
         indices[3 * nt + 2] = poly[k + 1];
+        if (wantLook) {
+          cornerUv[3 * nt] = polyUv[0]; cornerUv[3 * nt + 1] = polyUv[k]; cornerUv[3 * nt + 2] = polyUv[k + 1];
+          triangleMaterial[nt] = material;
+        }
         nt++;
       }
     } else if ((c === 111 || c === 103) && keyEnd) { // o name, g name
@@ -234,6 +284,35 @@ export function parseObj(input: FileInput, name: string): MeshData {
       let e = s;
       while (b[e] !== LF && b[e] !== HASH) e++;
       (c === 111 ? oRuns : gRuns).push({ name: DECODER.decode(b.subarray(s, e)).trim(), first: nt });
+      i = e;
+    } else if (wantLook && c === 118 && c1 === 116) { // vt u [v [w]]
+      i += 2;
+      if (2 * nuv + 2 > uvs.length) {
+        const grown = new Float64Array(uvs.length * 2);
+        grown.set(uvs);
+        uvs = grown;
+      }
+      for (let k = 0; k < 2; k++) {
+        c = b[i];
+        while (c === SPACE || c === TAB) c = b[++i];
+        if (c === LF || c === HASH || c === CR) { if (k === 0) throw new InputError(`${at()}: a texture coordinate needs a value`); break; }
+        let v = fastNumber(b, i);
+        if (v !== v) v = slowNumber(b, i, at());
+        uvs[2 * nuv + k] = v;
+        i = numEnd;
+      }
+      nuv++;
+    } else if (wantLook && c === 118 && c1 === 110) { // vn
+      hasNormals = true;
+    } else if (wantLook && (c === 117 || c === 109)) { // usemtl name, mtllib file ...
+      let e = i;
+      while (b[e] !== LF && b[e] !== HASH) e++;
+      const text = DECODER.decode(b.subarray(i, e)).trim();
+      const m = /^(usemtl|mtllib)\s+(.*)$/.exec(text);
+      if (m && m[1] === 'usemtl') {
+        material = materials.indexOf(m[2].trim());
+        if (material < 0) { materials.push(m[2].trim()); material = materials.length - 1; }
+      } else if (m) mtllibs.push(m[2].trim());
       i = e;
     }
     while (b[i] !== LF) i++;
@@ -255,7 +334,28 @@ export function parseObj(input: FileInput, name: string): MeshData {
   }
   const pieces = cutPieces(oRuns.length > 0 ? oRuns : gRuns, nt);
   if (pieces.length >= 2) mesh.pieces = pieces;
-  return mesh;
+  if (!wantLook) return mesh;
+  return {
+    ...mesh,
+    look: {
+      uvs: uvs.slice(0, 2 * nuv), cornerUv: cornerUv.slice(0, 3 * nt), triangleMaterial: triangleMaterial.slice(0, nt),
+      materials, mtllibs, hasNormals,
+    },
+  };
+}
+
+/** The `vt` index of a face token's second part at b[i] (1-based or negative), or -1 if empty. */
+function uvReference(b: Uint8Array, i: number, nuv: number, at: () => string): number {
+  let c = b[i];
+  if (c === SLASH || isTerminator(c)) return -1;
+  let neg = false;
+  if (c === MINUS) { neg = true; c = b[++i]; }
+  let raw = 0, digits = 0;
+  while (c >= ZERO && c <= NINE) { raw = raw * 10 + (c - ZERO); digits++; c = b[++i]; }
+  if (digits === 0 || raw === 0) throw new InputError(`${at()}: malformed texture coordinate reference`);
+  const idx = neg ? nuv - raw : raw - 1;
+  if (idx < 0 || idx >= nuv) throw new InputError(`${at()}: texture coordinate ${neg ? -raw : raw} is out of range (${nuv} so far)`);
+  return idx;
 }
 
 function cutPieces(runs: { name: string; first: number }[], nt: number): MeshPiece[] {
@@ -317,17 +417,21 @@ export function writeObj(mesh: MeshData, header = '', options: WriteObjOptions =
 
 /**
  * Rewrites an OBJ file with new vertex positions and everything else as it was: the faces stay
- * the original polygons (quads stay quads), groups, materials and UVs are kept. Normals (`vn`
- * lines and the normal part of face tokens) are dropped because they no longer match the shape.
- * Extra columns of `v` lines (vertex colours) are kept. `positions` must have one xyz per `v` line.
+ * the original polygons (quads stay quads), groups, materials and UVs are kept, line for line.
+ * Normals no longer match the shape: with `normals` (one xyz per vertex) a file that had `vn`
+ * lines gets one recomputed `vn` per vertex in place of its own, and each face corner refers to
+ * its vertex's; without, `vn` lines and references are dropped. Extra columns of `v` lines
+ * (vertex colours) are kept. `positions` must have one xyz per `v` line.
  */
 export function replaceObjPositions(original: FileInput, name: string, positions: Float64Array,
-  options: WriteObjOptions = {}): string {
+  options: WriteObjOptions & { normals?: Float32Array } = {}): string {
   const fmt = formatter(options.precision);
   const text = typeof original === 'string' ? original : DECODER.decode(toBytes(original));
   const lines = text.split('\n');
   const n = positions.length / 3;
-  let nv = 0;
+  const normals = options.normals;
+  if (normals && normals.length !== positions.length) throw new Error('replaceObjPositions: one normal per vertex');
+  let nv = 0, normalsWritten = false;
   for (let li = 0; li < lines.length; li++) {
     const line = lines[li];
     const t = line.trimStart();
@@ -340,17 +444,33 @@ export function replaceObjPositions(original: FileInput, name: string, positions
       lines[li] = `v ${fmt(positions[3 * nv])} ${fmt(positions[3 * nv + 1])} ${fmt(positions[3 * nv + 2])}${extra ? ' ' + extra : ''}${line.endsWith('\r') ? '\r' : ''}`;
       nv++;
     } else if (t.startsWith('vn') && (t.charCodeAt(2) === SPACE || t.charCodeAt(2) === TAB)) {
-      lines[li] = '\u0000'; // dropped below
-    } else if (t.charCodeAt(0) === 102 && key1) { // f: strip normal references
+      // The first vn line becomes the recomputed block; the others go.
+      if (normals && !normalsWritten) {
+        const eol = line.endsWith('\r') ? '\r' : '';
+        const block: string[] = [];
+        for (let i = 0; i < n; i++) block.push(`vn ${fmtNormal(normals[3 * i])} ${fmtNormal(normals[3 * i + 1])} ${fmtNormal(normals[3 * i + 2])}${eol}`);
+        lines[li] = block.join('\n');
+        normalsWritten = true;
+      } else lines[li] = '\u0000'; // dropped below
+    } else if (t.charCodeAt(0) === 102 && key1) { // f: normal references
       if (line.includes('/')) {
+        const before = nv;
         lines[li] = line.replace(/(\S+)/g, (tok) => {
           const parts = tok.split('/');
           if (parts.length < 3) return tok;
-          return parts[1] === '' ? parts[0] : `${parts[0]}/${parts[1]}`;
+          if (!normals) return parts[1] === '' ? parts[0] : `${parts[0]}/${parts[1]}`;
+          const raw = Number(parts[0]);
+          const v = raw < 0 ? before + raw + 1 : raw;
+          return `${parts[0]}/${parts[1]}/${v}`;
         });
       }
     }
   }
   if (nv !== n) throw new InputError(`${name} has ${nv} vertices but ${n} positions were given`);
   return lines.filter((l) => l !== '\u0000').join('\n');
+}
+
+function fmtNormal(x: number): string {
+  const s = x.toFixed(6);
+  return /^-0\.?0*$/.test(s) ? s.slice(1) : s;
 }

@@ -5,6 +5,7 @@ import { CoreError, type GarmentFitCore } from '../core/core';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
 import { gltfExternalUris, type BindPose, type BodySkin } from '../io/gltf';
 import { readMesh } from '../io/read_mesh';
+import { garmentFromMesh, garmentResources, readGarmentDocument, type GarmentDocument } from '../io/garment_document';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type FileInput, type MeshData, type SkeletonData } from '../io/types';
 import { fitMeshes, fittedGlb, type NamedMesh } from './fit_meshes';
@@ -29,7 +30,7 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
     const [core, body, garment, under, bodySkeleton, garmentSkeleton, regionsFile, girths] = await Promise.all([
       env.loadCore(req.wasmUrl),
       readMeshInput(req.body, env),
-      readMeshInput(req.garment, env),
+      readGarmentInput(req.garment, env),
       Promise.all(req.under.map((u) => readMeshInput(u, env))),
       req.bodySkeleton && readSkeleton(req.bodySkeleton, env),
       typeof req.garmentSkeleton === 'string' ? req.garmentSkeleton : readSkeleton(req.garmentSkeleton, env),
@@ -51,8 +52,9 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
     const notes: string[] = [];
     // A rig needs the skin's own joints: not with a body skeleton given beside the glTF.
     const rig = req.glb && !bodySkeleton ? body.skin : undefined;
+    notes.push(...garment.document.notes.map((n) => `note: ${n}`));
     const fit = fitMeshes(core, {
-      body, bodySkeleton: skeleton, garment, garmentSkeleton, regions, girths: girths || [], under,
+      body, bodySkeleton: skeleton, garment: { mesh: garment.document.mesh, name: garment.name }, garmentSkeleton, regions, girths: girths || [], under,
       stages: req.stages, coreOptions: req.coreOptions, ...(rig && { bodySkin: rig.weights }),
       ...(body.bindPose && !bodySkeleton && { bodyBindPose: body.bindPose }),
     }, (line) => notes.push(line), (stage, phase) => progress(stage, phase));
@@ -66,7 +68,8 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
       bodyOut = { positions: Float64Array.from(body.mesh.positions), indices: Uint32Array.from(body.mesh.indices) };
       transfer.push(bodyOut.positions.buffer as ArrayBuffer, bodyOut.indices.buffer as ArrayBuffer);
     }
-    const glb = req.glb ? fittedGlb(fit, garment.name, rig?.rig) : undefined;
+    report.counts.garment_primitives = garment.document.primitives;
+    const glb = req.glb ? await fittedGlb(fit, garment.document, rig?.rig) : undefined;
     if (req.glb && !(rig && fit.skin)) {
       notes.push(`note: the GLB is not rigged: ${bodySkeleton ? 'a body skeleton was given beside the body' : `${body.name} is not a skinned glTF with weights on every vertex`}`);
     }
@@ -96,6 +99,15 @@ async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<Name
   }
   const r = readMesh(withFormat(name, input), input, { externalBuffers });
   return { mesh: r.mesh, skeleton: r.skeleton, name, ...(r.skin && { skin: r.skin }), ...(r.bindPose && { bindPose: r.bindPose }) };
+}
+
+async function readGarmentInput(m: WireMesh, env: FitHostEnvironment): Promise<{ document: GarmentDocument; name: string }> {
+  if (m.kind === 'mesh') return { document: garmentFromMesh(m.mesh, m.name), name: m.name };
+  const { input, name } = await readFile(m, env);
+  const named = withFormat(name, input);
+  // A file fetched from a URL brings what it refers to (buffers, textures, .mtl) from beside it.
+  const resources = m.kind === 'url' ? await garmentResources(named, input, (ref) => env.readBytes(new URL(ref, m.url).href)) : {};
+  return { document: await readGarmentDocument(named, input, { resources }), name };
 }
 
 const GLB_MAGIC = [0x67, 0x6c, 0x54, 0x46]; // "glTF"

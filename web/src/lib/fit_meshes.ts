@@ -3,7 +3,9 @@
 // arrays out), so that both fit the same way.
 import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
 import { STAGES } from '../core/core';
-import { writeGlb, type BindPose, type GltfRig } from '../io/gltf';
+import type { BindPose, GltfRig } from '../io/gltf';
+import { writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
+import { garmentSkin } from '../io/garment_rig';
 import { checkMesh } from '../io/mesh_check';
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
@@ -112,12 +114,13 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
 }
 
 /**
- * The fitted garment as a GLB: rigged on `rig` (the body's skin) when the fit has skin weights
- * for it, and then in the body file's units, as its joints are; otherwise static, in metres.
+ * The fitted garment as a GLB, with the garment file's primitives, UVs, materials and textures:
+ * rigged on `rig` (the body's skin) when the fit has skin weights for it, and then in the body
+ * file's units, as its joints are; otherwise static, in the garment file's units and frame.
  */
-export function fittedGlb(out: FitMeshesOutput, name: string, rig?: GltfRig): Uint8Array {
+export function fittedGlb(out: FitMeshesOutput, garment: GarmentDocument, rig?: GltfRig): Promise<Uint8Array> {
   const { fitted, skin, bodyScale } = out;
-  if (!rig || !skin) return writeGlb(fitted, { name });
-  const inBodyUnits = bodyScale === 1 ? fitted : { ...fitted, positions: fitted.positions.map((x) => x / bodyScale) };
-  return writeGlb(inBodyUnits, { name, skin: { skeleton: rig, ...skin } });
+  if (!rig || !skin) return writeGarmentGlb(garment, out.toGarmentUnits(fitted).positions);
+  const inBodyUnits = bodyScale === 1 ? fitted.positions : fitted.positions.map((x) => x / bodyScale);
+  return writeGarmentGlb(garment, inBodyUnits, { skin: garmentSkin(rig, skin.joints, skin.weights) });
 }
