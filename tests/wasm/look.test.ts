@@ -125,3 +125,32 @@ describe('an OBJ product with an MTL and a texture', () => {
     expect(r.stderr).toMatch(/note: garment coat\.obj: texture tex\/check\.png not given; left out/);
   });
 });
+
+describe('a messy product mesh', () => {
+  it('with repeated and zero-area faces and loose vertices fits as the clean one, keeping its vertices', () => {
+    const tube = cylinderGarment(() => 0.16);
+    const n = tube.positions.length / 3, m = tube.indices.length / 3;
+    // 50 faces given twice (one of them turned over), a face with a repeated corner, two loose vertices.
+    const extra: number[] = [];
+    for (let t = 0; t < 50; t++) extra.push(...(t === 7 ? [tube.indices[3 * t], tube.indices[3 * t + 2], tube.indices[3 * t + 1]] : tube.indices.subarray(3 * t, 3 * t + 3)));
+    extra.push(tube.indices[0], tube.indices[0], tube.indices[1]);
+    const positions = Float64Array.from([...tube.positions, 0, 0.5, 0.3, 4, 4, 4]);
+    const messy = { positions, indices: Uint32Array.from([...tube.indices, ...extra]) };
+    writeFileSync(join(dir, 'messy.obj'), writeObj(messy, 'messy'));
+    writeFileSync(join(dir, 'clean.obj'), writeObj(tube, 'clean'));
+    const r = run('--garment', join(dir, 'messy.obj'), '--out', join(dir, 'messy_fitted.obj'));
+    expect(r.code, r.stderr).toBe(0);
+    expect(r.stderr).toMatch(/50 repeated faces and 1 zero-area face left out of the fit/);
+    expect(r.stderr).toMatch(/2 vertices used by no face moved with the nearest fitted one/);
+    expect(r.stderr).not.toMatch(/decimetres|centimetres/);
+    expect(run('--garment', join(dir, 'clean.obj'), '--out', join(dir, 'clean_fitted.obj')).code).toBe(0);
+    const a = parseObj(readFileSync(join(dir, 'messy_fitted.obj')), 'a.obj'), b = parseObj(readFileSync(join(dir, 'clean_fitted.obj')), 'b.obj');
+    expect(a.positions.length / 3).toBe(n + 2);
+    expect(a.indices.length / 3).toBe(m + 51);
+    let worst = 0;
+    for (let i = 0; i < 3 * n; i++) worst = Math.max(worst, Math.abs(a.positions[i] - b.positions[i]));
+    expect(worst).toBeLessThan(1e-9);
+    // The loose vertex far off moved as its nearest vertex did.
+    expect(Number.isFinite(a.positions[3 * (n + 1)])).toBe(true);
+  });
+});

@@ -10,6 +10,8 @@ export interface Units {
   notes: string[];
   /** Metres per unit of the body file (1 unless it was converted). */
   bodyScale: number;
+  /** Metres per unit of the garment file. */
+  garmentScale: number;
   /** The fitted garment back in the garment file's own units. */
   toGarmentUnits(m: MeshData): MeshData;
 }
@@ -34,6 +36,7 @@ export function normaliseUnits(body: MeshData, skeleton: SkeletonData, garment: 
     garment: g.mesh,
     notes,
     bodyScale: b.scale,
+    garmentScale: g.scale,
     toGarmentUnits(m) {
       if (g.scale === 1) return m;
       return { ...m, positions: m.positions.map((x) => x / g.scale) };

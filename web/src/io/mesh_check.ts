@@ -130,3 +130,84 @@ export function checkMesh(mesh: MeshData, what: string, options: MeshCheckOption
     unreferencedVertices: unreferenced,
   };
 }
+
+/**
+ * The mesh without the faces a fit cannot use: zero-area faces (as countDegenerateTriangles
+ * finds them) and repeats of a face (the same three vertices, either winding; the first is
+ * kept). Vertices are kept as they are (an OBJ garment keeps its vertex order and count), so
+ * the faces of an output file can stay those of its input. `notes` says what was removed.
+ */
+export function withoutUnusableFaces(mesh: MeshData, what: string): { mesh: MeshData; notes: string[] } {
+  const { positions, indices } = mesh;
+  const m = indices.length / 3;
+  const tol = 1e-12 * bboxDiagonal2(positions);
+  const tol2 = tol * tol;
+  const seen = new Set<string>();
+  const keep = new Uint8Array(m);
+  let degenerate = 0, repeated = 0;
+  for (let t = 0; t < m; t++) {
+    const i0 = indices[3 * t], i1 = indices[3 * t + 1], i2 = indices[3 * t + 2];
+    const a = 3 * i0, b = 3 * i1, c = 3 * i2;
+    const ux = positions[b] - positions[a], uy = positions[b + 1] - positions[a + 1], uz = positions[b + 2] - positions[a + 2];
+    const vx = positions[c] - positions[a], vy = positions[c + 1] - positions[a + 1], vz = positions[c + 2] - positions[a + 2];
+    const cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
+    if (cx * cx + cy * cy + cz * cz <= tol2) { degenerate++; continue; }
+    const s = [i0, i1, i2].sort((p, q) => p - q);
+    const key = `${s[0]},${s[1]},${s[2]}`;
+    if (seen.has(key)) { repeated++; continue; }
+    seen.add(key);
+    keep[t] = 1;
+  }
+  if (!degenerate && !repeated) return { mesh, notes: [] };
+  const out = new Uint32Array(3 * (m - degenerate - repeated));
+  let o = 0;
+  // Pieces keep their runs of faces: count what is left of each.
+  const pieces = mesh.pieces?.map((p) => {
+    let left = 0;
+    for (let t = p.firstTriangle; t < p.firstTriangle + p.triangleCount; t++) if (keep[t]) left++;
+    return { ...p, triangleCount: left };
+  });
+  for (let t = 0; t < m; t++) if (keep[t]) { out.set(indices.subarray(3 * t, 3 * t + 3), o); o += 3; }
+  if (pieces) { let first = 0; for (const p of pieces) { p.firstTriangle = first; first += p.triangleCount; } }
+  const said: string[] = [];
+  if (repeated) said.push(`${repeated} repeated face${repeated > 1 ? 's' : ''}`);
+  if (degenerate) said.push(`${degenerate} zero-area face${degenerate > 1 ? 's' : ''}`);
+  return {
+    mesh: { positions, indices: out, ...(pieces && { pieces }) },
+    notes: [`${what}: ${said.join(' and ')} left out of the fit (the output keeps them)`],
+  };
+}
+
+/** The mesh with only the vertices its faces use, and which input vertex each one is. */
+export function usedVertices(mesh: MeshData): { mesh: MeshData; used: Uint32Array } | undefined {
+  const n = mesh.positions.length / 3;
+  const slot = new Int32Array(n).fill(-1);
+  let k = 0;
+  for (const v of mesh.indices) if (slot[v] < 0) slot[v] = 0;
+  for (let i = 0; i < n; i++) if (slot[i] === 0) slot[i] = k++;
+  if (k === n) return undefined;
+  const used = new Uint32Array(k), positions = new Float64Array(3 * k);
+  for (let i = 0; i < n; i++) if (slot[i] >= 0) { used[slot[i]] = i; positions.set(mesh.positions.subarray(3 * i, 3 * i + 3), 3 * slot[i]); }
+  return { mesh: { positions, indices: mesh.indices.map((v) => slot[v]), ...(mesh.pieces && { pieces: mesh.pieces }) }, used };
+}
+
+/**
+ * Positions for all input vertices from those of the used ones: a vertex no face uses moves
+ * as the nearest used vertex moved (it has nothing else to follow).
+ */
+export function withUnusedVertices(original: Float64Array, used: Uint32Array, fitted: Float64Array): Float64Array {
+  const out = Float64Array.from(original);
+  const isUsed = new Uint8Array(original.length / 3);
+  used.forEach((v, i) => { isUsed[v] = 1; out.set(fitted.subarray(3 * i, 3 * i + 3), 3 * v); });
+  for (let v = 0; v < isUsed.length; v++) {
+    if (isUsed[v]) continue;
+    let best = 0, bestD = Infinity;
+    for (let i = 0; i < used.length; i++) {
+      const u = 3 * used[i];
+      const d = (original[u] - original[3 * v]) ** 2 + (original[u + 1] - original[3 * v + 1]) ** 2 + (original[u + 2] - original[3 * v + 2]) ** 2;
+      if (d < bestD) { bestD = d; best = i; }
+    }
+    for (let c = 0; c < 3; c++) out[3 * v + c] = original[3 * v + c] + fitted[3 * best + c] - original[3 * used[best] + c];
+  }
+  return out;
+}

@@ -6,7 +6,7 @@ import { STAGES } from '../core/core';
 import type { BindPose, GltfRig } from '../io/gltf';
 import { writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
 import { garmentSkin } from '../io/garment_rig';
-import { checkMesh } from '../io/mesh_check';
+import { checkMesh, usedVertices, withUnusedVertices, withoutUnusableFaces } from '../io/mesh_check';
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
 import { normaliseUnits } from '../cli/units';
@@ -59,10 +59,24 @@ export type StageListener = (stage: Stage, phase: 'start' | 'end') => void;
  * With `onStage`, stages run one at a time and the report's timings are their sum.
  */
 export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (line: string) => void, onStage?: StageListener): FitMeshesOutput {
-  const { body, garment } = input;
-  checkMesh(body.mesh, body.name);
-  checkMesh(garment.mesh, garment.name);
+  checkMesh(input.body.mesh, input.body.name);
+  checkMesh(input.garment.mesh, input.garment.name);
   for (const u of input.under ?? []) checkMesh(u.mesh, u.name);
+  // Product meshes are messy: faces given twice or with no area are left out of the fit.
+  const usable = (m: NamedMesh): NamedMesh => {
+    const r = withoutUnusableFaces(m.mesh, m.name);
+    for (const note of r.notes) log(`note: ${note}`);
+    return { mesh: r.mesh, name: m.name };
+  };
+  const body = usable(input.body), under = (input.under ?? []).map(usable);
+  let garment = usable(input.garment);
+  // Vertices no face uses stay out of the fit (and of the units' guess), and follow it after.
+  const compact = usedVertices(garment.mesh);
+  if (compact) {
+    const unused = garment.mesh.positions.length / 3 - compact.used.length;
+    log(`note: ${garment.name}: ${unused} ${unused > 1 ? 'vertices' : 'vertex'} used by no face moved with the nearest fitted one`);
+    garment = { mesh: compact.mesh, name: garment.name };
+  }
   // Metres everywhere inside; inputs in other units are converted, with a note.
   const units = normaliseUnits(body.mesh, input.bodySkeleton, garment.mesh, body.name, garment.name);
   for (const note of units.notes) log(`note: ${note}`);
@@ -77,7 +91,7 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     if (bind) session.setBodyBindPose(s === 1 ? bind : { positions: bind.positions.map((x) => x * s), heads: bind.heads.map((x) => x * s), tails: bind.tails.map((x) => x * s) });
     session.setGarment(units.garment);
     for (const [name, value] of Object.entries(input.coreOptions ?? {})) session.setOption(name, value);
-    for (const u of input.under ?? []) session.addUnderLayer(u.mesh);
+    for (const u of under) session.addUnderLayer(u.mesh);
     if (input.regions) session.setRegions(input.regions);
     if (input.girths?.length) session.setGirths(input.girths);
     let autoMs = 0;
@@ -99,7 +113,9 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
         onStage(stage, 'end');
       }
     } else session.run(last);
-    const fitted: MeshData = { ...units.garment, positions: session.result() };
+    // The input's own faces (also those left out of the fit), so outputs keep them.
+    const result = session.result();
+    const fitted: MeshData = { ...input.garment.mesh, positions: compact ? withUnusedVertices(input.garment.mesh.positions.map((x) => x * units.garmentScale), compact.used, result) : result };
     const report = session.report();
     if (timings) report.timings_ms = timings;
     if (autoMs) report.timings_ms.auto_skeleton = autoMs;
