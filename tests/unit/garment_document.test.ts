@@ -8,6 +8,8 @@ import { describe, expect, it } from 'vitest';
 import { garmentGlbMaps, readGarmentDocument, writeGarmentGlb } from '../../web/src/io/garment_document';
 import { garmentSkin } from '../../web/src/io/garment_rig';
 import { parseObj, replaceObjPositions } from '../../web/src/io/obj';
+import { readGltf } from '../../web/src/io/gltf';
+import { checkMesh } from '../../web/src/io/mesh_check';
 import { cylinderGarment } from '../wasm/fixtures';
 import { CHECK_PNG, readGlbParts, texturedTube } from './textured_garment';
 import { expectInputError } from './expect_input_error';
@@ -213,5 +215,17 @@ describe('an OBJ garment with an MTL and a texture', () => {
     expect(lines.filter((l) => l.startsWith('f '))).toEqual(['f 1/1/1 2/2/2 3/3/3 4/4/4', 'f 2/5/2 5/2/5 6/3/6 3/4/3']);
     expect(Array.from(parseObj(out, 'back.obj').positions)).toEqual(Array.from(p));
     expectInputError(() => parseObj('v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/2 2/1 3/1\n', 'bad.obj', { look: true }), /bad\.obj, line 4/, /texture coordinate 2 is out of range/);
+  });
+});
+
+describe('a body split at UV seams', () => {
+  it('is read welded: one vertex per place, so the surface has no cracks', async () => {
+    const tube = cylinderGarment(() => 0.16);
+    const t = await texturedTube(tube, RINGS, SEGMENTS);
+    const r = readGltf(t.glb, 'body.glb');
+    expect(r.mesh.positions.length / 3).toBe(RINGS * SEGMENTS);
+    expect(r.notes.join()).toMatch(/body\.glb: 72 vertices split at seams \(UVs, normals\) welded, 1240 left/);
+    // Closed again: every edge inside the tube has two faces (only the two rims are open).
+    expect(checkMesh(r.mesh, 'body').boundaryEdges).toBe(2 * SEGMENTS);
   });
 });

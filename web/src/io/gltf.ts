@@ -6,6 +6,7 @@ import { fillTails } from './skeleton';
 import { MAX_VERTICES, countDegenerateTriangles } from './mesh_check';
 import { decompose, fromTRS, identity, invertAffine, isIdentity, multiply, rotationOf, type Mat4, type NodeTRS } from './mat4';
 import { vertexNormals } from './normals';
+import { coincidentVertices, mergeVertices } from './weld_coincident';
 
 export { vertexNormals };
 export type { NodeTRS };
@@ -567,7 +568,32 @@ function readGltfUnchecked(input: FileInput, name: string, options: ReadGltfOpti
       result.skin = { rig: skinRig(skin, skeleton, slotOf, nodes, parent, world), weights: { joints, weights } };
     }
   }
-  return result;
+  return weldSeams(result, name);
+}
+
+// Vertices split at UV seams are one vertex of the body: merged where they coincide in the
+// bind pose (or as placed, for an unskinned mesh) and in their skin weights.
+function weldSeams(r: GltfReadResult, name: string): GltfReadResult {
+  const to = coincidentVertices(r.bindPose?.positions ?? r.mesh.positions);
+  if (!to) return r;
+  const w = r.skin?.weights;
+  if (w) {
+    for (let i = 0; i < to.length; i++) {
+      if (to[i] === i) continue;
+      for (let k = 0; k < 4; k++) if (w.weights[4 * i + k] !== w.weights[4 * to[i] + k] || w.joints[4 * i + k] !== w.joints[4 * to[i] + k]) { to[i] = i; break; }
+    }
+  }
+  const per: { data: ArrayLike<number>; stride: number }[] = [{ data: r.mesh.positions, stride: 3 }];
+  if (r.bindPose) per.push({ data: r.bindPose.positions, stride: 3 });
+  if (w) per.push({ data: w.joints, stride: 4 }, { data: w.weights, stride: 4 });
+  const merged = mergeVertices(r.mesh, to, per);
+  const removed = to.length - merged.mesh.positions.length / 3;
+  if (!removed) return r;
+  const out: GltfReadResult = { ...r, mesh: { ...merged.mesh, positions: merged.perVertex[0] }, notes: [...r.notes, `${name}: ${removed} vertices split at seams (UVs, normals) welded, ${merged.mesh.positions.length / 3} left`] };
+  let next = 1;
+  if (r.bindPose) out.bindPose = { ...r.bindPose, positions: merged.perVertex[next++] };
+  if (r.skin && w) out.skin = { rig: r.skin.rig, weights: { joints: Uint16Array.from(merged.perVertex[next]), weights: Float32Array.from(merged.perVertex[next + 1]) } };
+  return out;
 }
 
 function piecesFromExtras(v: unknown, ntri: number): MeshPiece[] | undefined {
