@@ -190,3 +190,73 @@ TEST(MeasureFit, BadInputThrows) {
 }
 
 }  // namespace
+
+namespace {
+
+// A flat grid in the xz plane, n x n quads of side h, centred on the origin.
+gf::TriMesh grid(int n, double h) {
+  gf::TriMesh g;
+  g.V.resize((n + 1) * (n + 1), 3);
+  g.F.resize(2 * n * n, 3);
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) g.V.row(i * (n + 1) + j) = Vec3((i - n / 2.0) * h, 0, (j - n / 2.0) * h).transpose();
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const int a = i * (n + 1) + j, b = a + 1, c = a + n + 2, d = a + n + 1;
+      g.F.row(2 * (i * n + j)) = Eigen::Vector3i(a, b, c).transpose();
+      g.F.row(2 * (i * n + j) + 1) = Eigen::Vector3i(a, c, d).transpose();
+    }
+  return g;
+}
+
+}  // namespace
+
+TEST(FlippedFacesLocal, FollowsTheClothAroundAFace) {
+  const gf::TriMesh g = grid(20, 0.01);
+  // Turned 90 degrees as a whole (a thigh in a seated pose): nothing flips locally, every face
+  // does in world space.
+  gf::MatX3 turned(g.V.rows(), 3);
+  for (int i = 0; i < g.V.rows(); ++i) turned.row(i) = Vec3(g.V(i, 0), -g.V(i, 2), g.V(i, 1) + 0.3).transpose();
+  EXPECT_EQ(gf::flipped_faces_local(g.F, g.V, turned), 0);
+  gf::MatX3 upside = g.V;
+  upside.col(1) = -upside.col(1);
+  upside.col(0) = -upside.col(0);   // a half turn about z: still no fold
+  EXPECT_EQ(gf::flipped_faces_local(g.F, g.V, upside), 0);
+  EXPECT_EQ(gf::flipped_faces(g.F, g.V, turned), int(g.F.rows()));
+  // A spike: one vertex pushed through the sheet turns its faces over.
+  gf::MatX3 spiked = g.V;
+  const int centre = 10 * 21 + 10;
+  spiked.row(centre) += Vec3(0.03, 0, 0.03).transpose();   // moved across its neighbours
+  EXPECT_GE(gf::flipped_faces_local(g.F, g.V, spiked), 2);
+  EXPECT_LE(gf::flipped_faces_local(g.F, g.V, spiked), 6);
+}
+
+TEST(CrossingEdges, CountsEdgesThroughTriangles) {
+  const gf::TriMesh sheet = grid(10, 0.02);   // y = 0, 0.2 m wide
+  gf::TriangleBvh sheet_bvh(sheet);
+  // Two vertical sticks: one through the sheet, one beside it; one lying in y = 0.01.
+  gf::MatX3 V(6, 3);
+  V << 0.001, -0.05, 0.003, 0.001, 0.05, 0.003,   // through
+      0.5, -0.05, 0, 0.5, 0.05, 0,               // beside
+      -0.05, 0.01, 0, 0.05, 0.01, 0;             // above
+  gf::MatX3i F(2, 3);
+  F << 0, 1, 2, 3, 4, 5;   // edges 0-1, 1-2, 2-0, 3-4, 4-5, 5-3
+  // 0-1 crosses; 1-2 and 2-0 run from above or below out to x = 0.5 (2-0 crosses at x ~ 0.25?
+  // no: the sheet ends at x = 0.1, and 2-0 passes y = 0 at x ~ 0.25); 5-3 and 3-4: 3-4 is the
+  // lone stick beside it, 4-5 and 5-3 join (0.5, +-0.05) to (0.05, 0.01), crossing y = 0 at x ~ 0.16.
+  EXPECT_EQ(gf::crossing_edges(V, F, sheet_bvh), 1);
+}
+
+TEST(NewSelfCrossings, CountsOnlyThoseTheDesignDidNotHave) {
+  // Two parallel sheets; the fit pushes a corner of the lower one up through the upper one.
+  gf::TriMesh a = grid(4, 0.05), b = grid(4, 0.05);
+  b.V.col(1).array() += 0.02;
+  const gf::TriMesh two = gf::test::concat(a, b);
+  gf::MatX3 fitted = two.V;
+  EXPECT_EQ(gf::new_self_crossing_edges(two.F, two.V, gf::TriangleBvh(gf::TriMesh{fitted, two.F})), 0);
+  fitted(12, 1) = 0.05;   // the centre vertex of the lower sheet, 3 cm over the upper one
+  const int fresh = gf::new_self_crossing_edges(two.F, two.V, gf::TriangleBvh(gf::TriMesh{fitted, two.F}));
+  EXPECT_GE(fresh, 4);   // its edges now pass up through the upper sheet
+  // The same crossings in the design count as none.
+  EXPECT_EQ(gf::new_self_crossing_edges(two.F, fitted, gf::TriangleBvh(gf::TriMesh{fitted, two.F})), 0);
+}

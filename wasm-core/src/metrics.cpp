@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <numeric>
 
 #include "laplacian.h"
+#include "self_crossing.h"
 
 namespace gf {
 
@@ -259,6 +261,9 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
     m.edge_strain_p95 = percentile(strain, 95);
   }
   m.flipped_faces = flipped_faces(F, rest.V, fitted);
+  m.flipped_faces_local = flipped_faces_local(F, rest.V, fitted);
+  m.body_crossing_edges = crossing_edges(fitted, F, body_inside.bvh());
+  m.self_crossing_edges_new = new_self_crossing_edges(F, rest.V, garment_inside.bvh());
   return m;
 }
 
@@ -270,6 +275,133 @@ int flipped_faces(const MatX3i& F, const MatX3& before, const MatX3& after) {
     count += (b0 - a0).cross(c0 - a0).dot((b1 - a1).cross(c1 - a1)) <= 0;
   }
   return count;
+}
+
+namespace {
+
+// The k nearest of `points` to each of them (itself included), over a uniform grid of cells
+// of about `spacing` * sqrt(k) (points spread over a surface: about k a cell).
+std::vector<int> nearest_neighbours(const MatX3& points, int k, double spacing) {
+  const int n = int(points.rows());
+  k = std::min(k, n);
+  const Vec3 lo = points.colwise().minCoeff(), hi = points.colwise().maxCoeff();
+  const Vec3 size = hi - lo;
+  double cell = std::max(spacing * std::sqrt(double(k)), 1e-9 * (size.norm() + 1e-9));
+  // At most about 4 cells a point, however the points lie.
+  while (((size / cell).array() + 1).prod() > 4.0 * n + 64) cell *= 1.5;
+  const Eigen::Vector3i dims = ((size / cell).array().floor().cast<int>() + 1);
+  auto cell_of = [&](const Vec3& p) -> Eigen::Vector3i {
+    Eigen::Vector3i c = ((p - lo) / cell).array().floor().cast<int>();
+    return c.cwiseMax(0).cwiseMin(dims - Eigen::Vector3i::Ones());
+  };
+  auto key = [&](const Eigen::Vector3i& c) { return (size_t(c[2]) * dims[1] + c[1]) * dims[0] + c[0]; };
+  std::vector<int> start(size_t(dims.prod()) + 1, 0), items(n);
+  for (int i = 0; i < n; ++i) ++start[key(cell_of(points.row(i))) + 1];
+  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int i = 0; i < n; ++i) items[fill[key(cell_of(points.row(i)))]++] = i;
+  std::vector<int> out(size_t(n) * k);
+  std::vector<std::pair<double, int>> found;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 p = points.row(i);
+    const Eigen::Vector3i c = cell_of(p);
+    // Grow the searched cube of cells until it holds k points and no cell beyond it can be closer.
+    for (int r = 1;; ++r) {
+      found.clear();
+      for (int z = std::max(0, c[2] - r); z <= std::min(dims[2] - 1, c[2] + r); ++z)
+        for (int y = std::max(0, c[1] - r); y <= std::min(dims[1] - 1, c[1] + r); ++y)
+          for (int x = std::max(0, c[0] - r); x <= std::min(dims[0] - 1, c[0] + r); ++x) {
+            const size_t q = key({x, y, z});
+            for (int s = start[q]; s < start[q + 1]; ++s)
+              found.push_back({(points.row(items[s]) - p.transpose()).squaredNorm(), items[s]});
+          }
+      const bool whole = (c.array() - r <= 0).all() && (c.array() + r >= dims.array() - 1).all();
+      if (int(found.size()) < k && !whole) continue;
+      std::partial_sort(found.begin(), found.begin() + k, found.end());
+      if (whole || found[size_t(k) - 1].first <= double(r) * cell * double(r) * cell) break;
+    }
+    for (int j = 0; j < k; ++j) out[size_t(i) * k + j] = found[size_t(j)].second;
+  }
+  return out;
+}
+
+}  // namespace
+
+int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after, int k) {
+  const int nf = int(F.rows());
+  if (nf == 0) return 0;
+  MatX3 c0(nf, 3), c1(nf, 3), n0(nf, 3), n1(nf, 3);
+  for (int f = 0; f < nf; ++f) {
+    const Vec3 a0 = before.row(F(f, 0)), b0 = before.row(F(f, 1)), d0 = before.row(F(f, 2));
+    const Vec3 a1 = after.row(F(f, 0)), b1 = after.row(F(f, 1)), d1 = after.row(F(f, 2));
+    c0.row(f) = (a0 + b0 + d0) / 3;
+    c1.row(f) = (a1 + b1 + d1) / 3;
+    n0.row(f) = (b0 - a0).cross(d0 - a0);
+    n1.row(f) = (b1 - a1).cross(d1 - a1);
+  }
+  k = std::min(k, nf);
+  double area = 0;
+  for (int f = 0; f < nf; ++f) area += 0.5 * n0.row(f).norm();
+  const std::vector<int> nb = nearest_neighbours(c0, k, std::sqrt(area / nf));
+  int count = 0;
+  for (int f = 0; f < nf; ++f) {
+    Vec3 m0 = Vec3::Zero(), m1 = Vec3::Zero();
+    for (int j = 0; j < k; ++j) {
+      m0 += c0.row(nb[size_t(f) * k + j]).transpose();
+      m1 += c1.row(nb[size_t(f) * k + j]).transpose();
+    }
+    m0 /= k;
+    m1 /= k;
+    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+    for (int j = 0; j < k; ++j) {
+      const int g = nb[size_t(f) * k + j];
+      h += (c0.row(g).transpose() - m0) * (c1.row(g).transpose() - m1).transpose();
+    }
+    // R = V diag(1, 1, d) U^T maps the rest neighbourhood onto the fitted one.
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d u = svd.matrixU();
+    const double d = (svd.matrixV() * u.transpose()).determinant() < 0 ? -1 : 1;
+    u.col(2) *= d;
+    const Eigen::Matrix3d r = svd.matrixV() * u.transpose();
+    count += (r * n0.row(f).transpose()).dot(n1.row(f).transpose()) <= 0;
+  }
+  return count;
+}
+
+int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other) {
+  const std::vector<Eigen::Vector2i> edges = mesh_edges(F);
+  const MatX3& W = other.positions();
+  const MatX3i& G = other.triangles();
+  std::vector<int> near;
+  int count = 0;
+  for (const auto& e : edges) {
+    const Vec3 p = V.row(e[0]), q = V.row(e[1]);
+    other.triangles_near(0.5 * (p + q), 0.5 * (q - p).norm(), near);
+    for (int t : near) {
+      double s;
+      if (segment_crosses_triangle(p, q, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s)) {
+        ++count;
+        break;
+      }
+    }
+  }
+  return count;
+}
+
+int new_self_crossing_edges(const MatX3i& F, const MatX3& before, const TriangleBvh& after) {
+  auto edges_of = [](const std::vector<EdgeCrossing>& crossings) {
+    std::vector<std::pair<int, int>> e;
+    for (const auto& c : crossings) e.push_back({c.a, c.b});
+    std::sort(e.begin(), e.end());
+    e.erase(std::unique(e.begin(), e.end()), e.end());
+    return e;
+  };
+  const auto now = edges_of(self_crossings(after));
+  if (now.empty()) return 0;
+  const auto designed = edges_of(self_crossings(TriangleBvh(TriMesh{before, F})));
+  std::vector<std::pair<int, int>> fresh;
+  std::set_difference(now.begin(), now.end(), designed.begin(), designed.end(), std::back_inserter(fresh));
+  return int(fresh.size());
 }
 
 }  // namespace gf

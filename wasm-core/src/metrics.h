@@ -15,6 +15,9 @@ struct FitMetrics {
   double edge_strain_mean = 0;       // |l/l0 - 1| over garment edges
   double edge_strain_p95 = 0;
   int flipped_faces = 0;             // faces whose normal turned by 90 degrees or more
+  int flipped_faces_local = 0;       // faces turned over against the cloth around them
+  int body_crossing_edges = 0;       // garment edges through a body triangle
+  int self_crossing_edges_new = 0;   // garment edges through a garment triangle, not so as designed
   double gap_median_mm = 0;          // median |signed distance| of garment vertices
   double loading_contact_mm = 0;     // mean |distance| of vertices matched into loading regions
   int loading_vertices = 0;
@@ -28,5 +31,18 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
 
 // Faces of F whose normal turned by 90 degrees or more from `before` to `after`.
 int flipped_faces(const MatX3i& F, const MatX3& before, const MatX3& after);
+
+// Faces of F turned over against the rigid motion of the cloth around them: the rotation that
+// best maps the k nearest face centres in `before` onto `after` (Kabsch), applied to the face's
+// normal before, disagrees in sign with its normal after. A limb turned 90 degrees by a pose
+// flips nothing by itself; a fold, a spike or an inverted patch does.
+int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after, int k = 24);
+
+// Edges of (V, F), each counted once, that cross a triangle of `other` (exact segment tests).
+int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other);
+
+// Edges of F that cross a triangle of their own mesh (sharing no vertex with them) in `after`
+// and did not in `before`.
+int new_self_crossing_edges(const MatX3i& F, const MatX3& before, const TriangleBvh& after);
 
 }  // namespace gf

@@ -60,13 +60,14 @@ function parseShard(s: string | undefined): [number, number] {
 }
 
 const CSV_COLUMNS = ['garment', 'body', 'status', 'ms', 'garment_inside_body', 'body_outside_garment',
-  'body_poking_through', 'edge_strain_mean', 'edge_strain_p95', 'flipped_faces', 'loading_contact_mm', 'error'] as const;
+  'body_poking_through', 'edge_strain_mean', 'edge_strain_p95', 'flipped_faces', 'flipped_faces_local', 'body_crossing_edges',
+  'self_crossing_edges_new', 'loading_contact_mm', 'error'] as const;
 
 function csvRow(o: { garment: string; body: string; ok: boolean; ms: number; report?: FitReport; error?: string }): string {
   const m = o.report?.metrics;
   const cells = [o.garment, o.body, o.ok ? 'ok' : 'error', o.ms.toFixed(0),
     m?.garment_inside_body, m?.body_outside_garment, m?.body_poking_through, m?.edge_strain_mean, m?.edge_strain_p95,
-    m?.flipped_faces, m?.loading_contact_mm, o.error ?? ''];
+    m?.flipped_faces, m?.flipped_faces_local, m?.body_crossing_edges, m?.self_crossing_edges_new, m?.loading_contact_mm, o.error ?? ''];
   return cells.map((c) => {
     const s = c === undefined ? '' : String(c);
     return /[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s;

@@ -39,7 +39,14 @@ export interface FitReport {
     body_poking_through: number;
     edge_strain_mean: number;
     edge_strain_p95: number;
+    /** Faces whose normal turned by 90 degrees or more in world space (a posed limb counts). */
     flipped_faces: number;
+    /** Faces turned over against the cloth around them: folds, spikes, inverted patches. */
+    flipped_faces_local: number;
+    /** Garment edges through a body triangle (an under layer counts as body). */
+    body_crossing_edges: number;
+    /** Garment edges through a garment triangle that the garment as designed did not cross. */
+    self_crossing_edges_new: number;
     gap_median_mm: number;
     loading_contact_mm: number;
     loading_vertices: number;

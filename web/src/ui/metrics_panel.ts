@@ -47,7 +47,9 @@ export function renderMetrics(table: HTMLTableElement, report: FitReport | null,
     row('Stretch, 95th pct.', pct(m.edge_strain_p95), '95 % of edges changed length by less than this', m.edge_strain_p95 > 0.25);
     row('Gap to the body, median', mm(m.gap_median_mm), 'Median distance of the garment to the body');
     row('Contact in loading regions', mm(m.loading_contact_mm), 'Mean distance to the body where the garment rests on it (shoulders, waist…)');
-    if (m.flipped_faces) row('Flipped faces', String(m.flipped_faces), 'Triangles turned inside out by the fit', true);
+    row('Faces folded over', String(m.flipped_faces_local), 'Triangles turned over against the cloth around them (folds, spikes)', m.flipped_faces_local > 5);
+    row('Cloth edges through the body', String(m.body_crossing_edges), 'Garment edges that cross a body triangle (fingers, ears between two cloth vertices)', m.body_crossing_edges > 3);
+    row('Cloth edges through the cloth', String(m.self_crossing_edges_new), 'Garment edges that cross the garment where it did not as designed', m.self_crossing_edges_new > 0);
   }
   if (report.warnings?.length) {
     section('Warnings');
