@@ -1,5 +1,6 @@
 #!/usr/bin/env node
-// The package's command line: runs the TypeScript CLI through tsx (no separate build step).
+// The command line from the sources, through tsx (the tests and a clone use it; the package's
+// bin is the compiled dist/node/garment-fit.js, built from web/src/cli/bin.ts).
 import { register } from 'tsx/esm/api';
 
 register();

@@ -1,17 +1,7 @@
-// A batch worker thread: fits the pairs it is sent, one at a time, with its own WASM core.
-// Plain JavaScript that loads the TypeScript through tsx, as the package's bin does.
-import { parentPort } from 'node:worker_threads';
+// Starts a batch worker thread from its TypeScript source through tsx (worker threads do not
+// inherit the parent's loaders), as web/bin/garment-fit.mjs runs the CLI from the sources. The
+// package runs the compiled batch_worker.mjs instead (web/vite.node.config.ts).
 import { register } from 'tsx/esm/api';
 
 register();
-const { runFitJob } = await import('./fit_job.ts');
-
-parentPort.on('message', async ({ index, job }) => {
-  const t0 = performance.now();
-  try {
-    const report = await runFitJob(job, () => {});
-    parentPort.postMessage({ index, ok: true, ms: performance.now() - t0, report });
-  } catch (e) {
-    parentPort.postMessage({ index, ok: false, ms: performance.now() - t0, error: e instanceof Error ? e.message : String(e) });
-  }
-});
+await import('./batch_worker.ts');

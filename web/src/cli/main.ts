@@ -5,19 +5,25 @@ import { InputError } from '../io/types';
 import { parseArgs, one, UsageError } from './args';
 import { runFitJob } from './fit_job';
 import { batchCommand } from './batch';
+import { version } from '../version';
 
 const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json]
          [--garment-skeleton S.json | --auto-skeleton] [--regions R.json] [--ease E.json]
          [--under FITTED.obj ...] [--stages align|all] [--voxel-size M] [--no-rig] --out OUT.(obj|glb)
          [--report REPORT.json]
        garment-fit batch --garments DIR --bodies DIR --out DIR [--garment-skeleton S.json | --auto-skeleton]
-         [--format obj|glb] [--jobs N] [--shard K/N]`;
+         [--format obj|glb] [--jobs N] [--shard K/N]
+       garment-fit --version`;
 
 export async function main(argv: string[]): Promise<number> {
   try {
     if (argv.length === 0 || argv[0] === '--help' || argv[0] === 'help') {
       console.log(USAGE);
       return argv.length === 0 ? 2 : 0;
+    }
+    if (argv[0] === '--version' || argv[0] === '-v') {
+      console.log(version);
+      return 0;
     }
     if (argv[0] === 'fit') await fitCommand(argv);
     else if (argv[0] === 'batch') await batchCommand(argv);

@@ -28,6 +28,8 @@ export const STAGES = ['prepare', 'align', 'adjust', 'metrics'] as const;
 export type Stage = (typeof STAGES)[number];
 
 export interface FitReport {
+  /** The garment-fit version (package.json's) that made the fit; set by the library and the CLI. */
+  version?: string;
   timings_ms: Record<string, number>;
   counts: Record<string, number>;
   metrics?: {

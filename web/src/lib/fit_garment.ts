@@ -7,6 +7,8 @@ import type { MeshData, SkeletonData } from '../io/types';
 import type { FitPhase, FitWorkerMessage, FitWorkerRequest, WireFile, WireMesh } from './protocol';
 
 export type { FitReport, GirthTarget, Stage, MeshData, SkeletonData, FitPhase };
+/** The package's version (semver), as `garment-fit --version` prints it and fit reports carry it. */
+export { version } from '../version';
 
 /** A parsed mesh: xyz per vertex (metres, +Y up, facing +Z), three vertex indices per triangle. */
 export interface MeshArrays {

@@ -8,6 +8,7 @@ import { checkMesh } from '../io/mesh_check';
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
 import { normaliseUnits } from '../cli/units';
+import { version } from '../version';
 
 /** A mesh with the name used in messages ("garment dress.obj"). */
 export interface NamedMesh {
@@ -98,7 +99,8 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
       }
     } else session.run(last);
     const fitted: MeshData = { ...units.garment, positions: session.result() };
-    const report = session.report();
+    // The version first, so that a report says which garment-fit made it.
+    const report: FitReport = { version, ...session.report() };
     if (timings) report.timings_ms = timings;
     if (autoMs) report.timings_ms.auto_skeleton = autoMs;
     for (const w of report.warnings) log(`warning: ${w}`);

@@ -10,7 +10,7 @@ export * from './fit_garment';
 
 const node: FitEnvironment = {
   startWorker() {
-    // node_worker.mjs loads the TypeScript worker through tsx, as the package's bin does.
+    // node_worker.mjs: compiled in the package; from the sources, it loads node_worker.ts through tsx.
     const worker = new Worker(new URL('./node_worker.mjs', import.meta.url));
     let answered = false;
     return {
