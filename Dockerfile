@@ -9,7 +9,8 @@ FROM node:20-bookworm-slim
 WORKDIR /opt/garment-fit
 COPY garment-fit-*.tgz /tmp/
 RUN npm install --omit=dev --no-audit --no-fund --no-update-notifier /tmp/garment-fit-*.tgz && rm /tmp/garment-fit-*.tgz && npm cache clean --force
+ENV PATH=/opt/garment-fit/node_modules/.bin:$PATH
 USER node
 WORKDIR /data
-ENTRYPOINT ["/opt/garment-fit/node_modules/.bin/garment-fit"]
+ENTRYPOINT ["garment-fit"]
 CMD ["--help"]

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The whole test suite: native unit tests (ctest), the WASM build, then Vitest in Node
-# (unit + WASM core) and the browser end-to-end tests in headless Chromium.
+# (unit + WASM core), the browser end-to-end tests in headless Chromium, and the packed package.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/test-native.sh
@@ -13,3 +13,6 @@ if [ -d tests/e2e ] && ls tests/e2e/*.test.ts >/dev/null 2>&1; then
   node scripts/sizes.mjs   # the shop page's size budgets (issue 5)
   npx vitest run --config tests/e2e/vitest.config.ts
 fi
+# The package as users install it: npm pack (prepack rebuilds dist/lib and dist/node), the
+# tarball installed in a temporary folder, every documented use from there (issue 16).
+npx vitest run --config tests/package/vitest.config.ts
