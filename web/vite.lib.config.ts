@@ -40,6 +40,10 @@ export default defineConfig({
     rolldownOptions: {
       input: { 'garment-fit': path('src/lib/index.ts'), 'garment-fit-view': path('src/component/garment_fit_view.ts') },
       preserveEntrySignatures: 'strict',
+      // three is the page's (a peer dependency). Everything else the worker needs (the glTF
+      // library included) is bundled in: a module worker does not see the page's import map, so
+      // the files served as they are (README, "CDN-style") must carry it. The Node build
+      // (vite.node.config.ts) leaves it an import of the package's dependencies.
       external: [/^three($|\/)/],
       output: { entryFileNames: '[name].js', chunkFileNames: '[name]-[hash].js', assetFileNames: '[name][extname]' },
     },
