@@ -12,7 +12,7 @@
 // three, vite, typescript, @types/node and @types/three come from the npm registry (the versions this
 // checkout develops with, so the npm cache usually has them).
 import { spawn } from 'node:child_process';
-import { cpSync, existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, statSync, writeFileSync } from 'node:fs';
+import { cpSync, existsSync, lstatSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { createServer, type Server } from 'node:http';
 import { builtinModules } from 'node:module';
 import { tmpdir } from 'node:os';
@@ -63,7 +63,7 @@ const NPM_QUIET = ['--no-audit', '--no-fund', '--no-update-notifier', '--prefer-
 let work: string;       // the temporary folder everything happens in
 let tarball: string;
 let packed: { filename: string; size: number; unpackedSize: number; files: { path: string; size: number }[] };
-let app: string;        // a user's project: the tarball, three, vite, typescript, @types/node
+let app: string;        // a user's project: the tarball, three, vite, typescript, @types/node, @types/three
 let installed: string;  // app/node_modules/garment-fit
 let data: string;       // the inputs: a procedural body (OBJ + skeleton JSON) and two garments
 const timings: Record<string, number> = {};
@@ -100,6 +100,7 @@ beforeAll(async () => {
     `typescript@${devVersion('typescript')}`, `@types/node@${devVersion('@types/node')}`, `@types/three@${devVersion('@types/three')}`], app);
   timings.install_ms = performance.now() - t0;
   installed = join(app, 'node_modules', 'garment-fit');
+  expect(lstatSync(installed).isSymbolicLink()).toBe(false); // a copy, not a link to the checkout
 }, 600_000);
 
 afterAll(() => {
