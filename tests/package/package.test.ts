@@ -19,6 +19,7 @@ import { tmpdir } from 'node:os';
 import { dirname, extname, join, relative, resolve, sep } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium, type Browser } from 'playwright-core';
+import { parseAst } from 'vite';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { writeObj } from '../../web/src/io/obj';
 import { skeletonToJson } from '../../web/src/io/skeleton';
@@ -117,6 +118,32 @@ function* walk(dir: string): Generator<string> {
   }
 }
 
+// What a module names: its static and dynamic imports and re-exports, types imported with
+// import('...'), and files named by new URL('...', import.meta.url), read from its syntax tree
+// (so that an error message quoting "from '...'" is not taken for an import).
+function referencesIn(code: string, declarations: boolean): { spec: string; url: boolean }[] {
+  const found: { spec: string; url: boolean }[] = [];
+  const literal = (n: any): string | undefined =>
+    n?.type === 'Literal' && typeof n.value === 'string' ? n.value
+      : n?.type === 'TemplateLiteral' && n.expressions.length === 0 ? n.quasis[0].value.cooked : undefined;
+  const isImportMetaUrl = (n: any) => n?.type === 'MemberExpression' && n.object?.type === 'MetaProperty' && n.property?.name === 'url';
+  const visit = (n: any): void => {
+    if (!n || typeof n !== 'object') return;
+    if (Array.isArray(n)) return n.forEach(visit);
+    if (['ImportDeclaration', 'ExportAllDeclaration', 'ExportNamedDeclaration', 'ImportExpression'].includes(n.type) && literal(n.source))
+      found.push({ spec: literal(n.source)!, url: false });
+    if (n.type === 'TSImportType') {
+      const arg = n.argument?.literal ?? n.argument;
+      if (literal(arg)) found.push({ spec: literal(arg)!, url: false });
+    }
+    if (n.type === 'NewExpression' && n.callee?.name === 'URL' && isImportMetaUrl(n.arguments[1]) && literal(n.arguments[0]))
+      found.push({ spec: literal(n.arguments[0])!, url: true });
+    for (const v of Object.values(n)) if (v && typeof v === 'object') visit(v);
+  };
+  visit(parseAst(code, { lang: declarations ? 'dts' : 'js' }));
+  return found;
+}
+
 describe('the tarball', () => {
   it('holds the compiled CLI, Node entry, browser library, element, WASM core and types, README and LICENSE: nothing else', () => {
     const files = packed.files.map((f) => f.path).sort();
@@ -158,11 +185,9 @@ describe('the tarball', () => {
       for (const s of [ROOT, ROOT.replace(/\/$/, ''), '../shared', '/work/', 'tsx/esm'])
         if (text.includes(s)) problems.push(`${rel} mentions ${s}`);
       if (!/\.(m?js|d\.m?ts)$/.test(file)) continue;
-      // Static and dynamic imports, re-exports, and new URL('./x', import.meta.url).
-      const specifiers = [...text.matchAll(/(?:\bfrom\s*|\bimport\s*\(\s*|\bimport\s+)(['"])([^'"\n]+)\1/g)].map((m) => m[2]);
-      const urls = [...text.matchAll(/new URL\(\s*(['"])([^'"\n]+)\1\s*,\s*import\.meta\.url/g)].map((m) => m[2]);
-      for (const s of [...specifiers, ...urls]) {
-        if (s.startsWith('.') || s.startsWith('/')) {
+      for (const { spec: s, url } of referencesIn(text, /\.d\.m?ts$/.test(file))) {
+        if (url && /^[a-z][a-z0-9+.-]+:/i.test(s)) continue;   // an absolute URL names no file of the package
+        if (url || s.startsWith('.') || s.startsWith('/')) {
           // A declaration file's './x.js' is './x.d.ts' (and './x.mjs' './x.d.mts').
           const named = /\.d\.m?ts$/.test(file) ? s.replace(/\.js$/, '.d.ts').replace(/\.mjs$/, '.d.mts') : s;
           const target = resolve(dirname(file), named);
@@ -175,10 +200,9 @@ describe('the tarball', () => {
       }
     }
     expect(problems).toEqual([]);
-    // Nothing declared that the shipped code does not import. (@gltf-transform/core is declared
-    // for the glTF I/O that moves onto it; until then nothing imports it.)
-    // @types/three is the optional peer of the element's declarations, which import three.
-    const unused = [...declared].filter((d) => !bare.has(d) && d !== '@types/three' && !(d.startsWith('@gltf-transform/') && PKG.dependencies?.[d]));
+    // Nothing declared that the shipped code does not import (@types/three: the optional peer of
+    // the element's declarations, which import three's).
+    const unused = [...declared].filter((d) => !bare.has(d) && d !== '@types/three');
     expect(unused).toEqual([]);
     expect(Object.keys(PKG.peerDependencies ?? {}).sort()).toEqual(['@types/three', 'three']);
     expect(Object.values(PKG.peerDependenciesMeta ?? {}).every((m) => (m as { optional?: boolean }).optional)).toBe(true);

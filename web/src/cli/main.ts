@@ -3,8 +3,6 @@
 import { CoreError } from '../core/core';
 import { InputError } from '../io/types';
 import { parseArgs, one, UsageError } from './args';
-import { runFitJob } from './fit_job';
-import { batchCommand } from './batch';
 import { version } from '../version';
 
 const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json]
@@ -26,7 +24,9 @@ export async function main(argv: string[]): Promise<number> {
       return 0;
     }
     if (argv[0] === 'fit') await fitCommand(argv);
-    else if (argv[0] === 'batch') await batchCommand(argv);
+    // The commands load the core and the glTF library only when they run: --help and --version
+    // answer at once.
+    else if (argv[0] === 'batch') await (await import('./batch')).batchCommand(argv);
     else throw new UsageError(`unknown command '${argv[0]}' (try: garment-fit fit --help)`);
     return 0;
   } catch (e) {
@@ -52,6 +52,7 @@ async function fitCommand(argv: string[]): Promise<void> {
   const voxel = one(args, 'voxel-size');
   const voxelSize = voxel === undefined ? undefined : Number(voxel);
   if (voxelSize !== undefined && !Number.isFinite(voxelSize)) throw new UsageError(`--voxel-size ${voxel} is not a number`);
+  const { runFitJob } = await import('./fit_job');
   await runFitJob({
     garment, body, out, stages, voxelSize,
     bodySkeleton: one(args, 'body-skeleton'),
