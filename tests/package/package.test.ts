@@ -216,7 +216,7 @@ describe('the tarball', () => {
 });
 
 describe('npx garment-fit', () => {
-  it('answers --help in under a second, and --version', async () => {
+  it('answers --help in under a second (the installed bin; npx adds npm\'s own start), and --version', async () => {
     const npx: number[] = [], bin: number[] = [], npm: number[] = [];
     for (let i = 0; i < 3; i++) {
       const r = await ok('npx', ['--no-install', 'garment-fit', '--help'], app);
