@@ -101,4 +101,27 @@ int main() {
     for (const char* k : keys) std::printf(" %.1f |", median(t[k]));
     std::printf("\n");
   }
+
+  // The drape after the fit (drape.h) of the largest case, once: steps to rest and time.
+  {
+    gf::Fitter f;
+    const gf::TriMesh body = tube(26000 / 114, 114, 0, 1.2, true, [](double y, double) { return 0.15 + 0.02 * std::sin(y * 30); });
+    f.set_body(body);
+    f.set_body_skeleton(spine(0));
+    f.set_garment(tube(4400 / 61, 61, 0.2, 1.0, false, [](double y, double a) {
+      return 0.17 + 0.01 * std::sin(6 * a) * std::max(0.0, 0.5 - y);
+    }));
+    const gf::Skeleton g = spine(0.05);
+    f.set_garment_skeleton(g.head, g.tail);
+    // Loading regions: the body's band under the top of the garment carries it (the procedural
+    // skeleton has no landmarks for default regions).
+    gf::VecX t = gf::VecX::Zero(body.V.rows());
+    for (int i = 0; i < t.size(); ++i) t[i] = std::clamp(1.0 - std::abs(body.V(i, 1) - 0.95) / 0.06, 0.0, 1.0);
+    f.set_regions(t);
+    f.set_option("drape", 1);
+    f.run(gf::Stage::metrics);
+    const std::string report = f.report_json();
+    const auto at = report.find("\"drape\":");
+    std::printf("\ndrape of G4.4k / H26k: %s\n", at == std::string::npos ? "(none)" : report.substr(at, report.find("\"metrics_before\"", at) - at).c_str());
+  }
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "laplacian.h"
@@ -37,6 +38,9 @@ constexpr double kGirthLambda = 40.0;
 constexpr double kPenetrationNote = 0.005;
 constexpr int kCutTriangles = 20;
 constexpr double kCutReach_m = 0.02;
+
+// A fitted vertex this close to the support takes the loading coefficient there as its pin.
+constexpr double kDrapePinReach_m = 0.02;
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -258,6 +262,17 @@ void Fitter::set_option(const std::string& name, double value) {
   } else if (name == "resolve_self_crossings") {
     options_.resolve_self_crossings = value != 0;
     invalidate(Stage::adjust);
+  } else if (name == "drape" || name == "drape_steps" || name == "drape_time_ms") {
+    if (name == "drape") options_.drape = value != 0;
+    else if (name == "drape_steps") options_.drape_steps = std::clamp(int(value), 1, 100000);
+    else options_.drape_time_ms = std::clamp(value, 1.0, 3.6e6);
+    // The fit stays; only the drape re-runs (or the fit comes back when it is switched off).
+    if (done_ >= 3) {
+      welded_result_ = welded_fit_;
+      result_ = unweld(welded_, welded_fit_);
+      draped_ = false;
+      done_ = 3;
+    }
   } else if (name == "weld_tolerance_m") {
     options_.weld_tolerance_m = std::clamp(value, 0.0, 0.01);
     invalidate(Stage::prepare);
@@ -478,7 +493,40 @@ void Fitter::adjust() {
   counts_["apart_constraints"] = adjust_report_.apart_constraints;
   counts_["loading_constraints"] = adjust_report_.loading_constraints;
   welded_result_ = adjusted;
+  welded_fit_ = adjusted;
+  draped_ = false;
   result_ = unweld(welded_, adjusted);
+  done_ = 3;
+}
+
+void Fitter::drape() {
+  support();
+  const auto t0 = Clock::now();
+  DrapeOptions o;
+  o.max_steps = options_.drape_steps;
+  o.max_time_ms = options_.drape_time_ms;
+  if (const char* e = std::getenv("GF_DRAPE_ITER")) o.iterations = std::atoi(e);
+  if (const char* e = std::getenv("GF_DRAPE_BEND")) o.bend_stiffness = std::atof(e);
+  if (const char* e = std::getenv("GF_DRAPE_SELF")) o.self_crossing_guard = std::atoi(e);
+  // The loading regions carry the garment: a vertex lying on the support (within
+  // kDrapePinReach_m) is pinned where the fit put it, as strongly as the region's t there.
+  const int n = int(welded_fit_.rows());
+  VecX pins = VecX::Zero(n);
+  for (int i = 0; i < n; ++i) {
+    const ClosestPoint cp = support_inside_->bvh().closest(welded_fit_.row(i), kDrapePinReach_m);
+    if (cp.triangle < 0) continue;
+    for (int k = 0; k < 3; ++k) pins[i] += cp.bary[k] * support_t_[support_.F(cp.triangle, k)];
+  }
+  Drape d;
+  d.precompute(welded_.mesh, pins, support_inside_.get(), o);
+  d.start(welded_fit_);
+  drape_report_ = d.run();
+  welded_result_ = d.positions();
+  result_ = unweld(welded_, welded_result_);
+  drape_metrics_before_ = measure_fit(garment_, unweld(welded_, welded_fit_), support_, *support_inside_, support_t_);
+  counts_["drape_pinned_vertices"] = double((pins.array() > 0).count());
+  timings_ms_["drape"] = ms_since(t0);
+  draped_ = true;
   done_ = 3;
 }
 
@@ -549,11 +597,12 @@ void Fitter::run(Stage last) {
   for (const auto key : {"weld", "tet_volume", "garment_bvh", "align_precompute", "align_solve",
                          "regions", "body_bvh", "adjust_precompute", "adjust", "adjust_match",
                          "adjust_detect", "adjust_solve", "ease", "ease_detect", "ease_solve",
-                         "metrics"})
+                         "metrics", "drape"})
     timings_ms_.erase(key);
   if (done_ < 1) prepare();
   if (last >= Stage::align && done_ < 2) align();
   if (last >= Stage::adjust && done_ < 3) adjust();
+  if (last >= Stage::adjust && options_.drape && !draped_) drape();
   if (last >= Stage::metrics && done_ < 4) measure();
   timings_ms_["total"] = ms_since(t0);
 }
@@ -607,6 +656,26 @@ std::string Fitter::report_json() const {
   if (done_ >= 4) {
     out << ",\"metrics\":";
     append_metrics_json(out, metrics_);
+  }
+  if (draped_) {
+    const DrapeReport& d = drape_report_;
+    const DrapeOptions o;
+    out << ",\"drape\":{\"steps\":" << d.steps << ",\"ms\":" << d.ms << ",\"max_step_ms\":" << d.max_step_ms
+        << ",\"precompute_ms\":" << d.precompute_ms << ",\"at_rest\":" << (d.at_rest ? "true" : "false")
+        << ",\"residual_speed_m_s\":" << d.residual_speed_m_s
+        << ",\"residual_motion_mm\":" << d.residual_motion_m * 1000
+        << ",\"kinetic_energy_j\":" << d.kinetic_energy_j
+        << ",\"rest_speed_m_s\":" << o.rest_speed_m_s << ",\"rest_kinetic_j\":" << o.rest_kinetic_j
+        << ",\"step_cap\":" << options_.drape_steps << ",\"time_cap_ms\":" << options_.drape_time_ms
+        << ",\"body_crossing_edges_before\":" << d.body_crossing_edges_before
+        << ",\"body_crossing_edges_after\":" << d.body_crossing_edges_after
+        << ",\"self_crossing_edges_before\":" << d.self_crossing_edges_before
+        << ",\"self_crossing_edges_after\":" << d.self_crossing_edges_after
+        << ",\"vertices_inside_before\":" << d.vertices_inside_before
+        << ",\"vertices_inside_after\":" << d.vertices_inside_after
+        << ",\"moves_taken_back\":" << d.moves_taken_back << ",\"metrics_before\":";
+    append_metrics_json(out, drape_metrics_before_);
+    out << "}";
   }
   if (!girth_reports_.empty()) {
     out << ",\"girths\":[";

@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include "bvh.h"
+#include "drape.h"
 #include "girth.h"
 #include "local_adjust.h"
 #include "metrics.h"
@@ -29,6 +30,10 @@ struct FitOptions {
   int rigidity_passes = 4;            // as-rigid-as-possible passes of the alignment (0: the
                                       // paper's linear solve alone)
   bool resolve_self_crossings = AdjustOptions().resolve_self_crossings;
+  // Physically based drape after the fit (drape.h): off by default; step and time caps.
+  bool drape = false;
+  int drape_steps = DrapeOptions().max_steps;
+  double drape_time_ms = DrapeOptions().max_time_ms;
 };
 
 struct GirthReport {
@@ -87,6 +92,7 @@ class Fitter {
   void align();
   void adjust();
   void measure();
+  void drape();   // the fitted garment settles under gravity on the support (after adjust)
   const TriMesh& support() ;   // the body plus under layers: what the garment must not enter
   // p, or the nearest point `offset` outside the support where p is inside or closer than that.
   Vec3 outside_support(const Vec3& p, double offset) const;
@@ -124,6 +130,10 @@ class Fitter {
   AdjustReport plain_report_;
   AdjustReport adjust_report_;
   FitMetrics metrics_;
+  MatX3 welded_fit_;                   // the fit before the drape (welded order)
+  bool draped_ = false;                // welded_result_ is the drape of welded_fit_
+  DrapeReport drape_report_;
+  FitMetrics drape_metrics_before_;
   std::map<std::string, double> timings_ms_;
   std::map<std::string, double> counts_;
   std::vector<std::string> warnings_;        // about the inputs (kept until the body changes)

@@ -10,6 +10,7 @@ import { parseObj, writeObj } from '../io/obj';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import { fitMeshes, fittedGlb } from '../lib/fit_meshes';
+import { drapeCoreOptions, type DrapeOptions } from '../lib/fit_garment';
 import { UsageError } from './args';
 
 export interface FitJob {
@@ -27,6 +28,8 @@ export interface FitJob {
   report?: string;
   /** A .glb output of a fit on a rigged glTF body is rigged on the body's skeleton unless set. */
   noRig?: boolean;
+  /** Drape the fitted garment (and the caps of the drape). */
+  drape?: DrapeOptions;
 }
 
 const MESH_EXTENSIONS = ['.obj', '.glb', '.gltf'];
@@ -89,7 +92,7 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     garment: { mesh: garment.mesh, name: `garment ${basename(job.garment)}` },
     garmentSkeleton, regions, girths, under,
     stages: job.stages,
-    coreOptions: job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {},
+    coreOptions: { ...(job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {}), ...drapeCoreOptions(job.drape) },
     ...(skin && { bodySkin: skin.weights }),
     // The skin's bind pose belongs to its own joints, not to a skeleton given beside it.
     ...(body.bindPose && !job.bodySkeleton && { bodyBindPose: body.bindPose }),

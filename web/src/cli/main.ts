@@ -9,7 +9,7 @@ import { batchCommand } from './batch';
 const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json]
          [--garment-skeleton S.json | --auto-skeleton] [--regions R.json] [--ease E.json]
          [--under FITTED.obj ...] [--stages align|all] [--voxel-size M] [--no-rig] --out OUT.(obj|glb)
-         [--report REPORT.json]
+         [--report REPORT.json] [--drape [--drape-steps N] [--drape-time-ms MS]]
        garment-fit batch --garments DIR --bodies DIR --out DIR [--garment-skeleton S.json | --auto-skeleton]
          [--format obj|glb] [--jobs N] [--shard K/N]`;
 
@@ -34,8 +34,9 @@ export async function main(argv: string[]): Promise<number> {
 async function fitCommand(argv: string[]): Promise<void> {
   const args = parseArgs(
     argv,
-    ['garment', 'body', 'body-skeleton', 'garment-skeleton', 'regions', 'ease', 'under', 'out', 'report', 'stages', 'voxel-size'],
-    ['auto-skeleton', 'no-rig'],
+    ['garment', 'body', 'body-skeleton', 'garment-skeleton', 'regions', 'ease', 'under', 'out', 'report', 'stages', 'voxel-size',
+      'drape-steps', 'drape-time-ms'],
+    ['auto-skeleton', 'no-rig', 'drape'],
   );
   const garment = one(args, 'garment'), body = one(args, 'body'), out = one(args, 'out');
   if (!garment) throw new UsageError('--garment is required');
@@ -46,6 +47,10 @@ async function fitCommand(argv: string[]): Promise<void> {
   const voxel = one(args, 'voxel-size');
   const voxelSize = voxel === undefined ? undefined : Number(voxel);
   if (voxelSize !== undefined && !Number.isFinite(voxelSize)) throw new UsageError(`--voxel-size ${voxel} is not a number`);
+  const drapeSteps = positiveNumber(one(args, 'drape-steps'), 'drape-steps');
+  const drapeTimeMs = positiveNumber(one(args, 'drape-time-ms'), 'drape-time-ms');
+  if ((drapeSteps !== undefined || drapeTimeMs !== undefined) && !args.flags.has('drape'))
+    throw new UsageError('--drape-steps and --drape-time-ms need --drape');
   await runFitJob({
     garment, body, out, stages, voxelSize,
     bodySkeleton: one(args, 'body-skeleton'),
@@ -56,5 +61,13 @@ async function fitCommand(argv: string[]): Promise<void> {
     under: args.values.get('under') ?? [],
     report: one(args, 'report'),
     noRig: args.flags.has('no-rig'),
+    drape: args.flags.has('drape') ? { steps: drapeSteps, timeMs: drapeTimeMs } : undefined,
   }, (line) => console.error(`garment-fit: ${line}`));
+}
+
+function positiveNumber(v: string | undefined, name: string): number | undefined {
+  if (v === undefined) return undefined;
+  const n = Number(v);
+  if (!Number.isFinite(n) || n <= 0) throw new UsageError(`--${name} ${v}: expected a positive number`);
+  return n;
 }

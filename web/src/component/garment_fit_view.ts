@@ -3,7 +3,8 @@
 //
 // Attributes: body, garment (URLs of .glb/.gltf/.obj files; relative to the page), regions and
 // ease (URLs or inline JSON), garment-skeleton ('auto' default, 'body', or a URL), body-skeleton
-// (for an OBJ body), wasm-url, background and garment-color (CSS colours).
+// (for an OBJ body), wasm-url, background and garment-color (CSS colours), drape (present and not
+// "false": the fitted garment settles under gravity, intersection-free, before it is shown).
 // Events: progress (detail: {stage, phase, ms}), done (detail: the report), error (detail: the
 // message). The `status` attribute is loading | fitting | done | error.
 import type { FitReport } from '../core/core';
@@ -13,7 +14,7 @@ import { FitScene } from './fit_scene';
 export type GarmentFitStatus = 'loading' | 'fitting' | 'done' | 'error';
 
 // Changing one of these starts a new fit; the others only change the picture.
-const FIT_ATTRIBUTES = ['body', 'garment', 'regions', 'ease', 'garment-skeleton', 'body-skeleton', 'wasm-url'] as const;
+const FIT_ATTRIBUTES = ['body', 'garment', 'regions', 'ease', 'garment-skeleton', 'body-skeleton', 'wasm-url', 'drape'] as const;
 const LOOK_ATTRIBUTES = ['background', 'garment-color'] as const;
 
 const STYLE = `
@@ -128,6 +129,8 @@ export class GarmentFitView extends HTMLElement {
     if (ease) options.ease = ease;
     const wasmUrl = this.getAttribute('wasm-url');
     if (wasmUrl) options.wasmUrl = wasmUrl;
+    const drape = this.getAttribute('drape');
+    if (drape !== null && drape !== 'false') options.drape = true;
     try {
       const result = await fitGarment(garment, body, options);
       if (this.running !== run) return;

@@ -45,9 +45,38 @@ export interface FitReport {
     loading_vertices: number;
   };
   girths?: { body_cm: number; before_cm: number; after_cm: number; target_cm: number }[];
+  /** The physically based drape after the fit (option `drape`; wasm-core/src/drape.h). */
+  drape?: DrapeReport;
   /** Things the user should know that did not stop the fit (e.g. no default regions). */
   warnings: string[];
   stages_done: number;
+}
+
+/** What the drape did: steps to rest (or a cap), time, what moves at the end, crossings. */
+export interface DrapeReport {
+  steps: number;
+  ms: number;
+  max_step_ms: number;
+  precompute_ms: number;
+  /** Max vertex speed below rest_speed_m_s and kinetic energy below rest_kinetic_j. */
+  at_rest: boolean;
+  residual_speed_m_s: number;
+  residual_motion_mm: number;
+  kinetic_energy_j: number;
+  rest_speed_m_s: number;
+  rest_kinetic_j: number;
+  step_cap: number;
+  time_cap_ms: number;
+  body_crossing_edges_before: number;
+  body_crossing_edges_after: number;
+  /** Cloth edges through cloth triangles that the garment as designed does not have. */
+  self_crossing_edges_before: number;
+  self_crossing_edges_after: number;
+  vertices_inside_before: number;
+  vertices_inside_after: number;
+  moves_taken_back: number;
+  /** The metrics of the fit before the drape (the report's `metrics` are after it). */
+  metrics_before: NonNullable<FitReport['metrics']>;
 }
 
 export interface EmbeddedSkeleton {

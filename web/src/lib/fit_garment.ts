@@ -25,6 +25,21 @@ export type MeshSource = string | URL | ArrayBuffer | Uint8Array | Blob | MeshAr
 /** A JSON side input: a URL, JSON text (starting with `{` or `[`), bytes, a Blob, or the parsed value. */
 export type JsonSource = string | URL | ArrayBuffer | Uint8Array | Blob | object;
 
+/** Caps of the drape: it stops at rest, or after this many steps, or after this much time. */
+export interface DrapeOptions {
+  steps?: number;
+  timeMs?: number;
+}
+
+/** The core options that ask for the drape (FitGarmentOptions.drape). */
+export function drapeCoreOptions(drape: boolean | DrapeOptions | undefined): Record<string, number> {
+  if (!drape) return {};
+  const o: Record<string, number> = { drape: 1 };
+  if (typeof drape === 'object' && drape.steps !== undefined) o.drape_steps = drape.steps;
+  if (typeof drape === 'object' && drape.timeMs !== undefined) o.drape_time_ms = drape.timeMs;
+  return o;
+}
+
 export interface FitGarmentOptions {
   /** The body's skeleton JSON (DESIGN.md "Skeleton JSON"), for a body without a rig (an OBJ). */
   bodySkeleton?: JsonSource | SkeletonData;
@@ -43,6 +58,12 @@ export interface FitGarmentOptions {
   stages?: 'align' | 'all';
   /** Core options by name, e.g. `{ voxel_size_m: 0.015 }`. */
   coreOptions?: Record<string, number>;
+  /**
+   * After the fit, let the garment settle under gravity on the body (a physically based drape,
+   * intersection-free): `true`, or caps on its steps and its time. The report gets a `drape`
+   * section; the result (and a rigged GLB) is the draped garment.
+   */
+  drape?: boolean | DrapeOptions;
   /** Where the core's .wasm is; default: garment_fit_core.wasm beside the library's files. */
   wasmUrl?: string | URL;
   /** Also return the body mesh as fitted against (metres, posed), e.g. to draw it. */
@@ -121,7 +142,7 @@ export async function fitGarmentIn(env: FitEnvironment, garment: MeshSource, bod
       : await wireJson(env, options.ease, 'ease'),
     under: await Promise.all((options.under ?? []).map((u, i) => wireMesh(env, u, `under layer ${i + 1}`))),
     stages: options.stages ?? 'all',
-    coreOptions: options.coreOptions ?? {},
+    coreOptions: { ...(options.coreOptions ?? {}), ...drapeCoreOptions(options.drape) },
     wasmUrl: options.wasmUrl === undefined ? undefined : env.absoluteUrl(options.wasmUrl),
     includeBody: options.includeBody ?? false,
     glb: options.glb ?? false,

@@ -1,0 +1,502 @@
+#include "drape.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <set>
+#include <tuple>
+
+#include <Eigen/Eigenvalues>
+
+#include "laplacian.h"
+#include "self_crossing.h"
+
+namespace gf {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Singular values of a triangle's deformation gradient are projected into this range: cloth
+// resists stretch strongly, and gives a little under compression (it gathers rather than
+// crumpling into folds finer than the mesh).
+constexpr double kMinStretch = 1.0;
+constexpr double kMaxStretch = 1.0;
+constexpr int kGuardRounds = 12;
+constexpr double kClearanceQuery_m = 0.015;   // reach of a clearance query   // rounds of taking moves back before the whole step is
+
+// Where a 3x2 deformation gradient F is projected (its singular values clamped), F^T returned.
+Eigen::Matrix<double, 2, 3> project_stretch(const Eigen::Matrix<double, 2, 3>& Ft) {
+  const Eigen::Matrix2d C = Ft * Ft.transpose();   // F^T F
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es;
+  es.computeDirect(C);
+  const Eigen::Vector2d lam = es.eigenvalues().cwiseMax(0.0);
+  const Eigen::Matrix2d V = es.eigenvectors();
+  const Eigen::Matrix<double, 3, 2> F = Ft.transpose();
+  Eigen::Matrix<double, 3, 2> U;
+  const double s1 = std::sqrt(lam[1]), s0 = std::sqrt(lam[0]);
+  if (!(s1 > 1e-9)) return Ft;   // collapsed to a point: no direction to restore
+  U.col(1) = F * V.col(1) / s1;
+  if (s0 > 1e-6 * s1) {
+    U.col(0) = F * V.col(0) / s0;
+  } else {
+    // Collapsed to a segment: any unit vector orthogonal to the first.
+    Vec3 a = U.col(1);
+    Vec3 o = std::abs(a.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+    U.col(0) = (o - o.dot(a) * a).normalized();
+  }
+  const Eigen::Vector2d s(std::clamp(s0, kMinStretch, kMaxStretch),
+                          std::clamp(s1, kMinStretch, kMaxStretch));
+  const Eigen::Matrix<double, 3, 2> T = U * s.asDiagonal() * V.transpose();
+  return T.transpose();
+}
+
+Vec3 face_normal(const MatX3& V, const MatX3i& F, int f) {
+  const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+  const Vec3 n = (b - a).cross(c - a);
+  const double l = n.norm();
+  return l > 0 ? Vec3(n / l) : Vec3::UnitY();
+}
+
+}  // namespace
+
+void Drape::precompute(const TriMesh& rest, const VecX& pin_weight, const InsideTest* obstacle,
+                       const DrapeOptions& options) {
+  const auto t0 = Clock::now();
+  if (rest.V.rows() == 0 || rest.F.rows() == 0)
+    throw Error(Status::invalid_argument, "drape: the garment has no vertices or faces");
+  if (pin_weight.size() != 0 && pin_weight.size() != rest.V.rows())
+    throw Error(Status::invalid_argument, "drape: one pin weight per garment vertex");
+  if (!(options.time_step_s > 0) || options.iterations < 1)
+    throw Error(Status::invalid_argument, "drape: the time step and iterations must be positive");
+  opt_ = options;
+  obstacle_ = obstacle && !obstacle->bvh().empty() ? obstacle : nullptr;
+  rest_ = rest.V;
+  F_ = rest.F;
+  const int n = int(rest_.rows()), nf = int(F_.rows());
+  edges_ = mesh_edges(F_);
+  vertex_edges_.assign(n, {});
+  for (int e = 0; e < int(edges_.size()); ++e) {
+    vertex_edges_[edges_[e][0]].push_back(e);
+    vertex_edges_[edges_[e][1]].push_back(e);
+  }
+  const VecX area = vertex_areas(rest_, F_);
+  const double mean_area = std::max(area.sum() / n, 1e-12);
+  mass_ = (options.density_kg_m2 * area.array().max(1e-3 * mean_area)).matrix();
+  pin_w_ = pin_weight.size() ? VecX(pin_weight.cwiseMax(0.0).cwiseMin(1.0)) : VecX(VecX::Zero(n));
+
+  const double h2 = options.time_step_s * options.time_step_s;
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(size_t(nf) * 9 + size_t(n) * 2);
+  for (int i = 0; i < n; ++i) {
+    const double pin = options.pin_stiffness * pin_w_[i] * area[i] / mean_area;
+    pin_w_[i] = pin;   // from here on the PD weight of the pin
+    trip.emplace_back(i, i, mass_[i] / h2 + pin);
+  }
+  // Stretch and shear: F^T = G [x0; x1; x2] with G from the rest triangle in its own plane.
+  grad_.assign(nf, Eigen::Matrix<double, 2, 3>::Zero());
+  tri_w_ = VecX::Zero(nf);
+  for (int f = 0; f < nf; ++f) {
+    const Vec3 X0 = rest_.row(F_(f, 0)), X1 = rest_.row(F_(f, 1)), X2 = rest_.row(F_(f, 2));
+    const Vec3 e1 = X1 - X0, e2 = X2 - X0, nrm = e1.cross(e2);
+    const double a = 0.5 * nrm.norm();
+    if (!(a > 1e-14) || e1.norm() < 1e-12) continue;
+    const Vec3 u = e1.normalized(), v = nrm.cross(e1).normalized();
+    Eigen::Matrix2d Dm;
+    Dm << e1.dot(u), e2.dot(u), e1.dot(v), e2.dot(v);
+    const Eigen::Matrix2d DinvT = Dm.inverse().transpose();
+    Eigen::Matrix<double, 2, 3> G;
+    G.col(1) = DinvT.col(0);
+    G.col(2) = DinvT.col(1);
+    G.col(0) = -(G.col(1) + G.col(2));
+    grad_[f] = G;
+    tri_w_[f] = options.stretch_stiffness * a;
+    const Eigen::Matrix3d K = tri_w_[f] * G.transpose() * G;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) trip.emplace_back(F_(f, r), F_(f, c), K(r, c));
+  }
+  // Bending: the cotangent Laplacian's curvature vector of each vertex keeps its rest length.
+  cot_ = cotangent_matrix(rest_, F_);
+  const MatX3 CX = cot_ * rest_;
+  bend_rest_ = CX.rowwise().norm();
+  bend_w_ = (options.bend_stiffness / area.array().max(1e-3 * mean_area)).matrix();
+  Eigen::SparseMatrix<double> S(n, n);
+  S.setFromTriplets(trip.begin(), trip.end());
+  bending_ = options.bend_stiffness > 0;
+  if (bending_) S += Eigen::SparseMatrix<double>(cot_.transpose() * bend_w_.asDiagonal() * cot_);
+  solver_.compute(S);
+  if (std::getenv("GF_DRAPE_DEBUG"))
+    std::fprintf(stderr, "drape: n %d, nnz(S) %ld, nnz(L) %ld\n", n, long(S.nonZeros()), long(solver_.matrixL().nestedExpression().nonZeros()));
+  if (solver_.info() != Eigen::Success)
+    throw Error(Status::solver_failed, "drape: the system matrix could not be factorized");
+
+  rest_self_.clear();
+  for (const EdgeCrossing& c : self_crossings(TriangleBvh(rest))) rest_self_.push_back({c.a * n + c.b, c.triangle});
+  std::sort(rest_self_.begin(), rest_self_.end());
+  x_ = rest_;
+  v_ = MatX3::Zero(n, 3);
+  report_ = DrapeReport();
+  report_.precompute_ms = ms_since(t0);
+}
+
+bool Drape::edge_crosses_obstacle(const Vec3& a, const Vec3& b) const {
+  const Vec3 d = b - a;
+  const double l = d.norm();
+  if (!(l > 0)) return false;
+  return obstacle_->bvh().raycast(a, d, l).triangle >= 0;
+}
+
+int Drape::body_crossing_edges(const MatX3& X) const {
+  if (!obstacle_) return 0;
+  int count = 0;
+  for (const auto& e : edges_) count += edge_crosses_obstacle(X.row(e[0]), X.row(e[1]));
+  return count;
+}
+
+int Drape::new_self_crossing_edges(const MatX3& X) const {
+  const int n = int(X.rows());
+  std::set<std::pair<int, int>> edges;
+  for (const EdgeCrossing& c : self_crossings(TriangleBvh(TriMesh{X, F_}))) {
+    const std::pair<int, int> key{c.a * n + c.b, c.triangle};
+    if (!std::binary_search(rest_self_.begin(), rest_self_.end(), key)) edges.insert({c.a, c.b});
+  }
+  return int(edges.size());
+}
+
+void Drape::start(const MatX3& x0, const MatX3& v0) {
+  const int n = int(rest_.rows());
+  if (x0.rows() != n) throw Error(Status::invalid_argument, "drape: start positions do not match the garment");
+  if (v0.size() && v0.rows() != n) throw Error(Status::invalid_argument, "drape: start velocities do not match the garment");
+  if (!x0.allFinite()) throw Error(Status::invalid_argument, "drape: start positions are not finite");
+  report_ = DrapeReport{0, 0, 0, report_.precompute_ms};
+  x_ = x0;
+  v_ = v0.size() ? v0 : MatX3(MatX3::Zero(n, 3));
+  pin_target_ = x0;
+  calm_steps_ = 0;
+  edge_crossing_.assign(edges_.size(), 0);
+  clearance_ = VecX::Zero(n);   // unknown: queried at the first step
+  report_.self_crossing_edges_before = new_self_crossing_edges(x_);
+  if (!obstacle_) {
+    start_cloth();
+    return;
+  }
+  report_.body_crossing_edges_before = body_crossing_edges(x_);
+  // Vertices the fit left inside go out first: every later move starts outside.
+  for (int i = 0; i < n; ++i) {
+    const Vec3 p = x_.row(i);
+    ClosestPoint cp;
+    const double sd = obstacle_->signed_distance(p, &cp, 0.05);
+    if (cp.triangle < 0 || sd >= opt_.thickness_m) continue;
+    if (sd < 0) {
+      ++report_.vertices_inside_before;
+      cp = obstacle_->way_out(p, cp);
+    }
+    Vec3 dir = sd < 0 ? Vec3(cp.point - p) : Vec3(p - cp.point);
+    if (!(dir.norm() > 1e-9)) dir = face_normal(obstacle_->bvh().positions(), obstacle_->bvh().triangles(), cp.triangle);
+    x_.row(i) = cp.point + opt_.thickness_m * dir.normalized();
+  }
+  for (size_t e = 0; e < edges_.size(); ++e)
+    edge_crossing_[e] = edge_crosses_obstacle(x_.row(edges_[e][0]), x_.row(edges_[e][1]));
+  start_cloth();
+}
+
+void Drape::start_cloth() {
+  cloth_ = TriangleBvh(TriMesh{x_, F_});
+  self_now_.clear();
+  const int n = int(x_.rows());
+  for (const EdgeCrossing& c : self_crossings(cloth_)) self_now_.insert({c.a * n + c.b, c.triangle});
+}
+
+void Drape::local_global(const MatX3& y, MatX3& x) {
+  const int n = int(x.rows()), nf = int(F_.rows());
+  const double h2 = opt_.time_step_s * opt_.time_step_s;
+  Eigen::MatrixXd base(n, 3);
+  for (int i = 0; i < n; ++i)
+    base.row(i) = (mass_[i] / h2) * y.row(i) + pin_w_[i] * pin_target_.row(i);
+  Eigen::MatrixXd rhs(n, 3), P(n, 3);
+  for (int it = 0; it < opt_.iterations; ++it) {
+    rhs = base;
+    for (int f = 0; f < nf; ++f) {
+      if (tri_w_[f] == 0) continue;
+      Eigen::Matrix3d X;
+      for (int k = 0; k < 3; ++k) X.row(k) = x.row(F_(f, k));
+      const Eigen::Matrix<double, 2, 3> T = project_stretch(grad_[f] * X);
+      const Eigen::Matrix3d r = tri_w_[f] * grad_[f].transpose() * T;
+      for (int k = 0; k < 3; ++k) rhs.row(F_(f, k)) += r.row(k);
+    }
+    if (bending_) {
+      const MatX3 CX = cot_ * x;
+      for (int i = 0; i < n; ++i) {
+        const double l = CX.row(i).norm();
+        P.row(i) = l > 1e-12 ? Eigen::RowVector3d(bend_w_[i] * bend_rest_[i] / l * CX.row(i))
+                             : Eigen::RowVector3d::Zero();
+      }
+      rhs += cot_.transpose() * P;
+    }
+    const Eigen::MatrixXd sol = solver_.solve(rhs);
+    x = sol;
+  }
+}
+
+void Drape::contact(const MatX3& prev, MatX3& x) {
+  const int n = int(x.rows());
+  const double cap = opt_.max_step_motion_m;
+  const double near = opt_.thickness_m + cap + 0.001;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 p0 = prev.row(i);
+    Vec3 d = Vec3(x.row(i)) - p0;
+    const double len = d.norm();
+    if (len > cap) d *= cap / len;
+    Vec3 q = p0 + d;
+    if (obstacle_) {
+      clearance_[i] -= d.norm();
+      if (clearance_[i] >= near) {
+        x.row(i) = q;
+        continue;
+      }
+      ClosestPoint cp = obstacle_->bvh().closest(q, kClearanceQuery_m);
+      clearance_[i] = cp.triangle >= 0 ? cp.distance : kClearanceQuery_m;
+      if (cp.triangle >= 0 && cp.distance < opt_.thickness_m + 1e-4) {
+        const double sd = obstacle_->signed_distance(q, &cp, near);
+        if (cp.triangle >= 0 && sd < opt_.thickness_m) {
+          if (sd < 0) cp = obstacle_->way_out(q, cp);
+          Vec3 nrm = sd < 0 ? Vec3(cp.point - q) : Vec3(q - cp.point);
+          if (!(nrm.norm() > 1e-9))
+            nrm = face_normal(obstacle_->bvh().positions(), obstacle_->bvh().triangles(), cp.triangle);
+          nrm.normalize();
+          Vec3 qn = cp.point + opt_.thickness_m * nrm;
+          const double depth = (qn - q).norm();
+          // Coulomb friction on this step's tangential motion, stronger where a loading
+          // region carries the cloth.
+          const double mu = opt_.friction * (1.0 + (pin_w_[i] > 0 ? 1.0 : 0.0));
+          const Vec3 step = qn - p0;
+          const Vec3 tangential = step - step.dot(nrm) * nrm;
+          const double tl = tangential.norm();
+          if (tl <= mu * depth) qn -= tangential;
+          else qn -= tangential * (mu * depth / tl);
+          q = qn;
+          clearance_[i] = 0;
+        }
+      }
+      // Continuous for the vertex: its straight path must not pass through the obstacle.
+      const Vec3 path = q - p0;
+      const double pl = path.norm();
+      if (pl > 1e-12 && obstacle_->bvh().raycast(p0, path, pl).triangle >= 0) {
+        q = p0;
+        clearance_[i] = 0;
+      }
+    }
+    x.row(i) = q;
+  }
+}
+
+void Drape::push_out_crossing_edges(MatX3& x) {
+  // Edges that cross the obstacle (left by the fit) leave it at their deepest point.
+  const int n = int(x.rows());
+  MatX3 push = MatX3::Zero(n, 3);
+  bool any = false;
+  for (size_t e = 0; e < edges_.size(); ++e) {
+    if (!edge_crossing_[e]) continue;
+    const int ia = edges_[e][0], ib = edges_[e][1];
+    const Vec3 a = x.row(ia), b = x.row(ib);
+    const double l = (b - a).norm();
+    double deepest = 0;
+    Vec3 move = Vec3::Zero();
+    for (int k = 1; k < 8; ++k) {
+      const Vec3 s = a + (k / 8.0) * (b - a);
+      ClosestPoint cp;
+      const double sd = obstacle_->signed_distance(s, &cp, l);
+      if (cp.triangle < 0 || sd >= deepest) continue;
+      deepest = sd;
+      cp = obstacle_->way_out(s, cp);
+      const Vec3 out = cp.point - s;
+      move = out + opt_.thickness_m * out.normalized();
+    }
+    if (deepest == 0) {
+      // Only grazing the surface between the samples: lift by the thickness.
+      const RayHit hit = obstacle_->bvh().raycast(a, b - a, l);
+      if (hit.triangle < 0) continue;
+      move = opt_.thickness_m * face_normal(obstacle_->bvh().positions(), obstacle_->bvh().triangles(), hit.triangle);
+    }
+    for (const int v : {ia, ib})
+      if (move.squaredNorm() > push.row(v).squaredNorm()) push.row(v) = move;
+    any = true;
+  }
+  if (!any) return;
+  x += push;
+  clearance_ -= push.rowwise().norm();
+}
+
+int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
+  const int n = int(x.rows()), nf = int(F_.rows());
+  std::vector<char> moved(n, 0);
+  for (int i = 0; i < n; ++i) moved[i] = (x.row(i) - prev.row(i)).squaredNorm() > 0;
+  int taken_back = 0;
+  auto revert = [&](int v, std::vector<int>& changed) {
+    if (!moved[v]) return;
+    if (clearance_.size()) clearance_[v] -= (x.row(v) - prev.row(v)).norm();
+    x.row(v) = prev.row(v);
+    moved[v] = 0;
+    ++taken_back;
+    changed.push_back(v);
+  };
+  // Edges to check: every edge with a moved end, first; then those of vertices taken back.
+  std::vector<int> check;
+  for (size_t e = 0; e < edges_.size(); ++e)
+    if (moved[edges_[e][0]] || moved[edges_[e][1]]) check.push_back(int(e));
+  std::vector<char> moved_face(nf, 0);
+  std::vector<EdgeCrossing> found;
+  bool found_current = false;   // `found` holds the crossings of the moved faces at x
+  for (int round = 0; round < kGuardRounds; ++round) {
+    std::vector<int> changed;
+    while (!check.empty() && obstacle_) {
+      changed.clear();
+      for (const int e : check) {
+        if (edge_crossing_[e]) continue;   // crossed before the step: being pushed out
+        const int a = edges_[e][0], b = edges_[e][1];
+        if (!moved[a] && !moved[b]) continue;
+        // Every point of the edge lies within half its length of one of its ends.
+        const double half = 0.5 * (x.row(a) - x.row(b)).norm();
+        if (std::min(clearance_[a], clearance_[b]) > half + 1e-4) continue;
+        if (edge_crosses_obstacle(x.row(a), x.row(b))) {
+          revert(a, changed);
+          revert(b, changed);
+        }
+      }
+      check.clear();
+      for (const int v : changed)
+        for (const int e : vertex_edges_[v]) check.push_back(e);
+    }
+    if (!opt_.self_crossing_guard) break;
+    // New crossings of the cloth through itself: those the step began with are left alone.
+    bool any = false;
+    for (int f = 0; f < nf; ++f) {
+      moved_face[f] = moved[F_(f, 0)] || moved[F_(f, 1)] || moved[F_(f, 2)];
+      any = any || moved_face[f];
+    }
+    if (!any) break;
+    cloth_.refit(x);
+    found = self_crossings(cloth_, moved_face.data());
+    changed.clear();
+    for (const EdgeCrossing& c : found) {
+      if (self_now_.count({c.a * n + c.b, c.triangle})) continue;
+      revert(c.a, changed);
+      revert(c.b, changed);
+      for (int k = 0; k < 3; ++k) revert(F_(c.triangle, k), changed);
+    }
+    if (changed.empty()) {
+      found_current = true;
+      break;
+    }
+    for (const int v : changed)
+      for (const int e : vertex_edges_[v]) check.push_back(e);
+    if (round == kGuardRounds - 1) {
+      // Still not settled: the step is taken back whole (the state before it was clean).
+      for (int i = 0; i < n; ++i) revert(i, changed);
+    }
+  }
+  if (opt_.self_crossing_guard) {
+    // The crossings at x: those of faces that did not move, and those found among the rest.
+    bool any = false;
+    for (int f = 0; f < nf; ++f) {
+      moved_face[f] = moved[F_(f, 0)] || moved[F_(f, 1)] || moved[F_(f, 2)];
+      any = any || moved_face[f];
+    }
+    cloth_.refit(x);
+    if (any && !found_current) found = self_crossings(cloth_, moved_face.data());
+    if (any) {
+      for (auto it = self_now_.begin(); it != self_now_.end();) {
+        const int a = it->first / n, b = it->first % n;
+        if (moved[a] || moved[b] || moved_face[it->second]) it = self_now_.erase(it);
+        else ++it;
+      }
+      for (const EdgeCrossing& c : found) self_now_.insert({c.a * n + c.b, c.triangle});
+    }
+  }
+  return taken_back;
+}
+
+bool Drape::step() {
+  const auto t0 = Clock::now();
+  const double h = opt_.time_step_s;
+  const int n = int(x_.rows());
+  const MatX3 prev = x_;
+  v_ *= 1.0 - opt_.damping;
+  MatX3 y = x_ + h * v_;
+  y.col(1).array() -= h * h * opt_.gravity_m_s2;
+  MatX3 x = y;
+  local_global(y, x);
+  contact(prev, x);
+  if (obstacle_) push_out_crossing_edges(x);
+  report_.moves_taken_back += guard_crossings(prev, x);
+  if (obstacle_)
+    for (size_t e = 0; e < edges_.size(); ++e)
+      if (edge_crossing_[e]) edge_crossing_[e] = edge_crosses_obstacle(x.row(edges_[e][0]), x.row(edges_[e][1]));
+  v_ = (x - prev) / h;
+  x_ = x;
+  double vmax = 0, ke = 0;
+  for (int i = 0; i < n; ++i) {
+    const double s2 = v_.row(i).squaredNorm();
+    vmax = std::max(vmax, s2);
+    ke += 0.5 * mass_[i] * s2;
+  }
+  vmax = std::sqrt(vmax);
+  ++report_.steps;
+  report_.residual_speed_m_s = vmax;
+  report_.residual_motion_m = vmax * h;
+  report_.kinetic_energy_j = ke;
+  const double ms = ms_since(t0);
+  report_.ms += ms;
+  report_.max_step_ms = std::max(report_.max_step_ms, ms);
+  calm_steps_ = vmax < opt_.rest_speed_m_s && ke < opt_.rest_kinetic_j ? calm_steps_ + 1 : 0;
+  report_.at_rest = calm_steps_ >= opt_.rest_steps;
+  if (std::getenv("GF_DRAPE_DEBUG") && report_.steps % 20 == 0) {
+    int arg = 0;
+    v_.rowwise().norm().maxCoeff(&arg);
+    std::fprintf(stderr, "step %d: %.2f ms, vmax %.4f at vertex %d (%.3f %.3f %.3f), ke %.2g, taken back %d\n", report_.steps, ms,
+                 vmax, arg, x_(arg, 0), x_(arg, 1), x_(arg, 2), ke, report_.moves_taken_back);
+  }
+  return report_.at_rest;
+}
+
+const DrapeReport& Drape::run() {
+  while (report_.steps < opt_.max_steps && report_.ms < opt_.max_time_ms)
+    if (step()) break;
+  report_.body_crossing_edges_after = body_crossing_edges(x_);
+  report_.self_crossing_edges_after = new_self_crossing_edges(x_);
+  if (obstacle_)
+    for (int i = 0; i < x_.rows(); ++i)
+      report_.vertices_inside_after += obstacle_->signed_distance(x_.row(i), nullptr, 0.05) < 0;
+  return report_;
+}
+
+double Drape::energy() const {
+  const int n = int(x_.rows()), nf = int(F_.rows());
+  double e = 0;
+  for (int i = 0; i < n; ++i) {
+    e += 0.5 * mass_[i] * v_.row(i).squaredNorm() + mass_[i] * opt_.gravity_m_s2 * x_(i, 1);
+    e += 0.5 * pin_w_[i] * (x_.row(i) - pin_target_.row(i)).squaredNorm();
+  }
+  for (int f = 0; f < nf; ++f) {
+    if (tri_w_[f] == 0) continue;
+    Eigen::Matrix3d X;
+    for (int k = 0; k < 3; ++k) X.row(k) = x_.row(F_(f, k));
+    const Eigen::Matrix<double, 2, 3> Ft = grad_[f] * X;
+    e += 0.5 * tri_w_[f] * (Ft - project_stretch(Ft)).squaredNorm();
+  }
+  if (!bending_) return e;
+  const MatX3 CX = cot_ * x_;
+  for (int i = 0; i < n; ++i) {
+    const double l = CX.row(i).norm();
+    e += 0.5 * bend_w_[i] * (l - bend_rest_[i]) * (l - bend_rest_[i]);
+  }
+  return e;
+}
+
+}  // namespace gf
