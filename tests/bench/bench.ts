@@ -158,6 +158,32 @@ async function main() {
   console.log('| case | body joints weighted | skin weights |\n|---|---|---|');
   for (const line of skins) console.log(line);
   benchJointDrag(core);
+  benchDrape(core, cases);
+}
+
+// The drape after the fit (drape.h): the 4.4k-vertex procedural garment on the 26k-vertex body,
+// carried by a band of the body under its top (the procedural skeleton has no landmarks for
+// default regions), and the named real cases with their default regions. One run each (a drape
+// is seconds, not milliseconds): steps to rest, time, the slowest step, crossings.
+function benchDrape(core: GarmentFitCore, cases: Case[]): void {
+  console.log('\ndrape after the fit (one run each; ms)\n');
+  console.log('| case | steps | at rest | drape ms | precompute ms | slowest step ms | residual speed m/s | body crossings before → after | new self-crossings before → after |');
+  console.log('|---|---|---|---|---|---|---|---|---|');
+  for (const c of cases.filter((k) => k.name.startsWith('procedural G4.4k') || !k.name.startsWith('procedural'))) {
+    const s = fresh(core, c);
+    if (c.name.startsWith('procedural')) {
+      const t = new Float64Array(c.body.positions.length / 3);
+      for (let i = 0; i < t.length; i++) t[i] = Math.max(0, 1 - Math.abs(c.body.positions[3 * i + 1] - 0.95) / 0.06);
+      s.setRegions(t);
+    }
+    s.run('adjust');
+    s.setOption('drape', 1);
+    s.run('metrics');
+    const d = s.report().drape!;
+    s.dispose();
+    console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.precompute_ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ` +
+      `${d.residual_speed_m_s.toFixed(4)} | ${d.body_crossing_edges_before} → ${d.body_crossing_edges_after} | ${d.self_crossing_edges_before} → ${d.self_crossing_edges_after} |`);
+  }
 }
 
 // The app's slowest edit: a dragged garment-skeleton joint on the demo (the dress on the

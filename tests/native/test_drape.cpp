@@ -154,7 +154,7 @@ TEST(Drape, SquareClothSettlesOnASphereSymmetricallyWithNothingInside) {
 }
 
 // Cloth 0.5 m square pinned at the two corners of its edge z = -0.25.
-constexpr int kHangCells = 12;
+constexpr int kHangCells = 8;
 struct Hanging {
   TriMesh cloth = square_cloth(0.5, kHangCells, 1.0);
   VecX pins = VecX::Zero((kHangCells + 1) * (kHangCells + 1));
@@ -164,11 +164,14 @@ struct Hanging {
 MatX3 hang(const MatX3& start, int* steps, std::vector<double>* energy = nullptr) {
   Hanging h;
   DrapeOptions o;
-  o.max_steps = 1500;
+  o.max_steps = 4000;
   o.pin_stiffness = 1e4;
   o.max_step_motion_m = 0.05;
-  o.rest_speed_m_s = 0.0005;
+  o.rest_speed_m_s = 0.0001;
   o.iterations = 10;   // converged further than the default: the shape at rest is the test
+  // A stiff fabric (felt): a limp one hung from two corners buckles out of its plane at the
+  // bottom, to the side it came from, so that it has two shapes at rest, as a real one does.
+  o.bend_stiffness = 2e-3;
   Drape d;
   d.precompute(h.cloth, h.pins, nullptr, o);
   d.start(start);

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <set>
 #include <tuple>
@@ -131,8 +129,6 @@ void Drape::precompute(const TriMesh& rest, const VecX& pin_weight, const Inside
   bending_ = options.bend_stiffness > 0;
   if (bending_) S += Eigen::SparseMatrix<double>(cot_.transpose() * bend_w_.asDiagonal() * cot_);
   solver_.compute(S);
-  if (std::getenv("GF_DRAPE_DEBUG"))
-    std::fprintf(stderr, "drape: n %d, nnz(S) %ld, nnz(L) %ld\n", n, long(S.nonZeros()), long(solver_.matrixL().nestedExpression().nonZeros()));
   if (solver_.info() != Eigen::Success)
     throw Error(Status::solver_failed, "drape: the system matrix could not be factorized");
 
@@ -456,12 +452,6 @@ bool Drape::step() {
   report_.max_step_ms = std::max(report_.max_step_ms, ms);
   calm_steps_ = vmax < opt_.rest_speed_m_s && ke < opt_.rest_kinetic_j ? calm_steps_ + 1 : 0;
   report_.at_rest = calm_steps_ >= opt_.rest_steps;
-  if (std::getenv("GF_DRAPE_DEBUG") && report_.steps % 20 == 0) {
-    int arg = 0;
-    v_.rowwise().norm().maxCoeff(&arg);
-    std::fprintf(stderr, "step %d: %.2f ms, vmax %.4f at vertex %d (%.3f %.3f %.3f), ke %.2g, taken back %d\n", report_.steps, ms,
-                 vmax, arg, x_(arg, 0), x_(arg, 1), x_(arg, 2), ke, report_.moves_taken_back);
-  }
   return report_.at_rest;
 }
 

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <sstream>
 
 #include "laplacian.h"
@@ -505,9 +504,6 @@ void Fitter::drape() {
   DrapeOptions o;
   o.max_steps = options_.drape_steps;
   o.max_time_ms = options_.drape_time_ms;
-  if (const char* e = std::getenv("GF_DRAPE_ITER")) o.iterations = std::atoi(e);
-  if (const char* e = std::getenv("GF_DRAPE_BEND")) o.bend_stiffness = std::atof(e);
-  if (const char* e = std::getenv("GF_DRAPE_SELF")) o.self_crossing_guard = std::atoi(e);
   // The loading regions carry the garment: a vertex lying on the support (within
   // kDrapePinReach_m) is pinned where the fit put it, as strongly as the region's t there.
   const int n = int(welded_fit_.rows());

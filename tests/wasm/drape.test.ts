@@ -1,0 +1,93 @@
+// The drape after the fit through the real WASM core: the CLI's --drape and the library's
+// `drape` option. A tube garment on a cylinder body, carried by a loading region at its top.
+import { spawnSync } from 'node:child_process';
+import { mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { beforeAll, describe, expect, it } from 'vitest';
+import type { FitReport } from '../../web/src/core/core';
+import { parseObj, writeObj } from '../../web/src/io/obj';
+import { skeletonToJson } from '../../web/src/io/skeleton';
+import { fitGarment } from '../../web/src/lib/node';
+import { cylinderBody, cylinderGarment, spineSkeleton } from './fixtures';
+
+const BIN = new URL('../../web/bin/garment-fit.mjs', import.meta.url).pathname;
+const body = cylinderBody(0.15);
+const garment = cylinderGarment(() => 0.165);
+// The band of the body under the garment's top carries it (the cylinder's skeleton has no
+// landmarks for default regions).
+const band: number[] = [];
+for (let i = 0; i < body.positions.length / 3; i++) if (body.positions[3 * i + 1] > 0.7 && body.positions[3 * i + 1] < 0.82) band.push(i);
+let dir: string;
+
+function run(...args: string[]) {
+  const r = spawnSync(process.execPath, [BIN, ...args], { encoding: 'utf8', timeout: 120_000 });
+  return { code: r.status, stderr: r.stderr.trim() };
+}
+
+const topY = (p: Float64Array) => {
+  let y = -Infinity;
+  for (let i = 1; i < p.length; i += 3) y = Math.max(y, p[i]);
+  return y;
+};
+
+beforeAll(() => {
+  dir = mkdtempSync(join(tmpdir(), 'gf-drape-'));
+  writeFileSync(join(dir, 'body.obj'), writeObj(body, 'body'));
+  writeFileSync(join(dir, 'body.skeleton.json'), skeletonToJson(spineSkeleton()));
+  writeFileSync(join(dir, 'garment.obj'), writeObj(garment, 'garment'));
+  writeFileSync(join(dir, 'regions.json'), JSON.stringify({ regions: { waist: { vertices: band } } }));
+});
+
+const base = () => ['fit', '--body', join(dir, 'body.obj'), '--body-skeleton', join(dir, 'body.skeleton.json'),
+  '--garment', join(dir, 'garment.obj'), '--regions', join(dir, 'regions.json')];
+
+describe('garment-fit fit --drape', () => {
+  it('drapes the fit: a drape section in the report, no crossings, held at the waist', () => {
+    const fitOut = join(dir, 'fit.obj'), drapeOut = join(dir, 'drape.obj'), report = join(dir, 'drape.json');
+    expect(run(...base(), '--out', fitOut).code).toBe(0);
+    const r = run(...base(), '--drape', '--drape-steps', '120', '--out', drapeOut, '--report', report);
+    expect(r.code).toBe(0);
+    const rep = JSON.parse(readFileSync(report, 'utf8')) as FitReport;
+    const d = rep.drape!;
+    expect(d.steps).toBeGreaterThan(0);
+    expect(d.steps).toBeLessThanOrEqual(120);
+    expect(d.step_cap).toBe(120);
+    expect(d.ms).toBeGreaterThan(0);
+    expect(d.body_crossing_edges_after).toBe(0);
+    expect(d.self_crossing_edges_after).toBe(0);
+    expect(d.vertices_inside_after).toBe(0);
+    expect(d.metrics_before.garment_inside_body).toBeGreaterThanOrEqual(0);
+    expect(rep.metrics!.garment_inside_body).toBe(0);
+    expect(rep.timings_ms.drape).toBeGreaterThan(0);
+    const fitted = parseObj(readFileSync(fitOut), 'fit'), draped = parseObj(readFileSync(drapeOut), 'drape');
+    expect(draped.positions.length).toBe(fitted.positions.length);
+    // It moved, and the loading region kept its top where the fit put it (within 1 cm).
+    let moved = 0;
+    for (let i = 0; i < draped.positions.length; i++) moved = Math.max(moved, Math.abs(draped.positions[i] - fitted.positions[i]));
+    expect(moved).toBeGreaterThan(1e-4);
+    expect(Math.abs(topY(draped.positions) - topY(fitted.positions))).toBeLessThan(0.01);
+  });
+
+  it('refuses --drape-steps without --drape', () => {
+    const r = run(...base(), '--drape-steps', '10', '--out', join(dir, 'x.obj'));
+    expect(r.code).toBe(2);
+    expect(r.stderr).toMatch(/--drape-steps and --drape-time-ms need --drape/);
+  });
+});
+
+describe('fitGarment({ drape })', () => {
+  it('returns the draped garment and its report, within the caps', async () => {
+    const regions = new Float64Array(body.positions.length / 3);
+    for (const i of band) regions[i] = 1;
+    const options = { bodySkeleton: spineSkeleton(), garmentSkeleton: 'body' as const, regions };
+    const plain = await fitGarment(garment, body, options);
+    const draped = await fitGarment(garment, body, { ...options, drape: { steps: 60 } });
+    expect(plain.report.drape).toBeUndefined();
+    expect(draped.report.drape!.steps).toBeLessThanOrEqual(60);
+    expect(draped.report.drape!.body_crossing_edges_after).toBe(0);
+    let diff = 0;
+    for (let i = 0; i < plain.positions.length; i++) diff = Math.max(diff, Math.abs(plain.positions[i] - draped.positions[i]));
+    expect(diff).toBeGreaterThan(1e-4);
+  });
+});
