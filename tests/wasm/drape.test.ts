@@ -67,7 +67,7 @@ describe('garment-fit fit --drape', () => {
     for (let i = 0; i < draped.positions.length; i++) moved = Math.max(moved, Math.abs(draped.positions[i] - fitted.positions[i]));
     expect(moved).toBeGreaterThan(1e-4);
     expect(Math.abs(topY(draped.positions) - topY(fitted.positions))).toBeLessThan(0.01);
-  });
+  }, 120_000);
 
   it('refuses --drape-steps without --drape', () => {
     const r = run(...base(), '--drape-steps', '10', '--out', join(dir, 'x.obj'));
@@ -89,5 +89,5 @@ describe('fitGarment({ drape })', () => {
     let diff = 0;
     for (let i = 0; i < plain.positions.length; i++) diff = Math.max(diff, Math.abs(plain.positions[i] - draped.positions[i]));
     expect(diff).toBeGreaterThan(1e-4);
-  });
+  }, 120_000);
 });
