@@ -2,7 +2,8 @@
 // procedural cases the size of the paper's Table 1 (garments of 2.0k-4.4k vertices on bodies of
 // 7k-26k), plus the named real cases of ../shared/data when it is present, and the re-solve
 // after an edit (a region, a first girth target, that target edited again), the skin weights of a
-// rigged export, and the demo's joint drag (the app's slowest edit).
+// rigged export, the demo's joint drag (the app's slowest edit), and the drape after the fit
+// (BENCH_ONLY=drape for that table alone).
 // The native numbers come from build/native/bench_native.
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -88,6 +89,8 @@ async function main() {
     proceduralCase(2000, 7000), proceduralCase(3000, 13000), proceduralCase(4400, 26000),
     ...[dataCase('tshirt', 'base'), dataCase('suit_jacket', 'base_25k'), dataCase('outfit_shirt_jeans_onepiece', 'base_walk')].filter((c): c is Case => !!c),
   ];
+  // BENCH_ONLY=drape: the drape table alone.
+  if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases);
   const stageKeys = ['tet_volume', 'align_precompute', 'align_solve', 'body_bvh', 'regions', 'adjust_precompute', 'adjust', 'metrics', 'total'];
   console.log(`WASM under Node ${process.version}, median of ${RUNS} runs (ms)\n`);
   console.log(`| case | garment v | body v | tet v | ${stageKeys.join(' | ')} | align total | re-solve region | re-solve girth | girth edited again |`);
