@@ -1,0 +1,31 @@
+// Measurement sets over the range the body model covers: women's and men's size charts
+// (EU-style, the bust/chest, waist and hip girths of each size at a typical height), with
+// other measurements on some. Used by tests/unit/body_model.test.ts and tests/bench/bench.ts.
+export const MEASUREMENT_SETS: { name: string; m: Record<string, number> }[] = [
+  { name: 'women XS', m: { gender: 0, height_cm: 163, bust_cm: 82, waist_cm: 64, hips_cm: 89 } },
+  { name: 'women S', m: { gender: 0, height_cm: 165, bust_cm: 86, waist_cm: 68, hips_cm: 93 } },
+  { name: 'women M', m: { gender: 0, height_cm: 168, bust_cm: 92, waist_cm: 74, hips_cm: 99 } },
+  { name: 'women L', m: { gender: 0, height_cm: 170, bust_cm: 98, waist_cm: 80, hips_cm: 105 } },
+  { name: 'women XL', m: { gender: 0, height_cm: 170, bust_cm: 104, waist_cm: 86, hips_cm: 111 } },
+  { name: 'women XXL', m: { gender: 0, height_cm: 169, bust_cm: 112, waist_cm: 95, hips_cm: 119 } },
+  { name: 'women 3XL', m: { gender: 0, height_cm: 167, bust_cm: 120, waist_cm: 104, hips_cm: 127 } },
+  { name: 'women petite', m: { gender: 0, height_cm: 152, bust_cm: 84, waist_cm: 66, hips_cm: 90, inseam_cm: 70 } },
+  { name: 'women tall', m: { gender: 0, height_cm: 182, bust_cm: 90, waist_cm: 72, hips_cm: 100, inseam_cm: 85 } },
+  { name: 'women M, underbust', m: { gender: 0, height_cm: 167, bust_cm: 94, underbust_cm: 76, waist_cm: 75, hips_cm: 100 } },
+  { name: 'women, inches', m: { gender: 0, height_in: 65, bust_in: 36, waist_in: 29, hips_in: 39 } },
+  { name: 'women older', m: { gender: 0, age_years: 60, height_cm: 162, bust_cm: 100, waist_cm: 88, hips_cm: 106 } },
+  { name: 'men S', m: { gender: 1, height_cm: 172, chest_cm: 90, waist_cm: 76, hips_cm: 92 } },
+  { name: 'men M', m: { gender: 1, height_cm: 176, chest_cm: 98, waist_cm: 84, hips_cm: 99 } },
+  { name: 'men L', m: { gender: 1, height_cm: 180, chest_cm: 106, waist_cm: 92, hips_cm: 105 } },
+  { name: 'men XL', m: { gender: 1, height_cm: 182, chest_cm: 114, waist_cm: 100, hips_cm: 111 } },
+  { name: 'men XXL', m: { gender: 1, height_cm: 183, chest_cm: 122, waist_cm: 110, hips_cm: 118 } },
+  { name: 'men 3XL', m: { gender: 1, height_cm: 184, chest_cm: 130, waist_cm: 120, hips_cm: 125 } },
+  { name: 'men short', m: { gender: 1, height_cm: 162, chest_cm: 94, waist_cm: 82, hips_cm: 95, inseam_cm: 73 } },
+  { name: 'men tall', m: { gender: 1, height_cm: 196, chest_cm: 104, waist_cm: 88, hips_cm: 104, inseam_cm: 90 } },
+  { name: 'men, shirt sizes', m: { gender: 1, height_cm: 178, chest_cm: 102, waist_cm: 88, neck_cm: 40, arm_cm: 62 } },
+  { name: 'men, inches and lb', m: { gender: 1, height_in: 70, chest_in: 40, waist_in: 34 } },
+  { name: 'men, weight', m: { gender: 1, height_cm: 178, weight_kg: 80, chest_cm: 100, waist_cm: 88 } },
+  { name: 'women, weight', m: { gender: 0, height_cm: 165, weight_kg: 62, bust_cm: 92, waist_cm: 74, hips_cm: 100 } },
+  { name: 'unisex, thigh and upper arm', m: { gender: 0.5, height_cm: 172, chest_cm: 95, waist_cm: 80, hips_cm: 98, thigh_cm: 56, upper_arm_cm: 29 } },
+  { name: 'women, shoulder', m: { gender: 0, height_cm: 166, bust_cm: 90, waist_cm: 72, hips_cm: 98, shoulder_cm: 37 } },
+];
