@@ -21,7 +21,7 @@ export const MEASUREMENT_SETS: { name: string; m: Record<string, number> }[] = [
   { name: 'men XXL', m: { gender: 1, height_cm: 183, chest_cm: 122, waist_cm: 110, hips_cm: 118 } },
   { name: 'men 3XL', m: { gender: 1, height_cm: 184, chest_cm: 130, waist_cm: 120, hips_cm: 125 } },
   { name: 'men short', m: { gender: 1, height_cm: 162, chest_cm: 94, waist_cm: 82, hips_cm: 95, inseam_cm: 73 } },
-  { name: 'men tall', m: { gender: 1, height_cm: 196, chest_cm: 104, waist_cm: 88, hips_cm: 104, inseam_cm: 90 } },
+  { name: 'men tall', m: { gender: 1, height_cm: 196, chest_cm: 104, waist_cm: 88, hips_cm: 104, inseam_cm: 92 } },
   { name: 'men, shirt sizes', m: { gender: 1, height_cm: 178, chest_cm: 102, waist_cm: 88, neck_cm: 40, arm_cm: 62 } },
   { name: 'men, inches and lb', m: { gender: 1, height_in: 70, chest_in: 40, waist_in: 34 } },
   { name: 'men, weight', m: { gender: 1, height_cm: 178, weight_kg: 80, chest_cm: 100, waist_cm: 88 } },

@@ -202,9 +202,11 @@ export function measureBody(model: BodyModel, setup: MeasureSetup, shape: BodySh
   const vert = (v: number) => [pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]];
   const out: Partial<Measurements> = {};
   const cm = 100;
-  const girth = (key: MeasurementKey, edges: Uint32Array, p: number[], n: number[]) => {
+  const girth = (key: MeasurementKey, edgesOf: Uint32Array | (() => Uint32Array), p: number[], n: number[]) => {
     planes && (planes[key] = { point: [p[0], p[1], p[2]], normal: [n[0], n[1], n[2]] });
-    if (cache) return sectionGirth(pos, cache.edges[key] ?? edges, p, n);
+    const cached = cache?.edges[key];
+    if (cached) return sectionGirth(pos, cached, p, n);
+    const edges = typeof edgesOf === 'function' ? edgesOf() : edgesOf;
     if (fill) { const near: number[] = []; const g = sectionGirth(pos, edges, p, n, near, BAND_M); fill.edges[key] = Uint32Array.from(near); return g; }
     return sectionGirth(pos, edges, p, n);
   };
@@ -217,8 +219,8 @@ export function measureBody(model: BodyModel, setup: MeasureSetup, shape: BodySh
   const crotchY = pos[3 * L.crotch + 1], underY = pos[3 * L.underbust_l + 1];
   let bins: EdgeBins | undefined;
   const trunkAt = (y: number) => { bins ??= binEdges(pos, setup.trunkEdges); return edgesAt(bins, y); };
-  if (which.has('bust')) out.bust = girth('bust', trunkAt(pos[3 * L.bust_point_l + 1]), [0, pos[3 * L.bust_point_l + 1], 0], UP) * cm;
-  if (which.has('underbust')) out.underbust = girth('underbust', trunkAt(underY), [0, underY, 0], UP) * cm;
+  if (which.has('bust')) out.bust = girth('bust', () => trunkAt(pos[3 * L.bust_point_l + 1]), [0, pos[3 * L.bust_point_l + 1], 0], UP) * cm;
+  if (which.has('underbust')) out.underbust = girth('underbust', () => trunkAt(underY), [0, underY, 0], UP) * cm;
   const scan = (key: MeasurementKey, range: number[], sign: number, cached: number | undefined): [number, number] => {
     const at = (f: number) => crotchY + f * (underY - crotchY);
     if (cached !== undefined) return [cached, girth(key, setup.trunkEdges, [0, at(cached), 0], UP)];
@@ -239,7 +241,7 @@ export function measureBody(model: BodyModel, setup: MeasureSetup, shape: BodySh
         if (sign * g > best) { best = sign * g; bestF = f; }
       }
     }
-    return [bestF, girth(key, trunkAt(at(bestF)), [0, at(bestF), 0], UP)];
+    return [bestF, girth(key, () => trunkAt(at(bestF)), [0, at(bestF), 0], UP)];
   };
   if (which.has('waist')) {
     const [f, g] = scan('waist', WAIST_RANGE, -1, cache?.waistFraction);

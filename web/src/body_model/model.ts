@@ -200,6 +200,9 @@ export function placeOnFloor(shape: BodyShape, scale: number): void {
   const { positions, joints } = shape;
   let minY = Infinity;
   for (let i = 1; i < positions.length; i += 3) if (positions[i] < minY) minY = positions[i];
-  for (let i = 0; i < positions.length; i++) positions[i] = (positions[i] - (i % 3 === 1 ? minY : 0)) * scale;
-  for (let i = 0; i < joints.length; i++) joints[i] = (joints[i] - (i % 3 === 1 ? minY : 0)) * scale;
+  for (const a of [positions, joints]) {
+    for (let i = 0; i < a.length; i += 3) {
+      a[i] *= scale; a[i + 1] = (a[i + 1] - minY) * scale; a[i + 2] *= scale;
+    }
+  }
 }

@@ -150,6 +150,7 @@ export function solveBody(model: BodyModel, setup: MeasureSetup, targets: BodyTa
     // Jacobian of the measurements (rows keys) by the variables.
     const J = new Float64Array(keys.length * nvar);
     const base = raw(params);
+    const w0 = targetWeights(params);
     // raw() floors at y = 0 with scale 1; undo nothing: differences are taken on floored copies.
     for (let j = 0; j < nvar; j++) {
       const v = vars[j];
@@ -166,9 +167,17 @@ export function solveBody(model: BodyModel, setup: MeasureSetup, targets: BodyTa
         placeOnFloor(work, params.scale);
         m2 = measureBody(model, setup, work, which, fill);
       } else {
+        // the targets whose weights change, added as differences to the unscaled body
         const p2 = copyParams(params);
         setVar(p2, v, x + h);
-        m2 = measureBody(model, setup, evaluateBody(model, p2, work), which, fill);
+        work.positions.set(base.positions); work.joints.set(base.joints);
+        if (v.name !== 'scale') {
+          const w2 = targetWeights(p2);
+          for (const [name, w] of w2) { const d = w - (w0.get(name) ?? 0); if (d !== 0) addTarget(work.positions, work.joints, model.targets.get(name)!, d); }
+          for (const [name, w] of w0) if (!w2.has(name)) addTarget(work.positions, work.joints, model.targets.get(name)!, -w);
+        }
+        placeOnFloor(work, p2.scale);
+        m2 = measureBody(model, setup, work, which, fill);
       }
       keys.forEach((k, i) => { J[i * nvar + j] = (m2[k]! - meas[k]!) / h / sigmaM(k); });
     }
