@@ -200,7 +200,7 @@ def main():
     cup = load_target(targets, ["breast/female-young-averagemuscle-averageweight-maxcup-averagefirmness"])[:N]
     left = base[:, 0] > 0.005
     bust_l = int(np.argmax(np.where(left, cup[:, 2], -1)))
-    moved = np.linalg.norm(cup, axis=1) > 0.15 * np.linalg.norm(cup[bust_l])
+    moved = np.linalg.norm(cup, axis=1) > 0.01 * np.linalg.norm(cup[bust_l])
     near = left & moved & (np.abs(base[:, 0] - base[bust_l, 0]) < 0.03) & (base[:, 2] > base[bust_l, 2] - 0.06)
     underbust = int(np.argmin(np.where(near, base[:, 1], np.inf)))
     height = base[:, 1].max() - base[:, 1].min()
@@ -210,8 +210,10 @@ def main():
     acromion = []
     for side in ("L", "R"):
         h = heads[demo.KEEP_JOINTS.index(f"upperarm01.{side}")]
+        # the shoulder's lateral tip above the joint: furthest out and up within 4 cm of it
         d = np.hypot(base[:, 0] - h[0], base[:, 2] - h[2])
-        acromion.append(int(np.argmax(np.where(d < 0.025, base[:, 1], -np.inf))))
+        score = np.abs(base[:, 0]) + (base[:, 1] - h[1])
+        acromion.append(int(np.argmax(np.where((d < 0.04) & (base[:, 1] > h[1]), score, -np.inf))))
     header["landmarks"] = {"bust_point_l": bust_l, "underbust_l": underbust, "crotch": crotch,
                            "acromion_l": acromion[0], "acromion_r": acromion[1]}
 

@@ -5,6 +5,9 @@
 // rigged export, and the demo's joint drag (the app's slowest edit).
 // The native numbers come from build/native/bench_native.
 import { existsSync, readFileSync } from 'node:fs';
+import { makeBodyWith } from '../../web/src/body_model/make_body';
+import { loadBodyModel } from '../../web/src/body_model/node';
+import { MEASUREMENT_SETS } from '../unit/body_measurement_sets';
 import { join } from 'node:path';
 import { loadCoreNode } from '../../web/src/core/node';
 import type { FitSession, GarmentFitCore } from '../../web/src/core/core';
@@ -158,6 +161,7 @@ async function main() {
   console.log('| case | body joints weighted | skin weights |\n|---|---|---|');
   for (const line of skins) console.log(line);
   benchJointDrag(core);
+  benchMakeBody();
 }
 
 // The app's slowest edit: a dragged garment-skeleton joint on the demo (the dress on the
@@ -190,6 +194,27 @@ function benchJointDrag(core: GarmentFitCore): void {
   console.log(`\njoint drag on the demo (${dress.positions.length / 3}-vertex dress, ${mesh.positions.length / 3}-vertex body; ms, median of ${2 * RUNS + 1})\n`);
   console.log(`| ${keys.join(' | ')} |\n|${keys.map(() => '---').join('|')}|`);
   console.log(`| ${keys.map((k) => (k.startsWith('penetration') ? String(median(rows[k])) : median(rows[k]).toFixed(1))).join(' | ')} |`);
+}
+
+// A body made from measurements (web/src/body_model, TypeScript under Node): the model read
+// once, then each size-chart set of tests/unit/body_measurement_sets.ts solved and written as a
+// rigged GLB; the median and the slowest set.
+function benchMakeBody(): void {
+  const t0 = performance.now();
+  const loaded = loadBodyModel();
+  const loadMs = performance.now() - t0;
+  for (const set of MEASUREMENT_SETS.slice(0, 3)) makeBodyWith(loaded, set.m); // warm-up
+  const solve: number[] = [], total: number[] = [];
+  for (const set of MEASUREMENT_SETS) {
+    const made = makeBodyWith(loaded, set.m);
+    solve.push(made.report.timings_ms.solve);
+    total.push(made.report.timings_ms.total);
+  }
+  console.log(`
+body from measurements (${MEASUREMENT_SETS.length} size-chart sets; ms)
+`);
+  console.log('| model read (once) | solve, median | solve, slowest | solve + GLB, median | solve + GLB, slowest |\n|---|---|---|---|---|');
+  console.log(`| ${loadMs.toFixed(0)} | ${median(solve).toFixed(0)} | ${Math.max(...solve).toFixed(0)} | ${median(total).toFixed(0)} | ${Math.max(...total).toFixed(0)} |`);
 }
 
 function bbox(p: Float64Array) {

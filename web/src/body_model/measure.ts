@@ -109,17 +109,18 @@ function sectionGirth(pos: Float64Array, edges: Uint32Array, p: ArrayLike<number
 }
 
 /** Perimeter of the convex hull of n 2D points (xy interleaved); Andrew's monotone chain. */
+let hullScratch = { keys: new Float64Array(1024), order: new Uint32Array(1024), hull: new Uint32Array(2050) };
+
 export function hullPerimeter(pts: Float64Array, n: number): number {
   if (n < 3) return 0;
   // Sort by x with the native numeric sort: key = quantized x (0.1 um) * 2^14 + index.
   let minX = Infinity;
   for (let i = 0; i < n; i++) if (pts[2 * i] < minX) minX = pts[2 * i];
-  const keys = new Float64Array(n);
+  if (hullScratch.keys.length < n) hullScratch = { keys: new Float64Array(2 * n), order: new Uint32Array(2 * n), hull: new Uint32Array(4 * n + 2) };
+  const keys = hullScratch.keys.subarray(0, n), order = hullScratch.order, hull = hullScratch.hull;
   for (let i = 0; i < n; i++) keys[i] = Math.round((pts[2 * i] - minX) * 1e7) * 16384 + i;
   keys.sort();
-  const order = new Uint32Array(n);
   for (let i = 0; i < n; i++) order[i] = keys[i] % 16384;
-  const hull = new Uint32Array(2 * n + 1);
   let k = 0;
   const cross = (o: number, a: number, b: number) =>
     (pts[2 * a] - pts[2 * o]) * (pts[2 * b + 1] - pts[2 * o + 1]) - (pts[2 * a + 1] - pts[2 * o + 1]) * (pts[2 * b] - pts[2 * o]);
@@ -187,7 +188,7 @@ export function bodyVolume(pos: Float64Array, tris: Uint32Array): number {
 }
 
 const UP: [number, number, number] = [0, 1, 0];
-const WAIST_RANGE = [0.4, 0.95], HIP_RANGE = [0.08, 0.5], SCAN_STEPS = 24;
+const WAIST_RANGE = [0.4, 0.95], HIP_RANGE = [0.08, 0.5], SCAN_STEPS = 12;
 const BAND_M = 0.03;
 
 /**
@@ -232,7 +233,7 @@ export function measureBody(model: BodyModel, setup: MeasureSetup, shape: BodySh
     }
     // refine around the best step, halving the step each round
     let h = (range[1] - range[0]) / SCAN_STEPS;
-    for (let it = 0; it < 3; it++) {
+    for (let it = 0; it < 4; it++) {
       h /= 2;
       const f0 = bestF;
       for (const f of [f0 - h, f0 + h]) {
