@@ -13,7 +13,7 @@ const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|g
          [--report REPORT.json]
        garment-fit batch --garments DIR --bodies DIR --out DIR [--garment-skeleton S.json | --auto-skeleton]
          [--format obj|glb] [--jobs N] [--shard K/N]
-       \${BODY_USAGE}`;
+       ${BODY_USAGE}`;
 
 export async function main(argv: string[]): Promise<number> {
   try {

@@ -3,17 +3,19 @@
 //
 // Attributes: body, garment (URLs of .glb/.gltf/.obj files; relative to the page), regions and
 // ease (URLs or inline JSON), garment-skeleton ('auto' default, 'body', or a URL), body-skeleton
-// (for an OBJ body), wasm-url, background and garment-color (CSS colours).
+// (for an OBJ body), wasm-url, background and garment-color (CSS colours). Instead of `body`,
+// `measurements` (inline JSON: {"gender": 0, "height_cm": 168, "bust_cm": 92, ...}) makes the
+// body in the page from the shopper's measurements (makeBody; the model from `body-model-url`).
 // Events: progress (detail: {stage, phase, ms}), done (detail: the report), error (detail: the
 // message). The `status` attribute is loading | fitting | done | error.
 import type { FitReport } from '../core/core';
-import { fitGarment, type FitGarmentOptions, type FitProgress } from '../lib/index';
+import { fitGarment, makeBody, type FitGarmentOptions, type FitProgress } from '../lib/index';
 import { FitScene } from './fit_scene';
 
 export type GarmentFitStatus = 'loading' | 'fitting' | 'done' | 'error';
 
 // Changing one of these starts a new fit; the others only change the picture.
-const FIT_ATTRIBUTES = ['body', 'garment', 'regions', 'ease', 'garment-skeleton', 'body-skeleton', 'wasm-url'] as const;
+const FIT_ATTRIBUTES = ['body', 'garment', 'regions', 'ease', 'garment-skeleton', 'body-skeleton', 'wasm-url', 'measurements', 'body-model-url'] as const;
 const LOOK_ATTRIBUTES = ['background', 'garment-color'] as const;
 
 const STYLE = `
@@ -102,10 +104,11 @@ export class GarmentFitView extends HTMLElement {
   }
 
   private async fit(): Promise<void> {
-    const body = this.getAttribute('body'), garment = this.getAttribute('garment');
+    const bodyUrl = this.getAttribute('body'), garment = this.getAttribute('garment');
+    const measurements = this.getAttribute('measurements');
     this.running?.abort();
     this.running = null;
-    if (!body || !garment) return;
+    if ((!bodyUrl && !measurements) || !garment) return;
     const run = new AbortController();
     this.running = run;
     this.setStatus('loading');
@@ -129,6 +132,11 @@ export class GarmentFitView extends HTMLElement {
     const wasmUrl = this.getAttribute('wasm-url');
     if (wasmUrl) options.wasmUrl = wasmUrl;
     try {
+      // A body from measurements is made here, in the page: the numbers are never sent.
+      const body = measurements
+        ? (await makeBody(measurements, { bodyModelUrl: this.getAttribute('body-model-url') ?? undefined })).glb
+        : bodyUrl!;
+      if (this.running !== run) return;
       const result = await fitGarment(garment, body, options);
       if (this.running !== run) return;
       this.lastReport = result.report;

@@ -27,3 +27,21 @@ const browser: FitEnvironment = {
 export function fitGarment(garment: MeshSource, body: MeshSource, options?: FitGarmentOptions): Promise<FitGarmentResult> {
   return fitGarmentIn(browser, garment, body, options);
 }
+
+import { cachedBodyModel, makeBodyFrom, type MakeBodyLibOptions } from './make_body';
+import type { MadeBody, MeasurementInput } from './make_body';
+export type { MadeBody, MeasurementInput, MakeBodyLibOptions } from './make_body';
+export { MeasurementError } from './make_body';
+
+/**
+ * Makes a rigged body from measurements ({"gender": 0, "height_cm": 168, "bust_cm": 92, ...}),
+ * in the page: the model asset is fetched from the page's own origin, the measurements never leave.
+ */
+export function makeBody(measurements: MeasurementInput | string, options: MakeBodyLibOptions = {}): Promise<MadeBody> {
+  const url = new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href;
+  return makeBodyFrom(cachedBodyModel(url, async () => {
+    const res = await fetch(url);
+    if (!res.ok) throw new Error(`body model: ${url}: HTTP ${res.status}`);
+    return new Uint8Array(await res.arrayBuffer());
+  }), measurements, options);
+}

@@ -1,7 +1,7 @@
 // The library in Node: fitGarment() runs each fit in a worker_threads thread; relative paths
 // and URLs are taken relative to the working directory; file: URLs and http(s) URLs are read.
 import { resolve } from 'node:path';
-import { pathToFileURL } from 'node:url';
+import { fileURLToPath, pathToFileURL } from 'node:url';
 import { Worker } from 'node:worker_threads';
 import { fitGarmentIn, type FitEnvironment, type FitGarmentOptions, type FitGarmentResult, type MeshSource } from './fit_garment';
 import type { FitWorkerMessage } from './protocol';
@@ -41,4 +41,17 @@ const node: FitEnvironment = {
 /** Fits `garment` onto `body` in a worker thread: the fitted mesh and its report. */
 export function fitGarment(garment: MeshSource, body: MeshSource, options?: FitGarmentOptions): Promise<FitGarmentResult> {
   return fitGarmentIn(node, garment, body, options);
+}
+
+import { readFile } from 'node:fs/promises';
+import { cachedBodyModel, makeBodyFrom, type MakeBodyLibOptions } from './make_body';
+import type { MadeBody, MeasurementInput } from './make_body';
+import { BODY_MODEL_PATH } from '../body_model/node';
+export type { MadeBody, MeasurementInput, MakeBodyLibOptions } from './make_body';
+export { MeasurementError } from './make_body';
+
+/** Makes a rigged body from measurements (see the browser's makeBody); `result.glb` is a body for fitGarment. */
+export function makeBody(measurements: MeasurementInput | string, options: MakeBodyLibOptions = {}): Promise<MadeBody> {
+  const path = options.bodyModelUrl ? (String(options.bodyModelUrl).startsWith('file:') ? fileURLToPath(options.bodyModelUrl) : resolve(String(options.bodyModelUrl))) : BODY_MODEL_PATH;
+  return makeBodyFrom(cachedBodyModel(path, async () => new Uint8Array(await readFile(path))), measurements, options);
 }
