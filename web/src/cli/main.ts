@@ -6,6 +6,7 @@ import { parseArgs, one, UsageError } from './args';
 import { runFitJob } from './fit_job';
 import { batchCommand } from './batch';
 import { bodyCommand, BODY_USAGE } from './body';
+import { sizesCommand, SIZES_USAGE } from './sizes';
 
 const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json]
          [--garment-skeleton S.json | --auto-skeleton] [--regions R.json] [--ease E.json]
@@ -13,7 +14,8 @@ const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|g
          [--report REPORT.json]
        garment-fit batch --garments DIR --bodies DIR --out DIR [--garment-skeleton S.json | --auto-skeleton]
          [--format obj|glb] [--jobs N] [--shard K/N]
-       ${BODY_USAGE}`;
+       ${BODY_USAGE}
+       ${SIZES_USAGE}`;
 
 export async function main(argv: string[]): Promise<number> {
   try {
@@ -23,6 +25,7 @@ export async function main(argv: string[]): Promise<number> {
     }
     if (argv[0] === 'fit') await fitCommand(argv);
     else if (argv[0] === 'batch') await batchCommand(argv);
+    else if (argv[0] === 'sizes') await sizesCommand(argv, (line) => console.error(`garment-fit: ${line}`));
     else if (argv[0] === 'body') await bodyCommand(argv, (line) => console.error(`garment-fit: ${line}`));
     else throw new UsageError(`unknown command '${argv[0]}' (try: garment-fit fit --help)`);
     return 0;

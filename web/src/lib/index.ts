@@ -45,3 +45,16 @@ export function makeBody(measurements: MeasurementInput | string, options: MakeB
     return new Uint8Array(await res.arrayBuffer());
   }), measurements, options);
 }
+
+import { recommendSizeIn, type GarmentSize, type RecommendSizeOptions } from './sizes';
+import type { SizeTable } from './sizes';
+export type { GarmentSize, RecommendSizeOptions, SizeTable, SizeRow, SizeGirthRow } from './sizes';
+
+/**
+ * Fits each size onto the body and tells which fits: per size the ease at the bust, waist and
+ * hips (garment girth - body girth there), tight / ok / loose, and the recommended size (or null
+ * and why). The body: a made body (makeBody) or the bytes of an hm08 body (GLB).
+ */
+export function recommendSize(sizes: GarmentSize[], body: MadeBody | Uint8Array | ArrayBuffer, options: RecommendSizeOptions & MakeBodyLibOptions = {}): Promise<SizeTable> {
+  return recommendSizeIn({ fit: fitGarment, model: () => cachedBodyModel(new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href, async () => { const url = new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href; const res = await fetch(url); if (!res.ok) throw new Error(`body model: ${url}: HTTP ${res.status}`); return new Uint8Array(await res.arrayBuffer()); }) }, sizes, body, options);
+}

@@ -55,3 +55,16 @@ export function makeBody(measurements: MeasurementInput | string, options: MakeB
   const path = options.bodyModelUrl ? (String(options.bodyModelUrl).startsWith('file:') ? fileURLToPath(options.bodyModelUrl) : resolve(String(options.bodyModelUrl))) : BODY_MODEL_PATH;
   return makeBodyFrom(cachedBodyModel(path, async () => new Uint8Array(await readFile(path))), measurements, options);
 }
+
+import { recommendSizeIn, type GarmentSize, type RecommendSizeOptions } from './sizes';
+import type { SizeTable } from './sizes';
+export type { GarmentSize, RecommendSizeOptions, SizeTable, SizeRow, SizeGirthRow } from './sizes';
+
+/**
+ * Fits each size onto the body and tells which fits: per size the ease at the bust, waist and
+ * hips (garment girth - body girth there), tight / ok / loose, and the recommended size (or null
+ * and why). The body: a made body (makeBody) or the bytes of an hm08 body (GLB).
+ */
+export function recommendSize(sizes: GarmentSize[], body: MadeBody | Uint8Array | ArrayBuffer, options: RecommendSizeOptions & MakeBodyLibOptions = {}): Promise<SizeTable> {
+  return recommendSizeIn({ fit: fitGarment, model: () => cachedBodyModel(BODY_MODEL_PATH, async () => new Uint8Array(await readFile(BODY_MODEL_PATH))) }, sizes, body, options);
+}

@@ -4,4 +4,4 @@
 import { tsImport } from 'tsx/esm/api';
 
 const lib = await tsImport('./node.ts', import.meta.url);
-export const { fitGarment, fitGarmentIn, FitGarmentError, makeBody, MeasurementError } = lib;
+export const { fitGarment, fitGarmentIn, FitGarmentError, makeBody, MeasurementError, recommendSize } = lib;
