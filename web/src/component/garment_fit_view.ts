@@ -9,7 +9,7 @@
 // Events: progress (detail: {stage, phase, ms}), done (detail: the report), error (detail: the
 // message). The `status` attribute is loading | fitting | done | error.
 import type { FitReport } from '../core/core';
-import { fitGarment, makeBody, type FitGarmentOptions, type FitProgress } from '../lib/index';
+import { fitGarment, type FitGarmentOptions, type FitProgress } from '../lib/index';
 import { FitScene } from './fit_scene';
 
 export type GarmentFitStatus = 'loading' | 'fitting' | 'done' | 'error';
@@ -134,7 +134,7 @@ export class GarmentFitView extends HTMLElement {
     try {
       // A body from measurements is made here, in the page: the numbers are never sent.
       const body = measurements
-        ? (await makeBody(measurements, { bodyModelUrl: this.getAttribute('body-model-url') ?? undefined })).glb
+        ? (await (await import('../lib/body_browser')).makeBody(measurements, { bodyModelUrl: this.getAttribute('body-model-url') ?? undefined })).glb
         : bodyUrl!;
       if (this.running !== run) return;
       const result = await fitGarment(garment, body, options);

@@ -5,6 +5,12 @@ import { fileURLToPath, pathToFileURL } from 'node:url';
 import { Worker } from 'node:worker_threads';
 import { fitGarmentIn, type FitEnvironment, type FitGarmentOptions, type FitGarmentResult, type MeshSource } from './fit_garment';
 import type { FitWorkerMessage } from './protocol';
+import { readFile } from 'node:fs/promises';
+import { cachedBodyModel, makeBodyFrom, type MakeBodyLibOptions } from './make_body';
+import type { MadeBody, MeasurementInput } from './make_body';
+import { BODY_MODEL_PATH } from '../body_model/node';
+import { recommendSizeIn, type GarmentSize, type RecommendSizeOptions } from './sizes';
+import type { SizeTable } from './sizes';
 
 export * from './fit_garment';
 
@@ -43,10 +49,6 @@ export function fitGarment(garment: MeshSource, body: MeshSource, options?: FitG
   return fitGarmentIn(node, garment, body, options);
 }
 
-import { readFile } from 'node:fs/promises';
-import { cachedBodyModel, makeBodyFrom, type MakeBodyLibOptions } from './make_body';
-import type { MadeBody, MeasurementInput } from './make_body';
-import { BODY_MODEL_PATH } from '../body_model/node';
 export type { MadeBody, MeasurementInput, MakeBodyLibOptions } from './make_body';
 export { MeasurementError } from './make_body';
 
@@ -56,8 +58,6 @@ export function makeBody(measurements: MeasurementInput | string, options: MakeB
   return makeBodyFrom(cachedBodyModel(path, async () => new Uint8Array(await readFile(path))), measurements, options);
 }
 
-import { recommendSizeIn, type GarmentSize, type RecommendSizeOptions } from './sizes';
-import type { SizeTable } from './sizes';
 export type { GarmentSize, RecommendSizeOptions, SizeTable, SizeRow, SizeGirthRow } from './sizes';
 
 /**

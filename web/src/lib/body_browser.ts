@@ -1,0 +1,34 @@
+// The library's makeBody and recommendSize in a browser (the element loads this module only
+// when it is given measurements).
+import { fitGarment } from './index';
+import { cachedBodyModel, makeBodyFrom, type MakeBodyLibOptions } from './make_body';
+import type { MadeBody, MeasurementInput } from './make_body';
+import { recommendSizeIn, type GarmentSize, type RecommendSizeOptions } from './sizes';
+import type { SizeTable } from './sizes';
+
+export type { MadeBody, MeasurementInput, MakeBodyLibOptions } from './make_body';
+export { MeasurementError } from './make_body';
+
+/**
+ * Makes a rigged body from measurements ({"gender": 0, "height_cm": 168, "bust_cm": 92, ...}),
+ * in the page: the model asset is fetched from the page's own origin, the measurements never leave.
+ */
+export function makeBody(measurements: MeasurementInput | string, options: MakeBodyLibOptions = {}): Promise<MadeBody> {
+  const url = new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href;
+  return makeBodyFrom(cachedBodyModel(url, async () => {
+    const res = await fetch(url);
+    if (!res.ok) throw new Error(`body model: ${url}: HTTP ${res.status}`);
+    return new Uint8Array(await res.arrayBuffer());
+  }), measurements, options);
+}
+
+export type { GarmentSize, RecommendSizeOptions, SizeTable, SizeRow, SizeGirthRow } from './sizes';
+
+/**
+ * Fits each size onto the body and tells which fits: per size the ease at the bust, waist and
+ * hips (garment girth - body girth there), tight / ok / loose, and the recommended size (or null
+ * and why). The body: a made body (makeBody) or the bytes of an hm08 body (GLB).
+ */
+export function recommendSize(sizes: GarmentSize[], body: MadeBody | Uint8Array | ArrayBuffer, options: RecommendSizeOptions & MakeBodyLibOptions = {}): Promise<SizeTable> {
+  return recommendSizeIn({ fit: fitGarment, model: () => cachedBodyModel(new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href, async () => { const url = new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href; const res = await fetch(url); if (!res.ok) throw new Error(`body model: ${url}: HTTP ${res.status}`); return new Uint8Array(await res.arrayBuffer()); }) }, sizes, body, options);
+}
