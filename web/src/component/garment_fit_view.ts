@@ -9,7 +9,7 @@
 // Events: progress (detail: {stage, phase, ms}), done (detail: the report), error (detail: the
 // message). The `status` attribute is loading | fitting | done | error.
 import type { FitReport } from '../core/core';
-import { fitGarment, type FitGarmentOptions, type FitProgress } from '../lib/index';
+import { fitGarment, type FitGarmentOptions, type FitProgress } from '../lib/browser_fit';
 import { FitScene } from './fit_scene';
 
 export type GarmentFitStatus = 'loading' | 'fitting' | 'done' | 'error';

@@ -1,6 +1,6 @@
 // The library's makeBody and recommendSize in a browser (the element loads this module only
 // when it is given measurements).
-import { fitGarment } from './index';
+import { fitGarment } from './browser_fit';
 import { cachedBodyModel, makeBodyFrom, type MakeBodyLibOptions } from './make_body';
 import type { MadeBody, MeasurementInput } from './make_body';
 import { recommendSizeIn, type GarmentSize, type RecommendSizeOptions } from './sizes';
