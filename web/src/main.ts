@@ -4,6 +4,7 @@
 import './ui/style.css';
 import { App } from './app/app';
 import { bindPanels } from './app/panels';
+import { bindMyBody } from './app/my_body';
 import { installTestHook } from './app/test_hook';
 import { byId } from './ui/dom';
 import { createFitWorker } from './worker/fit_client';
@@ -20,6 +21,7 @@ try {
 }
 performance.mark('gf:app-created');
 bindPanels(app);
+bindMyBody(app, document.querySelector<HTMLElement>('aside.panel.left') ?? document.body);
 installTestHook(app);
 window.addEventListener('beforeunload', () => void app.autosave.flush());
 void app.start();

@@ -1,0 +1,21 @@
+// The app's "My body" worker: makes the body from measurements off the main thread (the solve
+// takes 50-300 ms). The model asset is fetched from the page's own origin; the measurements
+// stay in this page.
+import { type LoadedBodyModel, makeBodyWith, prepareBodyModel } from '../body_model/make_body';
+
+let model: Promise<LoadedBodyModel> | null = null;
+
+self.onmessage = async (e: MessageEvent<{ id: number; modelUrl: string; measurements: Record<string, number> }>) => {
+  const { id, modelUrl, measurements } = e.data;
+  try {
+    model ??= fetch(modelUrl).then(async (r) => {
+      if (!r.ok) throw new Error(`the body model could not be loaded (HTTP ${r.status})`);
+      return prepareBodyModel(new Uint8Array(await r.arrayBuffer()));
+    });
+    model.catch(() => { model = null; });
+    const made = makeBodyWith(await model, measurements);
+    (self as unknown as Worker).postMessage({ id, glb: made.glb, report: made.report }, [made.glb.buffer]);
+  } catch (err) {
+    (self as unknown as Worker).postMessage({ id, error: err instanceof Error ? err.message : String(err) });
+  }
+};
