@@ -6,16 +6,21 @@
 // (for an OBJ body), wasm-url, background and garment-color (CSS colours). Instead of `body`,
 // `measurements` (inline JSON: {"gender": 0, "height_cm": 168, "bust_cm": 92, ...}) makes the
 // body in the page from the shopper's measurements (makeBody; the model from `body-model-url`).
+// `sizes` (inline JSON: {"S": "s.glb", "M": "m.glb"}, URLs relative to the page) instead of
+// `garment` fits each size, sends a `size` event (detail: the size table, recommendSize) and shows
+// the recommended size (the largest where none fits); `size-chart` is its optional chart
+// ({"S": {"bust_cm": 86, ...}}). Sizes are told on bodies of the hm08 mesh (made or demo bodies).
 // Events: progress (detail: {stage, phase, ms}), done (detail: the report), error (detail: the
 // message). The `status` attribute is loading | fitting | done | error.
 import type { FitReport } from '../core/core';
-import { fitGarment, type FitGarmentOptions, type FitProgress } from '../lib/browser_fit';
+import { fitGarment, type FitGarmentOptions, type FitGarmentResult, type FitProgress } from '../lib/browser_fit';
+import type { SizeTable } from '../body_model/sizes';
 import { FitScene } from './fit_scene';
 
 export type GarmentFitStatus = 'loading' | 'fitting' | 'done' | 'error';
 
 // Changing one of these starts a new fit; the others only change the picture.
-const FIT_ATTRIBUTES = ['body', 'garment', 'regions', 'ease', 'garment-skeleton', 'body-skeleton', 'wasm-url', 'measurements', 'body-model-url'] as const;
+const FIT_ATTRIBUTES = ['body', 'garment', 'regions', 'ease', 'garment-skeleton', 'body-skeleton', 'wasm-url', 'measurements', 'body-model-url', 'sizes', 'size-chart'] as const;
 const LOOK_ATTRIBUTES = ['background', 'garment-color'] as const;
 
 const STYLE = `
@@ -41,6 +46,7 @@ export class GarmentFitView extends HTMLElement {
   private running: AbortController | null = null;
   private fitQueued = false;
   private lastReport: FitReport | null = null;
+  private lastSizes: SizeTable | null = null;
 
   constructor() {
     super();
@@ -59,6 +65,11 @@ export class GarmentFitView extends HTMLElement {
   /** The report of the last finished fit. */
   get report(): FitReport | null {
     return this.lastReport;
+  }
+
+  /** The size table of the last fit of `sizes`. */
+  get sizeTable(): SizeTable | null {
+    return this.lastSizes;
   }
 
   get status(): GarmentFitStatus | null {
@@ -105,10 +116,10 @@ export class GarmentFitView extends HTMLElement {
 
   private async fit(): Promise<void> {
     const bodyUrl = this.getAttribute('body'), garment = this.getAttribute('garment');
-    const measurements = this.getAttribute('measurements');
+    const measurements = this.getAttribute('measurements'), sizes = this.getAttribute('sizes');
     this.running?.abort();
     this.running = null;
-    if ((!bodyUrl && !measurements) || !garment) return;
+    if ((!bodyUrl && !measurements) || (!garment && !sizes)) return;
     const run = new AbortController();
     this.running = run;
     this.setStatus('loading');
@@ -137,7 +148,8 @@ export class GarmentFitView extends HTMLElement {
         ? (await (await import('../lib/body_browser')).makeBody(measurements, { bodyModelUrl: this.getAttribute('body-model-url') ?? undefined })).glb
         : bodyUrl!;
       if (this.running !== run) return;
-      const result = await fitGarment(garment, body, options);
+      const result = sizes ? await this.fitSizes(sizes, body, options, run) : await fitGarment(garment!, body, options);
+      if (!result) return;
       if (this.running !== run) return;
       this.lastReport = result.report;
       this.fitScene?.show(result.body!, result);
@@ -154,6 +166,36 @@ export class GarmentFitView extends HTMLElement {
     }
   }
 
+  /** Fits each size; sends the `size` event; the recommended size's fit (the largest's if none). */
+  private async fitSizes(sizesJson: string, body: string | Uint8Array, options: FitGarmentOptions, run: AbortController): Promise<FitGarmentResult | null> {
+    const { recommendSize } = await import('../lib/body_browser');
+    let named: Record<string, string>;
+    try {
+      named = JSON.parse(sizesJson);
+    } catch {
+      throw new Error('sizes: expected inline JSON, {"S": "s.glb", "M": "m.glb"}');
+    }
+    const chartAttr = this.getAttribute('size-chart');
+    const chart = chartAttr ? JSON.parse(chartAttr) as Record<string, Record<string, number>> : undefined;
+    if (chart) for (const g of Object.values(chart)) for (const k of Object.keys(g)) if (k.endsWith('_cm')) { g[k.slice(0, -3)] = g[k]; delete g[k]; }
+    const fetchBytes = async (url: string) => {
+      const r = await fetch(new URL(url, document.baseURI));
+      if (!r.ok) throw new Error(`${url}: HTTP ${r.status}`);
+      return new Uint8Array(await r.arrayBuffer());
+    };
+    const bodyBytes = typeof body === 'string' ? await fetchBytes(body) : body;
+    const garments = await Promise.all(Object.entries(named).map(async ([name, url]) => ({ name, garment: await fetchBytes(url) })));
+    const fits = new Map<string, FitGarmentResult>();
+    const table = await recommendSize(garments, bodyBytes, {
+      ...(chart ? { chart } : {}), fit: options, onFit: (name, r) => fits.set(name, r),
+      bodyModelUrl: this.getAttribute('body-model-url') ?? undefined,
+    });
+    if (this.running !== run) return null;
+    this.lastSizes = table;
+    this.dispatchEvent(new CustomEvent('size', { detail: table }));
+    return fits.get(table.recommended ?? garments[garments.length - 1].name) ?? null;
+  }
+
   private setStatus(status: GarmentFitStatus, message?: string): void {
     this.setAttribute('status', status);
     this.message.textContent = message ?? STATUS_TEXT[status] ?? '';
@@ -165,6 +207,7 @@ export interface GarmentFitViewEventMap extends Omit<HTMLElementEventMap, 'progr
   progress: CustomEvent<FitProgress>;
   done: CustomEvent<FitReport>;
   error: CustomEvent<string>;
+  size: CustomEvent<SizeTable>;
 }
 
 // Typed listeners for the events above (declaration merging with the class).

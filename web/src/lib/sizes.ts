@@ -15,6 +15,8 @@ export interface GarmentSize { name: string; garment: Uint8Array | ArrayBuffer |
 export interface RecommendSizeOptions extends SizeOptions {
   /** Options of each fit (garmentSkeleton, coreOptions, wasmUrl, signal, ...). */
   fit?: FitGarmentOptions;
+  /** Called with each size's fit as it finishes (to show it). */
+  onFit?: (name: string, result: FitGarmentResult) => void;
 }
 
 export interface SizesEnvironment {
@@ -31,6 +33,7 @@ export async function recommendSizeIn(env: SizesEnvironment, sizes: GarmentSize[
   for (const s of sizes) {
     const rest = 'positions' in s.garment ? s.garment : detectUnits(readMesh(`${s.name}.glb`, s.garment instanceof Uint8Array ? s.garment : new Uint8Array(s.garment)).mesh, s.name).mesh;
     const r = await env.fit({ positions: rest.positions, indices: rest.indices }, bodyBytes, { garmentSkeleton: 'auto', ...options.fit });
+    options.onFit?.(s.name, r);
     const garment = {} as Record<SizeGirth, number | null>;
     for (const g of SIZE_GIRTHS) garment[g] = garmentGirthAt(rest.positions, r.positions, r.indices, planes[g]);
     const metrics = r.report.metrics as unknown as Record<string, number> | undefined;
