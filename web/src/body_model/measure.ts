@@ -30,6 +30,9 @@ export interface MeasureSetup {
   leftArmEdges: Uint32Array;
   leftLegEdges: Uint32Array;
   joint: Record<string, number>;
+  /** vertices within 3 cm of the soles and of the crown on the base mesh. */
+  soleVertices: Uint32Array;
+  crownVertices: Uint32Array;
 }
 
 export function measureSetup(model: BodyModel): MeasureSetup {
@@ -60,7 +63,19 @@ export function measureSetup(model: BodyModel): MeasureSetup {
     leftArmEdges: pick((a, b) => isUpperArmL[a] === 1 && isUpperArmL[b] === 1),
     leftLegEdges: pick((a, b) => isLegL[a] === 1 && isLegL[b] === 1),
     joint,
+    ...extremes(model.base),
   };
+}
+
+function extremes(base: Float64Array): { soleVertices: Uint32Array; crownVertices: Uint32Array } {
+  let lo = Infinity, hi = -Infinity;
+  for (let i = 1; i < base.length; i += 3) { lo = Math.min(lo, base[i]); hi = Math.max(hi, base[i]); }
+  const sole: number[] = [], crown: number[] = [];
+  for (let v = 0; v < base.length / 3; v++) {
+    if (base[3 * v + 1] < lo + 0.03) sole.push(v);
+    if (base[3 * v + 1] > hi - 0.03) crown.push(v);
+  }
+  return { soleVertices: Uint32Array.from(sole), crownVertices: Uint32Array.from(crown) };
 }
 
 /**
@@ -197,12 +212,14 @@ const BAND_M = 0.03;
  * landmarks, the waist and hips at the cached levels, only the edges near each plane.
  */
 export function measureBody(model: BodyModel, setup: MeasureSetup, shape: BodyShape, which: Set<MeasurementKey>,
-  cache?: MeasureCache, fill?: MeasureCache, planes?: Partial<Record<MeasurementKey, GirthPlane>>): Partial<Measurements> {
+  cache?: MeasureCache, fill?: MeasureCache, planes?: Partial<Record<MeasurementKey, GirthPlane>>, scale = 1): Partial<Measurements> {
+  // `scale`: the body is measured as if scaled by it (lengths x scale, weight x scale^3), and
+  // heights are taken from its lowest point, so the solver needs neither scale nor floor it.
   const pos = shape.positions, J = shape.joints, L = model.landmarks;
   const head = (name: string) => { const j = setup.joint[name]; return [J[3 * j], J[3 * j + 1], J[3 * j + 2]]; };
   const vert = (v: number) => [pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]];
   const out: Partial<Measurements> = {};
-  const cm = 100;
+  const cm = 100 * scale;
   const girth = (key: MeasurementKey, edgesOf: Uint32Array | (() => Uint32Array), p: number[], n: number[]) => {
     planes && (planes[key] = { point: [p[0], p[1], p[2]], normal: [n[0], n[1], n[2]] });
     const cached = cache?.edges[key];
@@ -211,12 +228,17 @@ export function measureBody(model: BodyModel, setup: MeasureSetup, shape: BodySh
     if (fill) { const near: number[] = []; const g = sectionGirth(pos, edges, p, n, near, BAND_M); fill.edges[key] = Uint32Array.from(near); return g; }
     return sectionGirth(pos, edges, p, n);
   };
-  if (which.has('height')) {
-    let maxY = -Infinity;
-    for (let i = 1; i < pos.length; i += 3) if (pos[i] > maxY) maxY = pos[i];
-    out.height = maxY * cm;
+  let minY = Infinity, maxY = -Infinity;
+  if (cache) {
+    // a re-measurement: the lowest and highest points stay among the soles' and the crown's vertices
+    for (const v of setup.soleVertices) if (pos[3 * v + 1] < minY) minY = pos[3 * v + 1];
+    for (const v of setup.crownVertices) if (pos[3 * v + 1] > maxY) maxY = pos[3 * v + 1];
+  } else {
+    for (let i = 1; i < pos.length; i += 3) { const y = pos[i]; if (y < minY) minY = y; if (y > maxY) maxY = y; }
   }
-  if (which.has('weight')) out.weight = bodyVolume(pos, model.triangles) * BODY_DENSITY_KG_M3;
+  const heightM = maxY - minY;
+  if (which.has('height')) out.height = heightM * cm;
+  if (which.has('weight')) out.weight = bodyVolume(pos, model.triangles) * BODY_DENSITY_KG_M3 * scale * scale * scale;
   const crotchY = pos[3 * L.crotch + 1], underY = pos[3 * L.underbust_l + 1];
   let bins: EdgeBins | undefined;
   const trunkAt = (y: number) => { bins ??= binEdges(pos, setup.trunkEdges); return edgesAt(bins, y); };
@@ -254,7 +276,7 @@ export function measureBody(model: BodyModel, setup: MeasureSetup, shape: BodySh
     if (fill) fill.hipFraction = f;
     out.hips = g * cm;
   }
-  if (which.has('inseam')) out.inseam = crotchY * cm;
+  if (which.has('inseam')) out.inseam = (crotchY - minY) * cm;
   const acrL = vert(L.acromion_l), acrR = vert(L.acromion_r);
   if (which.has('shoulder')) out.shoulder = Math.hypot(acrL[0] - acrR[0], acrL[1] - acrR[1], acrL[2] - acrR[2]) * cm;
   if (which.has('arm')) {
@@ -269,7 +291,7 @@ export function measureBody(model: BodyModel, setup: MeasureSetup, shape: BodySh
     out.neck = girth('neck', setup.neckEdges, [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2], [n[0] / l, n[1] / l, n[2] / l]) * cm;
   }
   if (which.has('thigh')) {
-    const h = (out.height ?? 170) / cm;
+    const h = heightM;
     out.thigh = girth('thigh', setup.leftLegEdges, [0, crotchY - 0.015 * h / 1.7, 0], UP) * cm;
   }
   if (which.has('upper_arm')) {

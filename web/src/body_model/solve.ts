@@ -3,7 +3,7 @@
 // Jacobians by finite differences: the macro sliders by re-evaluating the body, the local
 // targets (linear) by adding the target, each measured at the landmarks and levels found at the
 // current iterate (measureBody with a cache), so one step costs a few full measurements.
-import { type BodyModel, type BodyParams, type BodyShape, addTarget, defaultParams, evaluateBody, placeOnFloor, targetWeights } from './model';
+import { type BodyModel, type BodyParams, type BodyShape, type BodyTarget, addTarget, defaultParams, evaluateBody, targetWeights } from './model';
 import { type MeasureCache, type MeasureSetup, type MeasurementKey, type Measurements, MEASUREMENT_KEYS, measureBody } from './measure';
 
 /** What a shopper gives: cm (or _in), kg (or _lb), gender 0 (female) .. 1 (male), age in years. */
@@ -145,39 +145,36 @@ export function solveBody(model: BodyModel, setup: MeasureSetup, targets: BodyTa
   let c = cost(r);
   let lambda = 1e-2;
   let it = 0;
-  const work: BodyShape = { positions: new Float64Array(model.base.length), joints: new Float64Array(model.baseJoints.length) };
   for (; it < maxIterations; it++) {
     // Jacobian of the measurements (rows keys) by the variables.
     const J = new Float64Array(keys.length * nvar);
     const base = raw(params);
     const w0 = targetWeights(params);
-    // raw() floors at y = 0 with scale 1; undo nothing: differences are taken on floored copies.
     for (let j = 0; j < nvar; j++) {
       const v = vars[j];
       const x = getVar(params, v);
       let h = v.name === 'scale' ? 0.01 : 0.02;
       if (x + h > v.hi) h = -h;
+      // Each difference is taken on the unscaled body, changed in place and restored: the
+      // measurements scale with the body (measureBody's scale) and do not depend on the floor.
       let m2: Partial<Measurements>;
-      const incr = x > 0 || (x === 0 && h > 0);
-      if (v.kind === 'local' && (incr ? x + h >= 0 : x + h <= 0)) {
-        // linear in the target: add the change of its weight to the unscaled body, then scale and floor
-        const t = model.targets.get(`local/${v.name}-${incr ? 'incr' : 'decr'}`)!;
-        work.positions.set(base.positions); work.joints.set(base.joints);
-        addTarget(work.positions, work.joints, t, incr ? h : -h);
-        placeOnFloor(work, params.scale);
-        m2 = measureBody(model, setup, work, which, fill);
+      const p2 = copyParams(params);
+      setVar(p2, v, x + h);
+      if (v.name === 'scale') {
+        m2 = measureBody(model, setup, base, which, fill, undefined, undefined, x + h);
       } else {
-        // the targets whose weights change, added as differences to the unscaled body
-        const p2 = copyParams(params);
-        setVar(p2, v, x + h);
-        work.positions.set(base.positions); work.joints.set(base.joints);
-        if (v.name !== 'scale') {
+        const incr = x > 0 || (x === 0 && h > 0);
+        const changes: [BodyTarget, number][] = [];
+        if (v.kind === 'local' && (incr ? x + h >= 0 : x + h <= 0)) {
+          changes.push([model.targets.get(`local/${v.name}-${incr ? 'incr' : 'decr'}`)!, incr ? h : -h]);
+        } else {
           const w2 = targetWeights(p2);
-          for (const [name, w] of w2) { const d = w - (w0.get(name) ?? 0); if (d !== 0) addTarget(work.positions, work.joints, model.targets.get(name)!, d); }
-          for (const [name, w] of w0) if (!w2.has(name)) addTarget(work.positions, work.joints, model.targets.get(name)!, -w);
+          for (const [name, w] of w2) { const d = w - (w0.get(name) ?? 0); if (d !== 0) changes.push([model.targets.get(name)!, d]); }
+          for (const [name, w] of w0) if (!w2.has(name)) changes.push([model.targets.get(name)!, -w]);
         }
-        placeOnFloor(work, p2.scale);
-        m2 = measureBody(model, setup, work, which, fill);
+        for (const [t, d] of changes) addTarget(base.positions, base.joints, t, d);
+        m2 = measureBody(model, setup, base, which, fill, undefined, undefined, params.scale);
+        for (const [t, d] of changes) addTarget(base.positions, base.joints, t, -d);
       }
       keys.forEach((k, i) => { J[i * nvar + j] = (m2[k]! - meas[k]!) / h / sigmaM(k); });
     }
