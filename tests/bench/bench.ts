@@ -204,17 +204,19 @@ function benchMakeBody(): void {
   const loaded = loadBodyModel();
   const loadMs = performance.now() - t0;
   for (const set of MEASUREMENT_SETS.slice(0, 3)) makeBodyWith(loaded, set.m); // warm-up
-  const solve: number[] = [], total: number[] = [];
+  const solve: number[] = [], total: number[] = [], cpu: number[] = [];
   for (const set of MEASUREMENT_SETS) {
+    const c0 = process.cpuUsage();
     const made = makeBodyWith(loaded, set.m);
+    const c = process.cpuUsage(c0);
+    cpu.push((c.user + c.system) / 1000);
     solve.push(made.report.timings_ms.solve);
     total.push(made.report.timings_ms.total);
   }
-  console.log(`
-body from measurements (${MEASUREMENT_SETS.length} size-chart sets; ms)
-`);
-  console.log('| model read (once) | solve, median | solve, slowest | solve + GLB, median | solve + GLB, slowest |\n|---|---|---|---|---|');
-  console.log(`| ${loadMs.toFixed(0)} | ${median(solve).toFixed(0)} | ${Math.max(...solve).toFixed(0)} | ${median(total).toFixed(0)} | ${Math.max(...total).toFixed(0)} |`);
+  // CPU time too: on a shared machine the wall time of a 100 ms task varies 2-4x.
+  console.log(`\nbody from measurements (${MEASUREMENT_SETS.length} size-chart sets; ms)\n`);
+  console.log('| model read (once) | solve, median | solve, slowest | solve + GLB, median | solve + GLB, slowest | CPU time, median | CPU time, slowest |\n|---|---|---|---|---|---|---|');
+  console.log(`| ${loadMs.toFixed(0)} | ${median(solve).toFixed(0)} | ${Math.max(...solve).toFixed(0)} | ${median(total).toFixed(0)} | ${Math.max(...total).toFixed(0)} | ${median(cpu).toFixed(0)} | ${Math.max(...cpu).toFixed(0)} |`);
 }
 
 function bbox(p: Float64Array) {
