@@ -80,8 +80,6 @@ export const TOLERANCE: Record<MeasurementKey, number> = {
   height: 0.5, weight: 2, bust: 1, underbust: 1, waist: 1, hips: 1, inseam: 1, shoulder: 1, arm: 1, neck: 1, thigh: 1, upper_arm: 1,
 };
 
-const DEBUG = typeof process !== 'undefined' && !!process.env?.GF_BODY_DEBUG;
-
 interface Var { kind: 'macro' | 'local'; name: string; lo: number; hi: number; prior: number; sigma: number }
 
 function getVar(p: BodyParams, v: Var): number {
@@ -202,7 +200,6 @@ export function solveBody(model: BodyModel, setup: MeasureSetup, targets: BodyTa
       const meas2 = measureBody(model, setup, shape2, which, undefined, fill2);
       const r2 = residuals(meas2, p2);
       const c2 = cost(r2);
-      if (DEBUG) console.log('it', it, 'try', tries, 'lambda', lambda, 'c', c.toFixed(2), 'c2', c2.toFixed(2), keys.map((k) => `${k}:${(meas2[k]! - targets.values[k]!).toFixed(2)}`).join(' '));
       if (c2 < c) {
         improved = true;
         const done = c - c2 < 1e-4 * c;
