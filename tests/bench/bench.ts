@@ -6,6 +6,9 @@
 // (BENCH_ONLY=drape for that table alone).
 // The native numbers come from build/native/bench_native.
 import { existsSync, readFileSync } from 'node:fs';
+import { makeBodyWith } from '../../web/src/body_model/make_body';
+import { loadBodyModel } from '../../web/src/body_model/node';
+import { MEASUREMENT_SETS } from '../unit/body_measurement_sets';
 import { join } from 'node:path';
 import { loadCoreNode } from '../../web/src/core/node';
 import type { FitSession, GarmentFitCore } from '../../web/src/core/core';
@@ -162,6 +165,7 @@ async function main() {
   for (const line of skins) console.log(line);
   benchJointDrag(core);
   benchDrape(core, cases);
+  benchMakeBody();
 }
 
 // The drape after the fit (drape.h): the 4.4k-vertex procedural garment on the 26k-vertex body,
@@ -219,6 +223,29 @@ function benchJointDrag(core: GarmentFitCore): void {
   console.log(`\njoint drag on the demo (${dress.positions.length / 3}-vertex dress, ${mesh.positions.length / 3}-vertex body; ms, median of ${2 * RUNS + 1})\n`);
   console.log(`| ${keys.join(' | ')} |\n|${keys.map(() => '---').join('|')}|`);
   console.log(`| ${keys.map((k) => (k.startsWith('penetration') ? String(median(rows[k])) : median(rows[k]).toFixed(1))).join(' | ')} |`);
+}
+
+// A body made from measurements (web/src/body_model, TypeScript under Node): the model read
+// once, then each size-chart set of tests/unit/body_measurement_sets.ts solved and written as a
+// rigged GLB; the median and the slowest set.
+function benchMakeBody(): void {
+  const t0 = performance.now();
+  const loaded = loadBodyModel();
+  const loadMs = performance.now() - t0;
+  for (const set of MEASUREMENT_SETS.slice(0, 3)) makeBodyWith(loaded, set.m); // warm-up
+  const solve: number[] = [], total: number[] = [], cpu: number[] = [];
+  for (const set of MEASUREMENT_SETS) {
+    const c0 = process.cpuUsage();
+    const made = makeBodyWith(loaded, set.m);
+    const c = process.cpuUsage(c0);
+    cpu.push((c.user + c.system) / 1000);
+    solve.push(made.report.timings_ms.solve);
+    total.push(made.report.timings_ms.total);
+  }
+  // CPU time too: on a shared machine the wall time of a 100 ms task varies 2-4x.
+  console.log(`\nbody from measurements (${MEASUREMENT_SETS.length} size-chart sets; ms)\n`);
+  console.log('| model read (once) | solve, median | solve, slowest | solve + GLB, median | solve + GLB, slowest | CPU time, median | CPU time, slowest |\n|---|---|---|---|---|---|---|');
+  console.log(`| ${loadMs.toFixed(0)} | ${median(solve).toFixed(0)} | ${Math.max(...solve).toFixed(0)} | ${median(total).toFixed(0)} | ${Math.max(...total).toFixed(0)} | ${median(cpu).toFixed(0)} | ${Math.max(...cpu).toFixed(0)} |`);
 }
 
 function bbox(p: Float64Array) {
