@@ -13,8 +13,9 @@ import { JointDragControls } from '../tools/joint_drag';
 import { RegionPaintControls } from '../tools/region_paint';
 import { byId, download } from '../ui/dom';
 import { renderMetrics } from '../ui/metrics_panel';
+import { garmentGlbMaps, writeGarmentGlb, type GarmentDocument } from '../viewer/garment_document_stub';
 import { jointsToShow } from '../viewer/skeleton_view';
-import { Viewer } from '../viewer/viewer';
+import { Viewer, type GarmentLookSource } from '../viewer/viewer';
 import { CancelledError, FitClient } from '../worker/fit_client';
 import type { FitOutput } from '../worker/protocol';
 import { Autosave } from './autosave';
@@ -97,6 +98,8 @@ export class App {
   private lastWall_ms: number | null = null;
   private elapsedTimer = 0;
   private readonly listeners = new Set<() => void>();
+  /** The GLB of each garment document as written at its own positions, with its maps (the look). */
+  private readonly looks = new WeakMap<GarmentDocument, Promise<GarmentLookSource>>();
 
   /** `worker`: the fit worker if the page started it already (it loads the core meanwhile). */
   constructor(container: HTMLElement, worker?: Worker) {
@@ -166,6 +169,7 @@ export class App {
         this.showError(`Your autosaved work could not be read (${errorText(e)}); showing the demo instead.`);
       }
       if (w) {
+        await this.restoreLook(w);
         await this.setWork(w, 'Restored your last work.');
         if (this.status !== 'error') return;
         this.showError(`Your autosaved work could not be fitted again (${this.lastError}); showing the demo instead.`);
@@ -484,6 +488,12 @@ export class App {
     const name = `${g.name.replace(/[^\w.-]+/g, '_')}_fitted`;
     if (format === 'glb') {
       const skin = this.work.body?.skin;
+      if (g.document && !skin) {
+        // What the view shows: the garment's own file, fitted (in its own units).
+        const s = g.documentScale ?? 1;
+        const data = await writeGarmentGlb(g.document, s === 1 ? this.lastFit.positions : this.lastFit.positions.map((x) => x / s), { name: g.name });
+        return { name: `${name}.glb`, data, type: 'model/gltf-binary' };
+      }
       const rig = skin && { skeleton: skin.rig, ...(await this.garmentSkinWeights(this.lastFit)) };
       const data = writeGlb(fitted, { name: g.name, ...(rig && { skin: rig }) });
       return { name: `${name}.glb`, data, type: 'model/gltf-binary', ...(skin && { riggedJoints: skin.rig.names.length }) };
@@ -555,9 +565,49 @@ export class App {
       this.viewer.bodySkeleton.setSkeleton(body.skeleton.heads, body.skeleton.tails, jointsToShow(body.skeleton.names, body.skeleton.heads, null), null);
       this.viewer.frame(boxOf(body.mesh.positions));
     }
-    if (garment) this.viewer.setGarment(garment.mesh);
+    if (garment) {
+      this.viewer.setGarment(garment.mesh);
+      void this.showLook(garment);
+    }
     this.lastFit = null;
     this.changed();
+  }
+
+  /** The garment with its file's look (materials, textures), once loaded; plain until then. */
+  private async showLook(garment: GarmentInput): Promise<void> {
+    try {
+      const source = garment.document ? await this.lookOf(garment.document, garment.documentScale ?? 1) : null;
+      if (this.work.garment === garment) await this.viewer.setGarmentLook(source);
+    } catch (e) {
+      if (this.work.garment !== garment) return;
+      await this.viewer.setGarmentLook(null);
+      this.showError(`The garment's materials could not be shown (${errorText(e)}); it is drawn plain.`);
+    }
+    this.changed();
+  }
+
+  private lookOf(doc: GarmentDocument, unitScale: number): Promise<GarmentLookSource> {
+    let p = this.looks.get(doc);
+    if (!p) {
+      p = writeGarmentGlb(doc, doc.mesh.positions).then((glb) => ({ glb, maps: garmentGlbMaps(doc), unitScale }));
+      this.looks.set(doc, p);
+    }
+    return p;
+  }
+
+  // An autosaved demo garment gets its document back (the demo dress is drafted the same way
+  // each time); another garment comes back plain (a project keeps its mesh, not its file).
+  private async restoreLook(w: LoadedWork): Promise<void> {
+    if (!w.garment.demo || w.garment.document) return;
+    try {
+      const demo = await this.demo.garment();
+      const a = demo.mesh.positions, b = w.garment.mesh.positions;
+      if (a.length === b.length && a.every((x, i) => Math.abs(x - b[i]) < 1e-9) && demo.mesh.indices.length === w.garment.mesh.indices.length) {
+        w.garment = { ...w.garment, document: demo.document, documentScale: demo.documentScale };
+      }
+    } catch {
+      // The demo's files are missing: the garment is drawn plain.
+    }
   }
 
   // A fit from the worker: kept for undo; shown if the edits are still in the state it fits.

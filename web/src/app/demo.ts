@@ -2,7 +2,10 @@
 // scripts/demo/make_demo_bodies.py) and the project's own procedural dress, drafted on the
 // default body so that choosing another body shows the same dress fitted to it.
 import { makeDemoDress } from '../demo/dress';
+import { demoDressGlb } from '../demo/dress_glb';
+import { FABRIC_FILE } from '../demo/fabric';
 import { readGltf } from '../io/gltf';
+import { readGarmentDocument } from '../viewer/garment_document_stub';
 import { InputError } from '../io/types';
 import type { BodyInput, GarmentInput } from '../editor/work';
 
@@ -21,6 +24,7 @@ export interface DemoIndex {
 export class DemoLibrary {
   private index: Promise<DemoIndex> | null = null;
   private bodies = new Map<string, Promise<BodyInput>>();
+  private dress: Promise<GarmentInput> | null = null;
 
   constructor(private readonly base = new URL('demo/', document.baseURI)) {}
 
@@ -49,14 +53,23 @@ export class DemoLibrary {
     return p;
   }
 
-  /** The demo dress, drafted on the default body. */
-  async garment(): Promise<GarmentInput> {
-    const index = await this.list();
-    const body = await this.body(index.default);
-    // A task of its own, not one long task with the body's parsing.
-    await new Promise((resolve) => setTimeout(resolve, 0));
-    const dress = makeDemoDress(body.mesh);
-    return { name: 'Demo dress', mesh: { positions: dress.positions, indices: dress.indices }, demo: true };
+  /**
+   * The demo dress, drafted on the default body, as a textured GLB product file (UVs, the woven
+   * check of public/demo/fabric_check.png) read as any garment file is. The same object each
+   * time: its look loads once.
+   */
+  garment(): Promise<GarmentInput> {
+    this.dress ??= (async () => {
+      const index = await this.list();
+      const [body, fabric] = await Promise.all([this.body(index.default), fetchBytes(new URL(FABRIC_FILE, this.base))]);
+      // A task of its own, not one long task with the body's parsing.
+      await new Promise((resolve) => setTimeout(resolve, 0));
+      const glb = await demoDressGlb(makeDemoDress(body.mesh), fabric);
+      const document = await readGarmentDocument('demo dress.glb', glb);
+      return { name: 'Demo dress', mesh: document.mesh, demo: true, document, documentScale: 1 };
+    })();
+    this.dress.catch(() => (this.dress = null));
+    return this.dress;
   }
 }
 

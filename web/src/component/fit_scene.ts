@@ -1,11 +1,12 @@
-// The three.js side of <garment-fit-view>: a body, a fitted garment, two lights that follow the
-// camera, and an orbit camera. It draws only when something changed (a shop page may hold
+// The three.js side of <garment-fit-view>: a body, a fitted garment (with its file's materials and
+// textures when it has them: GarmentLook), two lights that follow the camera, and an orbit camera. It draws only when something changed (a shop page may hold
 // several views, and an idle one should cost nothing).
 import {
   BufferAttribute, BufferGeometry, Color, DirectionalLight, DoubleSide, HemisphereLight, Mesh,
   MeshStandardMaterial, PerspectiveCamera, Scene, Sphere, WebGLRenderer,
 } from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { GarmentLook, meshNormals } from '../viewer/garment_look';
 
 export const DEFAULT_GARMENT_COLOR = '#3567d4';
 const SKIN_COLOR = '#d9ae92';
@@ -28,6 +29,9 @@ export class FitScene {
   }));
   // Double-sided: the inside of an open garment shows at the neckline and hem.
   private readonly garment = new Mesh(new BufferGeometry(), new MeshStandardMaterial({ color: DEFAULT_GARMENT_COLOR, roughness: 0.7, side: DoubleSide }));
+  /** The garment's own look, drawn instead of the plain garment once a fit is shown. */
+  private look: GarmentLook | null = null;
+  private garmentColor = DEFAULT_GARMENT_COLOR;
   private readonly resizeObserver: ResizeObserver;
   private frame = 0;
   private framedBody: Float64Array | null = null;
@@ -59,15 +63,41 @@ export class FitScene {
     this.requestRender();
   }
 
+  /** The colour of an untextured garment (a textured one keeps its file's look). */
   setGarmentColor(css: string | null): void {
-    this.garment.material.color.set(css || DEFAULT_GARMENT_COLOR);
+    this.garmentColor = css || DEFAULT_GARMENT_COLOR;
+    this.garment.material.color.set(this.garmentColor);
+    this.look?.setUntexturedColor(this.garmentColor);
     this.requestRender();
   }
 
-  /** Shows the fit; the camera frames the body when the body is a new one. */
-  show(body: SceneMesh, garment: SceneMesh): void {
+  /** Loads a garment's look (the GLB writeGarmentGlb wrote, and its maps): see GarmentLook. */
+  loadLook(glb: Uint8Array, maps: Parameters<typeof GarmentLook.load>[1]): Promise<GarmentLook> {
+    return GarmentLook.load(glb, maps, { untexturedColor: this.garmentColor });
+  }
+
+  /**
+   * Shows the fit; the camera frames the body when the body is a new one. With `look` (loaded
+   * by loadLook for this garment's fit mesh) the garment is drawn with its file's materials.
+   */
+  show(body: SceneMesh, garment: SceneMesh, look: GarmentLook | null = null, metresPerUnit = 1): void {
     setGeometry(this.body, body);
     setGeometry(this.garment, garment);
+    if (look !== this.look) {
+      if (this.look) {
+        this.scene.remove(this.look.root);
+        this.look.dispose();
+      }
+      this.look = look;
+      if (look) this.scene.add(look.root);
+    }
+    if (look && look.fitVertices <= garment.positions.length / 3) {
+      look.setUntexturedColor(this.garmentColor);
+      look.setUnitScale(metresPerUnit);
+      look.setPositions(garment.positions, meshNormals(garment.positions, garment.indices));
+      look.root.visible = true;
+      this.garment.visible = false;
+    } else if (look) look.root.visible = false;
     if (!sameValues(this.framedBody, body.positions)) {
       this.frameBody();
       this.framedBody = body.positions;
@@ -78,6 +108,7 @@ export class FitScene {
   /** Hides the garment (e.g. while a new fit of another garment is on its way). */
   clearGarment(): void {
     this.garment.visible = false;
+    if (this.look) this.look.root.visible = false;
     this.requestRender();
   }
 
@@ -89,6 +120,8 @@ export class FitScene {
       m.geometry.dispose();
       m.material.dispose();
     }
+    this.look?.dispose();
+    this.look = null;
     this.renderer.dispose();
     this.renderer.domElement.remove();
   }

@@ -1,5 +1,7 @@
 // <garment-fit-view body="..." garment="..."> for shop pages: fits the garment onto the body in
-// a worker (the library's fitGarment) and shows the result with an orbit camera.
+// a worker (the library's fitGarment) and shows the result with an orbit camera, drawn with the
+// garment file's own materials and textures (its document, read here and written as a GLB for
+// three's GLTFLoader once per garment; each fit moves its primitives).
 //
 // Attributes: body, garment (URLs of .glb/.gltf/.obj files; relative to the page), regions and
 // ease (URLs or inline JSON), garment-skeleton ('auto' default, 'body', or a URL), body-skeleton
@@ -8,6 +10,8 @@
 // message). The `status` attribute is loading | fitting | done | error.
 import type { FitReport } from '../core/core';
 import { fitGarment, type FitGarmentOptions, type FitProgress } from '../lib/index';
+import { garmentGlbMaps, readGarmentDocument, writeGarmentGlb, type GarmentDocument } from '../viewer/garment_document_stub';
+import type { GarmentLook } from '../viewer/garment_look';
 import { FitScene } from './fit_scene';
 
 export type GarmentFitStatus = 'loading' | 'fitting' | 'done' | 'error';
@@ -28,6 +32,13 @@ canvas { display: block; width: 100%; height: 100%; touch-action: none; }
 
 const STATUS_TEXT: Record<string, string> = { loading: 'Loading…', fitting: 'Fitting…', done: '' };
 
+/** A garment file read on the page: its document (null when it could not be read here) and look. */
+interface GarmentFile {
+  url: string;
+  document: Promise<GarmentDocument | null>;
+  look: Promise<GarmentLook | null> | null;
+}
+
 export class GarmentFitView extends HTMLElement {
   static get observedAttributes(): string[] {
     return [...FIT_ATTRIBUTES, ...LOOK_ATTRIBUTES];
@@ -39,6 +50,7 @@ export class GarmentFitView extends HTMLElement {
   private running: AbortController | null = null;
   private fitQueued = false;
   private lastReport: FitReport | null = null;
+  private garmentFile: GarmentFile | null = null;
 
   constructor() {
     super();
@@ -129,10 +141,18 @@ export class GarmentFitView extends HTMLElement {
     const wasmUrl = this.getAttribute('wasm-url');
     if (wasmUrl) options.wasmUrl = wasmUrl;
     try {
-      const result = await fitGarment(garment, body, options);
+      // The garment's document, read here, is what the worker fits (its fit mesh, so that the
+      // result's vertices are the look's); a file that cannot be read here goes to the worker
+      // as it is, which reports what is wrong with it.
+      const file = this.readGarment(garment);
+      const doc = await file.document;
+      if (this.running !== run) return;
+      const result = await fitGarment(doc ? { positions: doc.mesh.positions, indices: doc.mesh.indices } : garment, body, options);
+      if (this.running !== run) return;
+      const look = doc && this.fitScene ? await this.lookOf(file, doc) : null;
       if (this.running !== run) return;
       this.lastReport = result.report;
-      this.fitScene?.show(result.body!, result);
+      this.fitScene?.show(result.body!, result, look, doc ? metresPerUnit(doc.mesh.positions, result.positions) : 1);
       this.setStatus('done');
       this.dispatchEvent(new CustomEvent('done', { detail: result.report }));
     } catch (e) {
@@ -146,10 +166,74 @@ export class GarmentFitView extends HTMLElement {
     }
   }
 
+  // One garment file at a time is kept: a new body re-fits without reading it again.
+  private readGarment(garment: string): GarmentFile {
+    const url = new URL(garment, document.baseURI).href;
+    if (this.garmentFile?.url !== url) this.garmentFile = { url, document: readDocument(url), look: null };
+    return this.garmentFile;
+  }
+
+  // The look loads once per garment file; one that cannot be drawn leaves the garment plain.
+  private lookOf(file: GarmentFile, doc: GarmentDocument): Promise<GarmentLook | null> {
+    file.look ??= writeGarmentGlb(doc, doc.mesh.positions)
+      .then((glb) => this.fitScene!.loadLook(glb, garmentGlbMaps(doc)))
+      .catch(() => null);
+    return file.look;
+  }
+
   private setStatus(status: GarmentFitStatus, message?: string): void {
     this.setAttribute('status', status);
     this.message.textContent = message ?? STATUS_TEXT[status] ?? '';
   }
+}
+
+// The garment's document, or null when it cannot be read on the page (the worker then says why).
+async function readDocument(url: string): Promise<GarmentDocument | null> {
+  try {
+    const r = await fetch(url);
+    if (!r.ok || /^text\/html/i.test(r.headers.get('content-type') ?? '')) return null;
+    const bytes = new Uint8Array(await r.arrayBuffer());
+    const name = decodeURIComponent(new URL(url).pathname.split('/').pop() ?? '') || 'garment';
+    return await readGarmentDocument(name, bytes, { resources: await gltfResources(url, bytes) });
+  } catch {
+    return null;
+  }
+}
+
+// The files a .gltf names beside itself (buffers, images), fetched relative to it.
+async function gltfResources(url: string, bytes: Uint8Array): Promise<Record<string, Uint8Array>> {
+  const out: Record<string, Uint8Array> = {};
+  if (bytes[0] !== 0x7b && !/\.gltf$/i.test(new URL(url).pathname)) return out; // not JSON ('{')
+  let json: { buffers?: { uri?: string }[]; images?: { uri?: string }[] };
+  try {
+    json = JSON.parse(new TextDecoder().decode(bytes));
+  } catch {
+    return out;
+  }
+  const uris = [...(json.buffers ?? []), ...(json.images ?? [])].map((b) => b.uri).filter((u): u is string => !!u && !u.startsWith('data:'));
+  await Promise.all(uris.map(async (u) => {
+    const r = await fetch(new URL(u, url));
+    if (r.ok) out[u] = new Uint8Array(await r.arrayBuffer());
+  }));
+  return out;
+}
+
+// Metres per unit of the garment file: 1, unless the fit converted it (a file in cm or mm
+// comes back in metres); told by size, snapped to the units a file may have.
+function metresPerUnit(file: Float64Array, fitted: Float64Array): number {
+  const height = (p: Float64Array) => {
+    let lo = Infinity, hi = -Infinity;
+    for (let i = 1; i < p.length; i += 3) {
+      lo = Math.min(lo, p[i]);
+      hi = Math.max(hi, p[i]);
+    }
+    return hi - lo;
+  };
+  const ratio = height(fitted) / height(file);
+  if (!(ratio > 0) || Math.abs(Math.log(ratio)) < Math.log(2)) return 1;
+  let best = 1;
+  for (const s of [0.1, 0.01, 0.001, 0.0254, 0.3048]) if (Math.abs(Math.log(ratio / s)) < Math.abs(Math.log(ratio / best))) best = s;
+  return best;
 }
 
 /** The element's own events; `progress` and `error` replace the DOM's events of those names. */

@@ -4,6 +4,7 @@
 import type { EmbeddedSkeleton, GirthCurve, Plane } from '../core/core';
 import type { BindPose, BodySkin } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
+import type { GarmentDocument } from '../viewer/garment_document_stub';
 
 export interface BodyInput {
   name: string;
@@ -24,6 +25,13 @@ export interface GarmentInput {
   demo?: boolean;
   /** The original OBJ text, when the garment came from one: the OBJ export keeps its UVs and groups. */
   objText?: string;
+  /**
+   * The garment's file with all it has (primitives, UVs, materials, textures): shown with its
+   * look, and what the GLB export writes. `mesh` is its fit mesh (in metres: see documentScale).
+   */
+  document?: GarmentDocument;
+  /** Metres per unit of `document` (1 unless the file was converted to metres). */
+  documentScale?: number;
 }
 
 /** A girth: a cutting plane on the garment and, once edited, target control points in it. */

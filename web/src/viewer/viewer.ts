@@ -1,9 +1,11 @@
-// The 3D view: body, input garment (ghost), fitted garment (plain or heat map), skeletons and
-// tool overlays, one orbit camera. Renders on demand (requestRender), never in a loop.
+// The 3D view: body, input garment (ghost), fitted garment (with its file's materials and
+// textures, plain, or as a heat map), skeletons and tool overlays, one orbit camera. Renders on
+// demand (requestRender), never in a loop.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { vertexNormals } from '../io/gltf';
 import type { MeshData } from '../io/types';
+import { GarmentLook, type GarmentPrimitiveMap } from './garment_look';
 import { heatColors, regionColors } from './heatmap';
 import { SkeletonView } from './skeleton_view';
 
@@ -14,6 +16,7 @@ export interface DisplayOptions {
   original: boolean;
   skeletons: boolean;
   wireframe: boolean;
+  /** The fit's heat map on the garment instead of its own look. */
   heatmap: boolean;
   /** Loading regions as colours on the body. */
   regions: boolean;
@@ -22,9 +25,18 @@ export interface DisplayOptions {
 export const GARMENT_COLOR = 0x2f6fd6;
 const SKIN_COLOR = 0xd9b59a;
 
+/** The garment as the file has it: GLB bytes (writeGarmentGlb) and its primitives' maps. */
+export interface GarmentLookSource {
+  glb: Uint8Array;
+  maps: GarmentPrimitiveMap[];
+  /** Metres per unit of the file (1 unless the garment was converted to metres). */
+  unitScale: number;
+}
+
 export interface PixelStats {
   width: number;
   height: number;
+  /** Cloth: garment blue, or the demo fabric's blue, green and teal. */
   garment: number;
   skin: number;
   other: number;
@@ -42,7 +54,7 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   readonly garmentSkeleton = new SkeletonView({ boneColor: 0xff8a00, handles: true });
   /** Tool overlays (girth planes and curves, brush cursor). */
   readonly overlay = new THREE.Group();
-  display: DisplayOptions = { body: true, garment: true, original: false, skeletons: false, wireframe: false, heatmap: true, regions: false };
+  display: DisplayOptions = { body: true, garment: true, original: false, skeletons: false, wireframe: false, heatmap: false, regions: false };
   renders = 0;
   /** The last frames drawn: when (performance.now()) and how long render() took (ms). */
   readonly frames: { start: number; duration: number }[] = [];
@@ -60,6 +72,9 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
   private readonly releaseOnInput = () => this.releaseFrames();
   /** Warm-up draws for the next frame (see precompile). */
   private warming: THREE.Object3D | null = null;
+  /** The garment's own look (its file's materials), moved with each result; null: plain. */
+  private look: GarmentLook | null = null;
+  private lookSource: GarmentLookSource | null = null;
 
   constructor(readonly container: HTMLElement) {
     super();
@@ -179,7 +194,70 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     replaceGeometry(this.original, g);
     replaceGeometry(this.garment, g.clone());
     this.hasHeat = false;
+    this.syncLook();
     this.applyDisplay();
+  }
+
+  /**
+   * The garment's look: `source` (the GLB the export writes, and its maps to the garment's
+   * vertices) is loaded once, then follows every result in place; null draws the garment
+   * plain. The same source again keeps what is loaded. Resolves once it is shown.
+   */
+  async setGarmentLook(source: GarmentLookSource | null): Promise<void> {
+    if (source === this.lookSource) return;
+    this.lookSource = source;
+    this.dropLook();
+    if (source) {
+      const look = await GarmentLook.load(source.glb, source.maps, {
+        untexturedColor: GARMENT_COLOR,
+        unitScale: source.unitScale,
+        configure: (m) => {
+          m.polygonOffset = true;
+          m.polygonOffsetFactor = -1;
+          m.polygonOffsetUnits = -1;
+        },
+      });
+      if (this.lookSource !== source) {
+        look.dispose();
+        return;
+      }
+      // Its programs compile before it is first drawn (see precompile).
+      await this.renderer.compileAsync(look.root, this.camera, this.scene).catch(() => undefined);
+      if (this.lookSource !== source) {
+        look.dispose();
+        return;
+      }
+      this.look = look;
+      this.scene.add(look.root);
+      this.syncLook();
+    }
+    this.applyDisplay();
+  }
+
+  /** Whether the garment is drawn with its own look (loaded, and not replaced by the heat map or wireframe). */
+  get showsLook(): boolean {
+    return !!this.look && this.look.root.visible;
+  }
+
+  /** Whether the garment's look has a base-colour texture. */
+  get lookTextured(): boolean {
+    return !!this.look?.textured;
+  }
+
+  private dropLook(): void {
+    if (!this.look) return;
+    this.scene.remove(this.look.root);
+    this.look.dispose();
+    this.look = null;
+  }
+
+  // The look's primitives follow the plain garment's positions and normals (the fit mesh).
+  private syncLook(): void {
+    if (!this.look) return;
+    const g = this.garment.geometry;
+    const p = g.getAttribute('position') as THREE.BufferAttribute | undefined, n = g.getAttribute('normal') as THREE.BufferAttribute | undefined;
+    // A garment mesh other than the look's (a new garment whose look is on its way): left alone.
+    if (p && n && p.count >= this.look.fitVertices) this.look.setPositions(p.array, n.array);
   }
 
   /**
@@ -201,6 +279,7 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     }
     g.computeBoundingSphere();
     g.computeBoundingBox();
+    this.syncLook();
     if (distance) {
       // In place when the garment is the same: no new GPU buffer per edit.
       const colors = g.getAttribute('color') as THREE.BufferAttribute | undefined;
@@ -361,7 +440,7 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     let garment = 0, skin = 0, other = 0;
     for (let i = 0; i < px.length; i += 4) {
       const r = px[i], g = px[i + 1], b = px[i + 2];
-      if (b > r + 40 && b > g + 15) garment++;
+      if ((b > r + 40 && b > g + 15) || (g > r + 40 && g > b + 15) || (b > r + 40 && g > r + 40)) garment++;
       else if (r > b + 30 && r > g + 5) skin++;
       else other++;
     }
@@ -373,13 +452,17 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     window.removeEventListener('keydown', this.releaseOnInput, { capture: true });
     this.resizeObserver.disconnect();
     this.controls.dispose();
+    this.dropLook();
     this.renderer.dispose();
   }
 
   private applyDisplay(): void {
     const d = this.display;
     this.body.visible = d.body && hasPositions(this.body);
-    this.garment.visible = d.garment && hasPositions(this.garment);
+    const heat = d.heatmap && this.hasHeat;
+    const look = !!this.look && d.garment && !heat && !d.wireframe && hasPositions(this.garment);
+    if (this.look) this.look.root.visible = look;
+    this.garment.visible = d.garment && hasPositions(this.garment) && !look;
     this.original.visible = d.original && hasPositions(this.original);
     this.bodySkeleton.visible = d.skeletons;
     const bodyColors = d.regions && !!this.body.geometry.getAttribute('color');
