@@ -124,6 +124,24 @@ export async function drag(page: Page, from: { x: number; y: number }, to: { x: 
   await page.mouse.up();
 }
 
+/**
+ * Checks that the cloth in `px` shows the demo fabric, a woven check of blue and green (their
+ * mix where they cross): all three tones in the check's proportions (1 : 1 : 2 of the cloth,
+ * within what lighting and the view's slant allow), repeating along the middle row and column.
+ */
+export function fabricShown(px: PngPixelCounts): { ok: boolean; why: string } {
+  const { blue, green, teal, rowChanges, columnChanges } = px.fabric;
+  const cloth = blue + green + teal;
+  const share = (n: number) => n / Math.max(cloth, 1);
+  const why = `cloth ${cloth} px: blue ${(100 * share(blue)).toFixed(1)} %, green ${(100 * share(green)).toFixed(1)} %, teal ${(100 * share(teal)).toFixed(1)} %; `
+    + `changes along the middle row ${rowChanges}, column ${columnChanges}`;
+  const ok = cloth > 0.02 * px.width * px.height
+    && share(blue) > 0.12 && share(blue) < 0.45 && share(green) > 0.12 && share(green) < 0.45 && share(teal) > 0.3 && share(teal) < 0.7
+    && Math.abs(blue - green) / (blue + green) < 0.4
+    && rowChanges >= 5 && columnChanges >= 5;
+  return { ok, why };
+}
+
 export function maxDifference(a: ArrayLike<number>, b: ArrayLike<number>): number {
   let m = 0;
   for (let i = 0; i < Math.min(a.length, b.length); i++) m = Math.max(m, Math.abs(a[i] - b[i]));
@@ -138,18 +156,32 @@ export interface PixelBox {
   y1: number;
 }
 
+/** Cloth pixels by the demo fabric's colours (web/src/demo/fabric.ts), told by hue. */
+export interface FabricCounts {
+  /** Blue threads both ways (hue 205-250). */
+  blue: number;
+  /** Green both ways (hue 110-165). */
+  green: number;
+  /** Blue crossing green, woven: their mix (hue 170-200). */
+  teal: number;
+  /** Changes of colour (runs of at least 3 pixels) along the cloth's middle row and column. */
+  rowChanges: number;
+  columnChanges: number;
+}
+
 export interface PngPixelCounts {
   width: number;
   height: number;
-  /** Garment blue (the plain garment colour under the lights). */
+  /** Garment blue (the plain garment colour under the lights) or the demo fabric's colours. */
   garment: number;
   /** Skin tones. */
   skin: number;
   garmentBox: PixelBox;
   skinBox: PixelBox;
+  fabric: FabricCounts;
 }
 
-/** Decodes a PNG (a screenshot) in the page and counts garment-blue and skin pixels. */
+/** Decodes a PNG (a screenshot) in the page and counts garment (blue, or the fabric's colours) and skin pixels. */
 export async function countPngPixels(page: Page, png: Buffer): Promise<PngPixelCounts> {
   return page.evaluate(async (b64) => {
     const bytes = Uint8Array.from(atob(b64), (c) => c.charCodeAt(0));
@@ -158,6 +190,17 @@ export async function countPngPixels(page: Page, png: Buffer): Promise<PngPixelC
     const ctx = c.getContext('2d')!;
     ctx.drawImage(bmp, 0, 0);
     const px = ctx.getImageData(0, 0, bmp.width, bmp.height).data;
+    // 1 blue, 2 teal, 3 green (saturated cloth colours, by hue), 0 anything else.
+    const fabricClass = (i: number) => {
+      const r = px[i], g = px[i + 1], b = px[i + 2];
+      const max = Math.max(r, g, b), min = Math.min(r, g, b);
+      if (max < 40 || (max - min) / max < 0.3) return 0;
+      const d = max - min;
+      let hue = max === r ? ((g - b) / d) % 6 : max === g ? (b - r) / d + 2 : (r - g) / d + 4;
+      hue = (hue * 60 + 360) % 360;
+      return hue >= 205 && hue <= 250 ? 1 : hue >= 170 && hue < 200 ? 2 : hue >= 110 && hue <= 165 ? 3 : 0;
+    };
+    const fabric = { blue: 0, green: 0, teal: 0, rowChanges: 0, columnChanges: 0 };
     let garment = 0, skin = 0;
     const garmentBox = { x0: -1, y0: -1, x1: -1, y1: -1 }, skinBox = { x0: -1, y0: -1, x1: -1, y1: -1 };
     const grow = (box: typeof garmentBox, x: number, y: number) => {
@@ -169,9 +212,33 @@ export async function countPngPixels(page: Page, png: Buffer): Promise<PngPixelC
     for (let i = 0; i < px.length; i += 4) {
       const r = px[i], g = px[i + 1], b = px[i + 2];
       const x = (i / 4) % bmp.width, y = Math.floor(i / 4 / bmp.width);
-      if (b > r + 40 && b > g + 15) garment++, grow(garmentBox, x, y);
+      const f = fabricClass(i);
+      if (f === 1) fabric.blue++;
+      else if (f === 2) fabric.teal++;
+      else if (f === 3) fabric.green++;
+      if (f || (b > r + 40 && b > g + 15)) garment++, grow(garmentBox, x, y);
       else if (r > b + 30 && r > g + 5) skin++, grow(skinBox, x, y);
     }
-    return { width: bmp.width, height: bmp.height, garment, skin, garmentBox, skinBox };
+    // Colour changes along a line through the middle of the cloth: a run of one class of at
+    // least 3 pixels after a run of another counts as one.
+    const changes = (n: number, at: (k: number) => number) => {
+      let count = 0, last = 0, current = 0, run = 0;
+      for (let k = 0; k < n; k++) {
+        const f = fabricClass(at(k));
+        run = f === current ? run + 1 : 1;
+        current = f;
+        if (f && run === 3 && f !== last) {
+          if (last) count++;
+          last = f;
+        }
+      }
+      return count;
+    };
+    if (garmentBox.x0 >= 0) {
+      const midY = Math.round((garmentBox.y0 + garmentBox.y1) / 2), midX = Math.round((garmentBox.x0 + garmentBox.x1) / 2);
+      fabric.rowChanges = changes(bmp.width, (x) => 4 * (midY * bmp.width + x));
+      fabric.columnChanges = changes(bmp.height, (y) => 4 * (y * bmp.width + midX));
+    }
+    return { width: bmp.width, height: bmp.height, garment, skin, garmentBox, skinBox, fabric };
   }, png.toString('base64'));
 }

@@ -5,7 +5,11 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { Page } from 'playwright-core';
 import { join } from 'node:path';
-import { countPngPixels, OUT, startHarness, type Harness, type PngPixelCounts } from './harness';
+import { readFileSync, writeFileSync } from 'node:fs';
+import { makeDemoDress } from '../../web/src/demo/dress';
+import { readGltf } from '../../web/src/io/gltf';
+import { writeObj } from '../../web/src/io/obj';
+import { countPngPixels, fabricShown, OUT, ROOT, startHarness, type Harness, type PngPixelCounts } from './harness';
 
 const STRICT_POLICY = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; worker-src 'self' blob:; "
   + "style-src 'self' 'unsafe-inline'; img-src 'self' blob: data:; connect-src 'self' blob: data:";
@@ -130,14 +134,22 @@ describe('<garment-fit-view> on the example shop page, under a strict policy', (
     expect(after.skinBox.y1).toBeGreaterThan(after.garmentBox.y1);
   });
 
-  it('changes the garment colour without fitting again', async () => {
-    await h.page.getByRole('button', { name: 'Berry' }).click();
+  it('shows the dress in its own fabric: the woven check of its texture, on both figures', async () => {
+    // On the fuller figure now, and (the screenshot of the test before) on the average one.
+    const fuller = await viewPixels(h.page, 'shop-fuller-check.png');
+    const average = fabricShown(averageView!), shown = fabricShown(fuller);
+    writeFileSync(join(OUT, 'shop-fabric.txt'), `average: ${average.why}\nfuller: ${shown.why}\n`);
+    expect(average.ok, average.why).toBe(true);
+    expect(shown.ok, shown.why).toBe(true);
+    // garment-color is for garments without a texture: this one keeps its look, and is not fitted again.
+    await setAttribute(h.page, 'garment-color', '#b23a48');
     await h.page.waitForTimeout(300);
-    const px = await viewPixels(h.page, 'shop-berry.png');
-    expect(px.garment).toBeLessThan(px.width * px.height * 0.002);
+    const tinted = await viewPixels(h.page, 'shop-fuller-colour-attribute.png');
+    expect(fabricShown(tinted).ok, fabricShown(tinted).why).toBe(true);
+    expect(Math.abs(tinted.fabric.teal - fuller.fabric.teal)).toBeLessThan(0.02 * fuller.fabric.teal);
     expect((await recorded(h.page)).events.filter((e) => e.type === 'done')).toHaveLength(2);
     expect(await h.page.locator('garment-fit-view').getAttribute('status')).toBe('done');
-    await h.page.getByRole('button', { name: 'Cornflower' }).click();
+    await h.page.evaluate(() => document.querySelector('garment-fit-view')!.removeAttribute('garment-color'));
   });
 
   it('fits the dress made on the average body onto the tall one at the same place on the figure', async () => {
@@ -179,6 +191,34 @@ describe('<garment-fit-view> on the example shop page, under a strict policy', (
     // The page says so too (the element's message line).
     expect(await h.page.locator('#fit-note').innerText()).toMatch(/not available/);
 
+    await setAttribute(h.page, 'garment', 'dress.glb');
+    expect(await waitForViewStatus(h.page, ['done', 'error'])).toBe('done');
+  });
+
+  it('draws an untextured garment in the garment-color attribute\'s colour, changed without fitting again', async () => {
+    // The dress as a plain OBJ (no UVs, no material), from a blob: URL.
+    const body = readGltf(readFileSync(join(ROOT, 'public', 'demo', 'average.glb')), 'average.glb');
+    const obj = writeObj(makeDemoDress(body.mesh));
+    await h.page.evaluate((text) => {
+      const view = document.querySelector('garment-fit-view')!;
+      view.setAttribute('garment-color', '#2f7d5b');
+      view.setAttribute('garment', URL.createObjectURL(new Blob([text], { type: 'text/plain' })));
+    }, obj);
+    expect(await waitForViewStatus(h.page, ['loading', 'fitting'], 5_000)).toMatch(/loading|fitting/);
+    expect(await waitForViewStatus(h.page, ['done', 'error'])).toBe('done');
+    const done = (await recorded(h.page)).events.filter((e) => e.type === 'done').length;
+    // Sage: all green, none of the check's blue or its mix.
+    const sage = await viewPixels(h.page, 'shop-plain-sage.png');
+    expect(sage.fabric.green).toBeGreaterThan(0.03 * sage.width * sage.height);
+    expect(sage.fabric.blue + sage.fabric.teal).toBeLessThan(0.05 * sage.fabric.green);
+    // Cornflower: the other way round, and no new fit.
+    await setAttribute(h.page, 'garment-color', '#3567d4');
+    await h.page.waitForTimeout(300);
+    const blue = await viewPixels(h.page, 'shop-plain-cornflower.png');
+    expect(blue.fabric.blue).toBeGreaterThan(0.03 * blue.width * blue.height);
+    expect(blue.fabric.green + blue.fabric.teal).toBeLessThan(0.05 * blue.fabric.blue);
+    expect((await recorded(h.page)).events.filter((e) => e.type === 'done')).toHaveLength(done);
+    await h.page.evaluate(() => document.querySelector('garment-fit-view')!.removeAttribute('garment-color'));
     await setAttribute(h.page, 'garment', 'dress.glb');
     expect(await waitForViewStatus(h.page, ['done', 'error'])).toBe('done');
   });

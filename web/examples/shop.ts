@@ -1,11 +1,11 @@
-// The example shop page: the try-on element plus two rows of choices that set its attributes.
+// The example shop page: the try-on element plus a row of choices that sets its body.
 import '../src/component/garment_fit_view';
 
 const view = document.querySelector('garment-fit-view')!;
 const note = document.getElementById('fit-note')!;
 
 // A row of toggle buttons: pressing one sets `attribute` on the view to its data value.
-function choiceRow(rowId: string, key: 'body' | 'colour', attribute: string): void {
+function choiceRow(rowId: string, key: 'body', attribute: string): void {
   const buttons = [...document.querySelectorAll<HTMLButtonElement>(`#${rowId} button`)];
   for (const b of buttons) {
     b.addEventListener('click', () => {
@@ -15,7 +15,6 @@ function choiceRow(rowId: string, key: 'body' | 'colour', attribute: string): vo
   }
 }
 choiceRow('bodies', 'body', 'body');
-choiceRow('colours', 'colour', 'garment-color');
 
 view.addEventListener('progress', () => {
   note.textContent = view.status === 'fitting' ? 'Fitting the dress to this figure…' : 'Loading…';
