@@ -6,7 +6,8 @@ import validator from 'gltf-validator';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { readGltf } from '../../web/src/io/gltf';
 import { parseObj } from '../../web/src/io/obj';
-import { countPngPixels, drag, hook, idle, maxDifference, OUT, startHarness, waitForStatus, type Harness } from './harness';
+import { WebIO } from '@gltf-transform/core';
+import { countPngPixels, drag, fabricShown, hook, idle, maxDifference, OUT, ROOT, startHarness, waitForStatus, type Harness } from './harness';
 
 let h: Harness;
 
@@ -34,7 +35,29 @@ describe('garment-fit app', () => {
     expect(h.foreignRequests).toEqual([]);
   });
 
+  it('shows the demo dress in its own fabric, the woven check of its texture; the heat map is an option', async () => {
+    // The look (the GLB the export writes, loaded once) is drawn by default, not the heat map.
+    expect(await h.page.locator('#show-heatmap').isChecked()).toBe(false);
+    await h.page.waitForFunction(() => window.__garmentFit.state().garmentLook === 'textured');
+    await idle(h.page);
+    const check = await countPngPixels(h.page, await h.page.locator('canvas').screenshot({ path: join(OUT, 'demo-textured.png') }));
+    const shown = fabricShown(check);
+    writeFileSync(join(OUT, 'demo-fabric.txt'), `${shown.why}\n`);
+    expect(shown.ok, shown.why).toBe(true);
+    // The heat map replaces it while it is on: the check's mix of blue and green goes.
+    await h.page.locator('#show-heatmap').check();
+    expect((await hook(h.page, (g) => g.state())).garmentLook).toBe('plain');
+    await h.page.waitForTimeout(200);
+    const heat = await countPngPixels(h.page, await h.page.locator('canvas').screenshot());
+    expect(fabricShown(heat).ok).toBe(false);
+    expect(heat.garment / (heat.width * heat.height)).toBeGreaterThan(0.02);
+    expect(await h.page.locator('#heat-legend').evaluate((e) => (e as HTMLElement).hidden)).toBe(false);
+    await h.page.locator('#show-heatmap').uncheck();
+    expect((await hook(h.page, (g) => g.state())).garmentLook).toBe('textured');
+  });
+
   it('shows the garment on the body (pixels of the canvas)', async () => {
+    await h.page.locator('#show-heatmap').check();
     await h.page.screenshot({ path: join(OUT, 'demo-heatmap.png') });
     await h.page.locator('#show-heatmap').uncheck();
     const px = await hook(h.page, (g) => g.pixelStats());
@@ -170,6 +193,12 @@ describe('garment-fit app', () => {
     expect(read.skeleton?.names.length).toBe((await hook(h.page, (g) => g.state().body))!.joints);
     expect(read.skin).toBeDefined();
     expect(await h.page.locator('#status-line').innerText()).toMatch(/rigged on the body's \d+ joints/);
+    // What the view shows: the demo dress's own file, fitted: its UVs, material and texture image as they were.
+    const doc = await new WebIO().readBinary(glb);
+    const [prim] = doc.getRoot().listMeshes().flatMap((m) => m.listPrimitives());
+    expect(prim.getAttribute('TEXCOORD_0')?.getCount()).toBe(prim.getAttribute('POSITION')!.getCount());
+    const texture = prim.getMaterial()?.getBaseColorTexture();
+    expect(Buffer.from(texture!.getImage()!).equals(readFileSync(join(ROOT, 'public', 'demo', 'fabric_check.png')))).toBe(true);
 
     const [objDownload] = await Promise.all([h.page.waitForEvent('download'), h.page.locator('#export-obj').click()]);
     const objPath = join(OUT, objDownload.suggestedFilename());

@@ -13,7 +13,9 @@ import { JointDragControls } from '../tools/joint_drag';
 import { RegionPaintControls } from '../tools/region_paint';
 import { byId, download } from '../ui/dom';
 import { renderMetrics } from '../ui/metrics_panel';
-import { garmentGlbMaps, writeGarmentGlb, type GarmentDocument } from '../viewer/garment_document_stub';
+import { garmentGlbMaps, writeGarmentGlb, type GarmentDocument, type GarmentSkin } from '../io/garment_document';
+import { garmentSkin } from '../io/garment_rig';
+import type { GltfRig } from '../io/gltf';
 import { jointsToShow } from '../viewer/skeleton_view';
 import { Viewer, type GarmentLookSource } from '../viewer/viewer';
 import { CancelledError, FitClient } from '../worker/fit_client';
@@ -169,7 +171,6 @@ export class App {
         this.showError(`Your autosaved work could not be read (${errorText(e)}); showing the demo instead.`);
       }
       if (w) {
-        await this.restoreLook(w);
         await this.setWork(w, 'Restored your last work.');
         if (this.status !== 'error') return;
         this.showError(`Your autosaved work could not be fitted again (${this.lastError}); showing the demo instead.`);
@@ -200,6 +201,7 @@ export class App {
   async setWork(w: LoadedWork, message: string, what = 'the new input'): Promise<void> {
     const prev = this.work.body && this.work.garment && this.lastFit ? { work: this.currentWork(), notes: this.previousNotes } : null;
     this.setStatus('loading', 'Sending the inputs to the fitting core…');
+    await this.restoreLook(w);
     try {
       await this.sendWork(w);
     } catch (e) {
@@ -488,11 +490,14 @@ export class App {
     const name = `${g.name.replace(/[^\w.-]+/g, '_')}_fitted`;
     if (format === 'glb') {
       const skin = this.work.body?.skin;
-      if (g.document && !skin) {
-        // What the view shows: the garment's own file, fitted (in its own units).
+      if (g.document) {
+        // What the view shows: the garment's own file with its materials and textures, fitted;
+        // rigged on the body's skin (in the body's units, metres), else in the file's own units.
         const s = g.documentScale ?? 1;
-        const data = await writeGarmentGlb(g.document, s === 1 ? this.lastFit.positions : this.lastFit.positions.map((x) => x / s), { name: g.name });
-        return { name: `${name}.glb`, data, type: 'model/gltf-binary' };
+        const data = skin
+          ? await writeGarmentGlb(g.document, this.lastFit.positions, { skin: await this.garmentSkin(skin.rig, this.lastFit) })
+          : await writeGarmentGlb(g.document, s === 1 ? this.lastFit.positions : this.lastFit.positions.map((x) => x / s));
+        return { name: `${name}.glb`, data, type: 'model/gltf-binary', ...(skin && { riggedJoints: skin.rig.names.length }) };
       }
       const rig = skin && { skeleton: skin.rig, ...(await this.garmentSkinWeights(this.lastFit)) };
       const data = writeGlb(fitted, { name: g.name, ...(rig && { skin: rig }) });
@@ -588,8 +593,8 @@ export class App {
 
   private lookOf(doc: GarmentDocument, unitScale: number): Promise<GarmentLookSource> {
     let p = this.looks.get(doc);
-    if (!p) {
-      p = writeGarmentGlb(doc, doc.mesh.positions).then((glb) => ({ glb, maps: garmentGlbMaps(doc), unitScale }));
+    if (p === undefined) {
+      p = writeGarmentGlb(doc, doc.mesh.positions).then((glb) => ({ glb, maps: garmentGlbMaps(doc), fitMesh: doc.mesh, unitScale }));
       this.looks.set(doc, p);
     }
     return p;
@@ -650,6 +655,11 @@ export class App {
     const m = turnMatrices(body.skeleton, joint, deg);
     this.viewer.setBodyPositions(skinPositions(body.mesh.positions, body.skin.weights, m));
     this.viewer.setResult(skinPositions(fit.positions, weights, m), null, null, fit.distanceCap_m);
+  }
+
+  private async garmentSkin(rig: GltfRig, fit: FitOutput): Promise<GarmentSkin> {
+    const w = await this.garmentSkinWeights(fit);
+    return garmentSkin(rig, w.joints, w.weights);
   }
 
   /** Skin weights of a fit from the rigged body's, asked of the worker once per fit. */

@@ -5,7 +5,7 @@ import { makeDemoDress } from '../demo/dress';
 import { demoDressGlb } from '../demo/dress_glb';
 import { FABRIC_FILE } from '../demo/fabric';
 import { readGltf } from '../io/gltf';
-import { readGarmentDocument } from '../viewer/garment_document_stub';
+import { readGarmentDocument } from '../io/garment_document';
 import { InputError } from '../io/types';
 import type { BodyInput, GarmentInput } from '../editor/work';
 

@@ -1,6 +1,7 @@
 // Reading the user's files into inputs: a body (rigged glTF, or OBJ + skeleton JSON) or a
 // garment (OBJ or glTF; a .gltf may come with its .bin files). Every failure is an
 // InputError with one line naming the file; the caller shows it and keeps the previous inputs.
+import { garmentResources, readGarmentDocument } from '../io/garment_document';
 import { gltfExternalUris, type BindPose, type BodySkin } from '../io/gltf';
 import { checkMesh } from '../io/mesh_check';
 import { readMesh, type ReadMeshResult } from '../io/read_mesh';
@@ -13,6 +14,11 @@ const MESH = /\.(obj|glb|gltf)$/i;
 
 export function extension(name: string): string {
   return (/\.([^.]+)$/.exec(name)?.[1] ?? '').toLowerCase();
+}
+
+/** The file name a URI in a file names (its last part, decoded). */
+function fileName(uri: string): string {
+  return decodeURIComponent(uri).split(/[\\/]/).pop() ?? uri;
 }
 
 function baseName(name: string): string {
@@ -93,7 +99,11 @@ export async function readBodyFiles(files: File[], current: BodyInput | null): P
   return { body: { name: baseName(name), mesh, skeleton, ...(skin && !skeletonFile ? { skin } : {}), ...(bindPose && !skeletonFile ? { bindPose } : {}) }, warnings };
 }
 
-/** A garment from one .obj/.glb/.gltf file (plus .bin files of a .gltf); `body` decides its units. */
+/**
+ * A garment from one .obj/.glb/.gltf file, read whole (its document: primitives, UVs, materials,
+ * textures), plus the files it refers to chosen with it (a .gltf's buffers and images, an
+ * OBJ's .mtl and textures, by file name); `body` decides its units.
+ */
 export async function readGarmentFiles(files: File[], body: BodyInput | null): Promise<{ garment: GarmentInput; warnings: string[] }> {
   const meshes = files.filter((f) => MESH.test(f.name));
   if (meshes.length !== 1) {
@@ -102,13 +112,25 @@ export async function readGarmentFiles(files: File[], body: BodyInput | null): P
   }
   const file = meshes[0];
   const what = `garment ${file.name}`;
-  const r = await readMeshFile(file, files.filter((f) => f !== file), 'garment');
-  const warnings = [...r.notes];
-  let mesh = r.mesh;
+  const others = files.filter((f) => f !== file);
+  const bytes = await bytesOf(file);
+  if (extension(file.name) === 'gltf') {
+    for (const uri of gltfExternalUris(bytes, what)) {
+      if (!others.some((o) => o.name === fileName(uri))) throw new InputError(`${what} keeps its data in '${uri}': choose that file together with the .gltf`);
+    }
+  }
+  const resources = await garmentResources(what, bytes, async (ref) => {
+    const f = others.find((o) => o.name === fileName(ref));
+    return f && new Uint8Array(await f.arrayBuffer());
+  });
+  const document = await readGarmentDocument(what, bytes, { resources });
+  const warnings = [...document.notes];
+  let mesh = document.mesh, documentScale = 1;
   let objText = extension(file.name) === 'obj' ? await file.text() : undefined;
   if (body) {
     const units = detectUnits(mesh, what, { bodyHeight: extents(body.mesh.positions)[1] });
     mesh = units.mesh;
+    documentScale = units.scale;
     if (units.scale !== 1) {
       warnings.push(units.note);
       // The OBJ export rewrites the original text: only when it is already in metres.
@@ -116,5 +138,5 @@ export async function readGarmentFiles(files: File[], body: BodyInput | null): P
     }
   }
   warnings.push(...checkMesh(mesh, what).warnings);
-  return { garment: { name: baseName(file.name), mesh, objText }, warnings };
+  return { garment: { name: baseName(file.name), mesh, objText, document, documentScale }, warnings };
 }

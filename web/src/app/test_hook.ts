@@ -37,6 +37,8 @@ export interface HookState {
   lastError: string | null;
   body: { name: string; vertices: number; joints: number; demoId?: string } | null;
   garment: { name: string; vertices: number } | null;
+  /** How the garment is drawn: its file's look (textured or not), or plain (the fit mesh in one colour or the heat map). */
+  garmentLook: 'textured' | 'untextured' | 'plain';
   shownJoints: string[];
   garmentSkeleton: { heads: number[]; constrained: number[] } | null;
   girths: { id: number; garment_m: number | null; body_m: number | null; target_m: number | null }[];
@@ -68,6 +70,7 @@ export function installTestHook(app: App): void {
         lastError: app.lastError,
         body: body ? { name: body.name, vertices: body.mesh.positions.length / 3, joints: body.skeleton.names.length, demoId: body.demoId } : null,
         garment: garment ? { name: garment.name, vertices: garment.mesh.positions.length / 3 } : null,
+        garmentLook: !app.viewer.showsLook ? 'plain' : app.viewer.lookTextured ? 'textured' : 'untextured',
         shownJoints: app.shownJoints.map((j) => body?.skeleton.names[j] ?? String(j)),
         garmentSkeleton: garmentSkeleton ? { heads: Array.from(garmentSkeleton.heads), constrained: Array.from(garmentSkeleton.constrained) } : null,
         girths: app.girths.rows().map((r) => ({ id: r.girth.id, garment_m: r.garment_m, body_m: r.body_m, target_m: r.target_m })),

@@ -6,7 +6,7 @@ import {
   MeshStandardMaterial, PerspectiveCamera, Scene, Sphere, WebGLRenderer,
 } from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
-import { GarmentLook, meshNormals } from '../viewer/garment_look';
+import { GarmentLook } from '../viewer/garment_look';
 
 export const DEFAULT_GARMENT_COLOR = '#3567d4';
 const SKIN_COLOR = '#d9ae92';
@@ -72,8 +72,8 @@ export class FitScene {
   }
 
   /** Loads a garment's look (the GLB writeGarmentGlb wrote, and its maps): see GarmentLook. */
-  loadLook(glb: Uint8Array, maps: Parameters<typeof GarmentLook.load>[1]): Promise<GarmentLook> {
-    return GarmentLook.load(glb, maps, { untexturedColor: this.garmentColor });
+  loadLook(glb: Uint8Array, maps: Parameters<typeof GarmentLook.load>[1], fitMesh: SceneMesh): Promise<GarmentLook> {
+    return GarmentLook.load(glb, maps, { fitMesh, untexturedColor: this.garmentColor });
   }
 
   /**
@@ -94,7 +94,7 @@ export class FitScene {
     if (look && look.fitVertices <= garment.positions.length / 3) {
       look.setUntexturedColor(this.garmentColor);
       look.setUnitScale(metresPerUnit);
-      look.setPositions(garment.positions, meshNormals(garment.positions, garment.indices));
+      look.setPositions(garment.positions);
       look.root.visible = true;
       this.garment.visible = false;
     } else if (look) look.root.visible = false;

@@ -10,7 +10,7 @@
 // message). The `status` attribute is loading | fitting | done | error.
 import type { FitReport } from '../core/core';
 import { fitGarment, type FitGarmentOptions, type FitProgress } from '../lib/index';
-import { garmentGlbMaps, readGarmentDocument, writeGarmentGlb, type GarmentDocument } from '../viewer/garment_document_stub';
+import { garmentGlbMaps, garmentResources, readGarmentDocument, writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
 import type { GarmentLook } from '../viewer/garment_look';
 import { FitScene } from './fit_scene';
 
@@ -176,7 +176,7 @@ export class GarmentFitView extends HTMLElement {
   // The look loads once per garment file; one that cannot be drawn leaves the garment plain.
   private lookOf(file: GarmentFile, doc: GarmentDocument): Promise<GarmentLook | null> {
     file.look ??= writeGarmentGlb(doc, doc.mesh.positions)
-      .then((glb) => this.fitScene!.loadLook(glb, garmentGlbMaps(doc)))
+      .then((glb) => this.fitScene!.loadLook(glb, garmentGlbMaps(doc), doc.mesh))
       .catch(() => null);
     return file.look;
   }
@@ -193,29 +193,22 @@ async function readDocument(url: string): Promise<GarmentDocument | null> {
     const r = await fetch(url);
     if (!r.ok || /^text\/html/i.test(r.headers.get('content-type') ?? '')) return null;
     const bytes = new Uint8Array(await r.arrayBuffer());
-    const name = decodeURIComponent(new URL(url).pathname.split('/').pop() ?? '') || 'garment';
-    return await readGarmentDocument(name, bytes, { resources: await gltfResources(url, bytes) });
+    const name = withFormat(decodeURIComponent(new URL(url).pathname.split('/').pop() ?? '') || 'garment', bytes);
+    const resources = await garmentResources(name, bytes, async (ref) => {
+      const f = await fetch(new URL(ref, url));
+      return f.ok ? new Uint8Array(await f.arrayBuffer()) : undefined;
+    });
+    return await readGarmentDocument(name, bytes, { resources });
   } catch {
     return null;
   }
 }
 
-// The files a .gltf names beside itself (buffers, images), fetched relative to it.
-async function gltfResources(url: string, bytes: Uint8Array): Promise<Record<string, Uint8Array>> {
-  const out: Record<string, Uint8Array> = {};
-  if (bytes[0] !== 0x7b && !/\.gltf$/i.test(new URL(url).pathname)) return out; // not JSON ('{')
-  let json: { buffers?: { uri?: string }[]; images?: { uri?: string }[] };
-  try {
-    json = JSON.parse(new TextDecoder().decode(bytes));
-  } catch {
-    return out;
-  }
-  const uris = [...(json.buffers ?? []), ...(json.images ?? [])].map((b) => b.uri).filter((u): u is string => !!u && !u.startsWith('data:'));
-  await Promise.all(uris.map(async (u) => {
-    const r = await fetch(new URL(u, url));
-    if (r.ok) out[u] = new Uint8Array(await r.arrayBuffer());
-  }));
-  return out;
+// A name without a mesh extension (a blob: URL, an API route) gets one from the content.
+function withFormat(name: string, bytes: Uint8Array): string {
+  if (/\.(obj|glb|gltf)$/i.test(name)) return name;
+  if (bytes[0] === 0x67 && bytes[1] === 0x6c && bytes[2] === 0x54 && bytes[3] === 0x46) return `${name}.glb`;
+  return new TextDecoder().decode(bytes.subarray(0, 64)).trimStart()[0] === '{' ? `${name}.gltf` : `${name}.obj`;
 }
 
 // Metres per unit of the garment file: 1, unless the fit converted it (a file in cm or mm

@@ -4,7 +4,7 @@
 import type { EmbeddedSkeleton, GirthCurve, Plane } from '../core/core';
 import type { BindPose, BodySkin } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
-import type { GarmentDocument } from '../viewer/garment_document_stub';
+import type { GarmentDocument } from '../io/garment_document';
 
 export interface BodyInput {
   name: string;

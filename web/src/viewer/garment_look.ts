@@ -1,11 +1,11 @@
 // The fitted garment as the product file has it: its own primitives, materials and textures.
 // The GLB that the export writes (writeGarmentGlb) is loaded once with three's GLTFLoader; each
 // fit result then moves its primitives in place (positions through the primitive's map to the
-// fit mesh, the node's world matrix undone; normals from the fit mesh, so that UV seams stay
-// smooth), without parsing a GLB per edit. Shared by the app's viewer and <garment-fit-view>.
+// fit mesh, the node's world matrix undone; normals from the fit mesh, the same for vertices
+// that coincide, so that UV seams stay smooth), without parsing a GLB per edit. Shared by the app's viewer and <garment-fit-view>.
 import { BufferAttribute, DoubleSide, DynamicDrawUsage, Group, Mesh, MeshStandardMaterial, type BufferGeometry, type ColorRepresentation, type Material } from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
-import type { GarmentPrimitiveMap } from './garment_document_stub';
+import type { GarmentPrimitiveMap } from '../io/garment_document';
 
 export type { GarmentPrimitiveMap };
 
@@ -19,6 +19,8 @@ interface Part {
 }
 
 export interface GarmentLookOptions {
+  /** The fit mesh the maps refer to (GarmentDocument.mesh): its triangles, and its vertices that coincide. */
+  fitMesh: { positions: ArrayLike<number>; indices: ArrayLike<number> };
   /** Colour of primitives without a base-colour texture (the garment colour). */
   untexturedColor: ColorRepresentation;
   /** Called once per material (e.g. a polygon offset over the body). */
@@ -40,9 +42,16 @@ export class GarmentLook {
   private readonly parts: Part[];
   private readonly untextured: MeshStandardMaterial[];
   private unitsPerMetre = 1;
+  private readonly indices: ArrayLike<number>;
+  /** Per fit vertex, the first fit vertex at its place (seams are split there, the fit keeps them shut). */
+  private readonly weld: Uint32Array;
+  private readonly normals: Float32Array;
 
-  private constructor(root: Group, parts: Part[], untextured: MeshStandardMaterial[], textured: boolean) {
+  private constructor(root: Group, parts: Part[], untextured: MeshStandardMaterial[], textured: boolean, fitMesh: GarmentLookOptions['fitMesh']) {
     this.root = root;
+    this.indices = fitMesh.indices;
+    this.weld = coincident(fitMesh.positions);
+    this.normals = new Float32Array(fitMesh.positions.length);
     this.parts = parts;
     this.untextured = untextured;
     this.textured = textured;
@@ -97,7 +106,7 @@ export class GarmentLook {
     const root = new Group();
     root.name = 'garment look';
     root.add(gltf.scene);
-    const look = new GarmentLook(root, parts, untextured, textured);
+    const look = new GarmentLook(root, parts, untextured, textured, options.fitMesh);
     look.setUntexturedColor(options.untexturedColor);
     look.setUnitScale(options.unitScale ?? 1);
     return look;
@@ -109,8 +118,10 @@ export class GarmentLook {
     this.unitsPerMetre = 1 / metresPerUnit;
   }
 
-  /** Moves every primitive to fit positions (xyz per fit vertex, metres) with the fit mesh's unit normals. */
-  setPositions(positions: ArrayLike<number>, normals: ArrayLike<number>): void {
+  /** Moves every primitive to fit positions (xyz per fit vertex of the fit mesh, metres). */
+  setPositions(positions: ArrayLike<number>): void {
+    if (positions.length !== this.normals.length) throw new Error(`GarmentLook: ${positions.length / 3} positions for a fit mesh of ${this.normals.length / 3} vertices`);
+    const normals = seamlessNormals(positions, this.indices, this.weld, this.normals);
     const k = this.unitsPerMetre;
     for (const { mesh, map, inverse: m, normalMatrix: r } of this.parts) {
       const g = mesh.geometry;
@@ -178,27 +189,55 @@ function garmentMaterial(m: Material, fromFile: boolean): MeshStandardMaterial {
   return s;
 }
 
-/** Area-weighted unit vertex normals of a triangle mesh (xyz per vertex), written into `out`. */
-export function meshNormals(positions: ArrayLike<number>, indices: ArrayLike<number>, out = new Float32Array(positions.length)): Float32Array {
+/** Per vertex, the first vertex with exactly its position. */
+function coincident(p: ArrayLike<number>): Uint32Array {
+  const first = new Map<string, number>();
+  const out = new Uint32Array(p.length / 3);
+  for (let i = 0; i < out.length; i++) {
+    const key = `${p[3 * i]},${p[3 * i + 1]},${p[3 * i + 2]}`;
+    const f = first.get(key);
+    if (f === undefined) first.set(key, (out[i] = i));
+    else out[i] = f;
+  }
+  return out;
+}
+
+/**
+ * Area-weighted unit vertex normals of a triangle mesh (xyz per vertex), summed over the
+ * vertices `weld` puts together, written into `out`.
+ */
+function seamlessNormals(positions: ArrayLike<number>, indices: ArrayLike<number>, weld: Uint32Array, out: Float32Array): Float32Array {
   out.fill(0);
   for (let t = 0; t + 2 < indices.length; t += 3) {
-    const a = 3 * indices[t], b = 3 * indices[t + 1], c = 3 * indices[t + 2];
+    const ia = indices[t], ib = indices[t + 1], ic = indices[t + 2];
+    const a = 3 * ia, b = 3 * ib, c = 3 * ic;
     const ux = positions[b] - positions[a], uy = positions[b + 1] - positions[a + 1], uz = positions[b + 2] - positions[a + 2];
     const vx = positions[c] - positions[a], vy = positions[c + 1] - positions[a + 1], vz = positions[c + 2] - positions[a + 2];
     const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
-    for (const v of [a, b, c]) {
-      out[v] += nx;
-      out[v + 1] += ny;
-      out[v + 2] += nz;
+    for (const v of [weld[ia], weld[ib], weld[ic]]) {
+      out[3 * v] += nx;
+      out[3 * v + 1] += ny;
+      out[3 * v + 2] += nz;
     }
   }
-  for (let v = 0; v < out.length; v += 3) {
-    const l = Math.hypot(out[v], out[v + 1], out[v + 2]);
+  for (let i = 0; i < weld.length; i++) {
+    const w = 3 * weld[i], v = 3 * i;
+    const x = out[w], y = out[w + 1], z = out[w + 2];
+    const l = Math.hypot(x, y, z);
+    // Representatives come first (weld[i] <= i), so they are still unnormalized here.
+    if (w === v) continue;
+    out[v] = l > 0 ? x / l : 0;
+    out[v + 1] = l > 0 ? y / l : 1;
+    out[v + 2] = l > 0 ? z / l : 0;
+  }
+  for (let i = 0; i < weld.length; i++) {
+    if (weld[i] !== i) continue;
+    const v = 3 * i, l = Math.hypot(out[v], out[v + 1], out[v + 2]);
     if (l > 0) {
       out[v] /= l;
       out[v + 1] /= l;
       out[v + 2] /= l;
-    }
+    } else out[v + 1] = 1;
   }
   return out;
 }

@@ -29,6 +29,8 @@ const SKIN_COLOR = 0xd9b59a;
 export interface GarmentLookSource {
   glb: Uint8Array;
   maps: GarmentPrimitiveMap[];
+  /** The fit mesh the maps refer to (the garment's document's). */
+  fitMesh: MeshData;
   /** Metres per unit of the file (1 unless the garment was converted to metres). */
   unitScale: number;
 }
@@ -209,6 +211,7 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.dropLook();
     if (source) {
       const look = await GarmentLook.load(source.glb, source.maps, {
+        fitMesh: source.fitMesh,
         untexturedColor: GARMENT_COLOR,
         unitScale: source.unitScale,
         configure: (m) => {
@@ -251,13 +254,12 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     this.look = null;
   }
 
-  // The look's primitives follow the plain garment's positions and normals (the fit mesh).
+  // The look's primitives follow the plain garment's positions (the fit mesh).
   private syncLook(): void {
     if (!this.look) return;
-    const g = this.garment.geometry;
-    const p = g.getAttribute('position') as THREE.BufferAttribute | undefined, n = g.getAttribute('normal') as THREE.BufferAttribute | undefined;
+    const p = this.garment.geometry.getAttribute('position') as THREE.BufferAttribute | undefined;
     // A garment mesh other than the look's (a new garment whose look is on its way): left alone.
-    if (p && n && p.count >= this.look.fitVertices) this.look.setPositions(p.array, n.array);
+    if (p && p.count * 3 === this.lookSource!.fitMesh.positions.length) this.look.setPositions(p.array);
   }
 
   /**
