@@ -11,7 +11,7 @@ import { readBodyFiles, readGarmentFiles } from './files';
 import { looksLikeProject, parseProject, projectJson } from './project';
 
 const TOOLS: { name: ToolName; label: string; key: string; hint: string }[] = [
-  { name: 'view', label: 'View', key: 'V', hint: 'Drag to turn the view, right-drag to pan, scroll to zoom. Colours on the garment: red = inside the body, green = touching, blue = room (ease).' },
+  { name: 'view', label: 'View', key: 'V', hint: 'Drag to turn the view, right-drag to pan, scroll to zoom. With the fit heat map on (Show), the garment’s colours say how it fits: red = inside the body, green = touching, blue = room (ease).' },
   { name: 'skeleton', label: 'Skeleton', key: 'S', hint: 'Orange dots are the garment’s joints. Drag one to where the garment’s body would have it; it moves across the screen and is centred in depth on release. Grey dots found no garment and follow their neighbours.' },
   { name: 'paint', label: 'Regions', key: 'R', hint: 'Paint where the garment rests on the body (orange = fully, skin = not at all). Drag on the body to paint; choose Erase to remove. The garment is hidden while you paint.' },
   { name: 'girth', label: 'Girths', key: 'G', hint: 'Click the garment to measure a girth there (turn the view to look from above). Drag the dots of the selected girth to reshape it, or use −1 cm / +1 cm: the garment is re-fitted to the new girth.' },
@@ -19,7 +19,7 @@ const TOOLS: { name: ToolName; label: string; key: string; hint: string }[] = [
 
 const DISPLAY: { key: keyof DisplayOptions; label: string; title: string }[] = [
   { key: 'body', label: 'Body', title: 'The body mesh' },
-  { key: 'garment', label: 'Fitted garment', title: 'The garment after the fit' },
+  { key: 'garment', label: 'Fitted garment', title: 'The garment after the fit, with its own materials and textures' },
   { key: 'original', label: 'Garment before the fit', title: 'The input garment as a faint wireframe' },
   { key: 'skeletons', label: 'Body skeleton', title: 'The body’s bones (grey)' },
   { key: 'heatmap', label: 'Fit heat map', title: 'Colour the garment by its distance to the body' },

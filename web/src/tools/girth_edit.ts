@@ -90,7 +90,8 @@ export class GirthEditControls extends ViewTool<GirthEditEventMap> {
 
   protected override click(e: PointerEvent): void {
     const g = this.viewer.garment;
-    if (!g.visible) return;
+    // The fitted garment on screen: plain (this mesh) or with its look (drawn from the same positions).
+    if (!this.viewer.garmentShown) return;
     const hits = this.aim(e).intersectObject(g, false);
     if (!hits.length) return;
     const p = hits[0].point;

@@ -242,6 +242,11 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     return !!this.look && this.look.root.visible;
   }
 
+  /** Whether the fitted garment is on screen, plain or with its look. */
+  get garmentShown(): boolean {
+    return this.garment.visible || this.showsLook;
+  }
+
   /** Whether the garment's look has a base-colour texture. */
   get lookTextured(): boolean {
     return !!this.look?.textured;
