@@ -1,9 +1,13 @@
 // Loading the user's own files: an OBJ body with its skeleton JSON, an OBJ garment, a saved
-// project, regions JSON; bad ones are refused with a message and the work stays.
+// project, regions JSON, a textured GLB garment of two primitives; bad ones are refused with a
+// message and the work stays.
 import { readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
+import { Document, WebIO, type Primitive } from '@gltf-transform/core';
+import validator from 'gltf-validator';
 import { makeDemoDress } from '../../web/src/demo/dress';
+import { demoDressGlb } from '../../web/src/demo/dress_glb';
 import { readGltf } from '../../web/src/io/gltf';
 import { writeObj } from '../../web/src/io/obj';
 import { skeletonToJson } from '../../web/src/io/skeleton';
@@ -151,6 +155,98 @@ describe('loading files', () => {
     await h.page.locator('#file-regions').setInputFiles({ name: 'wrong.json', mimeType: 'application/json', buffer: Buffer.from('{"regions":{"a":{"vertices":[99999999]}}}') });
     await h.page.locator('#error').waitFor({ state: 'visible' });
     expect(await h.page.locator('#error-text').innerText()).toMatch(/wrong\.json/);
+    await h.page.locator('#error-close').click();
+  });
+
+  it('a textured GLB garment of two primitives shows its look, and the GLB export keeps it (what is shown is what is written)', async () => {
+    await h.page.keyboard.press('v'); // the view tool: the garment shown (the regions tool hides it)
+    const input = await twoPartDress();
+    await h.page.locator('#file-garment').setInputFiles({ name: 'two-part.glb', mimeType: 'model/gltf-binary', buffer: Buffer.from(input) });
+    await h.page.waitForFunction(() => window.__garmentFit.state().garment?.name === 'two-part' || !document.getElementById('error')!.hidden);
+    expect(await h.page.locator('#error').isVisible() ? await h.page.locator('#error-text').innerText() : '').toBe('');
+    expect(await waitForStatus(h.page, ['done', 'error'])).toBe('done');
+    await idle(h.page);
+    await h.page.waitForFunction(() => window.__garmentFit.state().garmentLook === 'textured');
+    await h.page.screenshot({ path: join(OUT, 'files-two-part.png') });
+    const shown = (await hook(h.page, (g) => g.shownLook()))!;
+    expect(shown.map((p) => `${p.mesh}/${p.primitive}`).sort()).toEqual(['0/0', '0/1']);
+
+    const exported = await hook(h.page, (g) => g.exportFile('glb'));
+    const glb = new Uint8Array(Buffer.from(exported.base64, 'base64'));
+    writeFileSync(join(OUT, 'files-two-part-fitted.glb'), glb);
+    const report = await validator.validateBytes(glb, { uri: 'two-part-fitted.glb' });
+    expect(report.issues.numErrors).toBe(0);
+    const [a, b] = await Promise.all([input, glb].map((x) => new WebIO().readBinary(x)));
+    const prims = (d: Document) => d.getRoot().listMeshes().flatMap((m) => m.listPrimitives());
+    const pa = prims(a), pb = prims(b);
+    expect(pb).toHaveLength(2);
+    const node = b.getRoot().listNodes().find((n) => n.getMesh())!;
+    const world = node.getWorldMatrix();
+    pb.forEach((p: Primitive, k) => {
+      const q = pa[k];
+      // Rigged on a skinned body: JOINTS_0 and WEIGHTS_0 added, positions in the skin's bind space (the node's transform is not applied to a skinned mesh).
+      const rigged = !!p.getAttribute('JOINTS_0');
+      expect(p.listSemantics().filter((x) => !/^(JOINTS|WEIGHTS)_0$/.test(x)).sort()).toEqual(q.listSemantics().sort());
+      expect(Array.from(p.getAttribute('TEXCOORD_0')!.getArray()!)).toEqual(Array.from(q.getAttribute('TEXCOORD_0')!.getArray()!));
+      expect(p.getMaterial()?.getName()).toBe(q.getMaterial()?.getName());
+      expect(p.getMaterial()?.getBaseColorFactor()).toEqual(q.getMaterial()?.getBaseColorFactor());
+      const ti = p.getMaterial()?.getBaseColorTexture()?.getImage(), qi = q.getMaterial()?.getBaseColorTexture()?.getImage();
+      expect(!!ti).toBe(!!qi);
+      if (ti) expect(Buffer.from(ti).equals(Buffer.from(qi!))).toBe(true);
+      // The written positions, through their node, are the ones drawn.
+      const drawn = shown.find((s) => s.mesh === 0 && s.primitive === k)!.positions;
+      const pos = p.getAttribute('POSITION')!.getArray()!;
+      let worst = 0;
+      for (let i = 0; i < pos.length; i += 3) {
+        for (let r = 0; r < 3; r++) {
+          const w = rigged ? pos[i + r] : world[r] * pos[i] + world[4 + r] * pos[i + 1] + world[8 + r] * pos[i + 2] + world[12 + r];
+          worst = Math.max(worst, Math.abs(w - drawn[i + r]));
+        }
+      }
+      expect(worst).toBeLessThan(1e-5);
+    });
     expect(h.consoleErrors).toEqual([]);
   });
 });
+
+// A product file as shops have them: the demo dress drafted on the tall body in two primitives,
+// the bodice in the woven check and the skirt in a plain colour (each with its own vertices, so
+// they meet at a seam), UVs split at the back, under a node moved up by 0.3 m.
+async function twoPartDress(): Promise<Uint8Array> {
+  const png = new Uint8Array(readFileSync(join(ROOT, 'public', 'demo', 'fabric_check.png')));
+  const doc = await new WebIO().readBinary(await demoDressGlb(makeDemoDress(tall.mesh), png));
+  const [prim] = doc.getRoot().listMeshes()[0].listPrimitives();
+  const pos = prim.getAttribute('POSITION')!.getArray()!, nrm = prim.getAttribute('NORMAL')!.getArray()!, uv = prim.getAttribute('TEXCOORD_0')!.getArray()!;
+  const tris = prim.getIndices()!.getArray()!;
+  const out = new Document();
+  const buffer = out.createBuffer();
+  const fabric = out.createTexture('fabric').setImage(png).setMimeType('image/png');
+  const materials = [
+    out.createMaterial('bodice').setBaseColorTexture(fabric).setMetallicFactor(0),
+    out.createMaterial('skirt').setBaseColorFactor([0.55, 0.2, 0.65, 1]).setMetallicFactor(0).setRoughnessFactor(0.8),
+  ];
+  const half = 6 * Math.floor(tris.length / 12);
+  const mesh = out.createMesh('two-part dress');
+  [tris.subarray(0, half), tris.subarray(half)].forEach((t, k) => {
+    const remap = new Map<number, number>();
+    const p: number[] = [], n: number[] = [], u: number[] = [];
+    const idx = Array.from(t as ArrayLike<number>, (v: number) => {
+      let w = remap.get(v);
+      if (w === undefined) {
+        remap.set(v, (w = remap.size));
+        p.push(pos[3 * v], pos[3 * v + 1] - 0.3, pos[3 * v + 2]);
+        n.push(nrm[3 * v], nrm[3 * v + 1], nrm[3 * v + 2]);
+        u.push(uv[2 * v], uv[2 * v + 1]);
+      }
+      return w;
+    });
+    mesh.addPrimitive(out.createPrimitive()
+      .setAttribute('POSITION', out.createAccessor().setType('VEC3').setArray(new Float32Array(p)).setBuffer(buffer))
+      .setAttribute('NORMAL', out.createAccessor().setType('VEC3').setArray(new Float32Array(n)).setBuffer(buffer))
+      .setAttribute('TEXCOORD_0', out.createAccessor().setType('VEC2').setArray(new Float32Array(u)).setBuffer(buffer))
+      .setIndices(out.createAccessor().setType('SCALAR').setArray(new Uint32Array(idx)).setBuffer(buffer))
+      .setMaterial(materials[k]));
+  });
+  out.createScene().addChild(out.createNode('dress').setMesh(mesh).setTranslation([0, 0.3, 0]));
+  return new WebIO().writeBinary(out);
+}

@@ -15,6 +15,8 @@ export interface GarmentFitHook {
   exportFile(format: 'glb' | 'obj'): Promise<{ name: string; base64: string }>;
   /** Garment vertex positions as drawn (the fit, or the fit moved by "Try the rig"). */
   shownGarment(): number[];
+  /** The garment's look as drawn: each primitive's vertices in world space (null: drawn plain). */
+  shownLook(): { mesh: number; primitive: number; positions: number[] }[] | null;
   /** Client (CSS pixel) coordinates of a scene point. */
   toScreen(p: [number, number, number]): { x: number; y: number };
   /** Screen position of a shown garment-skeleton joint, by name. */
@@ -86,6 +88,7 @@ export function installTestHook(app: App): void {
     },
     result: () => (app.lastFit ? Array.from(app.lastFit.positions) : null),
     shownGarment: () => Array.from(app.viewer.garmentPositions() ?? []),
+    shownLook: () => app.viewer.lookPositions(),
     regions: () => {
       const t = app.regionValues();
       return t ? Array.from(t) : null;

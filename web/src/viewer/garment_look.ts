@@ -3,7 +3,7 @@
 // fit result then moves its primitives in place (positions through the primitive's map to the
 // fit mesh, the node's world matrix undone; normals from the fit mesh, the same for vertices
 // that coincide, so that UV seams stay smooth), without parsing a GLB per edit. Shared by the app's viewer and <garment-fit-view>.
-import { BufferAttribute, DoubleSide, DynamicDrawUsage, Group, Mesh, MeshStandardMaterial, type BufferGeometry, type ColorRepresentation, type Material } from 'three';
+import { BufferAttribute, DoubleSide, DynamicDrawUsage, Group, Mesh, MeshStandardMaterial, Vector3, type BufferGeometry, type ColorRepresentation, type Material } from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import type { GarmentPrimitiveMap } from '../io/garment_document';
 
@@ -21,7 +21,7 @@ interface Part {
 export interface GarmentLookOptions {
   /** The fit mesh the maps refer to (GarmentDocument.mesh): its triangles, and its vertices that coincide. */
   fitMesh: { positions: ArrayLike<number>; indices: ArrayLike<number> };
-  /** Colour of primitives without a base-colour texture (the garment colour). */
+  /** The garment colour: for every primitive of an untextured garment, for primitives without a material of a textured one. */
   untexturedColor: ColorRepresentation;
   /** Called once per material (e.g. a polygon offset over the body). */
   configure?: (m: MeshStandardMaterial) => void;
@@ -72,7 +72,7 @@ export class GarmentLook {
     const drop: Mesh[] = [];
     const geometries = new Set<BufferGeometry>();
     const materials = new Map<Material, MeshStandardMaterial>();
-    const untextured: MeshStandardMaterial[] = [];
+    const plain: MeshStandardMaterial[] = [];
     let textured = false;
     gltf.scene.updateMatrixWorld(true);
     gltf.scene.traverse((o) => {
@@ -93,9 +93,10 @@ export class GarmentLook {
       mesh.geometry.setAttribute('normal', new BufferAttribute(new Float32Array(3 * n), 3).setUsage(DynamicDrawUsage));
       let material = materials.get(mesh.material);
       if (!material) {
-        material = garmentMaterial(mesh.material, gltf.parser.associations.has(mesh.material));
+        const fromFile = gltf.parser.associations.has(mesh.material);
+        material = garmentMaterial(mesh.material, fromFile);
         if (material.map) textured = true;
-        else untextured.push(material);
+        if (!fromFile) plain.push(material);
         options.configure?.(material);
         materials.set(mesh.material, material);
       }
@@ -103,6 +104,9 @@ export class GarmentLook {
       parts.push({ mesh: mesh as Part['mesh'], map, inverse: invertAffine(map.world), normalMatrix: transpose3(map.world) });
     });
     for (const m of drop) m.removeFromParent();
+    // An untextured garment is drawn in the garment colour, as any plain garment; a textured one
+    // as its file has it, but for primitives that have no material at all.
+    const untextured = textured ? plain : [...materials.values()];
     const root = new Group();
     root.name = 'garment look';
     root.add(gltf.scene);
@@ -148,7 +152,19 @@ export class GarmentLook {
     }
   }
 
-  /** The colour of untextured primitives (textured ones keep their file's look). */
+  /** Each primitive's vertices as drawn, in world space (metres): for tests. */
+  worldPositions(): { mesh: number; primitive: number; positions: number[] }[] {
+    this.root.updateMatrixWorld(true);
+    const v = new Vector3();
+    return this.parts.map(({ mesh, map }) => {
+      const a = mesh.geometry.getAttribute('position');
+      const positions: number[] = [];
+      for (let i = 0; i < a.count; i++) positions.push(...v.fromBufferAttribute(a, i).applyMatrix4(mesh.matrixWorld).toArray());
+      return { mesh: map.mesh, primitive: map.primitive, positions };
+    });
+  }
+
+  /** The colour of an untextured garment (a textured one keeps its file's look; its primitives without a material take it). */
   setUntexturedColor(c: ColorRepresentation): void {
     for (const m of this.untextured) m.color.set(c);
   }

@@ -242,6 +242,11 @@ export class Viewer extends THREE.EventDispatcher<{ render: object }> {
     return !!this.look && this.look.root.visible;
   }
 
+  /** The look's primitives as drawn (world space), or null without a look: for tests. */
+  lookPositions(): ReturnType<GarmentLook['worldPositions']> | null {
+    return this.look?.worldPositions() ?? null;
+  }
+
   /** Whether the fitted garment is on screen, plain or with its look. */
   get garmentShown(): boolean {
     return this.garment.visible || this.showsLook;
