@@ -11,7 +11,7 @@ import { demoDressGlb } from '../../web/src/demo/dress_glb';
 import { readGltf } from '../../web/src/io/gltf';
 import { writeObj } from '../../web/src/io/obj';
 import { skeletonToJson } from '../../web/src/io/skeleton';
-import { hook, idle, OUT, ROOT, startHarness, waitForStatus, type Harness } from './harness';
+import { countPngPixels, hook, hueShare, idle, OUT, ROOT, startHarness, waitForStatus, type Harness } from './harness';
 
 let h: Harness;
 const tall = readGltf(readFileSync(join(ROOT, 'public', 'demo', 'male_tall.glb')), 'male_tall.glb');
@@ -167,7 +167,11 @@ describe('loading files', () => {
     expect(await waitForStatus(h.page, ['done', 'error'])).toBe('done');
     await idle(h.page);
     await h.page.waitForFunction(() => window.__garmentFit.state().garmentLook === 'textured');
-    await h.page.screenshot({ path: join(OUT, 'files-two-part.png') });
+    const shot = await h.page.locator('canvas').screenshot({ path: join(OUT, 'files-two-part.png') });
+    // The bodice in the check, the skirt in its own material's purple (not the garment blue).
+    const px = await countPngPixels(h.page, shot);
+    expect(px.fabric.teal).toBeGreaterThan(0.002 * px.width * px.height);
+    expect(await hueShare(h.page, shot, 270, 310)).toBeGreaterThan(0.01);
     const shown = (await hook(h.page, (g) => g.shownLook()))!;
     expect(shown.map((p) => `${p.mesh}/${p.primitive}`).sort()).toEqual(['0/0', '0/1']);
 

@@ -124,6 +124,26 @@ export async function drag(page: Page, from: { x: number; y: number }, to: { x: 
   await page.mouse.up();
 }
 
+/** Fraction of a PNG's pixels that are saturated (> 0.3) with a hue in [lo, hi] degrees. */
+export async function hueShare(page: Page, png: Buffer, lo: number, hi: number): Promise<number> {
+  return page.evaluate(async ([b64, lo, hi]) => {
+    const bytes = Uint8Array.from(atob(b64 as string), (c) => c.charCodeAt(0));
+    const bmp = await createImageBitmap(new Blob([bytes], { type: 'image/png' }));
+    const c = new OffscreenCanvas(bmp.width, bmp.height);
+    const ctx = c.getContext('2d')!;
+    ctx.drawImage(bmp, 0, 0);
+    const px = ctx.getImageData(0, 0, bmp.width, bmp.height).data;
+    let n = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      const r = px[i], g = px[i + 1], b = px[i + 2], max = Math.max(r, g, b), d = max - Math.min(r, g, b);
+      if (max < 40 || d / max < 0.3) continue;
+      const h = ((max === r ? ((g - b) / d) % 6 : max === g ? (b - r) / d + 2 : (r - g) / d + 4) * 60 + 360) % 360;
+      if (h >= (lo as number) && h <= (hi as number)) n++;
+    }
+    return n / (bmp.width * bmp.height);
+  }, [png.toString('base64'), lo, hi] as const);
+}
+
 /**
  * Checks that the cloth in `px` shows the demo fabric, a woven check of blue and green (their
  * mix where they cross): all three tones in the check's proportions (1 : 1 : 2 of the cloth,
