@@ -11,6 +11,7 @@ import { demoDressGlb } from '../../web/src/demo/dress_glb';
 import { encodePng, fabricPixels, FABRIC_COLOURS, FABRIC_SIZE } from '../../web/src/demo/fabric';
 import { garmentGlbMaps, readGarmentDocument, writeGarmentGlb } from '../../web/src/io/garment_document';
 import { readGltf } from '../../web/src/io/gltf';
+import { writeObj } from '../../web/src/io/obj';
 import { GarmentLook } from '../../web/src/viewer/garment_look';
 
 const demo = new URL('../../public/demo/', import.meta.url);
@@ -147,6 +148,21 @@ describe('GarmentLook', () => {
     look.setUntexturedColor('#2f7d5b');
     expect((m0.material as import('three').MeshStandardMaterial).color.getHexString()).toBe('2f7d5b');
     look.dispose();
+  });
+
+  it('draws a plain OBJ garment (no material) in the garment colour, as cloth (not metal), normals outwards', async () => {
+    const body = readGltf(readFileSync(new URL('average.glb', demo)), 'average.glb').mesh;
+    const g = await readGarmentDocument('plain.obj', writeObj(makeDemoDress(body)));
+    const look = await GarmentLook.load(await writeGarmentGlb(g, g.mesh.positions), garmentGlbMaps(g), { fitMesh: g.mesh, untexturedColor: '#3567d4' });
+    look.setPositions(g.mesh.positions);
+    const mesh = look.root.getObjectByProperty('isMesh', true) as import('three').Mesh;
+    const m = mesh.material as import('three').MeshStandardMaterial;
+    expect(m.metalness).toBe(0);
+    expect(m.color.getHexString()).toBe('3567d4');
+    const n = mesh.geometry.getAttribute('normal'), p = mesh.geometry.getAttribute('position');
+    let outward = 0;
+    for (let i = 0; i < p.count; i++) if (n.getX(i) * p.getX(i) + n.getZ(i) * p.getZ(i) > 0) outward++;
+    expect(outward / p.count).toBeGreaterThan(0.95);
   });
 
   it('draws a garment in another unit at its size in metres', async () => {

@@ -93,7 +93,8 @@ export class GarmentLook {
       mesh.geometry.setAttribute('normal', new BufferAttribute(new Float32Array(3 * n), 3).setUsage(DynamicDrawUsage));
       let material = materials.get(mesh.material);
       if (!material) {
-        const fromFile = gltf.parser.associations.has(mesh.material);
+        // GLTFLoader's default material (a primitive without one) has no glTF index.
+        const fromFile = (gltf.parser.associations.get(mesh.material) as { materials?: number } | undefined)?.materials !== undefined;
         material = garmentMaterial(mesh.material, fromFile);
         if (material.map) textured = true;
         if (!fromFile) plain.push(material);
