@@ -6,14 +6,13 @@ import * as THREE from 'three';
 import type { FitReport, SkinWeights, Stage } from '../core/core';
 import { EditCommand, History } from '../editor/history';
 import { emptyWork, type BodyInput, type EditSlice, type GarmentInput, type Work } from '../editor/work';
-import { writeGlb } from '../io/gltf';
 import { replaceObjPositions, writeObj } from '../io/obj';
 import { InputError } from '../io/types';
 import { JointDragControls } from '../tools/joint_drag';
 import { RegionPaintControls } from '../tools/region_paint';
 import { byId, download } from '../ui/dom';
 import { renderMetrics } from '../ui/metrics_panel';
-import { garmentGlbMaps, writeGarmentGlb, type GarmentDocument, type GarmentSkin } from '../io/garment_document';
+import { garmentFromMesh, garmentGlbMaps, writeGarmentGlb, type GarmentDocument, type GarmentSkin } from '../io/garment_document';
 import { garmentSkin } from '../io/garment_rig';
 import type { GltfRig } from '../io/gltf';
 import { jointsToShow } from '../viewer/skeleton_view';
@@ -489,18 +488,15 @@ export class App {
     const fitted = { ...g.mesh, positions: this.lastFit.positions };
     const name = `${g.name.replace(/[^\w.-]+/g, '_')}_fitted`;
     if (format === 'glb') {
+      // What the view shows: the garment's own file with its materials and textures, fitted
+      // (a garment without its file, as a project keeps it, as one plain primitive); rigged on
+      // the body's skin (in the body's units, metres), else in the file's own units.
       const skin = this.work.body?.skin;
-      if (g.document) {
-        // What the view shows: the garment's own file with its materials and textures, fitted;
-        // rigged on the body's skin (in the body's units, metres), else in the file's own units.
-        const s = g.documentScale ?? 1;
-        const data = skin
-          ? await writeGarmentGlb(g.document, this.lastFit.positions, { skin: await this.garmentSkin(skin.rig, this.lastFit) })
-          : await writeGarmentGlb(g.document, s === 1 ? this.lastFit.positions : this.lastFit.positions.map((x) => x / s));
-        return { name: `${name}.glb`, data, type: 'model/gltf-binary', ...(skin && { riggedJoints: skin.rig.names.length }) };
-      }
-      const rig = skin && { skeleton: skin.rig, ...(await this.garmentSkinWeights(this.lastFit)) };
-      const data = writeGlb(fitted, { name: g.name, ...(rig && { skin: rig }) });
+      const doc = g.document ?? garmentFromMesh(g.mesh, g.name);
+      const s = g.document ? g.documentScale ?? 1 : 1;
+      const data = skin
+        ? await writeGarmentGlb(doc, this.lastFit.positions, { skin: await this.garmentSkin(skin.rig, this.lastFit) })
+        : await writeGarmentGlb(doc, s === 1 ? this.lastFit.positions : this.lastFit.positions.map((x) => x / s));
       return { name: `${name}.glb`, data, type: 'model/gltf-binary', ...(skin && { riggedJoints: skin.rig.names.length }) };
     }
     const header = `fitted by garment-fit onto ${this.work.body?.name ?? 'a body'}`;
