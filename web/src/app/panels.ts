@@ -293,6 +293,7 @@ function bindDisplay(app: App): () => void {
     const label = checkbox(d.label, app.viewer.display[d.key], (v) => {
       app.viewer.setDisplay({ [d.key]: v });
       if (d.key === 'regions' && v) app.viewer.setRegionValues(app.regionValues());
+      if (d.key === 'heatmap') byId('heat-legend').hidden = !v;
     }, { id: `show-${d.key}` });
     label.title = d.title;
     inputs.set(d.key, label.querySelector('input')!);
