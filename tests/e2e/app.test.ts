@@ -4,6 +4,7 @@ import { readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import validator from 'gltf-validator';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
+import { readGarmentDocument } from '../../web/src/io/garment_document';
 import { readGltf } from '../../web/src/io/gltf';
 import { parseObj } from '../../web/src/io/obj';
 import { WebIO } from '@gltf-transform/core';
@@ -183,9 +184,12 @@ describe('garment-fit app', () => {
     const glbPath = join(OUT, glbDownload.suggestedFilename());
     await glbDownload.saveAs(glbPath);
     const glb = new Uint8Array(readFileSync(glbPath));
+    // Read back as a garment (its vertices as written, UV seams split); as a body (readGltf,
+    // which welds the seams) for its rig.
+    const back = await readGarmentDocument('exported.glb', glb);
+    expect(back.mesh.positions.length).toBe(result!.length);
+    expect(maxDifference(back.mesh.positions, result!)).toBeLessThan(1e-5);
     const read = readGltf(glb, 'exported.glb');
-    expect(read.mesh.positions.length).toBe(result!.length);
-    expect(maxDifference(read.mesh.positions, result!)).toBeLessThan(1e-5);
     const report = await validator.validateBytes(glb, { uri: 'exported.glb' });
     expect(report.issues.messages.filter((m) => m.severity === 0)).toEqual([]);
     expect(report.issues.numErrors).toBe(0);
