@@ -45,6 +45,16 @@ describe('garment-fit app', () => {
     const shown = fabricShown(check);
     writeFileSync(join(OUT, 'demo-fabric.txt'), `${shown.why}\n`);
     expect(shown.ok, shown.why).toBe(true);
+    // From behind, across the seam where the check's u wraps: the same check, no seam to see.
+    const canvas = (await h.page.locator('canvas').boundingBox())!;
+    const centre = { x: canvas.x + canvas.width / 2, y: canvas.y + canvas.height / 2 };
+    const half = { x: centre.x + canvas.height / 2, y: centre.y }; // OrbitControls: 2 pi per canvas height
+    await drag(h.page, centre, half, 20);
+    await idle(h.page);
+    const back = await countPngPixels(h.page, await h.page.locator('canvas').screenshot({ path: join(OUT, 'demo-textured-back.png') }));
+    expect(fabricShown(back).ok, fabricShown(back).why).toBe(true);
+    await drag(h.page, half, centre, 20);
+    await idle(h.page);
     // The heat map replaces it while it is on: the check's mix of blue and green goes.
     await h.page.locator('#show-heatmap').check();
     expect((await hook(h.page, (g) => g.state())).garmentLook).toBe('plain');
