@@ -6,15 +6,17 @@ import * as THREE from 'three';
 import type { FitReport, SkinWeights, Stage } from '../core/core';
 import { EditCommand, History } from '../editor/history';
 import { emptyWork, type BodyInput, type EditSlice, type GarmentInput, type Work } from '../editor/work';
-import { writeGlb } from '../io/gltf';
 import { replaceObjPositions, writeObj } from '../io/obj';
 import { InputError } from '../io/types';
 import { JointDragControls } from '../tools/joint_drag';
 import { RegionPaintControls } from '../tools/region_paint';
 import { byId, download } from '../ui/dom';
 import { renderMetrics } from '../ui/metrics_panel';
+import { garmentFromMesh, garmentGlbMaps, writeGarmentGlb, type GarmentDocument, type GarmentSkin } from '../io/garment_document';
+import { garmentSkin } from '../io/garment_rig';
+import type { GltfRig } from '../io/gltf';
 import { jointsToShow } from '../viewer/skeleton_view';
-import { Viewer } from '../viewer/viewer';
+import { Viewer, type GarmentLookSource } from '../viewer/viewer';
 import { CancelledError, FitClient } from '../worker/fit_client';
 import type { FitOutput } from '../worker/protocol';
 import { Autosave } from './autosave';
@@ -97,6 +99,8 @@ export class App {
   private lastWall_ms: number | null = null;
   private elapsedTimer = 0;
   private readonly listeners = new Set<() => void>();
+  /** The GLB of each garment document as written at its own positions, with its maps (the look). */
+  private readonly looks = new WeakMap<GarmentDocument, Promise<GarmentLookSource>>();
 
   /** `worker`: the fit worker if the page started it already (it loads the core meanwhile). */
   constructor(container: HTMLElement, worker?: Worker) {
@@ -196,6 +200,7 @@ export class App {
   async setWork(w: LoadedWork, message: string, what = 'the new input'): Promise<void> {
     const prev = this.work.body && this.work.garment && this.lastFit ? { work: this.currentWork(), notes: this.previousNotes } : null;
     this.setStatus('loading', 'Sending the inputs to the fitting core…');
+    await this.restoreLook(w);
     try {
       await this.sendWork(w);
     } catch (e) {
@@ -483,9 +488,15 @@ export class App {
     const fitted = { ...g.mesh, positions: this.lastFit.positions };
     const name = `${g.name.replace(/[^\w.-]+/g, '_')}_fitted`;
     if (format === 'glb') {
+      // What the view shows: the garment's own file with its materials and textures, fitted
+      // (a garment without its file, as a project keeps it, as one plain primitive); rigged on
+      // the body's skin (in the body's units, metres), else in the file's own units.
       const skin = this.work.body?.skin;
-      const rig = skin && { skeleton: skin.rig, ...(await this.garmentSkinWeights(this.lastFit)) };
-      const data = writeGlb(fitted, { name: g.name, ...(rig && { skin: rig }) });
+      const doc = g.document ?? garmentFromMesh(g.mesh, g.name);
+      const s = g.document ? g.documentScale ?? 1 : 1;
+      const data = skin
+        ? await writeGarmentGlb(doc, this.lastFit.positions, { skin: await this.garmentSkin(skin.rig, this.lastFit) })
+        : await writeGarmentGlb(doc, s === 1 ? this.lastFit.positions : this.lastFit.positions.map((x) => x / s));
       return { name: `${name}.glb`, data, type: 'model/gltf-binary', ...(skin && { riggedJoints: skin.rig.names.length }) };
     }
     const header = `fitted by garment-fit onto ${this.work.body?.name ?? 'a body'}`;
@@ -555,9 +566,49 @@ export class App {
       this.viewer.bodySkeleton.setSkeleton(body.skeleton.heads, body.skeleton.tails, jointsToShow(body.skeleton.names, body.skeleton.heads, null), null);
       this.viewer.frame(boxOf(body.mesh.positions));
     }
-    if (garment) this.viewer.setGarment(garment.mesh);
+    if (garment) {
+      this.viewer.setGarment(garment.mesh);
+      void this.showLook(garment);
+    }
     this.lastFit = null;
     this.changed();
+  }
+
+  /** The garment with its file's look (materials, textures), once loaded; plain until then. */
+  private async showLook(garment: GarmentInput): Promise<void> {
+    try {
+      const source = garment.document ? await this.lookOf(garment.document, garment.documentScale ?? 1) : null;
+      if (this.work.garment === garment) await this.viewer.setGarmentLook(source);
+    } catch (e) {
+      if (this.work.garment !== garment) return;
+      await this.viewer.setGarmentLook(null);
+      this.showError(`The garment's materials could not be shown (${errorText(e)}); it is drawn plain.`);
+    }
+    this.changed();
+  }
+
+  private lookOf(doc: GarmentDocument, unitScale: number): Promise<GarmentLookSource> {
+    let p = this.looks.get(doc);
+    if (p === undefined) {
+      p = writeGarmentGlb(doc, doc.mesh.positions).then((glb) => ({ glb, maps: garmentGlbMaps(doc), fitMesh: doc.mesh, unitScale }));
+      this.looks.set(doc, p);
+    }
+    return p;
+  }
+
+  // An autosaved demo garment gets its document back (the demo dress is drafted the same way
+  // each time); another garment comes back plain (a project keeps its mesh, not its file).
+  private async restoreLook(w: LoadedWork): Promise<void> {
+    if (!w.garment.demo || w.garment.document) return;
+    try {
+      const demo = await this.demo.garment();
+      const a = demo.mesh.positions, b = w.garment.mesh.positions;
+      if (a.length === b.length && a.every((x, i) => Math.abs(x - b[i]) < 1e-9) && demo.mesh.indices.length === w.garment.mesh.indices.length) {
+        w.garment = { ...w.garment, document: demo.document, documentScale: demo.documentScale };
+      }
+    } catch {
+      // The demo's files are missing: the garment is drawn plain.
+    }
   }
 
   // A fit from the worker: kept for undo; shown if the edits are still in the state it fits.
@@ -600,6 +651,11 @@ export class App {
     const m = turnMatrices(body.skeleton, joint, deg);
     this.viewer.setBodyPositions(skinPositions(body.mesh.positions, body.skin.weights, m));
     this.viewer.setResult(skinPositions(fit.positions, weights, m), null, null, fit.distanceCap_m);
+  }
+
+  private async garmentSkin(rig: GltfRig, fit: FitOutput): Promise<GarmentSkin> {
+    const w = await this.garmentSkinWeights(fit);
+    return garmentSkin(rig, w.joints, w.weights);
   }
 
   /** Skin weights of a fit from the rigged body's, asked of the worker once per fit. */
