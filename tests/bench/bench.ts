@@ -2,9 +2,13 @@
 // procedural cases the size of the paper's Table 1 (garments of 2.0k-4.4k vertices on bodies of
 // 7k-26k), plus the named real cases of ../shared/data when it is present, and the re-solve
 // after an edit (a region, a first girth target, that target edited again), the skin weights of a
-// rigged export, and the demo's joint drag (the app's slowest edit).
+// rigged export, the demo's joint drag (the app's slowest edit), and the drape after the fit
+// (BENCH_ONLY=drape for that table alone).
 // The native numbers come from build/native/bench_native.
 import { existsSync, readFileSync } from 'node:fs';
+import { makeBodyWith } from '../../web/src/body_model/make_body';
+import { loadBodyModel } from '../../web/src/body_model/node';
+import { MEASUREMENT_SETS } from '../unit/body_measurement_sets';
 import { join } from 'node:path';
 import { loadCoreNode } from '../../web/src/core/node';
 import type { FitSession, GarmentFitCore } from '../../web/src/core/core';
@@ -88,6 +92,8 @@ async function main() {
     proceduralCase(2000, 7000), proceduralCase(3000, 13000), proceduralCase(4400, 26000),
     ...[dataCase('tshirt', 'base'), dataCase('suit_jacket', 'base_25k'), dataCase('outfit_shirt_jeans_onepiece', 'base_walk')].filter((c): c is Case => !!c),
   ];
+  // BENCH_ONLY=drape: the drape table alone.
+  if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases);
   const stageKeys = ['tet_volume', 'align_precompute', 'align_solve', 'body_bvh', 'regions', 'adjust_precompute', 'adjust', 'metrics', 'total'];
   console.log(`WASM under Node ${process.version}, median of ${RUNS} runs (ms)\n`);
   console.log(`| case | garment v | body v | tet v | ${stageKeys.join(' | ')} | align total | re-solve region | re-solve girth | girth edited again |`);
@@ -158,6 +164,33 @@ async function main() {
   console.log('| case | body joints weighted | skin weights |\n|---|---|---|');
   for (const line of skins) console.log(line);
   benchJointDrag(core);
+  benchDrape(core, cases);
+  benchMakeBody();
+}
+
+// The drape after the fit (drape.h): the 4.4k-vertex procedural garment on the 26k-vertex body,
+// carried by a band of the body under its top (the procedural skeleton has no landmarks for
+// default regions), and the named real cases with their default regions. One run each (a drape
+// is seconds, not milliseconds): steps to rest, time, the slowest step, crossings.
+function benchDrape(core: GarmentFitCore, cases: Case[]): void {
+  console.log('\ndrape after the fit (one run each; ms)\n');
+  console.log('| case | steps | at rest | drape ms | precompute ms | slowest step ms | residual speed m/s | body crossings before → after | new self-crossings before → after |');
+  console.log('|---|---|---|---|---|---|---|---|---|');
+  for (const c of cases.filter((k) => k.name.startsWith('procedural G4.4k') || !k.name.startsWith('procedural'))) {
+    const s = fresh(core, c);
+    if (c.name.startsWith('procedural')) {
+      const t = new Float64Array(c.body.positions.length / 3);
+      for (let i = 0; i < t.length; i++) t[i] = Math.max(0, 1 - Math.abs(c.body.positions[3 * i + 1] - 0.95) / 0.06);
+      s.setRegions(t);
+    }
+    s.run('adjust');
+    s.setOption('drape', 1);
+    s.run('metrics');
+    const d = s.report().drape!;
+    s.dispose();
+    console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.precompute_ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ` +
+      `${d.residual_speed_m_s.toFixed(4)} | ${d.body_crossing_edges_before} → ${d.body_crossing_edges_after} | ${d.self_crossing_edges_before} → ${d.self_crossing_edges_after} |`);
+  }
 }
 
 // The app's slowest edit: a dragged garment-skeleton joint on the demo (the dress on the
@@ -190,6 +223,29 @@ function benchJointDrag(core: GarmentFitCore): void {
   console.log(`\njoint drag on the demo (${dress.positions.length / 3}-vertex dress, ${mesh.positions.length / 3}-vertex body; ms, median of ${2 * RUNS + 1})\n`);
   console.log(`| ${keys.join(' | ')} |\n|${keys.map(() => '---').join('|')}|`);
   console.log(`| ${keys.map((k) => (k.startsWith('penetration') ? String(median(rows[k])) : median(rows[k]).toFixed(1))).join(' | ')} |`);
+}
+
+// A body made from measurements (web/src/body_model, TypeScript under Node): the model read
+// once, then each size-chart set of tests/unit/body_measurement_sets.ts solved and written as a
+// rigged GLB; the median and the slowest set.
+function benchMakeBody(): void {
+  const t0 = performance.now();
+  const loaded = loadBodyModel();
+  const loadMs = performance.now() - t0;
+  for (const set of MEASUREMENT_SETS.slice(0, 3)) makeBodyWith(loaded, set.m); // warm-up
+  const solve: number[] = [], total: number[] = [], cpu: number[] = [];
+  for (const set of MEASUREMENT_SETS) {
+    const c0 = process.cpuUsage();
+    const made = makeBodyWith(loaded, set.m);
+    const c = process.cpuUsage(c0);
+    cpu.push((c.user + c.system) / 1000);
+    solve.push(made.report.timings_ms.solve);
+    total.push(made.report.timings_ms.total);
+  }
+  // CPU time too: on a shared machine the wall time of a 100 ms task varies 2-4x.
+  console.log(`\nbody from measurements (${MEASUREMENT_SETS.length} size-chart sets; ms)\n`);
+  console.log('| model read (once) | solve, median | solve, slowest | solve + GLB, median | solve + GLB, slowest | CPU time, median | CPU time, slowest |\n|---|---|---|---|---|---|---|');
+  console.log(`| ${loadMs.toFixed(0)} | ${median(solve).toFixed(0)} | ${Math.max(...solve).toFixed(0)} | ${median(total).toFixed(0)} | ${Math.max(...total).toFixed(0)} | ${median(cpu).toFixed(0)} | ${Math.max(...cpu).toFixed(0)} |`);
 }
 
 function bbox(p: Float64Array) {

@@ -3,15 +3,17 @@
 import { CoreError } from '../core/core';
 import { InputError } from '../io/types';
 import { parseArgs, one, UsageError } from './args';
-import { runFitJob } from './fit_job';
-import { batchCommand } from './batch';
+import { version } from '../version';
 
 const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json]
          [--garment-skeleton S.json | --auto-skeleton] [--regions R.json] [--ease E.json]
          [--under FITTED.obj ...] [--stages align|all] [--voxel-size M] [--no-rig] --out OUT.(obj|glb)
-         [--report REPORT.json]
+         [--report REPORT.json] [--drape [--drape-steps N] [--drape-time-ms MS]]
        garment-fit batch --garments DIR --bodies DIR --out DIR [--garment-skeleton S.json | --auto-skeleton]
-         [--format obj|glb] [--jobs N] [--shard K/N]`;
+         [--format obj|glb] [--jobs N] [--shard K/N]
+       garment-fit body --measurements M.json --out BODY.glb [--report REPORT.json] [--approximate]
+       garment-fit sizes --garment [NAME=]S.glb --garment [NAME=]M.glb ... (--body B | --measurements M.json) [--chart C.json | --design-ease-cm N]
+       garment-fit --version`;
 
 export async function main(argv: string[]): Promise<number> {
   try {
@@ -19,8 +21,16 @@ export async function main(argv: string[]): Promise<number> {
       console.log(USAGE);
       return argv.length === 0 ? 2 : 0;
     }
+    if (argv[0] === '--version' || argv[0] === '-v') {
+      console.log(version);
+      return 0;
+    }
     if (argv[0] === 'fit') await fitCommand(argv);
-    else if (argv[0] === 'batch') await batchCommand(argv);
+    // The commands load the core and the glTF library only when they run: --help and --version
+    // answer at once.
+    else if (argv[0] === 'batch') await (await import('./batch')).batchCommand(argv);
+    else if (argv[0] === 'sizes') await (await import('./sizes')).sizesCommand(argv, (line) => console.error(`garment-fit: ${line}`));
+    else if (argv[0] === 'body') await (await import('./body')).bodyCommand(argv, (line) => console.error(`garment-fit: ${line}`));
     else throw new UsageError(`unknown command '${argv[0]}' (try: garment-fit fit --help)`);
     return 0;
   } catch (e) {
@@ -34,8 +44,9 @@ export async function main(argv: string[]): Promise<number> {
 async function fitCommand(argv: string[]): Promise<void> {
   const args = parseArgs(
     argv,
-    ['garment', 'body', 'body-skeleton', 'garment-skeleton', 'regions', 'ease', 'under', 'out', 'report', 'stages', 'voxel-size'],
-    ['auto-skeleton', 'no-rig'],
+    ['garment', 'body', 'body-skeleton', 'garment-skeleton', 'regions', 'ease', 'under', 'out', 'report', 'stages', 'voxel-size',
+      'drape-steps', 'drape-time-ms'],
+    ['auto-skeleton', 'no-rig', 'drape'],
   );
   const garment = one(args, 'garment'), body = one(args, 'body'), out = one(args, 'out');
   if (!garment) throw new UsageError('--garment is required');
@@ -46,6 +57,11 @@ async function fitCommand(argv: string[]): Promise<void> {
   const voxel = one(args, 'voxel-size');
   const voxelSize = voxel === undefined ? undefined : Number(voxel);
   if (voxelSize !== undefined && !Number.isFinite(voxelSize)) throw new UsageError(`--voxel-size ${voxel} is not a number`);
+  const drapeSteps = positiveNumber(one(args, 'drape-steps'), 'drape-steps');
+  const drapeTimeMs = positiveNumber(one(args, 'drape-time-ms'), 'drape-time-ms');
+  if ((drapeSteps !== undefined || drapeTimeMs !== undefined) && !args.flags.has('drape'))
+    throw new UsageError('--drape-steps and --drape-time-ms need --drape');
+  const { runFitJob } = await import('./fit_job');
   await runFitJob({
     garment, body, out, stages, voxelSize,
     bodySkeleton: one(args, 'body-skeleton'),
@@ -56,5 +72,13 @@ async function fitCommand(argv: string[]): Promise<void> {
     under: args.values.get('under') ?? [],
     report: one(args, 'report'),
     noRig: args.flags.has('no-rig'),
+    drape: args.flags.has('drape') ? { steps: drapeSteps, timeMs: drapeTimeMs } : undefined,
   }, (line) => console.error(`garment-fit: ${line}`));
+}
+
+function positiveNumber(v: string | undefined, name: string): number | undefined {
+  if (v === undefined) return undefined;
+  const n = Number(v);
+  if (!Number.isFinite(n) || n <= 0) throw new UsageError(`--${name} ${v}: expected a positive number`);
+  return n;
 }

@@ -10,6 +10,7 @@ import { checkMesh, usedVertices, withUnusedVertices, withoutUnusableFaces } fro
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
 import { normaliseUnits } from '../cli/units';
+import { version } from '../version';
 
 /** A mesh with the name used in messages ("garment dress.obj"). */
 export interface NamedMesh {
@@ -116,7 +117,8 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     // The input's own faces (also those left out of the fit), so outputs keep them.
     const result = session.result();
     const fitted: MeshData = { ...input.garment.mesh, positions: compact ? withUnusedVertices(input.garment.mesh.positions.map((x) => x * units.garmentScale), compact.used, result) : result };
-    const report = session.report();
+    // The version first, so that a report says which garment-fit made it.
+    const report: FitReport = { version, ...session.report() };
     if (timings) report.timings_ms = timings;
     if (autoMs) report.timings_ms.auto_skeleton = autoMs;
     for (const w of report.warnings) log(`warning: ${w}`);
