@@ -4,6 +4,7 @@ import { fileURLToPath } from 'node:url';
 
 const path = (p: string) => fileURLToPath(new URL(p, import.meta.url));
 const WASM = '../lib/garment_fit_core.wasm';
+const BODY_MODEL = '../lib/hm08_body_model.bin';
 
 // The Emscripten glue names its .wasm beside itself; in Node the loader hands it the bytes
 // (web/src/core/node.ts), but the name it computes should still be the one file there is.
@@ -23,13 +24,13 @@ function glueWasmUrl(): Plugin {
 // The workers are named as the sources name their tsx starters (node_worker.mjs,
 // batch_worker.mjs), so `new URL('./x_worker.mjs', import.meta.url)` finds them in both.
 // Packages (@gltf-transform/*, three) stay imports, resolved from the user's node_modules; the
-// core's .wasm is the browser library's, one copy in dist/lib/.
+// core's .wasm and the body model are the browser library's, one copy each in dist/lib/.
 export default defineConfig({
   root: path('.'),
   publicDir: false,
   logLevel: 'warn',
   plugins: [glueWasmUrl()],
-  define: { __GARMENT_FIT_NODE_WASM__: JSON.stringify(WASM) },
+  define: { __GARMENT_FIT_NODE_WASM__: JSON.stringify(WASM), __GARMENT_FIT_NODE_BODY_MODEL__: JSON.stringify(BODY_MODEL) },
   build: {
     ssr: true,
     outDir: path('../dist/node'),

@@ -137,6 +137,8 @@ async function main() {
           row.ref_outside = +m.body_outside_garment.toFixed(4);
           row.ref_poking = +m.body_poking_through.toFixed(4);
           row.ref_flipped = m.flipped_faces;
+          row.ref_local_flips = m.flipped_faces_local;
+          row.ref_body_crossing = m.body_crossing_edges;
         }
       }
       row.strain_p95 = +edgeStrainP95(garment.positions, fitted, garment.indices).toFixed(4);
@@ -148,6 +150,9 @@ async function main() {
         row.outside = +report.metrics.body_outside_garment.toFixed(4);
         row.poking = +report.metrics.body_poking_through.toFixed(4);
         row.contact_mm = +report.metrics.loading_contact_mm.toFixed(1);
+        row.local_flips = report.metrics.flipped_faces_local;
+        row.body_crossing = report.metrics.body_crossing_edges;
+        row.self_crossing_new = report.metrics.self_crossing_edges_new;
         row.iters = report.counts.penetration_iterations;
       }
       rows.push(row);
@@ -212,6 +217,15 @@ function summarize(mode: string, rows: Record<string, string | number>[]) {
       `(${((100 * pass.length) / rows.length).toFixed(1)}%); median strain p95 ${median(ok.map((r) => r.strain_p95 as number))}` +
       refs(` vs MakeHuman's ${median(withRef.map((r) => r.ref_strain_p95 as number))} (same cases with a reference: ours ${median(withRef.map((r) => r.strain_p95 as number))})`) +
       `; median time ${median(ok.map((r) => r.ms as number))} ms`);
+    // DESIGN's bounds as they are now: poke-through, folds against the cloth around them (not
+    // world-space flips, which count every face across a posed limb), and edges through the body.
+    const local = ok.filter((r) => meets(r.inside as number, r.poking as number, r.local_flips as number));
+    const noCrossing = ok.filter((r) => (r.body_crossing as number) === 0), fewCrossing = ok.filter((r) => (r.body_crossing as number) <= 3);
+    const noSelf = ok.filter((r) => (r.self_crossing_new as number) === 0);
+    const pc = (n: number) => `${n}/${rows.length} (${((100 * n) / rows.length).toFixed(1)}%)`;
+    console.log(`DESIGN bounds (inside and poking <= 0.5%, <= 5 local flips): ${pc(local.length)}; ` +
+      `0 cloth edges through the body: ${pc(noCrossing.length)}, <= 3: ${pc(fewCrossing.length)} (median ${median(ok.map((r) => r.body_crossing as number))}` +
+      `${withRef.length ? `, MakeHuman's ${median(withRef.map((r) => r.ref_body_crossing as number))}` : ''}); 0 new self-crossings: ${pc(noSelf.length)}`);
   }
 }
 

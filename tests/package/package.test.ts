@@ -152,12 +152,13 @@ describe('the tarball', () => {
       /^dist\/node\/[\w.-]+\.m?js$/,
       /^dist\/lib\/[\w.-]+\.js$/,
       /^dist\/lib\/garment_fit_core\.wasm$/,
+      /^dist\/lib\/hm08_body_model\.bin$/,
       /^dist\/lib\/types\/[\w/.-]+\.d\.m?ts$/,
     ];
     expect(files.filter((f) => !allowed.some((re) => re.test(f)))).toEqual([]);
     for (const f of ['README.md', 'LICENSE', 'CHANGELOG.md', 'dist/node/garment-fit.js', 'dist/node/index.js', 'dist/node/node_worker.mjs',
       'dist/node/batch_worker.mjs', 'dist/lib/garment-fit.js', 'dist/lib/garment-fit-view.js', 'dist/lib/fit_garment.worker.js',
-      'dist/lib/garment_fit_core.wasm', 'dist/lib/types/lib/index.d.ts', 'dist/lib/types/lib/node.d.ts',
+      'dist/lib/garment_fit_core.wasm', 'dist/lib/hm08_body_model.bin', 'dist/lib/types/lib/index.d.ts', 'dist/lib/types/lib/node.d.ts',
       'dist/lib/types/component/garment_fit_view.d.ts']) expect(files, f).toContain(f);
     // Every entry point of package.json is in it.
     const targets: string[] = [...Object.values(PKG.bin as Record<string, string>), PKG.types];
@@ -168,7 +169,8 @@ describe('the tarball', () => {
     collect(PKG.exports);
     for (const t of targets) expect(files, t).toContain(t.replace(/^\.\//, ''));
     expect(files.filter((f) => f.endsWith('.wasm'))).toHaveLength(1);
-    expect(packed.size).toBeLessThan(1_000_000);
+    // The body model (makeBody, 1.1 MB gzipped) is most of it; the rest stays under 1 MB.
+    expect(packed.size).toBeLessThan(2_000_000);
   });
 
   it('refers to nothing outside the package, and imports only its dependencies, peers and Node', () => {
@@ -252,6 +254,13 @@ describe('npx garment-fit', () => {
     expect(bad.code).not.toBe(0);
     expect(bad.stderr.trim().split('\n')).toHaveLength(1);
     expect(existsSync(join(app, 'bad.obj'))).toBe(false);
+  });
+
+  it('makes a body from measurements with the model it ships', async () => {
+    writeFileSync(join(app, 'me.json'), JSON.stringify({ gender: 0, height_cm: 168, bust_cm: 92, waist_cm: 74, hips_cm: 100 }));
+    await ok('npx', ['--no-install', 'garment-fit', 'body', '--measurements', 'me.json', '--out', 'me.glb', '--report', 'me.report.json'], app);
+    expect(readFileSync(join(app, 'me.glb')).subarray(0, 4).toString()).toBe('glTF');
+    expect(readFileSync(join(app, 'me.report.json'), 'utf8')).toMatch(/waist/);
   });
 
   it('runs a batch on worker threads', async () => {

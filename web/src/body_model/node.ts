@@ -1,9 +1,13 @@
-// The body model in Node: the asset read from the repository's public/body_model/ (or a path).
+// The body model in Node: the asset read from the repository's public/body_model/, the
+// package's copy beside the library (dist/lib/), or a path.
 import { readFileSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import { type LoadedBodyModel, type MadeBody, type MakeBodyOptions, type MeasurementInput, makeBodyWith, prepareBodyModel } from './make_body';
 
-export const BODY_MODEL_PATH = fileURLToPath(new URL('../../../public/body_model/hm08_body_model.bin', import.meta.url));
+// The package's Node build (web/vite.node.config.ts) defines where its copy is.
+declare const __GARMENT_FIT_NODE_BODY_MODEL__: string | undefined;
+export const BODY_MODEL_PATH = fileURLToPath(new URL(typeof __GARMENT_FIT_NODE_BODY_MODEL__ === 'string'
+  ? __GARMENT_FIT_NODE_BODY_MODEL__ : '../../../public/body_model/hm08_body_model.bin', import.meta.url));
 
 let cached: LoadedBodyModel | undefined;
 

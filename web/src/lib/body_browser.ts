@@ -14,12 +14,17 @@ export { MeasurementError } from './make_body';
  * in the page: the model asset is fetched from the page's own origin, the measurements never leave.
  */
 export function makeBody(measurements: MeasurementInput | string, options: MakeBodyLibOptions = {}): Promise<MadeBody> {
+  return makeBodyFrom(pageBodyModel(options), measurements, options);
+}
+
+// The model asset from the page's own origin (or `bodyModelUrl`), fetched once.
+function pageBodyModel(options: MakeBodyLibOptions) {
   const url = new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href;
-  return makeBodyFrom(cachedBodyModel(url, async () => {
+  return cachedBodyModel(url, async () => {
     const res = await fetch(url);
     if (!res.ok) throw new Error(`body model: ${url}: HTTP ${res.status}`);
     return new Uint8Array(await res.arrayBuffer());
-  }), measurements, options);
+  });
 }
 
 export type { GarmentSize, RecommendSizeOptions, SizeTable, SizeRow, SizeGirthRow } from './sizes';
@@ -30,5 +35,5 @@ export type { GarmentSize, RecommendSizeOptions, SizeTable, SizeRow, SizeGirthRo
  * and why). The body: a made body (makeBody) or the bytes of an hm08 body (GLB).
  */
 export function recommendSize(sizes: GarmentSize[], body: MadeBody | Uint8Array | ArrayBuffer, options: RecommendSizeOptions & MakeBodyLibOptions = {}): Promise<SizeTable> {
-  return recommendSizeIn({ fit: fitGarment, model: () => cachedBodyModel(new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href, async () => { const url = new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href; const res = await fetch(url); if (!res.ok) throw new Error(`body model: ${url}: HTTP ${res.status}`); return new Uint8Array(await res.arrayBuffer()); }) }, sizes, body, options);
+  return recommendSizeIn({ fit: fitGarment, model: () => pageBodyModel(options) }, sizes, body, options);
 }
