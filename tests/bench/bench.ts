@@ -3,7 +3,7 @@
 // 7k-26k), plus the named real cases of ../shared/data when it is present, and the re-solve
 // after an edit (a region, a first girth target, that target edited again), the skin weights of a
 // rigged export, the demo's joint drag (the app's slowest edit), and the drape after the fit
-// (BENCH_ONLY=drape for that table alone).
+// (BENCH_ONLY=drape for that table alone; BENCH_ONLY=body for the body from measurements).
 // The native numbers come from build/native/bench_native.
 import { existsSync, readFileSync } from 'node:fs';
 import { makeBodyWith } from '../../web/src/body_model/make_body';
@@ -94,6 +94,8 @@ async function main() {
   ];
   // BENCH_ONLY=drape: the drape table alone.
   if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases);
+  // BENCH_ONLY=body: the body from measurements alone.
+  if (process.env.BENCH_ONLY === 'body') return benchMakeBody();
   const stageKeys = ['tet_volume', 'align_precompute', 'align_solve', 'body_bvh', 'regions', 'adjust_precompute', 'adjust', 'metrics', 'total'];
   console.log(`WASM under Node ${process.version}, median of ${RUNS} runs (ms)\n`);
   console.log(`| case | garment v | body v | tet v | ${stageKeys.join(' | ')} | align total | re-solve region | re-solve girth | girth edited again |`);

@@ -27,6 +27,8 @@ interface Run {
    * core_ms: core time of the fit shown (metrics, measured after it is shown, not included);
    * metrics_ms: that measuring; cached: a fit kept from before was shown (undo, redo).
    */
+  /** "My body": from a changed measurement to the new body shown (made in its worker, drawn). */
+  myBodyShown_ms: number[];
   edits: { kind: string; editToResult_ms: number; core_ms: number; metrics_ms: number; worker_ms: number; cached: boolean; timings_ms: Record<string, number> }[];
   raw: { longTasks: { start: number; duration: number }[]; fitIntervals: { start: number; end: number }[]; frames: { start: number; duration: number }[] };
 }
@@ -71,8 +73,25 @@ async function once(): Promise<Run> {
     await idle(page);
     for (let k = 0; k < 2; k++) await record('undo', () => page.keyboard.press('Control+z'));
 
+    // "My body": a body made, then changed five times, each change waited out.
+    for (const [k, v] of Object.entries({ height_cm: '170', bust_cm: '94', waist_cm: '78', hips_cm: '102' })) await page.locator(`#my-body-${k}`).fill(v);
+    await page.locator('#my-body-make').click();
+    await page.waitForFunction(() => performance.getEntriesByName('gf:my-body-shown').length > 0, null, { timeout: 60_000 });
+    await waitForStatus(page, ['done']);
+    await idle(page);
+    const myBodyShown_ms: number[] = [];
+    for (let k = 0; k < 5; k++) {
+      const n = await page.evaluate(() => performance.getEntriesByName('gf:my-body-shown').length);
+      await page.locator('#my-body-waist_cm').fill(String(79 + k));
+      await page.waitForFunction((c) => performance.getEntriesByName('gf:my-body-shown').length > c, n, { timeout: 30_000 });
+      myBodyShown_ms.push(await page.evaluate(() => performance.getEntriesByName('gf:my-body-shown').at(-1)!.startTime - performance.getEntriesByName('gf:my-body-input').at(-1)!.startTime));
+      await waitForStatus(page, ['done']);
+      await idle(page);
+    }
+
     const perf = await page.evaluate(() => window.__garmentFit.perf());
     return {
+      myBodyShown_ms,
       firstFit_ms: first.perf.firstFit_ms!,
       firstFitWall_ms: first.perf.fitWall_ms[0],
       firstFitCore: first.report.timings_ms,
@@ -113,6 +132,7 @@ for (const [i, r] of results.entries()) {
   console.log(`run ${i + 1}: demo fitted ${Math.round(r.firstFit_ms)} ms after navigation start (fit itself ${Math.round(r.firstFitWall_ms)} ms, core ${Math.round(r.firstFitCore.total)} ms)`);
   console.log(`  long tasks during fits: ${r.longTasksDuringFit_ms.length} (drawing a frame: ${r.longTasksDuringFitDrawing_ms.join(', ') || 'none'}; not drawing: ${r.longTasksDuringFitNotDrawing_ms.join(', ') || 'none'} ms)`);
   console.log(`  frames: ${r.frame_ms.count}, render() median ${r.frame_ms.median} ms, max ${r.frame_ms.max} ms; long tasks outside fits: ${r.longTasksOther_ms.length}, max ${Math.max(0, ...r.longTasksOther_ms)} ms`);
+  console.log(`  my body: measurement changed -> new body shown ${r.myBodyShown_ms.map((x) => Math.round(x)).join(', ')} ms`);
   for (const e of r.edits) {
     const core = e.cached ? 'kept fit shown' : `core ${Math.round(e.core_ms)} ms + metrics after ${Math.round(e.metrics_ms)} ms, worker ${Math.round(e.worker_ms)} ms`;
     console.log(`  ${e.kind.padEnd(14)} edit -> result ${Math.round(e.editToResult_ms)} ms (${core})`);

@@ -146,6 +146,7 @@ void Fitter::clear_under_layers() {
 void Fitter::set_garment(TriMesh garment) {
   check_mesh(garment, "garment");
   garment_ = std::move(garment);
+  rest_garment_.reset();
   invalidate(Stage::prepare);
 }
 
@@ -521,7 +522,7 @@ void Fitter::drape() {
   drape_report_ = d.run();
   welded_result_ = d.positions();
   result_ = unweld(welded_, welded_result_);
-  drape_metrics_before_ = measure_fit(garment_, unweld(welded_, welded_fit_), support_, *support_inside_, support_t_);
+  drape_metrics_before_ = measure_fit(garment_, unweld(welded_, welded_fit_), support_, *support_inside_, support_t_, &designed_garment());
   counts_["drape_pinned_vertices"] = double((pins.array() > 0).count());
   timings_ms_["drape"] = ms_since(t0);
   draped_ = true;
@@ -561,11 +562,16 @@ Vec3 Fitter::outside_support(const Vec3& p, double offset) const {
   return cp.point + offset * out.normalized();
 }
 
+const RestGarment& Fitter::designed_garment() const {
+  if (!rest_garment_) rest_garment_ = std::make_unique<RestGarment>(rest_garment(garment_));
+  return *rest_garment_;
+}
+
 void Fitter::measure() {
   support();
   const auto t0 = Clock::now();
   // Measured against what the garment must stay outside of: the body and its under layers.
-  metrics_ = measure_fit(garment_, result_, support_, *support_inside_, support_t_);
+  metrics_ = measure_fit(garment_, result_, support_, *support_inside_, support_t_, &designed_garment());
   // Where the body cuts into itself under the garment (arms posed into the torso), cloth
   // between the two parts is inside one of them whatever the fit does: say so when the numbers
   // show penetrations, so that the user fixes the pose rather than the garment.
@@ -629,7 +635,7 @@ std::string Fitter::measure_json(const MatX3& positions) {
   support();
   std::ostringstream out;
   out.precision(6);
-  append_metrics_json(out, measure_fit(garment_, positions, support_, *support_inside_, support_t_));
+  append_metrics_json(out, measure_fit(garment_, positions, support_, *support_inside_, support_t_, &designed_garment()));
   return out.str();
 }
 

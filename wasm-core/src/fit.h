@@ -130,6 +130,9 @@ class Fitter {
   AdjustReport plain_report_;
   AdjustReport adjust_report_;
   FitMetrics metrics_;
+  // The garment as designed, for the metrics of every fit of it (built at the first).
+  mutable std::unique_ptr<RestGarment> rest_garment_;
+  const RestGarment& designed_garment() const;
   MatX3 welded_fit_;                   // the fit before the drape (welded order)
   bool draped_ = false;                // welded_result_ is the drape of welded_fit_
   DrapeReport drape_report_;

@@ -158,7 +158,8 @@ double percentile(std::vector<double>& x, double q) {
 }  // namespace
 
 FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& body,
-                       const InsideTest& body_inside, const VecX& region_t) {
+                       const InsideTest& body_inside, const VecX& region_t,
+                       const RestGarment* designed) {
   const int nv = int(rest.V.rows()), nf = int(rest.F.rows());
   if (nv == 0 || nf == 0)
     throw Error(Status::invalid_argument, "The garment has no vertices or no faces.");
@@ -261,9 +262,11 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
     m.edge_strain_p95 = percentile(strain, 95);
   }
   m.flipped_faces = flipped_faces(F, rest.V, fitted);
-  m.flipped_faces_local = flipped_faces_local(F, rest.V, fitted);
+  const RestGarment own = designed ? RestGarment() : rest_garment(rest);
+  const RestGarment& d = designed ? *designed : own;
+  m.flipped_faces_local = flipped_faces_local(F, rest.V, fitted, d);
   m.body_crossing_edges = crossing_edges(fitted, F, body_inside.bvh());
-  m.self_crossing_edges_new = new_self_crossing_edges(F, rest.V, garment_inside.bvh());
+  m.self_crossing_edges_new = new_self_crossing_edges(garment_inside.bvh(), d);
   return m;
 }
 
@@ -317,7 +320,8 @@ std::vector<int> nearest_neighbours(const MatX3& points, int k, double spacing) 
           }
       const bool whole = (c.array() - r <= 0).all() && (c.array() + r >= dims.array() - 1).all();
       if (int(found.size()) < k && !whole) continue;
-      std::partial_sort(found.begin(), found.begin() + k, found.end());
+      // The k nearest, in any order, with the k-th at k - 1.
+      std::nth_element(found.begin(), found.begin() + (k - 1), found.end());
       if (whole || found[size_t(k) - 1].first <= double(r) * cell * double(r) * cell) break;
     }
     for (int j = 0; j < k; ++j) out[size_t(i) * k + j] = found[size_t(j)].second;
@@ -327,22 +331,63 @@ std::vector<int> nearest_neighbours(const MatX3& points, int k, double spacing) 
 
 }  // namespace
 
-int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after, int k) {
+namespace {
+
+// Centres and (area-weighted) normals of the faces of (V, F).
+void face_frames(const MatX3i& F, const MatX3& V, MatX3& centre, MatX3& normal) {
   const int nf = int(F.rows());
-  if (nf == 0) return 0;
-  MatX3 c0(nf, 3), c1(nf, 3), n0(nf, 3), n1(nf, 3);
+  centre.resize(nf, 3);
+  normal.resize(nf, 3);
   for (int f = 0; f < nf; ++f) {
-    const Vec3 a0 = before.row(F(f, 0)), b0 = before.row(F(f, 1)), d0 = before.row(F(f, 2));
-    const Vec3 a1 = after.row(F(f, 0)), b1 = after.row(F(f, 1)), d1 = after.row(F(f, 2));
-    c0.row(f) = (a0 + b0 + d0) / 3;
-    c1.row(f) = (a1 + b1 + d1) / 3;
-    n0.row(f) = (b0 - a0).cross(d0 - a0);
-    n1.row(f) = (b1 - a1).cross(d1 - a1);
+    const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    centre.row(f) = (a + b + c) / 3;
+    normal.row(f) = (b - a).cross(c - a);
   }
-  k = std::min(k, nf);
+}
+
+// Each face's k nearest faces (by centre), itself included.
+std::vector<int> face_neighbours(const MatX3i& F, const MatX3& V, int k) {
+  MatX3 c, n;
+  face_frames(F, V, c, n);
+  const int nf = int(F.rows());
   double area = 0;
-  for (int f = 0; f < nf; ++f) area += 0.5 * n0.row(f).norm();
-  const std::vector<int> nb = nearest_neighbours(c0, k, std::sqrt(area / nf));
+  for (int f = 0; f < nf; ++f) area += 0.5 * n.row(f).norm();
+  return nearest_neighbours(c, std::min(k, nf), std::sqrt(area / std::max(1, nf)));
+}
+
+std::vector<std::pair<int, int>> edges_of(const std::vector<EdgeCrossing>& crossings) {
+  std::vector<std::pair<int, int>> e;
+  for (const auto& c : crossings) e.push_back({c.a, c.b});
+  std::sort(e.begin(), e.end());
+  e.erase(std::unique(e.begin(), e.end()), e.end());
+  return e;
+}
+
+}  // namespace
+
+RestGarment rest_garment(const TriMesh& rest, int k) {
+  RestGarment r;
+  r.k = std::min(k, int(rest.F.rows()));
+  if (r.k > 0) r.face_neighbours = face_neighbours(rest.F, rest.V, r.k);
+  r.crossing_edges = edges_of(self_crossings(TriangleBvh(rest)));
+  return r;
+}
+
+int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after, int k) {
+  RestGarment d;
+  d.k = std::min(k, int(F.rows()));
+  if (d.k == 0) return 0;
+  d.face_neighbours = face_neighbours(F, before, d.k);
+  return flipped_faces_local(F, before, after, d);
+}
+
+int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after, const RestGarment& designed) {
+  const int nf = int(F.rows()), k = designed.k;
+  if (nf == 0 || k == 0) return 0;
+  MatX3 c0, c1, n0, n1;
+  face_frames(F, before, c0, n0);
+  face_frames(F, after, c1, n1);
+  const std::vector<int>& nb = designed.face_neighbours;
   int count = 0;
   for (int f = 0; f < nf; ++f) {
     Vec3 m0 = Vec3::Zero(), m1 = Vec3::Zero();
@@ -389,18 +434,15 @@ int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other) {
 }
 
 int new_self_crossing_edges(const MatX3i& F, const MatX3& before, const TriangleBvh& after) {
-  auto edges_of = [](const std::vector<EdgeCrossing>& crossings) {
-    std::vector<std::pair<int, int>> e;
-    for (const auto& c : crossings) e.push_back({c.a, c.b});
-    std::sort(e.begin(), e.end());
-    e.erase(std::unique(e.begin(), e.end()), e.end());
-    return e;
-  };
+  RestGarment d;
+  d.crossing_edges = edges_of(self_crossings(TriangleBvh(TriMesh{before, F})));
+  return new_self_crossing_edges(after, d);
+}
+
+int new_self_crossing_edges(const TriangleBvh& after, const RestGarment& designed) {
   const auto now = edges_of(self_crossings(after));
-  if (now.empty()) return 0;
-  const auto designed = edges_of(self_crossings(TriangleBvh(TriMesh{before, F})));
   std::vector<std::pair<int, int>> fresh;
-  std::set_difference(now.begin(), now.end(), designed.begin(), designed.end(), std::back_inserter(fresh));
+  std::set_difference(now.begin(), now.end(), designed.crossing_edges.begin(), designed.crossing_edges.end(), std::back_inserter(fresh));
   return int(fresh.size());
 }
 

@@ -23,11 +23,22 @@ struct FitMetrics {
   int loading_vertices = 0;
 };
 
+// What the metrics need of the garment as designed, the same for every fit of it: each face's
+// nearest faces (flipped_faces_local) and the edges that cross the garment as designed.
+struct RestGarment {
+  std::vector<int> face_neighbours;                   // k per face
+  int k = 0;
+  std::vector<std::pair<int, int>> crossing_edges;    // sorted (a < b)
+};
+RestGarment rest_garment(const TriMesh& rest, int k = 24);
+
 // @param[in] rest      garment as given (edge rest lengths, normals)
 // @param[in] fitted    same topology, fitted positions
 // @param[in] region_t  per body vertex loading coefficient (may be empty)
+// @param[in] designed  rest_garment(rest), kept between fits of one garment (null: computed)
 FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& body,
-                       const InsideTest& body_inside, const VecX& region_t);
+                       const InsideTest& body_inside, const VecX& region_t,
+                       const RestGarment* designed = nullptr);
 
 // Faces of F whose normal turned by 90 degrees or more from `before` to `after`.
 int flipped_faces(const MatX3i& F, const MatX3& before, const MatX3& after);
@@ -37,6 +48,8 @@ int flipped_faces(const MatX3i& F, const MatX3& before, const MatX3& after);
 // normal before, disagrees in sign with its normal after. A limb turned 90 degrees by a pose
 // flips nothing by itself; a fold, a spike or an inverted patch does.
 int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after, int k = 24);
+// The same with the neighbourhoods of rest_garment(before).
+int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after, const RestGarment& designed);
 
 // Edges of (V, F), each counted once, that cross a triangle of `other` (exact segment tests).
 int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other);
@@ -44,5 +57,7 @@ int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other);
 // Edges of F that cross a triangle of their own mesh (sharing no vertex with them) in `after`
 // and did not in `before`.
 int new_self_crossing_edges(const MatX3i& F, const MatX3& before, const TriangleBvh& after);
+// The same with the crossings of rest_garment(before).
+int new_self_crossing_edges(const TriangleBvh& after, const RestGarment& designed);
 
 }  // namespace gf

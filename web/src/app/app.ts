@@ -7,7 +7,7 @@ import type { FitReport, SkinWeights, Stage } from '../core/core';
 import { EditCommand, History } from '../editor/history';
 import { emptyWork, type BodyInput, type EditSlice, type GarmentInput, type Work } from '../editor/work';
 import { replaceObjPositions, writeObj } from '../io/obj';
-import { InputError } from '../io/types';
+import { InputError, type MeshData } from '../io/types';
 import { JointDragControls } from '../tools/joint_drag';
 import { RegionPaintControls } from '../tools/region_paint';
 import { byId, download } from '../ui/dom';
@@ -557,6 +557,12 @@ export class App {
     // Hidden outside the skeleton tool: then nothing on screen changed.
     if (this.viewer.garmentSkeleton.visible) this.viewer.requestRender();
     this.changed();
+  }
+
+  /** A body shown before it is fitted against (the made body as its numbers change). */
+  previewBody(mesh: MeshData): void {
+    this.viewer.setBody(mesh);
+    this.viewer.requestRender();
   }
 
   private showInputs(): void {

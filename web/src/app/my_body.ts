@@ -32,38 +32,60 @@ export function bindMyBody(app: App, parent: HTMLElement): void {
   parent.append(el('h2', {}, 'My body'), el('div', { class: 'my-body', id: 'my-body' }, ...rows, make, status));
 
   let worker: Worker | null = null;
-  let nextId = 0, latest = 0, active = false, timer: ReturnType<typeof setTimeout> | undefined;
+  // One body is made at a time and the newest numbers win: a change while one is being made is
+  // made right after it (no debounce, so the body follows a slider as fast as it can be made).
+  let nextId = 0, latest = 0, inFlight = false, pending = false, active = false;
   const measurements = () => {
     const m: Record<string, number> = { gender: gender.valueAsNumber, age_years: age.valueAsNumber || 30 };
     for (const [key, input] of inputs) if (input.value !== '' && Number.isFinite(input.valueAsNumber)) m[key] = input.valueAsNumber;
     return m;
   };
+  const send = () => {
+    inFlight = true;
+    pending = false;
+    latest = ++nextId;
+    worker!.postMessage({ id: latest, modelUrl: new URL('body_model/hm08_body_model.bin', document.baseURI).href, measurements: measurements() });
+  };
+  const received = (e: MessageEvent<{ id: number; glb?: Uint8Array; positions?: Float64Array; indices?: Uint32Array; report?: BodyReport; error?: string }>) => {
+    inFlight = false;
+    // Newer numbers came while this body was made: make theirs now; this one is only shown.
+    const stale = pending;
+    if (pending) send();
+    if (e.data.error) {
+      if (!stale) { status.textContent = e.data.error; status.classList.add('error-text'); }
+      return;
+    }
+    status.classList.remove('error-text');
+    const r = e.data.report!;
+    // The body shows at once; the garment follows when it is fitted on it.
+    app.previewBody({ positions: e.data.positions!, indices: e.data.indices! });
+    performance.mark('gf:my-body-shown');
+    if (stale) return;
+    const { mesh, skeleton, skin, bindPose } = readGltf(e.data.glb!, 'my body');
+    if (!skeleton) return;
+    status.textContent = `Made in ${r.timings_ms.total.toFixed(0)} ms: ` + r.measurements.filter((x) => x.target !== undefined)
+      .map((x) => `${x.key.replace('_', ' ')} ${x.made.toFixed(1)}`).join(', ') + '. Fitting…';
+    const id = e.data.id;
+    void app.setBody({ name: 'My body', mesh, skeleton, ...(skin && { skin }), ...(bindPose && { bindPose }) }).then(() => {
+      if (id === latest && !inFlight) status.textContent = status.textContent!.replace(' Fitting…', '');
+    });
+  };
   const run = () => {
     active = true;
-    worker ??= new Worker(new URL('./my_body.worker.ts', import.meta.url), { type: 'module' });
-    worker.onmessage = (e: MessageEvent<{ id: number; glb?: Uint8Array; report?: BodyReport; error?: string }>) => {
-      if (e.data.id !== latest) return;
-      if (e.data.error) { status.textContent = e.data.error; status.classList.add('error-text'); return; }
-      status.classList.remove('error-text');
-      const r = e.data.report!;
-      status.textContent = `Made in ${r.timings_ms.total.toFixed(0)} ms: ` + r.measurements.filter((x) => x.target !== undefined)
-        .map((x) => `${x.key.replace('_', ' ')} ${x.made.toFixed(1)}`).join(', ') + '. Fitting…';
-      const { mesh, skeleton, skin, bindPose } = readGltf(e.data.glb!, 'my body');
-      if (!skeleton) return;
-      void app.setBody({ name: 'My body', mesh, skeleton, ...(skin && { skin }), ...(bindPose && { bindPose }) }).then(() => {
-        if (e.data.id === latest) status.textContent = status.textContent!.replace(' Fitting…', '');
-      });
-    };
-    latest = ++nextId;
+    if (!worker) {
+      worker = new Worker(new URL('./my_body.worker.ts', import.meta.url), { type: 'module' });
+      worker.onmessage = received;
+    }
     status.textContent = 'Making the body…';
-    worker.postMessage({ id: latest, modelUrl: new URL('body_model/hm08_body_model.bin', document.baseURI).href, measurements: measurements() });
+    if (inFlight) pending = true;
+    else send();
   };
   make.addEventListener('click', run);
-  // once made, the body follows the numbers
+  // Once made, the body follows the numbers.
   const changed = () => {
     if (!active) return;
-    clearTimeout(timer);
-    timer = setTimeout(run, 250);
+    performance.mark('gf:my-body-input');
+    run();
   };
   for (const input of [gender, age, ...inputs.values()]) input.addEventListener('input', changed);
 }

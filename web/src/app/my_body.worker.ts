@@ -14,7 +14,10 @@ self.onmessage = async (e: MessageEvent<{ id: number; modelUrl: string; measurem
     });
     model.catch(() => { model = null; });
     const made = makeBodyWith(await model, measurements);
-    (self as unknown as Worker).postMessage({ id, glb: made.glb, report: made.report }, [made.glb.buffer]);
+    // The positions too, so that the page can show the body before it reads the GLB.
+    const positions = Float64Array.from(made.mesh.positions), indices = Uint32Array.from(made.mesh.indices);
+    (self as unknown as Worker).postMessage({ id, glb: made.glb, positions, indices, report: made.report },
+      [made.glb.buffer, positions.buffer, indices.buffer]);
   } catch (err) {
     (self as unknown as Worker).postMessage({ id, error: err instanceof Error ? err.message : String(err) });
   }
