@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 npx vite build --config web/vite.lib.config.ts --logLevel warn
 # The body model (makeBody) ships beside the library: the Node build reads it from there.
-cp public/body_model/hm08_body_model.bin dist/lib/
+cp public/body_model/hm08_body_model.bin.gz dist/lib/
 npx vite build --config web/vite.node.config.ts
 chmod +x dist/node/garment-fit.js
 rm -rf dist/lib/types

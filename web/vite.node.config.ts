@@ -4,7 +4,7 @@ import { fileURLToPath } from 'node:url';
 
 const path = (p: string) => fileURLToPath(new URL(p, import.meta.url));
 const WASM = '../lib/garment_fit_core.wasm';
-const BODY_MODEL = '../lib/hm08_body_model.bin';
+const BODY_MODEL = '../lib/hm08_body_model.bin.gz';
 
 // The Emscripten glue names its .wasm beside itself; in Node the loader hands it the bytes
 // (web/src/core/node.ts), but the name it computes should still be the one file there is.

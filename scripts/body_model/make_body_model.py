@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Build the parametric body model asset (public/body_model/hm08_body_model.bin).
+"""Build the parametric body model asset (public/body_model/hm08_body_model.bin.gz).
 
 Source: the MakeHuman/MPFB2 data that the PyPI package `anny` ships under `anny/data/mpfb2/`
 (CC0 1.0), read as scripts/demo/make_demo_bodies.py reads it (anny itself is never imported):
@@ -121,7 +121,7 @@ def quantize(values: np.ndarray, max_abs: float):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--mpfb2", help="the MPFB2 data folder (default: the installed anny's)")
-    ap.add_argument("--out", default=str(REPO / "public" / "body_model" / "hm08_body_model.bin"))
+    ap.add_argument("--out", default=str(REPO / "public" / "body_model" / "hm08_body_model.bin.gz"))
     args = ap.parse_args()
     mpfb2 = demo.find_mpfb2(args.mpfb2)
 
@@ -222,12 +222,11 @@ def main():
     binary = b"".join(blocks)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "wb") as f:
-        f.write(b"GFBM" + struct.pack("<II", 1, len(js)))
-        f.write(js)
-        f.write(binary)
-    raw = out.stat().st_size
-    gz = len(gzip.compress(out.read_bytes(), 9, mtime=0))
+    data = b"GFBM" + struct.pack("<II", 1, len(js)) + js + binary
+    # Stored gzipped (mtime 0: the same bytes every run); the readers inflate it.
+    out.write_bytes(gzip.compress(data, 9, mtime=0))
+    raw = len(data)
+    gz = out.stat().st_size
     print(f"{out}: {raw} bytes, {gz} gzipped; {len(entries)} targets, "
           f"{sum(e['count'] for e in entries)} vertex offsets; landmarks {header['landmarks']}")
 

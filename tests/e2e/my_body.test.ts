@@ -34,7 +34,7 @@ describe('My body', () => {
     await h.page.waitForFunction(() => /waist 85\.\d/.test(document.getElementById('my-body-status')?.textContent ?? ''), null, { timeout: 60_000 });
     expect(await waitForStatus(h.page, ['done', 'error'])).toBe('done');
     const sent = requests.slice(before);
-    expect(sent.some((r) => /hm08_body_model\.bin/.test(r))).toBe(true);   // the model comes from the page's origin
+    expect(sent.some((r) => /hm08_body_model\.bin\.gz/.test(r))).toBe(true);   // the model comes from the page's origin
     for (const v of [...Object.values(m), '85.5']) expect(sent.filter((r) => r.includes(v))).toEqual([]);
     expect(sent.filter((r) => !r.includes(h.url) && !/^GET (data|blob):/.test(r))).toEqual([]);
     expect(h.foreignRequests).toEqual([]);

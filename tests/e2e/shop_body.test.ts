@@ -58,7 +58,7 @@ describe('<garment-fit-view> with measurements and sizes', () => {
     expect(await waitForViewStatus(h.page, ['loading', 'fitting'], 5_000)).toMatch(/loading|fitting/);
     expect(await waitForViewStatus(h.page, ['done', 'error'])).toBe('done');
     const sent = requests.slice(before);
-    expect(sent.some((r) => r.includes('hm08_body_model.bin'))).toBe(true);
+    expect(sent.some((r) => r.includes('hm08_body_model.bin.gz'))).toBe(true);
     for (const v of ['166.5', '93.5', '76.5', '101.5']) expect(sent.filter((r) => r.includes(v))).toEqual([]);
   });
 

@@ -152,13 +152,13 @@ describe('the tarball', () => {
       /^dist\/node\/[\w.-]+\.m?js$/,
       /^dist\/lib\/[\w.-]+\.js$/,
       /^dist\/lib\/garment_fit_core\.wasm$/,
-      /^dist\/lib\/hm08_body_model\.bin$/,
+      /^dist\/lib\/hm08_body_model\.bin\.gz$/,
       /^dist\/lib\/types\/[\w/.-]+\.d\.m?ts$/,
     ];
     expect(files.filter((f) => !allowed.some((re) => re.test(f)))).toEqual([]);
     for (const f of ['README.md', 'LICENSE', 'CHANGELOG.md', 'dist/node/garment-fit.js', 'dist/node/index.js', 'dist/node/node_worker.mjs',
       'dist/node/batch_worker.mjs', 'dist/lib/garment-fit.js', 'dist/lib/garment-fit-view.js', 'dist/lib/fit_garment.worker.js',
-      'dist/lib/garment_fit_core.wasm', 'dist/lib/hm08_body_model.bin', 'dist/lib/types/lib/index.d.ts', 'dist/lib/types/lib/node.d.ts',
+      'dist/lib/garment_fit_core.wasm', 'dist/lib/hm08_body_model.bin.gz', 'dist/lib/types/lib/index.d.ts', 'dist/lib/types/lib/node.d.ts',
       'dist/lib/types/component/garment_fit_view.d.ts']) expect(files, f).toContain(f);
     // Every entry point of package.json is in it.
     const targets: string[] = [...Object.values(PKG.bin as Record<string, string>), PKG.types];

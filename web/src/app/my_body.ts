@@ -44,7 +44,7 @@ export function bindMyBody(app: App, parent: HTMLElement): void {
     inFlight = true;
     pending = false;
     latest = ++nextId;
-    worker!.postMessage({ id: latest, modelUrl: new URL('body_model/hm08_body_model.bin', document.baseURI).href, measurements: measurements() });
+    worker!.postMessage({ id: latest, modelUrl: new URL('body_model/hm08_body_model.bin.gz', document.baseURI).href, measurements: measurements() });
   };
   const received = (e: MessageEvent<{ id: number; glb?: Uint8Array; positions?: Float64Array; indices?: Uint32Array; report?: BodyReport; error?: string }>) => {
     inFlight = false;

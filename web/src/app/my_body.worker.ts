@@ -2,6 +2,7 @@
 // takes 50-300 ms). The model asset is fetched from the page's own origin; the measurements
 // stay in this page.
 import { type LoadedBodyModel, makeBodyWith, prepareBodyModel } from '../body_model/make_body';
+import { inflateBodyModel } from '../body_model/model';
 
 let model: Promise<LoadedBodyModel> | null = null;
 
@@ -10,7 +11,7 @@ self.onmessage = async (e: MessageEvent<{ id: number; modelUrl: string; measurem
   try {
     model ??= fetch(modelUrl).then(async (r) => {
       if (!r.ok) throw new Error(`the body model could not be loaded (HTTP ${r.status})`);
-      return prepareBodyModel(new Uint8Array(await r.arrayBuffer()));
+      return prepareBodyModel(await inflateBodyModel(new Uint8Array(await r.arrayBuffer())));
     });
     model.catch(() => { model = null; });
     const made = makeBodyWith(await model, measurements);

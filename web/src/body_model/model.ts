@@ -1,5 +1,5 @@
 // The parametric body: the hm08 base mesh plus weighted MakeHuman targets, read from the asset
-// that scripts/body_model/make_body_model.py writes (public/body_model/hm08_body_model.bin).
+// that scripts/body_model/make_body_model.py writes (public/body_model/hm08_body_model.bin.gz).
 // body = base + sum(weight x target); joints = base joints + sum(weight x joint offset), which is
 // where MakeHuman places them on the morphed mesh (means of vertex groups, linear in the mesh).
 
@@ -57,7 +57,17 @@ export function defaultParams(): BodyParams {
   return { gender: 0.5, age_years: 25, weight: 0.5, muscle: 0.5, height: 0.5, cup: 0.5, scale: 1, local: {} };
 }
 
-/** Reads the asset (the bytes of hm08_body_model.bin). */
+/**
+ * The asset's bytes from the gzipped file it is stored as (hm08_body_model.bin.gz); bytes
+ * already inflated (a server that sent the file with Content-Encoding: gzip) pass through.
+ */
+export async function inflateBodyModel(bytes: Uint8Array): Promise<Uint8Array> {
+  if (bytes[0] !== 0x1f || bytes[1] !== 0x8b) return bytes;
+  const inflated = new Blob([bytes as BlobPart]).stream().pipeThrough(new DecompressionStream('gzip'));
+  return new Uint8Array(await new Response(inflated).arrayBuffer());
+}
+
+/** Reads the asset (the inflated bytes of hm08_body_model.bin.gz). */
 export function readBodyModel(input: Uint8Array): BodyModel {
   // A plain copy: Node's Buffer.slice() returns views, and the blocks below are copied out.
   const bytes = new Uint8Array(input.byteLength);

@@ -19,7 +19,7 @@ export function makeBody(measurements: MeasurementInput | string, options: MakeB
 
 // The model asset from the page's own origin (or `bodyModelUrl`), fetched once.
 function pageBodyModel(options: MakeBodyLibOptions) {
-  const url = new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin', globalThis.document?.baseURI ?? globalThis.location.href).href;
+  const url = new URL(options.bodyModelUrl ?? '/body_model/hm08_body_model.bin.gz', globalThis.document?.baseURI ?? globalThis.location.href).href;
   return cachedBodyModel(url, async () => {
     const res = await fetch(url);
     if (!res.ok) throw new Error(`body model: ${url}: HTTP ${res.status}`);

@@ -1,12 +1,13 @@
 // makeBody(measurements): the shopper's rigged body made on the device from a few numbers
 // (web/src/body_model). Its `glb` is what fitGarment takes as `body`; nothing leaves the page.
+import { inflateBodyModel } from '../body_model/model';
 import { type LoadedBodyModel, type MadeBody, type MakeBodyOptions, type MeasurementInput, makeBodyWith, prepareBodyModel } from '../body_model/make_body';
 
 export type { MadeBody, MakeBodyOptions, MeasurementInput } from '../body_model/make_body';
 export { MeasurementError } from '../body_model/make_body';
 
 export interface MakeBodyLibOptions extends MakeBodyOptions {
-  /** where the body model asset is (default: /body_model/hm08_body_model.bin on the page's origin, in Node the package's copy). */
+  /** where the body model asset is (default: /body_model/hm08_body_model.bin.gz on the page's origin, in Node the package's copy). */
   bodyModelUrl?: string | URL;
 }
 
@@ -16,7 +17,7 @@ const loaded = new Map<string, Promise<LoadedBodyModel>>();
 export function cachedBodyModel(key: string, read: () => Promise<Uint8Array>): Promise<LoadedBodyModel> {
   let p = loaded.get(key);
   if (!p) {
-    p = read().then(prepareBodyModel);
+    p = read().then(inflateBodyModel).then(prepareBodyModel);
     p.catch(() => loaded.delete(key));
     loaded.set(key, p);
   }
