@@ -6,7 +6,7 @@ import type { FitReport, GirthTarget } from '../core/core';
 import { loadCoreNode } from '../core/node';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
 import { readGltf, type GltfReadResult } from '../io/gltf';
-import { garmentResources, readGarmentDocument, smoothNormals, type GarmentDocument } from '../io/garment_document';
+import { decodeUri, garmentResources, readGarmentDocument, smoothNormals, type GarmentDocument } from '../io/garment_document';
 import { parseObj, replaceObjPositions, writeObj } from '../io/obj';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
@@ -61,13 +61,9 @@ export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, '
 /** The files a garment refers to (buffers, images, .mtl, textures), read from beside it. */
 export function garmentResourcesOnDisk(path: string, bytes: Uint8Array): Promise<Record<string, Uint8Array>> {
   return garmentResources(basename(path), bytes, async (ref) => {
-    const file = join(dirname(path), safeDecode(ref).replace(/\\/g, '/'));
+    const file = join(dirname(path), decodeUri(ref).replace(/\\/g, '/'));
     return existsSync(file) && statSync(file).isFile() ? readFileSync(file) : undefined;
   });
-}
-
-function safeDecode(uri: string): string {
-  try { return decodeURIComponent(uri); } catch { return uri; }
 }
 
 /** Reads a garment file whole (its look kept for the output). */
@@ -145,7 +141,7 @@ function copyBeside(input: string, output: string, refs: string[], log: (line: s
   const from = dirname(resolve(input)), to = dirname(resolve(output));
   if (from === to) return;
   for (const ref of refs) {
-    const rel = safeDecode(ref).replace(/\\/g, '/');
+    const rel = decodeUri(ref).replace(/\\/g, '/');
     const src = join(from, rel), dst = join(to, rel);
     if (relative(to, dst).startsWith('..')) { log(`note: ${ref} is outside the garment's folder; not copied`); continue; }
     mkdirSync(dirname(dst), { recursive: true });

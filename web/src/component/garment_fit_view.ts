@@ -18,6 +18,7 @@
 import type { FitReport } from '../core/core';
 import { fitGarment, type FitGarmentOptions, type FitGarmentResult, type FitProgress } from '../lib/browser_fit';
 import type { SizeTable } from '../body_model/sizes';
+import { withMeshExtension } from '../io/read_mesh';
 import { garmentGlbMaps, garmentResources, readGarmentDocument, writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
 import type { GarmentLook } from '../viewer/garment_look';
 import { FitScene } from './fit_scene';
@@ -250,7 +251,7 @@ async function readDocument(url: string): Promise<GarmentDocument | null> {
     const r = await fetch(url);
     if (!r.ok || /^text\/html/i.test(r.headers.get('content-type') ?? '')) return null;
     const bytes = new Uint8Array(await r.arrayBuffer());
-    const name = withFormat(decodeURIComponent(new URL(url).pathname.split('/').pop() ?? '') || 'garment', bytes);
+    const name = withMeshExtension(decodeURIComponent(new URL(url).pathname.split('/').pop() ?? '') || 'garment', bytes);
     const resources = await garmentResources(name, bytes, async (ref) => {
       const f = await fetch(new URL(ref, url));
       return f.ok ? new Uint8Array(await f.arrayBuffer()) : undefined;
@@ -259,13 +260,6 @@ async function readDocument(url: string): Promise<GarmentDocument | null> {
   } catch {
     return null;
   }
-}
-
-// A name without a mesh extension (a blob: URL, an API route) gets one from the content.
-function withFormat(name: string, bytes: Uint8Array): string {
-  if (/\.(obj|glb|gltf)$/i.test(name)) return name;
-  if (bytes[0] === 0x67 && bytes[1] === 0x6c && bytes[2] === 0x54 && bytes[3] === 0x46) return `${name}.glb`;
-  return new TextDecoder().decode(bytes.subarray(0, 64)).trimStart()[0] === '{' ? `${name}.gltf` : `${name}.obj`;
 }
 
 // Metres per unit of the garment file: 1, unless the fit converted it (a file in cm or mm

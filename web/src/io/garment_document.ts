@@ -14,6 +14,7 @@ import { invertAffine, type Mat4 } from './mat4';
 import { objDocument, parseMtl } from './obj_document';
 import { gltfExternalUris } from './gltf';
 import { parseObj, toBytes } from './obj';
+import { looksLikeGlb } from './read_mesh';
 import { vertexNormals } from './normals';
 
 /** How one primitive of a written GLB maps to the fit mesh. */
@@ -76,16 +77,12 @@ function looksLikeImage(b: Uint8Array | null | undefined): boolean {
   return !!b && b.length > 8 && IMAGE_MAGIC.some(([, m]) => m.every((v, i) => b[i] === v));
 }
 
-function isGlb(b: Uint8Array): boolean {
-  return b.length >= 4 && b[0] === 0x67 && b[1] === 0x6c && b[2] === 0x54 && b[3] === 0x46;
-}
-
 /** Reads a garment .glb, .gltf or .obj given its name (format and messages) and its bytes. */
 export async function readGarmentDocument(name: string, input: FileInput, options: ReadGarmentOptions = {}): Promise<GarmentDocument> {
   const ext = (/\.([^./\\]+)$/.exec(name)?.[1] ?? '').toLowerCase();
   const bytes = toBytes(input);
   const resources = options.resources ?? {};
-  if (ext === 'obj' && !isGlb(bytes)) {
+  if (ext === 'obj' && !looksLikeGlb(bytes)) {
     const parsed = parseObj(bytes, name, { look: true });
     const made = objDocument(parsed, name, resources);
     return {
@@ -93,11 +90,11 @@ export async function readGarmentDocument(name: string, input: FileInput, option
       objText: new TextDecoder().decode(bytes), open: async () => objDocument(parsed, name, resources).document,
     };
   }
-  if (ext !== 'glb' && ext !== 'gltf' && !isGlb(bytes)) {
+  if (ext !== 'glb' && ext !== 'gltf' && !looksLikeGlb(bytes)) {
     throw new InputError(`${name}: unsupported garment format '${ext ? '.' + ext : '(no extension)'}' (use .obj, .glb or .gltf)`);
   }
   const jsonDoc = gltfJson(bytes, name, resources);
-  const open = async (logger = new NoteLogger()) => normalise(await readDocument(jsonDoc, name, logger), logger);
+  const open = async (logger = new NoteLogger()) => normalise(await readDocument(jsonDoc, name, logger));
   const logger = new NoteLogger();
   const doc = await open(logger);
   return { ...fromDocument(doc, name, logger.lines.map((l) => `${name}: ${l}`)), format: 'gltf', open: () => open() };
@@ -119,7 +116,7 @@ function gltfJson(bytes: Uint8Array, name: string, resources: Record<string, Uin
   let json: JsonDoc['json'];
   let binary: Uint8Array | undefined;
   try {
-    if (isGlb(bytes)) ({ json, binary } = splitGlb(bytes));
+    if (looksLikeGlb(bytes)) ({ json, binary } = splitGlb(bytes));
     else json = JSON.parse(new TextDecoder().decode(bytes));
   } catch (e) {
     if (e instanceof InputError) throw new InputError(`${name}: ${e.message}`);
@@ -140,20 +137,21 @@ function gltfJson(bytes: Uint8Array, name: string, resources: Record<string, Uin
       return;
     }
     if (b.uri.startsWith('data:')) return;
-    const file = resources[b.uri] ?? resources[safeDecode(b.uri)];
+    const file = resources[b.uri] ?? resources[decodeUri(b.uri)];
     if (!file) throw new InputError(`${name} refers to the external file '${b.uri}', which was not given (give the .bin beside the .gltf, or use a .glb)`);
     out.resources[b.uri] = file;
   });
   for (const img of json.images ?? []) {
     if (!img.uri || img.uri.startsWith('data:')) continue;
-    const file = resources[img.uri] ?? resources[safeDecode(img.uri)];
+    const file = resources[img.uri] ?? resources[decodeUri(img.uri)];
     if (file) out.resources[img.uri] = file;
     else { out.missingImages.push(img.uri); out.resources[img.uri] = new Uint8Array(0); }
   }
   return out;
 }
 
-function safeDecode(uri: string): string {
+/** A URI's %-escapes decoded, or the URI as it is when they are malformed. */
+export function decodeUri(uri: string): string {
   try { return decodeURIComponent(uri); } catch { return uri; }
 }
 
@@ -221,7 +219,7 @@ function sceneNodes(doc: Document): Node[] {
 
 // A mesh used by several nodes is copied for each further node, so that every instance fits
 // (and is written) on its own. The same every time: the maps of the first read hold for all.
-function normalise(doc: Document, _logger: NoteLogger): Document {
+function normalise(doc: Document): Document {
   const seen = new Set<unknown>();
   for (const node of sceneNodes(doc)) {
     const mesh = node.getMesh();
@@ -529,8 +527,8 @@ export async function garmentResources(name: string, input: FileInput,
     const files = await Promise.all(refs.map((r) => read(r).catch(() => undefined)));
     refs.forEach((r, i) => { if (files[i]) out[r] = files[i]!; });
   };
-  if (ext === 'gltf' && !isGlb(bytes)) await take(gltfExternalUris(bytes, name));
-  else if (ext === 'obj' && !isGlb(bytes)) {
+  if (ext === 'gltf' && !looksLikeGlb(bytes)) await take(gltfExternalUris(bytes, name));
+  else if (ext === 'obj' && !looksLikeGlb(bytes)) {
     const libs = [...new TextDecoder().decode(bytes).matchAll(/^[ \t]*mtllib[ \t]+(.+?)[ \t]*\r?$/gm)].map((m) => m[1]);
     await take(libs);
     const maps = libs.flatMap((l) => (out[l] ? parseMtl(new TextDecoder().decode(out[l])) : []).flatMap((m) => (m.diffuseMap ? [m.diffuseMap] : [])));

@@ -15,10 +15,22 @@ export interface ReadMeshResult {
   notes: string[];
 }
 
-function looksLikeGlb(input: FileInput): boolean {
+/** The bytes start with the GLB magic, "glTF". */
+export function looksLikeGlb(input: FileInput): boolean {
   if (typeof input === 'string') return false;
   const b = input instanceof Uint8Array ? input : new Uint8Array(input);
   return b.length >= 4 && b[0] === 0x67 && b[1] === 0x6c && b[2] === 0x54 && b[3] === 0x46; // "glTF"
+}
+
+/**
+ * `name`, or `name` with the extension its content calls for when it has none of .obj, .glb,
+ * .gltf (a blob: URL, an API route): GLB by its magic, glTF JSON by its `{`, OBJ otherwise.
+ */
+export function withMeshExtension(name: string, input: FileInput): string {
+  if (/\.(obj|glb|gltf)$/i.test(name)) return name;
+  if (looksLikeGlb(input)) return `${name}.glb`;
+  const head = typeof input === 'string' ? input.slice(0, 64) : new TextDecoder().decode((input instanceof Uint8Array ? input : new Uint8Array(input)).subarray(0, 64));
+  return head.trimStart()[0] === '{' ? `${name}.gltf` : `${name}.obj`;
 }
 
 /** Reads an .obj, .glb or .gltf file given its name (for the format and messages) and contents. */

@@ -4,7 +4,7 @@
 import { CoreError, type GarmentFitCore } from '../core/core';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
 import { gltfExternalUris, type BindPose, type BodySkin } from '../io/gltf';
-import { readMesh } from '../io/read_mesh';
+import { readMesh, withMeshExtension } from '../io/read_mesh';
 import { garmentFromMesh, garmentResources, readGarmentDocument, type GarmentDocument } from '../io/garment_document';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type FileInput, type MeshData, type SkeletonData } from '../io/types';
@@ -97,28 +97,17 @@ async function readMeshInput(m: WireMesh, env: FitHostEnvironment): Promise<Name
     const bytes = await Promise.all(uris.map((u) => env.readBytes(new URL(u, m.url).href)));
     externalBuffers = Object.fromEntries(uris.map((u, i) => [u, bytes[i]]));
   }
-  const r = readMesh(withFormat(name, input), input, { externalBuffers });
+  const r = readMesh(withMeshExtension(name, input), input, { externalBuffers });
   return { mesh: r.mesh, skeleton: r.skeleton, name, ...(r.skin && { skin: r.skin }), ...(r.bindPose && { bindPose: r.bindPose }) };
 }
 
 async function readGarmentInput(m: WireMesh, env: FitHostEnvironment): Promise<{ document: GarmentDocument; name: string }> {
   if (m.kind === 'mesh') return { document: garmentFromMesh(m.mesh, m.name), name: m.name };
   const { input, name } = await readFile(m, env);
-  const named = withFormat(name, input);
+  const named = withMeshExtension(name, input);
   // A file fetched from a URL brings what it refers to (buffers, textures, .mtl) from beside it.
   const resources = m.kind === 'url' ? await garmentResources(named, input, (ref) => env.readBytes(new URL(ref, m.url).href)) : {};
   return { document: await readGarmentDocument(named, input, { resources }), name };
-}
-
-const GLB_MAGIC = [0x67, 0x6c, 0x54, 0x46]; // "glTF"
-
-// Bytes or a URL without a mesh extension (a blob: URL, an API route): the format from the content.
-function withFormat(name: string, input: FileInput): string {
-  if (/\.(obj|glb|gltf)$/i.test(name)) return name;
-  const head = typeof input === 'string' ? new TextEncoder().encode(input.slice(0, 64)) : new Uint8Array(input instanceof Uint8Array ? input.subarray(0, 64) : input.slice(0, 64));
-  if (GLB_MAGIC.every((b, i) => head[i] === b)) return `${name}.glb`;
-  const first = new TextDecoder().decode(head).trimStart()[0];
-  return first === '{' ? `${name}.gltf` : `${name}.obj`;
 }
 
 async function readSkeleton(s: WireFile | { kind: 'skeleton'; skeleton: SkeletonData; name: string }, env: FitHostEnvironment): Promise<SkeletonData> {
