@@ -18,7 +18,7 @@ target_link_libraries(gfcore PUBLIC Eigen3::Eigen)
 target_compile_definitions(gfcore PUBLIC EIGEN_MPL2_ONLY)
 
 if(EMSCRIPTEN)
-  # Exceptions are caught at the boundary and returned as status codes (TOOLCHAIN.md).
+  # Exceptions are caught at the boundary and returned as status codes (docs/toolchain.md).
   target_compile_options(gfcore PUBLIC -fexceptions)
   target_link_options(gfcore PUBLIC -fexceptions)
   add_executable(garment_fit_core ${CMAKE_SOURCE_DIR}/wasm-core/src/boundary.cpp)

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The whole test suite: native unit tests (ctest), the WASM build, then Vitest in Node
-# (unit + WASM core), the browser end-to-end tests in headless Chromium, and the packed package.
+# The whole test suite: the core's structure check, native unit tests (ctest), the WASM build,
+# then Vitest in Node (unit + WASM core), the browser end-to-end tests in headless Chromium, and the packed package.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+node scripts/check-core.mjs   # the core's sizes, include layers and C++/TypeScript contract (fast)
 bash scripts/test-native.sh
 bash scripts/build-wasm.sh
 npx tsc --noEmit -p tsconfig.json

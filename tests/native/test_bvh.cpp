@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "bvh.h"
+#include "inside_test.h"
 #include "test_meshes.h"
 
 namespace {

@@ -1,7 +1,8 @@
 // The one boundary between the core and JavaScript: plain extern "C" functions over typed
 // arrays, opaque integer handles for sessions, and status codes (0 = ok) with the message of
 // the last failure in gf_last_error(). No exception crosses it. The TypeScript side of this
-// contract is web/src/core/core.ts; keep the two in step.
+// contract is web/src/core/core.ts and garment_fit_core.d.mts: scripts/check-core.mjs (npm run
+// check:core) checks them against the status and stage enums and the exports here.
 #include <cstdint>
 #include <memory>
 #include <new>
@@ -235,10 +236,11 @@ GF_EXPORT int gf_girth_curve(int h, const double* plane, int ncontrol, double* c
   });
 }
 
-// stage: 0 prepare, 1 align, 2 adjust (penetrations, ease), 3 metrics.
+// stage: a gf::Stage by number (fit.h; adjust covers penetrations and ease).
 GF_EXPORT int gf_run(int h, int stage) {
   return guarded([&] {
-    if (stage < 0 || stage > 3) throw gf::Error(gf::Status::invalid_argument, "unknown stage");
+    if (stage < int(gf::Stage::prepare) || stage > int(gf::Stage::metrics))
+      throw gf::Error(gf::Status::invalid_argument, "unknown stage");
     session(h).run(gf::Stage(stage));
   });
 }
@@ -275,7 +277,7 @@ GF_EXPORT int gf_skin_weights(int h, const int32_t* body_joint, const double* bo
   });
 }
 
-// DESIGN.md's metrics of garment positions V (input vertex order) on the session's body;
+// The metrics (docs/metrics.md) of garment positions V (input vertex order) on the session's body;
 // gf_measured_json() then gives them as JSON, valid until the next call.
 GF_EXPORT int gf_measure(int h, const double* V, int nv) {
   return guarded([&] { g_measured = session(h).measure_json(positions(V, nv)); });

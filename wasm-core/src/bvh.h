@@ -1,7 +1,11 @@
 // Bounding volume hierarchy over the triangles of a mesh: closest points, ray casts and
 // radius queries (matching pairs §5.2, penetration §5.3, embedding §4.1, metrics, picking).
+// Inside/outside and signed distance over it: inside_test.h.
 #pragma once
 #include <limits>
+#include <utility>
+#include <vector>
+
 #include "types.h"
 
 namespace gf {
@@ -66,7 +70,9 @@ class TriangleBvh {
   const MatX3i& triangles() const { return F_; }
 
  private:
-  friend class InsideTest;   // walks the hierarchy for the winding number
+  friend class InsideTest;   // walks the hierarchy for the winding number (inside_test.h)
+  // Depth of a walk's explicit stack: > the build's deepest SAH path (40) + log2(INT_MAX) + 2.
+  static constexpr int kStackSize = 256;
   // 32 bytes, so that the two children (always adjacent) share one cache line. Boxes are in
   // float, rounded outwards, so they stay conservative.
   struct Node {
@@ -92,57 +98,45 @@ class TriangleBvh {
   double scale_ = 1;             // bounding box diagonal, for relative tolerances
 };
 
-// Robust inside/outside queries against a closed (or nearly closed) surface.
-class InsideTest {
- public:
-  InsideTest() = default;
-  explicit InsideTest(const TriMesh& mesh);
-  const TriangleBvh& bvh() const { return bvh_; }
-  // Signed distance: negative inside. Sign by angle-weighted pseudo-normals at the closest
-  // feature (exact for watertight meshes), or by the winding number where the mesh is open.
-  // \note When nothing lies within max_distance, returns +-max_distance (sign from the winding
-  //       number) and leaves closest->triangle = -1.
-  double signed_distance(const Vec3& p, ClosestPoint* closest = nullptr,
-                         double max_distance = std::numeric_limits<double>::infinity()) const;
-  // Generalized winding number (about 1 inside, 0 outside), for meshes with holes.
-  // Hierarchical: far nodes by their area-weighted normal dipole (Barill et al. 2018).
-  double winding_number(const Vec3& p) const;
-  // Exact generalized winding number (Jacobson et al. 2013): sum over every triangle. O(#F).
-  double winding_number_exact(const Vec3& p) const;
-  bool inside(const Vec3& p) const { return signed_distance(p) < 0; }
-  // Every edge has exactly two faces, used once in each direction (pseudo-normal signs exact).
-  bool watertight() const { return watertight_; }
-  // Triangles of a watertight mesh that lie inside another part of it (self-intersections:
-  // toes, armpits, seated thighs) or cross one; near them the sign comes from the winding number.
-  int buried_triangles() const { return buried_count_; }
-  bool buried(int triangle) const { return buried_[size_t(triangle)] != 0; }
-  // Closest point on the triangles no other part buries: the way out for a point inside the
-  // body under a buried sheet (a seated thigh inside the belly), whose plain closest point is
-  // on that sheet. The plain closest point where nothing is buried.
-  ClosestPoint closest_exposed(const Vec3& p,
-                               double max_distance = std::numeric_limits<double>::infinity()) const;
-  // Where p, inside with `closest` its closest point, gets out: `closest`, or the closest
-  // exposed point when `closest` lies on a buried sheet.
-  ClosestPoint way_out(const Vec3& p, const ClosestPoint& closest) const;
-
- private:
-  TriangleBvh bvh_;
-  MatX3 face_normal_;
-  MatX3 vertex_pseudo_normal_;
-  MatX3 edge_pseudo_normal_;     // row 3 f + k: edge F(f,k) -> F(f,(k+1)%3), sum of face normals
-  bool watertight_ = false;
-  std::vector<char> buried_;     // per triangle (see buried_triangles())
-  int buried_count_ = 0;
-  void find_buried(const std::vector<int>& neighbour);
-  // Per BVH node, for the far-field expansion of the winding number (Barill et al. 2018):
-  // area-weighted normal N = sum a_t n_t, area-weighted centre c, radius r around c, and the
-  // second-order moment C = sum a_t (centroid_t - c) n_t^T.
-  struct WindingNode {
-    Vec3 normal, centre;
-    double radius = 0;
-    Eigen::Matrix3d moment;
+// Defined here for the walks in bvh.cpp and inside_test.cpp, which both instantiate it.
+template <class Visit>
+void TriangleBvh::visit_overlapping_leaves(const char* live, Visit visit) const {
+  auto overlap = [](const Node& x, const Node& y) {
+    for (int k = 0; k < 3; ++k)
+      if (x.lo[k] > y.hi[k] || y.lo[k] > x.hi[k]) return false;
+    return true;
   };
-  std::vector<WindingNode> winding_nodes_;
-};
+  // Node pairs to visit; (a, a) stands for the pairs within a.
+  std::vector<std::pair<int, int>> stack{{0, 0}};
+  while (!stack.empty()) {
+    const auto [u, v] = stack.back();
+    stack.pop_back();
+    if (live && !live[u] && !live[v]) continue;
+    const Node& x = nodes_[u];
+    const Node& y = nodes_[v];
+    if (u == v) {
+      if (x.leaf()) {
+        for (int i = x.index; i < x.index + x.count; ++i)
+          for (int j = i + 1; j < x.index + x.count; ++j) visit(i, j);
+      } else {
+        stack.push_back({x.index, x.index});
+        stack.push_back({x.index + 1, x.index + 1});
+        stack.push_back({x.index, x.index + 1});
+      }
+      continue;
+    }
+    if (!overlap(x, y)) continue;
+    if (x.leaf() && y.leaf()) {
+      for (int i = x.index; i < x.index + x.count; ++i)
+        for (int j = y.index; j < y.index + y.count; ++j) visit(i, j);
+    } else if (!x.leaf() && (y.leaf() || u < v)) {   // descend one side (a parent first)
+      stack.push_back({x.index, v});
+      stack.push_back({x.index + 1, v});
+    } else {
+      stack.push_back({u, y.index});
+      stack.push_back({u, y.index + 1});
+    }
+  }
+}
 
 }  // namespace gf

@@ -23,7 +23,7 @@
 #include <set>
 #include <vector>
 
-#include "bvh.h"
+#include "inside_test.h"
 #include "types.h"
 
 namespace gf {

@@ -4,27 +4,13 @@
 #include <cmath>
 #include <sstream>
 
-#include "laplacian.h"
 #include "loading_regions.h"
+#include "mesh_geometry.h"
+#include "report.h"
 
 namespace gf {
 
 namespace {
-
-void append_metrics_json(std::ostream& out, const FitMetrics& m) {
-  out << "{\"garment_inside_body\":" << m.garment_inside_body
-      << ",\"body_outside_garment\":" << m.body_outside_garment
-      << ",\"body_covered_vertices\":" << m.body_covered_vertices
-      << ",\"body_poking_through\":" << m.body_poking_through
-      << ",\"edge_strain_mean\":" << m.edge_strain_mean
-      << ",\"edge_strain_p95\":" << m.edge_strain_p95
-      << ",\"flipped_faces\":" << m.flipped_faces << ",\"flipped_faces_local\":" << m.flipped_faces_local
-      << ",\"body_crossing_edges\":" << m.body_crossing_edges
-      << ",\"self_crossing_edges_new\":" << m.self_crossing_edges_new << ",\"gap_median_mm\":" << m.gap_median_mm
-      << ",\"loading_contact_mm\":" << m.loading_contact_mm
-      << ",\"loading_vertices\":" << m.loading_vertices << "}";
-}
-
 
 using Clock = std::chrono::steady_clock;
 
@@ -33,9 +19,9 @@ using Clock = std::chrono::steady_clock;
 // 40 meets +2/+4/+8 cm targets within 0.4 mm on the procedural cylinder, while still bowing to penetration fixes.
 constexpr double kGirthLambda = 40.0;
 
-// The fit warns that the body cuts into itself when penetrations exceed this share (DESIGN's
-// bound) and at least kCutTriangles buried body triangles lie within kCutReach_m of the garment
-// (a few buried ones, between touching fingers, are common and harmless).
+// The fit warns that the body cuts into itself when penetrations exceed this share (the bound
+// of docs/metrics.md) and at least kCutTriangles buried body triangles lie within kCutReach_m
+// of the garment (a few buried ones, between touching fingers, are common and harmless).
 constexpr double kPenetrationNote = 0.005;
 constexpr int kCutTriangles = 20;
 constexpr double kCutReach_m = 0.02;
@@ -83,19 +69,15 @@ Eigen::AlignedBox3d bounds(const MatX3& V) {
   return box;
 }
 
-void append_json_number(std::ostringstream& out, double v) {
-  if (std::isfinite(v)) out << v; else out << "null";
-}
-
 }  // namespace
 
 void Fitter::set_body(TriMesh body) {
   check_mesh(body, "body");
   warnings_.clear();
   body_ = std::move(body);
-  support_ready_ = false;
   if (!regions_given_) region_t_.resize(0);
-  invalidate(Stage::prepare);
+  invalidate(Step::support);
+  invalidate(Step::prepare);
 }
 
 void Fitter::set_body_skeleton(Skeleton skeleton) {
@@ -126,28 +108,26 @@ void Fitter::set_body_skeleton(Skeleton skeleton) {
     garment_skeleton_set_ = false;
   }
   if (!regions_given_) region_t_.resize(0);
-  support_t_ready_ = false;
-  invalidate(Stage::prepare);
+  invalidate(Step::support_regions);
+  invalidate(Step::prepare);
 }
 
 void Fitter::add_under_layer(TriMesh layer) {
   check_mesh(layer, "under layer");
   under_.push_back(std::move(layer));
-  support_ready_ = false;
-  invalidate(Stage::adjust);
+  invalidate(Step::support);
 }
 
 void Fitter::clear_under_layers() {
   under_.clear();
-  support_ready_ = false;
-  invalidate(Stage::adjust);
+  invalidate(Step::support);
 }
 
 void Fitter::set_garment(TriMesh garment) {
   check_mesh(garment, "garment");
   garment_ = std::move(garment);
   rest_garment_.reset();
-  invalidate(Stage::prepare);
+  invalidate(Step::prepare);
 }
 
 void Fitter::set_garment_skeleton(const MatX3& head, const MatX3& tail) {
@@ -159,8 +139,7 @@ void Fitter::set_garment_skeleton(const MatX3& head, const MatX3& tail) {
   garment_skeleton_.tail = tail;
   garment_skeleton_set_ = true;
   embedding_ = Embedding{garment_skeleton_, std::vector<bool>(head.rows(), true)};
-  deformer_ready_ = false;
-  invalidate(Stage::align);
+  invalidate(Step::deformer);
 }
 
 const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const MatX3* rest_tail,
@@ -182,7 +161,7 @@ const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const Mat
                                                 " vertices, the body " + std::to_string(body_.V.rows()));
     rest_inside = std::make_unique<InsideTest>(TriMesh{*rest_body, body_.F});
   }
-  if (done_ < 1) prepare();
+  if (dirty(Step::prepare)) prepare();
   // The body's inside test (with its under layers, or the body at rest) tells the height the
   // garment was made for.
   support();
@@ -190,8 +169,7 @@ const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const Mat
                                          rest_inside ? rest_inside.get() : support_inside_.get());
   garment_skeleton_ = embedding_.skeleton;
   garment_skeleton_set_ = true;
-  deformer_ready_ = false;
-  invalidate(Stage::align);
+  invalidate(Step::deformer);
   return embedding_;
 }
 
@@ -201,15 +179,14 @@ const Embedding& Fitter::embed_garment_skeleton(const MatX3& head, const MatX3& 
   check_skeleton_shape(head, tail, body_skeleton_.size(), "garment skeleton");
   if (!view.allFinite() || view.norm() < 1e-12)
     throw Error(Status::invalid_argument, "view direction must be a non-zero vector");
-  if (done_ < 1) prepare();
+  if (dirty(Step::prepare)) prepare();
   Skeleton guess = body_skeleton_;
   guess.head = head;
   guess.tail = tail;
   embedding_ = embed_skeleton(garment_bvh_, guess, body_skeleton_, view.normalized());
   garment_skeleton_ = embedding_.skeleton;
   garment_skeleton_set_ = true;
-  deformer_ready_ = false;
-  invalidate(Stage::align);
+  invalidate(Step::deformer);
   return embedding_;
 }
 
@@ -227,8 +204,7 @@ void Fitter::set_regions(VecX t) {
     region_t_ = std::move(t);
     regions_given_ = true;
   }
-  support_t_ready_ = false;
-  invalidate(Stage::adjust);
+  invalidate(Step::support_regions);
 }
 
 void Fitter::set_girths(std::vector<GirthTarget> girths) {
@@ -237,9 +213,7 @@ void Fitter::set_girths(std::vector<GirthTarget> girths) {
       throw Error(Status::invalid_argument, "girth plane needs a finite point and a non-zero normal");
   girths_ = std::move(girths);
   // The penetration-free fit without girths stays valid: only the ease pass re-runs.
-  const bool keep = plain_adjusted_ready_;
-  invalidate(Stage::adjust);
-  plain_adjusted_ready_ = keep;
+  invalidate(Step::adjust);
 }
 
 void Fitter::set_option(const std::string& name, double value) {
@@ -248,36 +222,31 @@ void Fitter::set_option(const std::string& name, double value) {
     if (value != 0 && (value < 1e-3 || value > 1.0))
       throw Error(Status::invalid_argument, "voxel_size_m must be between 0.001 and 1 (or 0: automatic)");
     options_.voxel_size_m = value;
-    invalidate(Stage::prepare);
+    invalidate(Step::prepare);
   } else if (name == "max_penetration_iterations") {
     options_.max_penetration_iterations = std::clamp(int(value), 0, 100);
-    invalidate(Stage::adjust);
+    invalidate(Step::plain_adjust);
   } else if (name == "penetration_offset_m") {
     options_.penetration_offset_m = std::clamp(value, 0.0, 0.05);
-    invalidate(Stage::adjust);
+    invalidate(Step::plain_adjust);
   } else if (name == "cover_depth_m") {
     options_.cover_depth_m = std::clamp(value, 0.0, 0.1);
-    invalidate(Stage::adjust);
+    invalidate(Step::plain_adjust);
   } else if (name == "rigidity_passes") {
     options_.rigidity_passes = std::clamp(int(value), 0, 50);
-    invalidate(Stage::align);
+    invalidate(Step::align);
   } else if (name == "resolve_self_crossings") {
     options_.resolve_self_crossings = value != 0;
-    invalidate(Stage::adjust);
+    invalidate(Step::plain_adjust);
   } else if (name == "drape" || name == "drape_steps" || name == "drape_time_ms") {
     if (name == "drape") options_.drape = value != 0;
     else if (name == "drape_steps") options_.drape_steps = std::clamp(int(value), 1, 100000);
     else options_.drape_time_ms = std::clamp(value, 1.0, 3.6e6);
     // The fit stays; only the drape re-runs (or the fit comes back when it is switched off).
-    if (done_ >= 3) {
-      welded_result_ = welded_fit_;
-      result_ = unweld(welded_, welded_fit_);
-      draped_ = false;
-      done_ = 3;
-    }
+    invalidate(Step::drape);
   } else if (name == "weld_tolerance_m") {
     options_.weld_tolerance_m = std::clamp(value, 0.0, 0.01);
-    invalidate(Stage::prepare);
+    invalidate(Step::prepare);
   } else {
     throw Error(Status::invalid_argument, "unknown option '" + name + "'");
   }
@@ -289,10 +258,61 @@ void Fitter::require_inputs() const {
   if (body_skeleton_.size() == 0) throw Error(Status::not_ready, "no body skeleton was set");
 }
 
-void Fitter::invalidate(Stage from) {
-  done_ = std::min(done_, int(from));
-  if (from <= Stage::adjust) plain_adjusted_ready_ = false;
-  if (from <= Stage::prepare) deformer_ready_ = adjuster_ready_ = false;
+namespace {
+
+// The steps each step is built from (Fitter::Step's order; all come before it).
+template <class Step>
+std::vector<Step> built_from(Step s) {
+  switch (s) {
+    case Step::support_regions: return {Step::support};
+    case Step::deformer: return {Step::prepare};
+    case Step::adjuster: return {Step::prepare};
+    case Step::align: return {Step::deformer};
+    case Step::plain_adjust: return {Step::support, Step::support_regions, Step::align, Step::adjuster};
+    case Step::adjust: return {Step::plain_adjust};
+    case Step::drape: return {Step::adjust};
+    case Step::metrics: return {Step::adjust, Step::drape};
+    default: return {};
+  }
+}
+
+}  // namespace
+
+void Fitter::invalidate(Step from) {
+  dirty_[size_t(from)] = true;
+  // Steps come after those they are built from: one pass in order spreads the change.
+  for (int s = int(from) + 1; s < int(Step::count); ++s)
+    for (const Step input : built_from(Step(s)))
+      if (dirty(input)) dirty_[size_t(s)] = true;
+}
+
+Fitter::Step Fitter::step(Stage s) {
+  switch (s) {
+    case Stage::prepare: return Step::prepare;
+    case Stage::align: return Step::align;
+    case Stage::adjust: return Step::adjust;
+    case Stage::metrics: return Step::metrics;
+  }
+  throw Error(Status::invalid_argument, "unknown stage");
+}
+
+int Fitter::stages_done() const {
+  int done = 0;
+  for (const Stage s : {Stage::prepare, Stage::align, Stage::adjust, Stage::metrics}) {
+    if (dirty(step(s))) break;
+    ++done;
+  }
+  return done;
+}
+
+const MatX3& Fitter::welded_result() const {
+  if (!dirty(Step::drape)) return draped_;
+  return adjusted_.rows() ? adjusted_ : aligned_;
+}
+
+MatX3 Fitter::result() const {
+  const MatX3& welded = welded_result();
+  return welded.rows() ? unweld(welded_, welded) : MatX3();
 }
 
 const VecX& Fitter::region_t() {
@@ -300,7 +320,7 @@ const VecX& Fitter::region_t() {
     const auto t0 = Clock::now();
     try {
       // The support's BVH is the body's when there are no under layers.
-      const TriangleBvh* bvh = under_.empty() && support_ready_ ? &support_inside_->bvh() : nullptr;
+      const TriangleBvh* bvh = under_.empty() && !dirty(Step::support) ? &support_inside_->bvh() : nullptr;
       region_t_ = combine_regions(default_loading_regions(body_, body_skeleton_, bvh),
                                   int(body_.V.rows()));
     } catch (const Error& e) {
@@ -314,7 +334,7 @@ const VecX& Fitter::region_t() {
 }
 
 const TriMesh& Fitter::support() {
-  if (!support_ready_) {
+  if (dirty(Step::support)) {
     // The body plus the under layers (§6): one surface the garment must stay outside of.
     const auto t0 = Clock::now();
     int nv = int(body_.V.rows()), nf = int(body_.F.rows());
@@ -338,14 +358,13 @@ const TriMesh& Fitter::support() {
     // Built once per body and layers: region edits do not touch these.
     support_inside_ = std::make_unique<InsideTest>(support_);
     support_normals_ = vertex_normals(support_.V, support_.F);
-    support_ready_ = true;
+    built(Step::support);
     timings_ms_["body_bvh"] = ms_since(t0);   // and its inside test, once per body and layers
     int buried = 0;
     for (int f = 0; f < body_.F.rows(); ++f) buried += support_inside_->buried(f);
     counts_["body_buried_triangles"] = buried;
-    support_t_ready_ = false;
   }
-  if (!support_t_ready_) {
+  if (dirty(Step::support_regions)) {
     const VecX& t = region_t();
     support_t_.resize(support_.V.rows());
     support_t_.head(body_.V.rows()) = t;
@@ -356,7 +375,7 @@ const TriMesh& Fitter::support() {
         for (int k = 0; k < 3; ++k) ti += c.bary[k] * t[body_.F(c.triangle, k)];
       support_t_[body_.V.rows() + Eigen::Index(i)] = ti;
     }
-    support_t_ready_ = true;
+    built(Step::support_regions);
   }
   return support_;
 }
@@ -396,16 +415,18 @@ void Fitter::prepare() {
   counts_["voxels"] = volume_.valid_voxels;
   counts_["tets"] = double(volume_.T.rows());
   counts_["tet_vertices"] = double(volume_.V.rows());
-  deformer_ready_ = adjuster_ready_ = false;
-  done_ = 1;
+  // Positions of the garment as it was welded before mean nothing now.
+  aligned_.resize(0, 3);
+  adjusted_.resize(0, 3);
+  built(Step::prepare);
 }
 
 void Fitter::align() {
-  if (!deformer_ready_) {
+  if (dirty(Step::deformer)) {
     const auto t0 = Clock::now();
     if (!deformer_) deformer_ = std::make_unique<SkeletonDeformer>();
     deformer_->precompute(volume_, garment_skeleton_, mean_edge_length(welded_.mesh));
-    deformer_ready_ = true;
+    built(Step::deformer);
     timings_ms_["align_precompute"] = ms_since(t0);
     counts_["active_bones"] = double(deformer_->active_bones().size());
     counts_["skeleton_constraints"] = deformer_->constraint_count();
@@ -418,18 +439,17 @@ void Fitter::align() {
   timings_ms_["align_solve"] = ms_since(t0);
   // Inverted tets are what folds a garment at an armpit or crotch: count them.
   counts_["inverted_tets"] = int(inverted_tets(volume_.T, tet_positions).size());
-  welded_result_ = aligned_;
-  result_ = unweld(welded_, aligned_);
-  done_ = 2;
+  adjusted_.resize(0, 3);   // an adjustment of the last alignment
+  built(Step::align);
 }
 
 void Fitter::adjust() {
   const TriMesh& support_mesh = support();
   auto t0 = Clock::now();
-  if (!adjuster_ready_) {
+  if (dirty(Step::adjuster)) {
     adjuster_ = std::make_unique<LocalAdjuster>();
     adjuster_->precompute(welded_.mesh);
-    adjuster_ready_ = true;
+    built(Step::adjuster);
     timings_ms_["adjust_precompute"] = ms_since(t0);
     t0 = Clock::now();
   }
@@ -438,10 +458,10 @@ void Fitter::adjust() {
   opts.offset_m = options_.penetration_offset_m;
   opts.cover_depth_m = options_.cover_depth_m;
   opts.resolve_self_crossings = options_.resolve_self_crossings;
-  if (!plain_adjusted_ready_) {
+  if (dirty(Step::plain_adjust)) {
     plain_adjusted_ = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
                                         support_t_, opts, {}, &adjust_report_);
-    plain_adjusted_ready_ = true;
+    built(Step::plain_adjust);
     plain_report_ = adjust_report_;
     timings_ms_["adjust"] = ms_since(t0);
     timings_ms_["adjust_match"] = adjust_report_.ms_match;
@@ -494,11 +514,8 @@ void Fitter::adjust() {
   counts_["self_crossings"] = adjust_report_.self_crossings;
   counts_["apart_constraints"] = adjust_report_.apart_constraints;
   counts_["loading_constraints"] = adjust_report_.loading_constraints;
-  welded_result_ = adjusted;
-  welded_fit_ = adjusted;
-  draped_ = false;
-  result_ = unweld(welded_, adjusted);
-  done_ = 3;
+  adjusted_ = adjusted;
+  built(Step::adjust);
 }
 
 void Fitter::drape() {
@@ -509,29 +526,29 @@ void Fitter::drape() {
   o.max_time_ms = options_.drape_time_ms;
   // The loading regions carry the garment: a vertex lying on the support (within
   // kDrapePinReach_m) is pinned where the fit put it, as strongly as the region's t there.
-  const int n = int(welded_fit_.rows());
+  const int n = int(adjusted_.rows());
   VecX pins = VecX::Zero(n);
   for (int i = 0; i < n; ++i) {
-    const ClosestPoint cp = support_inside_->bvh().closest(welded_fit_.row(i), kDrapePinReach_m);
+    const ClosestPoint cp = support_inside_->bvh().closest(adjusted_.row(i), kDrapePinReach_m);
     if (cp.triangle < 0) continue;
     for (int k = 0; k < 3; ++k) pins[i] += cp.bary[k] * support_t_[support_.F(cp.triangle, k)];
   }
   Drape d;
   d.precompute(welded_.mesh, pins, support_inside_.get(), o);
-  d.start(welded_fit_);
+  d.start(adjusted_);
   drape_report_ = d.run();
-  welded_result_ = d.positions();
-  result_ = unweld(welded_, welded_result_);
-  drape_metrics_before_ = measure_fit(garment_, unweld(welded_, welded_fit_), support_, *support_inside_, support_t_, &designed_garment());
+  draped_ = d.positions();
+  drape_metrics_before_ = measure_fit(garment_, unweld(welded_, adjusted_), support_, *support_inside_, support_t_, &designed_garment());
   counts_["drape_pinned_vertices"] = double((pins.array() > 0).count());
   timings_ms_["drape"] = ms_since(t0);
-  draped_ = true;
-  done_ = 3;
+  built(Step::drape);
 }
 
 SkinWeights Fitter::skin_weights(const SkinWeights& body) {
   require_inputs();
-  if (result_.rows() != garment_.V.rows())
+  const MatX3& fitted = welded_result();
+  if (fitted.rows() == 0 || fitted.rows() != welded_.mesh.V.rows() ||
+      welded_.to_welded.size() != garment_.V.rows())
     throw Error(Status::not_ready, "no fitted result yet (run a stage first)");
   if (body.joint.rows() == body_.V.rows() && body.joint.size() &&
       (body.joint.minCoeff() < 0 || body.joint.maxCoeff() >= body_skeleton_.size()))
@@ -542,9 +559,10 @@ SkinWeights Fitter::skin_weights(const SkinWeights& body) {
   TriangleBvh body_only;
   if (!under_.empty()) body_only = TriangleBvh(body_);
   const TriangleBvh& bvh = under_.empty() ? support_inside_->bvh() : body_only;
-  const SkinWeights w = transfer_skin_weights(TriMesh{welded_result_, welded_.mesh.F}, body_, bvh, body);
-  SkinWeights out{MatX4i(result_.rows(), 4), MatX4(result_.rows(), 4)};
-  for (int i = 0; i < result_.rows(); ++i) {
+  const SkinWeights w = transfer_skin_weights(TriMesh{fitted, welded_.mesh.F}, body_, bvh, body);
+  const int n = int(garment_.V.rows());
+  SkinWeights out{MatX4i(n, 4), MatX4(n, 4)};
+  for (int i = 0; i < n; ++i) {
     out.joint.row(i) = w.joint.row(welded_.to_welded[i]);
     out.weight.row(i) = w.weight.row(welded_.to_welded[i]);
   }
@@ -571,18 +589,19 @@ void Fitter::measure() {
   support();
   const auto t0 = Clock::now();
   // Measured against what the garment must stay outside of: the body and its under layers.
-  metrics_ = measure_fit(garment_, result_, support_, *support_inside_, support_t_, &designed_garment());
+  const MatX3 fitted = result();
+  metrics_ = measure_fit(garment_, fitted, support_, *support_inside_, support_t_, &designed_garment());
   // Where the body cuts into itself under the garment (arms posed into the torso), cloth
   // between the two parts is inside one of them whatever the fit does: say so when the numbers
   // show penetrations, so that the user fixes the pose rather than the garment.
   fit_warnings_.clear();
   if (metrics_.garment_inside_body > kPenetrationNote || metrics_.body_poking_through > kPenetrationNote) {
-    const TriangleBvh fitted(TriMesh{result_, garment_.F});
+    const TriangleBvh fitted_bvh(TriMesh{fitted, garment_.F});
     int cut = 0;
     for (int f = 0; f < body_.F.rows(); ++f) {
       if (!support_inside_->buried(f)) continue;
       const Vec3 c = (body_.V.row(body_.F(f, 0)) + body_.V.row(body_.F(f, 1)) + body_.V.row(body_.F(f, 2))) / 3.0;
-      cut += fitted.closest(c, kCutReach_m).triangle >= 0;
+      cut += fitted_bvh.closest(c, kCutReach_m).triangle >= 0;
     }
     if (cut >= kCutTriangles)
       fit_warnings_.push_back(
@@ -592,7 +611,7 @@ void Fitter::measure() {
           "apart for a clean fit");
   }
   timings_ms_["metrics"] = ms_since(t0);
-  done_ = 4;
+  built(Step::metrics);
 }
 
 void Fitter::run(Stage last) {
@@ -603,19 +622,19 @@ void Fitter::run(Stage last) {
                          "adjust_detect", "adjust_solve", "ease", "ease_detect", "ease_solve",
                          "metrics", "drape"})
     timings_ms_.erase(key);
-  if (done_ < 1) prepare();
-  if (last >= Stage::align && done_ < 2) align();
-  if (last >= Stage::adjust && done_ < 3) adjust();
-  if (last >= Stage::adjust && options_.drape && !draped_) drape();
-  if (last >= Stage::metrics && done_ < 4) measure();
+  if (dirty(Step::prepare)) prepare();
+  if (last >= Stage::align && dirty(Step::align)) align();
+  if (last >= Stage::adjust && dirty(Step::adjust)) adjust();
+  if (last >= Stage::adjust && options_.drape && dirty(Step::drape)) drape();
+  if (last >= Stage::metrics && dirty(Step::metrics)) measure();
   timings_ms_["total"] = ms_since(t0);
 }
 
 GirthCurve Fitter::girth_curve(const Plane& plane, int control_points, double* garment_m,
                                double* body_m) {
-  if (done_ < 3) run(Stage::adjust);
+  if (dirty(Step::adjust)) run(Stage::adjust);
   // Section the welded garment, as girth_constraints does, so seams do not split the loop.
-  const TriMesh current{welded_result_, welded_.mesh.F};
+  const TriMesh current{welded_result(), welded_.mesh.F};
   const auto section = garment_section(current, plane);
   if (section.empty()) throw Error(Status::no_overlap, "the girth plane misses the garment");
   GirthCurve curve = fit_girth_curve(section, control_points);
@@ -633,78 +652,26 @@ std::string Fitter::measure_json(const MatX3& positions) {
   if (!positions.allFinite())
     throw Error(Status::invalid_argument, "the positions to measure are not finite");
   support();
-  std::ostringstream out;
-  out.precision(6);
-  append_metrics_json(out, measure_fit(garment_, positions, support_, *support_inside_, support_t_, &designed_garment()));
-  return out.str();
+  return metrics_json(measure_fit(garment_, positions, support_, *support_inside_, support_t_, &designed_garment()));
 }
 
 std::string Fitter::report_json() const {
-  std::ostringstream out;
-  out.precision(6);
-  out << "{\"timings_ms\":{";
-  bool first = true;
-  for (const auto& [k, v] : timings_ms_) {
-    out << (first ? "" : ",") << '"' << k << "\":";
-    append_json_number(out, v);
-    first = false;
+  FitReportParts parts;
+  parts.timings_ms = &timings_ms_;
+  parts.counts = &counts_;
+  const bool measured = !dirty(Step::metrics);
+  if (measured) parts.metrics = &metrics_;
+  if (!dirty(Step::drape)) {
+    parts.drape = &drape_report_;
+    parts.drape_metrics_before = &drape_metrics_before_;
+    parts.drape_step_cap = options_.drape_steps;
+    parts.drape_time_cap_ms = options_.drape_time_ms;
   }
-  out << "},\"counts\":{";
-  first = true;
-  for (const auto& [k, v] : counts_) {
-    out << (first ? "" : ",") << '"' << k << "\":";
-    append_json_number(out, v);
-    first = false;
-  }
-  out << "}";
-  if (done_ >= 4) {
-    out << ",\"metrics\":";
-    append_metrics_json(out, metrics_);
-  }
-  if (draped_) {
-    const DrapeReport& d = drape_report_;
-    const DrapeOptions o;
-    out << ",\"drape\":{\"steps\":" << d.steps << ",\"ms\":" << d.ms << ",\"max_step_ms\":" << d.max_step_ms
-        << ",\"precompute_ms\":" << d.precompute_ms << ",\"at_rest\":" << (d.at_rest ? "true" : "false")
-        << ",\"residual_speed_m_s\":" << d.residual_speed_m_s
-        << ",\"residual_motion_mm\":" << d.residual_motion_m * 1000
-        << ",\"kinetic_energy_j\":" << d.kinetic_energy_j
-        << ",\"rest_speed_m_s\":" << o.rest_speed_m_s << ",\"rest_kinetic_j\":" << o.rest_kinetic_j
-        << ",\"step_cap\":" << options_.drape_steps << ",\"time_cap_ms\":" << options_.drape_time_ms
-        << ",\"body_crossing_edges_before\":" << d.body_crossing_edges_before
-        << ",\"body_crossing_edges_after\":" << d.body_crossing_edges_after
-        << ",\"self_crossing_edges_before\":" << d.self_crossing_edges_before
-        << ",\"self_crossing_edges_after\":" << d.self_crossing_edges_after
-        << ",\"vertices_inside_before\":" << d.vertices_inside_before
-        << ",\"vertices_inside_after\":" << d.vertices_inside_after
-        << ",\"moves_taken_back\":" << d.moves_taken_back << ",\"metrics_before\":";
-    append_metrics_json(out, drape_metrics_before_);
-    out << "}";
-  }
-  if (!girth_reports_.empty()) {
-    out << ",\"girths\":[";
-    for (size_t i = 0; i < girth_reports_.size(); ++i) {
-      const auto& g = girth_reports_[i];
-      out << (i ? "," : "") << "{\"body_cm\":" << g.body_m * 100 << ",\"before_cm\":"
-          << g.before_m * 100 << ",\"after_cm\":" << g.after_m * 100 << ",\"target_cm\":"
-          << g.target_m * 100 << "}";
-    }
-    out << "]";
-  }
-  out << ",\"warnings\":[";
-  std::vector<std::string> warnings = warnings_;
-  if (done_ >= 4) warnings.insert(warnings.end(), fit_warnings_.begin(), fit_warnings_.end());
-  for (size_t i = 0; i < warnings.size(); ++i) {
-    out << (i ? "," : "") << '"';
-    for (const char ch : warnings[i]) {
-      if (ch == '"' || ch == '\\') out << '\\';
-      if (ch >= 0 && ch < 0x20) continue;
-      out << ch;
-    }
-    out << '"';
-  }
-  out << "],\"stages_done\":" << done_ << "}";
-  return out.str();
+  if (!girth_reports_.empty()) parts.girths = &girth_reports_;
+  parts.warnings = warnings_;
+  if (measured) parts.warnings.insert(parts.warnings.end(), fit_warnings_.begin(), fit_warnings_.end());
+  parts.stages_done = stages_done();
+  return gf::report_json(parts);
 }
 
 }  // namespace gf

@@ -2,14 +2,16 @@
 // cached, and an edit (a garment skeleton, regions, girths) re-runs only what depends on it.
 // Stages: prepare (weld, tet volume, BVHs) -> align (§4) -> adjust (§5) -> metrics.
 #pragma once
+#include <bitset>
 #include <chrono>
 #include <map>
 #include <memory>
-#include "bvh.h"
 #include "drape.h"
 #include "girth.h"
+#include "inside_test.h"
 #include "local_adjust.h"
 #include "metrics.h"
+#include "report.h"
 #include "skeleton_deform.h"
 #include "skeleton_embed.h"
 #include "skin_transfer.h"
@@ -18,6 +20,8 @@
 
 namespace gf {
 
+// The stages a caller runs, by number across the C API (gf_run) and in the report
+// ("stages_done"); web/src/core/core.ts's STAGES lists them in this order (npm run check:core).
 enum class Stage : int { prepare = 0, align = 1, adjust = 2, metrics = 3 };
 
 struct FitOptions {
@@ -34,10 +38,6 @@ struct FitOptions {
   bool drape = false;
   int drape_steps = DrapeOptions().max_steps;
   double drape_time_ms = DrapeOptions().max_time_ms;
-};
-
-struct GirthReport {
-  double body_m = 0, before_m = 0, after_m = 0, target_m = 0;
 };
 
 class Fitter {
@@ -68,7 +68,9 @@ class Fitter {
   // Runs every stage up to and including `last` that is not already up to date.
   void run(Stage last);
 
-  const MatX3& result() const { return result_; }   // garment positions, input vertex order
+  // Garment positions in the input's vertex order: of the drape, else the adjustment, else the
+  // alignment, whichever ran last (empty before the first alignment).
+  MatX3 result() const;
   const Skeleton& garment_skeleton() const { return garment_skeleton_; }
   const std::vector<bool>& constrained_joints() const { return embedding_.constrained; }
   const VecX& region_t();
@@ -81,13 +83,35 @@ class Fitter {
   // vertex: the fitted garment then animates with the body's rig (skin_transfer.h).
   SkinWeights skin_weights(const SkinWeights& body);
   std::string report_json() const;
-  // DESIGN.md's metrics of any positions of the garment (input vertex order) on the body and
+  // The metrics (docs/metrics.md) of any positions of the garment (input vertex order) on the body and
   // its under layers: the garment as designed, another tool's fit. JSON like the report's.
   std::string measure_json(const MatX3& positions);
 
  private:
+  // What the session caches, in the order it is built. Each step is dirty until built and
+  // becomes dirty again when an input changes or a step it is built from does (built_from() in
+  // fit.cpp); the four Stages are steps, the others parts of them that outlive some edits.
+  enum class Step : int {
+    support,          // the body plus under layers: mesh, inside test, normals
+    support_regions,  // their loading coefficients
+    prepare,          // weld, tet volume, garment BVH
+    deformer,         // the alignment's factorization (prepare + garment skeleton)
+    adjuster,         // the adjustment's factorization (prepare)
+    align,
+    plain_adjust,     // adjusted without girth targets: survives a girth edit
+    adjust,
+    drape,
+    metrics,
+    count
+  };
+  static Step step(Stage s);
+  bool dirty(Step s) const { return dirty_[size_t(s)]; }
+  void built(Step s) { dirty_[size_t(s)] = false; }
+  int stages_done() const;
+  const MatX3& welded_result() const;   // result() before unwelding
+
   void require_inputs() const;
-  void invalidate(Stage from);
+  void invalidate(Step from);   // from and every step built from it
   void prepare();
   void align();
   void adjust();
@@ -107,34 +131,27 @@ class Fitter {
   std::vector<GirthReport> girth_reports_;
   FitOptions options_;
 
-  // Cached stage results; done_ = number of stages up to date.
-  int done_ = 0;
+  std::bitset<size_t(Step::count)> dirty_ = std::bitset<size_t(Step::count)>().set();
   Welded welded_;
   TetVolume volume_;
   TriangleBvh garment_bvh_;
   std::unique_ptr<SkeletonDeformer> deformer_;
-  bool deformer_ready_ = false;
   std::unique_ptr<LocalAdjuster> adjuster_;
-  bool adjuster_ready_ = false;
   TriMesh support_;
-  bool support_ready_ = false;     // geometry: mesh, inside test, normals
-  bool support_t_ready_ = false;   // loading coefficients of body and layers
   std::vector<ClosestPoint> layer_anchor_;  // body point under each layer vertex
   std::unique_ptr<InsideTest> support_inside_;
   MatX3 support_normals_;
   VecX support_t_;
   Embedding embedding_;
-  MatX3 aligned_, welded_result_, result_;
+  // Positions of the welded garment after each stage (empty once an earlier stage re-ran).
+  MatX3 aligned_, adjusted_, draped_;
   MatX3 plain_adjusted_;               // adjusted without girth targets (welded order)
-  bool plain_adjusted_ready_ = false;
   AdjustReport plain_report_;
   AdjustReport adjust_report_;
   FitMetrics metrics_;
   // The garment as designed, for the metrics of every fit of it (built at the first).
   mutable std::unique_ptr<RestGarment> rest_garment_;
   const RestGarment& designed_garment() const;
-  MatX3 welded_fit_;                   // the fit before the drape (welded order)
-  bool draped_ = false;                // welded_result_ is the drape of welded_fit_
   DrapeReport drape_report_;
   FitMetrics drape_metrics_before_;
   std::map<std::string, double> timings_ms_;

@@ -2,7 +2,9 @@
 // cubic B-splines; a target (edited control points, a length, or an ease over the body's girth
 // in the same plane) becomes constraints on the section points (lambda = 5).
 #pragma once
-#include "local_adjust.h"
+#include <vector>
+
+#include "surface_constraint.h"
 #include "types.h"
 
 namespace gf {

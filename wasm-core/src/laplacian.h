@@ -1,15 +1,14 @@
-// Discrete Laplacians used by both deformation stages (paper §3.2, Eq. 3).
+// Discrete Laplacians used by both deformation stages (paper §3.2, Eq. 3), over the sparse
+// matrix type they share. The mesh facts they are built from: mesh_geometry.h.
 #pragma once
 #include <Eigen/Sparse>
+
+#include "mesh_geometry.h"
 #include "types.h"
 
 namespace gf {
 
 using SparseMat = Eigen::SparseMatrix<double>;
-
-// Unique undirected edges (i < j) of a triangle mesh F or a tet mesh T.
-std::vector<Eigen::Vector2i> mesh_edges(const MatX3i& F);
-std::vector<Eigen::Vector2i> tet_edges(const MatX4i& T);
 
 // Index in A's values of entry (row, col), -1 when A does not store it (compressed A).
 int sparse_entry(const SparseMat& A, int row, int col);
@@ -22,16 +21,7 @@ SparseMat uniform_laplacian(int n, const std::vector<Eigen::Vector2i>& edges);
 // Symmetric cotangent weight matrix C (#V by #V), C_ij = (cot a_ij + cot b_ij) / 2 for edges,
 // C_ii = -sum_j C_ij: negative semi-definite, like libigl's cotmatrix. Weights are clamped to
 // stay positive so that obtuse triangles of coarse garments cannot make the system indefinite.
+// vertex_areas (mesh_geometry.h) normalises it.
 SparseMat cotangent_matrix(const MatX3& V, const MatX3i& F);
-
-// Per-vertex Voronoi-ish area (one third of incident triangle areas), for normalising C.
-VecX vertex_areas(const MatX3& V, const MatX3i& F);
-
-// Area-weighted vertex normals (unit length; zero for isolated vertices).
-MatX3 vertex_normals(const MatX3& V, const MatX3i& F);
-
-// Vertex normals N interpolated (Phong) at barycentrics of triangle f, unit length (zero where
-// they cancel).
-Vec3 interpolated_normal(const MatX3i& F, const MatX3& N, int f, const Vec3& bary);
 
 }  // namespace gf

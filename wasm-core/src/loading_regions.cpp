@@ -8,7 +8,7 @@
 #include <queue>
 
 #include "bvh.h"
-#include "laplacian.h"
+#include "mesh_geometry.h"
 
 namespace gf {
 
@@ -310,6 +310,121 @@ VecX region_coefficient(const std::vector<char>& mask, const std::vector<int>& a
   return t;
 }
 
+// Part of each bone: the subtrees of the shoulders are arms, of the hips legs, above the
+// neck base the head; everything else (spine, pelvis, clavicles, breasts) is torso. limb_side:
+// 0 left, 1 right for arm and leg bones (else -1); limb: 0 torso, 1 head, 2/3 left/right arm,
+// 4/5 left/right leg.
+void body_parts(const Skeleton& skeleton, const Landmarks& lm, std::vector<Part>& part,
+                std::vector<int>& limb_side, std::vector<int>& limb) {
+  const int nb = skeleton.size();
+  part.assign(nb, Part::torso);
+  limb_side.assign(nb, -1);
+  for (int b = 0; b < nb; ++b) {
+    if (skeleton.parent[b] >= 0) {
+      part[b] = part[skeleton.parent[b]];
+      limb_side[b] = limb_side[skeleton.parent[b]];
+    }
+    if (skeleton.parent[b] == lm.neck) part[b] = Part::head;
+    for (int side = 0; side < 2; ++side) {
+      if (b == lm.shoulder[side]) part[b] = Part::arm, limb_side[b] = side;
+      if (b == lm.hip[side]) part[b] = Part::leg, limb_side[b] = side;
+    }
+  }
+  limb.assign(nb, 0);
+  for (int b = 0; b < nb; ++b)
+    limb[b] = part[b] == Part::torso ? 0 : part[b] == Part::head ? 1
+              : (part[b] == Part::arm ? 2 : 4) + limb_side[b];
+}
+
+// The bones of a skeleton as segments, with the limb each belongs to (see limb in
+// default_loading_regions) and the sphere around it.
+struct Bones {
+  std::vector<Vec3> head, tail, centre;
+  std::vector<double> radius;
+  std::vector<int> limb;
+};
+
+// The bone a body vertex q (normal n) belongs to: the nearest per limb (torso, head, each
+// arm, each leg) among the bones the vertex faces away from (a point of a limb's surface has
+// its normal pointing away from that limb's bone). Where two limbs are about as near, the
+// first whose bone the vertex sees through the body's inside wins: the side of the chest faces
+// the upper arm in an A pose, the belly lies on the thighs in a seated pose, but skin lies
+// between them.
+int nearest_bone(const Vec3& q, const Vec3& n, const Bones& bones, const TriangleBvh& bvh) {
+  const int nb = int(bones.head.size());
+  double best[kLimbs], best_any = std::numeric_limits<double>::infinity();
+  int bone[kLimbs], any = 0;
+  Vec3 foot_of[kLimbs];
+  std::fill(best, best + kLimbs, std::numeric_limits<double>::infinity());
+  std::fill(bone, bone + kLimbs, -1);
+  for (int b = 0; b < nb; ++b) {
+    const int g = bones.limb[b];
+    // Bound by the bone's enclosing sphere first (most bones are far from most vertices).
+    const double lower = std::max(0.0, (q - bones.centre[b]).norm() - bones.radius[b]);
+    if (lower * lower >= best[g] && lower * lower >= best_any) continue;
+    const Vec3 foot = closest_on_segment(q, bones.head[b], bones.tail[b]);
+    const double d = (q - foot).squaredNorm();
+    if (d < best_any) best_any = d, any = b;
+    if (d < best[g] && n.dot(q - foot) > -0.2 * std::sqrt(d)) best[g] = d, bone[g] = b, foot_of[g] = foot;
+  }
+  int order[kLimbs];
+  for (int g = 0; g < kLimbs; ++g) order[g] = g;
+  std::sort(order, order + kLimbs, [&](int x, int y) { return best[x] < best[y]; });
+  int nearest = bone[order[0]] >= 0 ? bone[order[0]] : any;
+  if (bone[order[1]] >= 0 && best[order[1]] < 4.0 * best[order[0]]) {   // within 2x distance
+    for (int c = 0; c < kLimbs && bone[order[c]] >= 0 && best[order[c]] < 4.0 * best[order[0]]; ++c) {
+      const Vec3 d = foot_of[order[c]] - q;
+      const double len = d.norm();
+      if (len < 2e-3) { nearest = bone[order[c]]; break; }
+      const Vec3 u = d / len;
+      if (bvh.raycast(q + 1e-3 * u, u, len - 1e-3).triangle < 0) {
+        nearest = bone[order[c]];
+        break;
+      }
+    }
+  }
+  return nearest;
+}
+
+// The level (height along the torso axis, s) of the narrowest torso section between the hips
+// and the chest. Sections are exact (edges of torso triangles crossing the level), their girth
+// the convex hull's perimeter, as a tape measure would take it. lat, fwd: coordinates across
+// the axis; k: metres on the base body to this body.
+double waist_level(const MatX3i& F, const VecX& s, const VecX& lat, const VecX& fwd,
+                   const std::vector<char>& torso_vertex, double torso_len, double k) {
+  double s_waist = 0.3 * torso_len, best_girth = std::numeric_limits<double>::infinity();
+  const double lo = 0.15 * torso_len, hi = 0.43 * torso_len;
+  std::vector<int> band;   // torso triangles that reach into [lo, hi]
+  for (int f = 0; f < F.rows(); ++f) {
+    double smin = s[F(f, 0)], smax = smin;
+    bool torso = true;
+    for (int c = 0; c < 3; ++c) {
+      smin = std::min(smin, s[F(f, c)]);
+      smax = std::max(smax, s[F(f, c)]);
+      torso = torso && torso_vertex[F(f, c)];
+    }
+    if (torso && smax >= lo && smin <= hi) band.push_back(f);
+  }
+  std::vector<Eigen::Vector2d> pts;
+  for (double level = lo; level <= hi; level += 0.005 * k) {
+    pts.clear();
+    for (int f : band)
+      for (int c = 0; c < 3; ++c) {
+        const int i = F(f, c), j = F(f, (c + 1) % 3);
+        if ((s[i] < level) == (s[j] < level)) continue;
+        const double w = (level - s[i]) / (s[j] - s[i]);
+        pts.emplace_back(lat[i] + w * (lat[j] - lat[i]), fwd[i] + w * (fwd[j] - fwd[i]));
+      }
+    if (pts.size() < 8 || !wraps_around(pts)) continue;   // open: the crease of a bent hip
+    const double g = hull_perimeter(pts);
+    if (g < best_girth) {
+      best_girth = g;
+      s_waist = level;
+    }
+  }
+  return s_waist;
+}
+
 }  // namespace
 
 std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Skeleton& skeleton,
@@ -334,27 +449,9 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
                 "cannot find hips, spine, neck and shoulders in the body skeleton for the default "
                 "loading regions");
 
-  // Part of each bone: the subtrees of the shoulders are arms, of the hips legs, above the
-  // neck base the head; everything else (spine, pelvis, clavicles, breasts) is torso.
-  std::vector<Part> part(nb, Part::torso);
-  std::vector<int> limb_side(nb, -1);   // 0 left, 1 right for arm and leg bones
-  for (int b = 0; b < nb; ++b) {
-    if (skeleton.parent[b] >= 0) {
-      part[b] = part[skeleton.parent[b]];
-      limb_side[b] = limb_side[skeleton.parent[b]];
-    }
-    if (skeleton.parent[b] == lm.neck) part[b] = Part::head;
-    for (int side = 0; side < 2; ++side) {
-      if (b == lm.shoulder[side]) part[b] = Part::arm, limb_side[b] = side;
-      if (b == lm.hip[side]) part[b] = Part::leg, limb_side[b] = side;
-    }
-  }
-
-  // Limb of each bone: 0 torso, 1 head, 2/3 left/right arm, 4/5 left/right leg.
-  std::vector<int> limb(nb, 0);
-  for (int b = 0; b < nb; ++b)
-    limb[b] = part[b] == Part::torso ? 0 : part[b] == Part::head ? 1
-              : (part[b] == Part::arm ? 2 : 4) + limb_side[b];
+  std::vector<Part> part;
+  std::vector<int> limb_side, limb;
+  body_parts(skeleton, lm, part, limb_side, limb);
   std::optional<TriangleBvh> own_bvh;
   if (!body_bvh) own_bvh.emplace(body);
   const TriangleBvh& bvh = body_bvh ? *body_bvh : *own_bvh;
@@ -402,13 +499,14 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
     thigh_dir[side] = (far - hip).norm() > 1e-9 ? Vec3((far - hip).normalized()) : Vec3(-Vec3::UnitY());
   }
 
-  std::vector<Vec3> bone_head(nb), bone_tail(nb), bone_centre(nb);
-  std::vector<double> bone_radius(nb);
+  Bones bones;
+  bones.limb = limb;
+  bones.head.resize(nb), bones.tail.resize(nb), bones.centre.resize(nb), bones.radius.resize(nb);
   for (int b = 0; b < nb; ++b) {
-    bone_head[b] = skeleton.head.row(b);
-    bone_tail[b] = skeleton.tail.row(b);
-    bone_centre[b] = 0.5 * (bone_head[b] + bone_tail[b]);
-    bone_radius[b] = 0.5 * (bone_tail[b] - bone_head[b]).norm();
+    bones.head[b] = skeleton.head.row(b);
+    bones.tail[b] = skeleton.tail.row(b);
+    bones.centre[b] = 0.5 * (bones.head[b] + bones.tail[b]);
+    bones.radius[b] = 0.5 * (bones.tail[b] - bones.head[b]).norm();
   }
 
   // Per vertex: nearest bone, height along the torso axis, coordinates across it.
@@ -417,43 +515,7 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
   VecX s(nv), s_axis(nv), lat(nv), up_dot(nv), fwd(nv);
   for (int i = 0; i < nv; ++i) {
     const Vec3 q = body.V.row(i);
-    // Nearest bone per limb (torso, head, each arm, each leg) among the bones the vertex faces
-    // away from (a point of a limb's surface has its normal pointing away from that limb's
-    // bone). Where two limbs are about as near, the first whose bone the vertex sees through
-    // the body's inside wins: the side of the chest faces the upper arm in an A pose, the belly
-    // lies on the thighs in a seated pose, but skin lies between them.
-    const Vec3 n = N.row(i);
-    double best[kLimbs], best_any = std::numeric_limits<double>::infinity();
-    int bone[kLimbs], any = 0;
-    Vec3 foot_of[kLimbs];
-    std::fill(best, best + kLimbs, std::numeric_limits<double>::infinity());
-    std::fill(bone, bone + kLimbs, -1);
-    for (int b = 0; b < nb; ++b) {
-      const int g = limb[b];
-      // Bound by the bone's enclosing sphere first (most bones are far from most vertices).
-      const double lower = std::max(0.0, (q - bone_centre[b]).norm() - bone_radius[b]);
-      if (lower * lower >= best[g] && lower * lower >= best_any) continue;
-      const Vec3 foot = closest_on_segment(q, bone_head[b], bone_tail[b]);
-      const double d = (q - foot).squaredNorm();
-      if (d < best_any) best_any = d, any = b;
-      if (d < best[g] && n.dot(q - foot) > -0.2 * std::sqrt(d)) best[g] = d, bone[g] = b, foot_of[g] = foot;
-    }
-    int order[kLimbs];
-    for (int g = 0; g < kLimbs; ++g) order[g] = g;
-    std::sort(order, order + kLimbs, [&](int x, int y) { return best[x] < best[y]; });
-    nearest[i] = bone[order[0]] >= 0 ? bone[order[0]] : any;
-    if (bone[order[1]] >= 0 && best[order[1]] < 4.0 * best[order[0]]) {   // within 2x distance
-      for (int c = 0; c < kLimbs && bone[order[c]] >= 0 && best[order[c]] < 4.0 * best[order[0]]; ++c) {
-        const Vec3 d = foot_of[order[c]] - q;
-        const double len = d.norm();
-        if (len < 2e-3) { nearest[i] = bone[order[c]]; break; }
-        const Vec3 u = d / len;
-        if (bvh.raycast(q + 1e-3 * u, u, len - 1e-3).triangle < 0) {
-          nearest[i] = bone[order[c]];
-          break;
-        }
-      }
-    }
+    nearest[i] = nearest_bone(q, N.row(i), bones, bvh);
     Vec3 foot;
     s[i] = axis.project(q, foot);
     lat[i] = (q - foot).dot(lateral);
@@ -470,40 +532,9 @@ std::vector<LoadingRegion> default_loading_regions(const TriMesh& body, const Sk
   auto is = [&](int i, Part p) { return part[nearest[i]] == p; };
 
   // Waist: the narrowest torso section between the hips and the chest (§5.1's waist band).
-  // Sections are exact (edges of torso triangles crossing the level), their girth the convex
-  // hull's perimeter, as a tape measure would take it.
-  double s_waist = 0.3 * torso_len, best_girth = std::numeric_limits<double>::infinity();
-  {
-    const double lo = 0.15 * torso_len, hi = 0.43 * torso_len;
-    std::vector<int> band;   // torso triangles that reach into [lo, hi]
-    for (int f = 0; f < body.F.rows(); ++f) {
-      double smin = s[body.F(f, 0)], smax = smin;
-      bool torso = true;
-      for (int c = 0; c < 3; ++c) {
-        smin = std::min(smin, s[body.F(f, c)]);
-        smax = std::max(smax, s[body.F(f, c)]);
-        torso = torso && is(body.F(f, c), Part::torso);
-      }
-      if (torso && smax >= lo && smin <= hi) band.push_back(f);
-    }
-    std::vector<Eigen::Vector2d> pts;
-    for (double level = lo; level <= hi; level += 0.005 * k) {
-      pts.clear();
-      for (int f : band)
-        for (int c = 0; c < 3; ++c) {
-          const int i = body.F(f, c), j = body.F(f, (c + 1) % 3);
-          if ((s[i] < level) == (s[j] < level)) continue;
-          const double w = (level - s[i]) / (s[j] - s[i]);
-          pts.emplace_back(lat[i] + w * (lat[j] - lat[i]), fwd[i] + w * (fwd[j] - fwd[i]));
-        }
-      if (pts.size() < 8 || !wraps_around(pts)) continue;   // open: the crease of a bent hip
-      const double g = hull_perimeter(pts);
-      if (g < best_girth) {
-        best_girth = g;
-        s_waist = level;
-      }
-    }
-  }
+  std::vector<char> torso_vertex(nv);
+  for (int i = 0; i < nv; ++i) torso_vertex[i] = is(i, Part::torso);
+  const double s_waist = waist_level(body.F, s, lat, fwd, torso_vertex, torso_len, k);
   const double s_hips = -0.05 * k;   // widest part of the pelvis, 5 cm below the hip joints
 
   std::vector<char> shoulders(nv, 0), upper(nv, 0), waist(nv, 0), hips(nv, 0);

@@ -19,21 +19,18 @@
 #pragma once
 #include <Eigen/SparseCholesky>
 #include <memory>
-#include "bvh.h"
+#include "inside_test.h"
 #include "laplacian.h"
 #include "low_rank_update.h"
 #include "matching.h"
+#include "surface_constraint.h"
 
 namespace gf {
 
-// A soft position constraint on a point of G given by barycentric weights on up to 3 vertices
-// (a vertex: one weight 1; a point on an edge or triangle: 2 or 3 weights).
-struct SurfaceConstraint {
-  Eigen::Vector3i vertex;   // unused slots: -1
-  Vec3 weight;
-  Vec3 target;
-  double lambda;
-};
+struct AdjustCall;
+struct AdjustState;
+struct InsideHit;
+struct LapTimer;
 
 struct AdjustOptions {
   int max_iterations = 16;         // penetration iterations (reported when hit)
@@ -118,6 +115,23 @@ class LocalAdjuster {
   int entry(int row, int col) const;
   void add_constraint_terms(const SurfaceConstraint& c);
 
+  // The steps of adjust() over the call's inputs and its one state (adjust_state.h): the tests
+  // of the start (local_adjust.cpp), the tests of each pass and the penetration constraints
+  // they give (penetration.cpp), and the solve (local_adjust.cpp).
+  void test_start(const AdjustCall& call, AdjustState& s, const VecX& region_t, LapTimer& timer);
+  std::vector<double> outward_sides(const AdjustCall& call, const AdjustState& s) const;
+  std::vector<SurfaceConstraint> fixed_constraints(const AdjustCall& call, const AdjustState& s,
+                                                   const std::vector<SurfaceConstraint>& extra) const;
+  void detect_inside(const AdjustCall& call, AdjustState& s, const MatX3& X, bool first) const;
+  void aim_along_garment(const AdjustCall& call, AdjustState& s, const MatX3& X) const;
+  void detect_outside(const AdjustCall& call, AdjustState& s, const MatX3& X, bool refit, bool moved,
+                      bool exact) const;
+  void detect_crossings(const AdjustCall& call, AdjustState& s) const;
+  std::vector<double> patch_shift(AdjustState& s, const std::vector<InsideHit>& hits, const MatX3& X) const;
+  void add_penetration_constraints(const AdjustCall& call, AdjustState& s, const MatX3& X) const;
+  MatX3 solve(const AdjustCall& call, const AdjustState& s, const std::vector<SurfaceConstraint>& fixed);
+  static double candidate_reach(const AdjustOptions& options);   // of a body vertex's cover test
+
   int n_ = 0;
   MatX3i F_;
   SparseMat L_;                 // row-normalised cotangent Laplacian of the rest garment (Eq. 3)
@@ -141,8 +155,7 @@ class LocalAdjuster {
   std::vector<int> patch_;      // consistently oriented patch of each face (pieces of G split
   int patches_ = 0;             // where neighbouring faces disagree on their winding)
   bool ready_ = false;
-  struct WarmStart;
-  std::unique_ptr<WarmStart> warm_;
+  std::unique_ptr<AdjustState> warm_;   // the last call's state: the next one's warm start
 };
 
 }  // namespace gf

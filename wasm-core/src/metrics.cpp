@@ -5,7 +5,7 @@
 #include <iterator>
 #include <numeric>
 
-#include "laplacian.h"
+#include "mesh_geometry.h"
 #include "self_crossing.h"
 
 namespace gf {

@@ -1,6 +1,6 @@
-// Fit-quality metrics of DESIGN.md, computed on the final garment.
+// Fit-quality metrics (docs/metrics.md), computed on the final garment.
 #pragma once
-#include "bvh.h"
+#include "inside_test.h"
 #include "types.h"
 
 namespace gf {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "conjugate_gradients.h"
+
 namespace gf {
 
 namespace {
@@ -102,63 +104,6 @@ void closest_rotation(const Eigen::Matrix3d& A, Quat& q) {
   }
 }
 
-// Jacobi-preconditioned conjugate gradients for A x = b, run on the three coordinate columns in
-// lockstep so that one sparse product per iteration serves all three. x holds the starting
-// guess. Returns the iterations; *error = the largest relative residual |r_j| / |b_j|.
-int conjugate_gradients(const SparseMat& A, const VecX& inverse_diagonal, const MatX3& b,
-                        MatX3& x, double* error, double tolerance = kSolveTolerance) {
-  const int n = int(b.rows());
-  Eigen::Array3d b_norm2 = b.colwise().squaredNorm().transpose().array().max(1e-300);
-  MatX3 r = b - A * x;
-  MatX3 z = inverse_diagonal.asDiagonal() * r;
-  MatX3 p = z;
-  MatX3 Ap(n, 3);
-  Eigen::Array3d rz = Eigen::Array3d::Zero(), rr = Eigen::Array3d::Zero();
-  for (int i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) rz[c] += r(i, c) * z(i, c), rr[c] += r(i, c) * r(i, c);
-  *error = std::sqrt((rr / b_norm2).maxCoeff());
-  int it = 0;
-  // A is symmetric: row i of A p gathers from column i (one write per row, three columns at a
-  // time): align solve 48 -> 39 ms on the demo against Eigen's generic sparse times row-major.
-  const int* start = A.outerIndexPtr();
-  const int* inner = A.innerIndexPtr();
-  const double* value = A.valuePtr();
-  while (*error > tolerance && it < kMaxIterations) {
-    for (int i = 0; i < n; ++i) {
-      double s0 = 0, s1 = 0, s2 = 0;
-      for (int q = start[i]; q < start[i + 1]; ++q) {
-        const double* pj = p.data() + 3 * inner[q];
-        s0 += value[q] * pj[0], s1 += value[q] * pj[1], s2 += value[q] * pj[2];
-      }
-      Ap(i, 0) = s0, Ap(i, 1) = s1, Ap(i, 2) = s2;
-    }
-    Eigen::Array3d pAp = Eigen::Array3d::Zero();
-    for (int i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c) pAp[c] += p(i, c) * Ap(i, c);
-    const Eigen::Array3d alpha = (pAp > 0).select(rz / pAp, 0.0);
-    // One pass: x += alpha p, r -= alpha Ap, z = D^-1 r, and the new dot products.
-    Eigen::Array3d rz_next = Eigen::Array3d::Zero();
-    rr.setZero();
-    for (int i = 0; i < n; ++i) {
-      const double d = inverse_diagonal[i];
-      for (int c = 0; c < 3; ++c) {
-        x(i, c) += alpha[c] * p(i, c);
-        const double ri = r(i, c) -= alpha[c] * Ap(i, c);
-        z(i, c) = d * ri;
-        rz_next[c] += ri * z(i, c);
-        rr[c] += ri * ri;
-      }
-    }
-    const Eigen::Array3d beta = (rz > 0).select(rz_next / rz, 0.0);
-    rz = rz_next;
-    for (int i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c) p(i, c) = z(i, c) + beta[c] * p(i, c);
-    ++it;
-    *error = std::sqrt((rr / b_norm2).maxCoeff());
-  }
-  return it;
-}
-
 // Graph Laplacian K = D - Adj of the tet mesh (K_ij = -1 per edge, K_ii = degree), and its
 // edges (i < j). Built straight from the tets: the copies of an edge that neighbouring tets
 // share merge in setFromTriplets, then the values are reset. Same edges as tet_edges(), without
@@ -226,6 +171,16 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   garment_tail_ = garment_skeleton.tail;
   rest_ = volume.V;
 
+  find_active_bones(volume, sample_spacing_m);
+  find_joints(garment_skeleton);
+  segment_volume();
+  add_constraints(volume, sample_spacing_m);
+  build_system(volume);
+  ready_ = true;
+}
+
+void SkeletonDeformer::find_active_bones(const TetVolume& volume, double sample_spacing_m) {
+  const int nb = bone_count_;
   // Active bones: those the volume surrounds. A bone counts when enough of its length lies
   // inside (half of it, or two sample spacings), measured at the midpoints of pieces a quarter
   // spacing long, so that a hand bone whose wrist end pokes into a cuff stays out of the fit.
@@ -252,49 +207,56 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   if (active_bones_.empty())
     throw Error(Status::no_overlap,
                 "no bone of the garment skeleton lies inside the garment volume");
+}
 
+void SkeletonDeformer::find_joints(const Skeleton& garment_skeleton) {
+  const int nb = bone_count_;
   // Joints: bone ends that coincide along the hierarchy (a child's head at its parent's tail,
   // siblings at one head); zero-length bones pass their joint through.
-  {
-    UnionFind uf(2 * nb);
-    for (int b = 0; b < nb; ++b) {
-      const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
-      if ((t - h).norm() < kMinBoneLength_m) uf.unite(2 * b, 2 * b + 1);
-      const int p = garment_skeleton.parent[b];
-      if (p >= 0) {
-        if ((h - garment_tail_.row(p).transpose()).norm() < kJointTolerance_m)
-          uf.unite(2 * b, 2 * p + 1);
-        else if ((h - garment_head_.row(p).transpose()).norm() < kJointTolerance_m)
-          uf.unite(2 * b, 2 * p);
-      }
-    }
-    std::vector<int> roots;
-    for (int b = 0; b < nb; ++b)
-      if (garment_skeleton.parent[b] < 0) roots.push_back(b);
-    for (size_t i = 0; i < roots.size(); ++i)
-      for (size_t j = i + 1; j < roots.size(); ++j)
-        if ((garment_head_.row(roots[i]) - garment_head_.row(roots[j])).norm() < kJointTolerance_m)
-          uf.unite(2 * roots[i], 2 * roots[j]);
-    std::vector<int> id(2 * nb, -1);
-    end_joint_.assign(2 * nb, -1);
-    joint_ends_.clear();
-    for (int e = 0; e < 2 * nb; ++e) {
-      const int r = uf.find(e);
-      if (id[r] < 0) {
-        id[r] = int(joint_ends_.size());
-        joint_ends_.emplace_back();
-      }
-      end_joint_[e] = id[r];
-      if (active_[e / 2]) joint_ends_[id[r]].push_back(e);
+  UnionFind uf(2 * nb);
+  for (int b = 0; b < nb; ++b) {
+    const Vec3 h = garment_head_.row(b), t = garment_tail_.row(b);
+    if ((t - h).norm() < kMinBoneLength_m) uf.unite(2 * b, 2 * b + 1);
+    const int p = garment_skeleton.parent[b];
+    if (p >= 0) {
+      if ((h - garment_tail_.row(p).transpose()).norm() < kJointTolerance_m)
+        uf.unite(2 * b, 2 * p + 1);
+      else if ((h - garment_head_.row(p).transpose()).norm() < kJointTolerance_m)
+        uf.unite(2 * b, 2 * p);
     }
   }
-  auto end_position = [&](int e) -> Vec3 {
-    return e % 2 == 0 ? Vec3(garment_head_.row(e / 2)) : Vec3(garment_tail_.row(e / 2));
-  };
-  auto bone_dir = [&](int b) -> Vec3 {
-    return (garment_tail_.row(b) - garment_head_.row(b)).normalized().transpose();
-  };
+  std::vector<int> roots;
+  for (int b = 0; b < nb; ++b)
+    if (garment_skeleton.parent[b] < 0) roots.push_back(b);
+  for (size_t i = 0; i < roots.size(); ++i)
+    for (size_t j = i + 1; j < roots.size(); ++j)
+      if ((garment_head_.row(roots[i]) - garment_head_.row(roots[j])).norm() < kJointTolerance_m)
+        uf.unite(2 * roots[i], 2 * roots[j]);
+  std::vector<int> id(2 * nb, -1);
+  end_joint_.assign(2 * nb, -1);
+  joint_ends_.clear();
+  for (int e = 0; e < 2 * nb; ++e) {
+    const int r = uf.find(e);
+    if (id[r] < 0) {
+      id[r] = int(joint_ends_.size());
+      joint_ends_.emplace_back();
+    }
+    end_joint_[e] = id[r];
+    if (active_[e / 2]) joint_ends_[id[r]].push_back(e);
+  }
+}
 
+Vec3 SkeletonDeformer::end_position(int e) const {
+  return e % 2 == 0 ? Vec3(garment_head_.row(e / 2)) : Vec3(garment_tail_.row(e / 2));
+}
+
+Vec3 SkeletonDeformer::bone_dir(int b) const {
+  return (garment_tail_.row(b) - garment_head_.row(b)).normalized().transpose();
+}
+
+void SkeletonDeformer::segment_volume() {
+  const int nb = bone_count_;
+  const int n = int(rest_.rows());
   // Segmentation: at each end of an active bone, the plane through the joint that bisects the
   // angle to the bone continuing it there (the most opposite one). A vertex goes to the nearest
   // bone whose slab between its two planes holds it, else to the nearest bone.
@@ -338,7 +300,10 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
     vertex_bone_[i] = b;
     vertex_s_[i] = segment_param(x, garment_head_.row(b), garment_tail_.row(b));
   }
+}
 
+void SkeletonDeformer::add_constraints(const TetVolume& volume, double sample_spacing_m) {
+  const int n = int(rest_.rows());
   // Constraints (Eq. 2 encodings): every joint of active bones, then samples along each active
   // bone, kept where they lie inside the volume. Targets come by length mapping: the same
   // fraction s along the S_H bone (a joint: the mean over the bone ends meeting there).
@@ -394,7 +359,10 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   constraint_matrix_t_.resize(n, constraint_count_);
   constraint_matrix_t_.setFromTriplets(at_trip.begin(), at_trip.end());
   constraint_weight_ = Eigen::Map<const VecX>(weights.data(), Eigen::Index(weights.size()));
+}
 
+void SkeletonDeformer::build_system(const TetVolume& volume) {
+  const int n = int(rest_.rows());
   // Smoothness term: Eq. 4 with the rotations fixed first (Eq. 5), in one of two forms.
   //  - laplacian_coordinates: sum_i |L v'_i - T_i d_i|^2, normal equations with L^T L, a
   //    two-ring stencil (4x the non-zeros of L) that fills badly: only a direct solve works
@@ -469,7 +437,6 @@ void SkeletonDeformer::precompute(const TetVolume& volume, const Skeleton& garme
   } else {
     inverse_diagonal_ = system_.diagonal().cwiseInverse();
   }
-  ready_ = true;
 }
 
 BoneRotations SkeletonDeformer::bone_rotations(const Skeleton& body_skeleton) const {
@@ -621,7 +588,7 @@ MatX3 SkeletonDeformer::deform(const Skeleton& body_skeleton) const {
       double error = 0;
       last_iterations_ += conjugate_gradients(weight.empty() ? system_ : stiffened,
                                               weight.empty() ? inverse_diagonal_ : stiffened_inverse_diagonal,
-                                              pulls + rotated_edges(), x, &error, tolerance);
+                                              pulls + rotated_edges(), x, &error, tolerance, kMaxIterations);
       // Not converged within the cap: still a usable alignment if the residual is small.
       if (!(error <= std::max(tolerance, kAcceptableError)))
         throw Error(Status::solver_failed, "the skeleton deformation solve did not converge");

@@ -70,6 +70,14 @@ class SkeletonDeformer {
   const MatX3& constraint_positions() const { return constraint_rest_; }
 
  private:
+  // The steps of precompute(), in order.
+  void find_active_bones(const TetVolume& volume, double sample_spacing_m);
+  void find_joints(const Skeleton& garment_skeleton);
+  void segment_volume();
+  void add_constraints(const TetVolume& volume, double sample_spacing_m);
+  void build_system(const TetVolume& volume);
+  Vec3 end_position(int e) const;   // bone end e (2 b: head, 2 b + 1: tail) of the garment skeleton
+  Vec3 bone_dir(int b) const;
   struct TargetTerm {  // one term of a constraint's target: weight * (point at s on bone)
     int bone;
     double s, weight;

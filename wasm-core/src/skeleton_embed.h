@@ -1,7 +1,7 @@
 // Garment skeleton (paper §4.1): embedding joints by casting lines along the view direction,
 // repositioning free joints from adjacent constrained ones, and an automatic initial skeleton.
 #pragma once
-#include "bvh.h"
+#include "inside_test.h"
 #include "types.h"
 
 namespace gf {

@@ -1,5 +1,5 @@
 // Skin weights for a fitted garment from the body it was fitted on, so that it animates with
-// the avatar (DESIGN.md, "Where we aim past the paper"; exported as a rigged glTF).
+// the avatar (beyond the paper, see docs/architecture.md; exported as a rigged glTF).
 //
 // Cloth on the skin moves as the skin under it: a garment vertex takes the weights of the body
 // surface it covers (behind it along its inward normal; the closest point where nothing is

@@ -6,11 +6,15 @@ import type { BindPose } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
 import { restPose } from '../io/skeleton';
 
+// The status codes of the C API, by number: gf::Status in wasm-core/src/types.h, in its order
+// (npm run check:core checks the two agree).
 export const STATUS_NAMES = [
   'ok', 'invalid_argument', 'degenerate_input', 'no_overlap', 'not_ready', 'solver_failed',
   'out_of_memory', 'internal',
 ] as const;
 export type StatusName = (typeof STATUS_NAMES)[number];
+/** The code of a status, by name. */
+export const STATUS = Object.fromEntries(STATUS_NAMES.map((name, code) => [name, code])) as Record<StatusName, number>;
 
 /** A failure reported by the core: a status code and a one-line message. */
 export class CoreError extends Error {
@@ -24,6 +28,8 @@ export class CoreError extends Error {
   }
 }
 
+// The stages gf_run takes, by number: gf::Stage in wasm-core/src/fit.h, in its order (checked by
+// npm run check:core).
 export const STAGES = ['prepare', 'align', 'adjust', 'metrics'] as const;
 export type Stage = (typeof STAGES)[number];
 
@@ -311,10 +317,10 @@ export class FitSession {
     return out;
   }
 
-  /** DESIGN.md's metrics of any positions of the garment (input vertex order) on the body,
+  /** The metrics (docs/metrics.md) of any positions of the garment (input vertex order) on the body,
    *  e.g. the garment as designed or another tool's fit, on the same scale as report().metrics. */
   measure(positions: Float64Array | Float32Array): NonNullable<FitReport['metrics']> {
-    if (positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');
+    if (positions.length % 3 !== 0) throw new CoreError(STATUS.invalid_argument, 'positions length is not a multiple of 3');
     this.call((a) => this.m._gf_measure(this.handle, a.put(f64(positions)), positions.length / 3));
     return JSON.parse(this.m.UTF8ToString(this.m._gf_measured_json())) as NonNullable<FitReport['metrics']>;
   }
@@ -329,8 +335,8 @@ export class FitSession {
   }
 
   private callMesh(fn: '_gf_set_body' | '_gf_set_garment' | '_gf_add_under_layer', mesh: MeshData): void {
-    if (mesh.positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');
-    if (mesh.indices.length % 3 !== 0) throw new CoreError(1, 'indices length is not a multiple of 3');
+    if (mesh.positions.length % 3 !== 0) throw new CoreError(STATUS.invalid_argument, 'positions length is not a multiple of 3');
+    if (mesh.indices.length % 3 !== 0) throw new CoreError(STATUS.invalid_argument, 'indices length is not a multiple of 3');
     this.call((a) =>
       this.m[fn](this.handle, a.put(f64(mesh.positions)), mesh.positions.length / 3,
         a.put(Uint32Array.from(mesh.indices)), mesh.indices.length / 3),
@@ -339,7 +345,7 @@ export class FitSession {
 
   // Runs one boundary call with a scratch allocator whose blocks are freed afterwards.
   private call(f: (a: HeapScratch) => number): void {
-    if (!this.handle) throw new CoreError(1, 'the session was disposed');
+    if (!this.handle) throw new CoreError(STATUS.invalid_argument, 'the session was disposed');
     const a = new HeapScratch(this.m);
     let status: number;
     try {
@@ -347,7 +353,7 @@ export class FitSession {
     } finally {
       a.free();
     }
-    if (status !== 0) this.fail(status);
+    if (status !== STATUS.ok) this.fail(status);
   }
 
   private fail(status: number): never {
@@ -368,7 +374,7 @@ class HeapScratch {
   constructor(private readonly m: GarmentFitModule) {}
   alloc(bytes: number): number {
     const p = this.m._malloc(Math.max(bytes, 8)) >>> 0;
-    if (!p) throw new CoreError(6, `out of memory allocating ${bytes} bytes`);
+    if (!p) throw new CoreError(STATUS.out_of_memory, `out of memory allocating ${bytes} bytes`);
     this.blocks.push(p);
     return p;
   }
@@ -401,5 +407,5 @@ function f64(a: ArrayLike<number>): Float64Array {
 
 
 function checkLength(a: ArrayLike<number>, n: number, what: string): void {
-  if (a.length !== n) throw new CoreError(1, `${what}: expected ${n} values, got ${a.length}`);
+  if (a.length !== n) throw new CoreError(STATUS.invalid_argument, `${what}: expected ${n} values, got ${a.length}`);
 }

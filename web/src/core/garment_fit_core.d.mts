@@ -1,5 +1,6 @@
 // Types of the Emscripten glue (3.1.6 cannot generate them). Copied next to the generated
-// garment_fit_core.mjs by scripts/build-wasm.sh. Only core.ts uses these.
+// garment_fit_core.mjs by scripts/build-wasm.sh. Only core.ts uses these. npm run check:core
+// checks each declaration against the GF_EXPORT functions of wasm-core/src/boundary.cpp.
 export interface GarmentFitModule {
   HEAPU8: Uint8Array;
   _malloc(bytes: number): number;
