@@ -18,7 +18,8 @@ const MAX_FILE_LINES = 700;
 //   shared utilities        types.h, mesh_utils, laplacian, bvh, inside_test, surface_constraint
 // A file includes only files of its own layer or below; fit.h is included only by the session's
 // own files, local_adjust.h only by the session and the adjuster's own files (no other stage builds
-// on the adjuster), adjust_state.h (the adjuster's iteration state) only by the adjuster.
+// on the adjuster), adjust_state.h (the adjuster's iteration state) only by the adjuster, and
+// triangle_geometry.h only by the BVH and the inside test.
 const BOUNDARY = new Set(['boundary.cpp']);
 const SESSION = new Set(['fit.h', 'fit.cpp', 'report.h', 'report.cpp']);
 const INCLUDERS_OF = {
@@ -26,6 +27,7 @@ const INCLUDERS_OF = {
   'report.h': new Set(['fit.h', 'fit.cpp', 'report.cpp']),
   'local_adjust.h': new Set(['fit.h', 'local_adjust.cpp', 'adjust_state.h']),
   'adjust_state.h': new Set(['local_adjust.cpp', 'penetration.cpp']),
+  'triangle_geometry.h': new Set(['bvh.cpp', 'inside_test.cpp']),   // the BVH's leaf tests, inlined
 };
 const BOUNDARY_ONLY = [/^emscripten\//];   // system headers only the boundary may include
 
