@@ -16,6 +16,7 @@ Rerun (deterministic: the same inputs give byte-identical files):
     # options: --mpfb2 DIR (an unpacked anny/data/mpfb2), --out DIR
     .venv-demo/bin/python scripts/demo/make_demo_bodies.py --eval-poses --out .eval/poses
     .venv-demo/bin/python scripts/demo/make_demo_bodies.py --eval-shapes --out .eval/shapes
+    .venv-demo/bin/python scripts/demo/make_demo_bodies.py --eval-stylised --out .eval/stylised
     npm run eval -- --glb .eval/poses  # harder poses than ../shared/data has (EVAL_POSES)
 
 What each GLB holds (glTF 2.0, binary):
@@ -157,6 +158,49 @@ KEEP_JOINTS = [
 ]
 
 SKIN_COLOUR = [0.80, 0.62, 0.52, 1.0]
+
+# Stylised avatars (`--eval-stylised`; for measuring, never shipped): MakeHuman bodies
+# re-proportioned bone by bone, rigged with a minimal 15-joint skeleton under Mixamo's names
+# (no fingers, no separate head). Each minimal joint takes over a run of the reduced rig's
+# joints; its head is the first one's.
+MINIMAL_JOINTS = [
+    ("Hips", -1, ["root", "spine05", "pelvis.L", "pelvis.R"]),
+    ("Spine", 0, ["spine04", "spine03", "spine02", "spine01", "clavicle.L", "clavicle.R"]),
+    ("Neck", 1, ["neck01", "neck02", "neck03", "head"]),
+    ("LeftArm", 1, ["shoulder01.L", "upperarm01.L", "upperarm02.L"]),
+    ("LeftForeArm", 3, ["lowerarm01.L", "lowerarm02.L"]),
+    ("LeftHand", 4, ["wrist.L"]),
+    ("RightArm", 1, ["shoulder01.R", "upperarm01.R", "upperarm02.R"]),
+    ("RightForeArm", 6, ["lowerarm01.R", "lowerarm02.R"]),
+    ("RightHand", 7, ["wrist.R"]),
+    ("LeftUpLeg", 0, ["upperleg01.L", "upperleg02.L"]),
+    ("LeftLeg", 9, ["lowerleg01.L", "lowerleg02.L"]),
+    ("LeftFoot", 10, ["foot.L"]),
+    ("RightUpLeg", 0, ["upperleg01.R", "upperleg02.R"]),
+    ("RightLeg", 12, ["lowerleg01.R", "lowerleg02.R"]),
+    ("RightFoot", 13, ["foot.R"]),
+]
+# Per reduced-rig joint prefix: (scale along the bone, scale across it). A joint's children
+# move with its scaled bone; a vertex follows the scaled bones it is skinned to.
+_LEGS = ("upperleg", "lowerleg")
+_ARMS = ("upperarm", "lowerarm")
+STYLISED = {
+    "chibi": {"label": "Big head, short limbs", "shape": "average",
+              "scale": {"head": (1.7, 1.7), "neck": (0.7, 1.1), _LEGS: (0.55, 1.1), _ARMS: (0.5, 1.1),
+                        "foot": (0.8, 1.1), "wrist": (1.2, 1.2)}},
+    "short_arms": {"label": "Arms a third as long", "shape": "average",
+                   "scale": {_ARMS: (0.35, 1.0), "wrist": (0.8, 1.0)}},
+    "long_torso": {"label": "Long torso, short legs", "shape": "male_tall",
+                   "scale": {("spine",): (1.25, 1.0), _LEGS: (0.6, 1.15)}},
+    "stocky": {"label": "Stocky", "shape": "female_heavy",
+               "scale": {_LEGS: (0.7, 1.2), _ARMS: (0.7, 1.2), ("spine",): (0.85, 1.15), "head": (1.3, 1.3)}},
+    "digitigrade": {"label": "Digitigrade legs", "shape": "average", "pose": "digitigrade",
+                    "scale": {"foot": (1.8, 1.0), "lowerleg": (1.1, 0.9)}},
+}
+# Legs that stand on their toes: thigh forward, shin back, the long foot raised.
+POSES["digitigrade"] = {"label": "Digitigrade", "rotations": {
+    "upperleg01.L": [("x", -30.0)], "lowerleg01.L": [("x", 65.0)], "foot.L": [("x", 20.0)],
+    "upperleg01.R": [("x", -30.0)], "lowerleg01.R": [("x", 65.0)], "foot.R": [("x", 20.0)]}}
 
 
 # ----------------------------------------------------------------------------- data
@@ -445,8 +489,8 @@ def round_list(values, digits=6):
 
 
 def write_glb(path: Path, name: str, positions, normals, tris, joints, weights,
-              heads, tails, parents, rots, root_offset, extras):
-    n_joints = len(KEEP_JOINTS)
+              heads, tails, parents, rots, root_offset, extras, joint_names=KEEP_JOINTS):
+    n_joints = len(joint_names)
     pos32 = positions.astype(np.float32)
     chunks, views, accessors = [], [], []
 
@@ -486,7 +530,7 @@ def write_glb(path: Path, name: str, positions, normals, tris, joints, weights,
     for j, par in enumerate(parents):
         if par >= 0:
             children[par].append(j + 1)
-    for j, jn in enumerate(KEEP_JOINTS):
+    for j, jn in enumerate(joint_names):
         local = heads[j] + root_offset if parents[j] < 0 else heads[j] - heads[parents[j]]
         node = {"name": jn, "translation": round_list(local)}
         q = rots[j]
@@ -527,6 +571,98 @@ def write_glb(path: Path, name: str, positions, normals, tris, joints, weights,
         f.write(binary)
 
 
+def _bone_scale(name: str, table: dict):
+    for key, value in table.items():
+        prefixes = key if isinstance(key, tuple) else (key,)
+        if any(name.startswith(pre) for pre in prefixes):
+            return value
+    return (1.0, 1.0)
+
+
+def reproportion(body, heads, tails, parents, joints, weights, table):
+    """Body, heads and tails with each reduced-rig bone scaled by table's (along, across)
+    factors: A_j = across I + (along - across) d d^T about the bone's head, d along the bone;
+    a child's head moves with its parent's scaled bone; a vertex blends its bones' maps."""
+    n = len(KEEP_JOINTS)
+    maps = []
+    for j, name in enumerate(KEEP_JOINTS):
+        along, across = _bone_scale(name, table)
+        d = tails[j] - heads[j]
+        d = d / max(np.linalg.norm(d), 1e-9)
+        maps.append(across * np.eye(3) + (along - across) * np.outer(d, d))
+    new_heads = heads.copy()
+    for j, par in enumerate(parents):
+        if par >= 0:
+            new_heads[j] = new_heads[par] + maps[par] @ (heads[j] - heads[par])
+    new_tails = np.array([new_heads[j] + maps[j] @ (tails[j] - heads[j]) for j in range(n)])
+    w = weights.astype(np.float64) / 65535.0
+    out = np.zeros_like(body)
+    for j in range(n):
+        wj = (w * (joints == j)).sum(axis=1)
+        mask = wj > 0
+        out[mask] += wj[mask, None] * (new_heads[j] + (body[mask] - heads[j]) @ maps[j].T)
+    return out, new_heads, new_tails
+
+
+def minimal_rig(rig: dict, merge: dict, weights_json: dict, heads, tails):
+    """The 15-joint Mixamo-named rig: names, parents, heads, tails, skin weights."""
+    kept = {name: i for i, name in enumerate(KEEP_JOINTS)}
+    owner = {}
+    for m, (_, _, members) in enumerate(MINIMAL_JOINTS):
+        for name in members:
+            owner[kept[name]] = m
+    if len(owner) != len(KEEP_JOINTS):
+        sys.exit("MINIMAL_JOINTS must cover every reduced-rig joint")
+    merge_min = {bone: owner[k] for bone, k in merge.items()}
+    joints, weights = skin_weights(weights_json, merge_min, len(MINIMAL_JOINTS))
+    names = [m[0] for m in MINIMAL_JOINTS]
+    parents = [m[1] for m in MINIMAL_JOINTS]
+    m_heads = np.array([heads[kept[m[2][0]]] for m in MINIMAL_JOINTS])
+    m_tails = np.array([tails[kept[m[2][-1]]] for m in MINIMAL_JOINTS])
+    return names, parents, m_heads, m_tails, joints, weights
+
+
+def write_stylised(out: Path, base, tris, groups, rig, parents, merge, joints, weights,
+                   weights_json, targets):
+    """`--eval-stylised`: the average body and each stylised avatar, all on the minimal rig."""
+    todo = [("average", {"label": "Average", "shape": "average", "scale": {}})] + list(STYLISED.items())
+    for stem, spec in todo:
+        shape = SHAPES[spec["shape"]]
+        verts = base.copy()
+        for rel, w in sorted(macro_target_weights(shape["params"]).items()):
+            offsets = targets.get(rel)
+            if offsets is not None:
+                verts += w * offsets
+        verts *= 0.1
+        heads = np.array([joint_point(rig[n]["head"], verts, groups) for n in KEEP_JOINTS])
+        tails = np.array([joint_point(rig[n]["tail"], verts, groups) for n in KEEP_JOINTS])
+        body, heads, tails = reproportion(verts[:N_BODY_VERTICES], heads, tails, parents,
+                                          joints, weights, spec["scale"])
+        lift = -body[:, 1].min()  # rest soles at y = 0
+        body[:, 1] += lift
+        heads[:, 1] += lift
+        tails[:, 1] += lift
+        names, m_parents, m_heads, m_tails, m_joints, m_weights = minimal_rig(
+            rig, merge, weights_json, heads, tails)
+        pose = POSES[spec.get("pose", "rest")]
+        rots = []
+        for m in MINIMAL_JOINTS:  # a minimal joint turns as its first reduced joint would
+            q = np.array([0.0, 0.0, 0.0, 1.0])
+            for axis, deg in pose["rotations"].get(m[2][0], []):
+                q = quat_mul(q, quat_axis_angle(axis, deg))
+            rots.append(q / np.linalg.norm(q))
+        posed = linear_blend_skinning(body, m_heads, global_transforms(m_heads, m_parents, rots, 0.0),
+                                      m_joints, m_weights)
+        root_offset = np.array([0.0, -posed[:, 1].min(), 0.0])
+        stature = float(posed[:, 1].max() - posed[:, 1].min())
+        extras = {"shape": spec["shape"], "stylised": stem, "scale": {
+            "/".join(k) if isinstance(k, tuple) else k: v for k, v in spec["scale"].items()},
+            "pose": spec.get("pose", "rest"), "height_m": round(stature, 4)}
+        write_glb(out / f"{stem}.glb", stem, body, vertex_normals(body, tris), tris, m_joints,
+                  m_weights, m_heads, m_tails, m_parents, rots, root_offset, extras, names)
+        print(f"{stem}.glb: {spec['label']}, height {stature:.3f} m, {len(names)} joints")
+
+
 # ----------------------------------------------------------------------------- main
 
 
@@ -538,10 +674,12 @@ def main():
                     help="write the harder-pose bodies for `npm run eval -- --glb OUT` instead")
     ap.add_argument("--eval-shapes", action="store_true",
                     help="write bodies of more extreme shapes for `npm run eval -- --glb OUT` instead")
+    ap.add_argument("--eval-stylised", action="store_true",
+                    help="write re-proportioned avatars on a 15-joint Mixamo-named rig instead")
     args = ap.parse_args()
     mpfb2 = find_mpfb2(args.mpfb2)
     out = Path(args.out)
-    if (args.eval_poses or args.eval_shapes) and out.resolve() == (REPO / "public" / "demo").resolve():
+    if (args.eval_poses or args.eval_shapes or args.eval_stylised) and out.resolve() == (REPO / "public" / "demo").resolve():
         sys.exit("--eval-poses bodies are for measuring, not for the app: give --out DIR")
     out.mkdir(parents=True, exist_ok=True)
 
@@ -553,6 +691,9 @@ def main():
     parents, merge = reduce_rig(rig)
     joints, weights = skin_weights(weights_json, merge, len(KEEP_JOINTS))
     targets = Targets(mpfb2, len(base))
+    if args.eval_stylised:
+        write_stylised(out, base, tris, groups, rig, parents, merge, joints, weights, weights_json, targets)
+        return
 
     index = {"license": "CC0-1.0",
              "source": "MakeHuman/MPFB2 data in PyPI anny 0.6.2 (anny/data/mpfb2), "
