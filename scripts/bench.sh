@@ -7,4 +7,4 @@ cmake --build build/native --target bench_native >/dev/null
 ./build/native/bench_native
 echo
 bash scripts/build-wasm.sh >/dev/null
-npx tsx tests/bench/bench.ts
+npx tsx tests/bench/bench.ts "$@"

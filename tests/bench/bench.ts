@@ -5,7 +5,10 @@
 // rigged export, the demo's joint drag (the app's slowest edit), and the drape after the fit
 // (BENCH_ONLY=drape for that table alone; BENCH_ONLY=body for the body from measurements).
 // The native numbers come from build/native/bench_native.
-import { existsSync, readFileSync } from 'node:fs';
+// `--json FILE` also writes the edit latencies for programs (issue 21): {"wasm": {case key:
+// {full_fit_ms, region_resolve_ms, first_girth_ms, girth_edit_ms}}, "joint_drag_ms"} (medians;
+// the shared cases are left out where ../shared/data is absent).
+import { existsSync, readFileSync, writeFileSync } from 'node:fs';
 import { makeBodyWith } from '../../web/src/body_model/make_body';
 import { loadBodyModel } from '../../web/src/body_model/node';
 import { MEASUREMENT_SETS } from '../unit/body_measurement_sets';
@@ -24,6 +27,8 @@ const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
 
 interface Case {
   name: string;
+  /** The case's key in --json output. */
+  key: string;
   body: MeshData;
   skeleton: SkeletonData;
   garment: MeshData;
@@ -40,7 +45,7 @@ function proceduralCase(garmentVertices: number, bodyVertices: number): Case {
     const mid = [0, 0.6, 0], top = [0, 0.6 + 0.55 * Math.cos(bend), 0.55 * Math.sin(bend)];
     return { names: ['spine01', 'spine02'], parents: Int32Array.from([-1, 0]), heads: Float64Array.from([0, 0.05, 0, ...mid]), tails: Float64Array.from([...mid, ...top]) };
   };
-  return { name: `procedural G${(garmentVertices / 1000).toFixed(1)}k / H${Math.round(bodyVertices / 1000)}k`, body, skeleton: sk(0), garment, garmentSkeleton: sk(0.05) };
+  return { name: `procedural G${(garmentVertices / 1000).toFixed(1)}k / H${Math.round(bodyVertices / 1000)}k`, key: `g${(garmentVertices / 1000).toFixed(1)}k_h${Math.round(bodyVertices / 1000)}k`, body, skeleton: sk(0), garment, garmentSkeleton: sk(0.05) };
 }
 
 function dataCase(garment: string, body: string): Case | undefined {
@@ -48,6 +53,7 @@ function dataCase(garment: string, body: string): Case | undefined {
   const skeleton = parseSkeletonJson(readFileSync(join(DATA, `bodies/${body}.skeleton.json`), 'utf8'), body);
   return {
     name: `${garment} on ${body}`,
+    key: `${garment.replace(/^outfit_shirt_jeans_/, '')}@${body}`,
     body: parseObj(readFileSync(join(DATA, `bodies/${body}.obj`)), body),
     skeleton,
     garment: parseObj(readFileSync(join(DATA, `garments/${garment}.obj`)), garment),
@@ -56,6 +62,10 @@ function dataCase(garment: string, body: string): Case | undefined {
 }
 
 const median = (xs: number[]) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
+const jsonIndex = process.argv.indexOf('--json');
+const jsonFile = jsonIndex >= 0 ? process.argv[jsonIndex + 1] : undefined;
+if (jsonIndex >= 0 && !jsonFile) throw new Error('--json needs a file name');
+const jsonOut: { wasm: Record<string, Record<string, number | null>>; joint_drag_ms?: number } = { wasm: {} };
 
 // Skin weights for a body without any (the bench's bodies are OBJs): each vertex wholly on its
 // nearest bone. Enough to time the transfer, whose cost is the vertices and the joints in use.
@@ -157,6 +167,8 @@ async function main() {
     skins.push(`| ${c.name} | ${new Set(bodyWeights.joints.filter((_, i) => i % 4 === 0)).size} | ${f(median(skinTimes))} |`);
     splits.push(`| ${c.name} | ${f(median(regionSplit.adjust_detect))} | ${f(median(regionSplit.adjust_solve))} | ${median(regionSplit.iterations)} | ` +
       `${f(median(girthSplit.ease ?? [NaN]))} | ${f(median(girthSplit.ease_detect ?? [NaN]))} | ${f(median(girthSplit.ease_solve ?? [NaN]))} | ${median(girthSplit.iterations ?? [NaN])} |`);
+    const finite = (x: number) => (Number.isFinite(x) ? x : null);
+    jsonOut.wasm[c.key] = { full_fit_ms: finite(median(t.total)), region_resolve_ms: finite(median(regionEdits)), first_girth_ms: finite(median(girthEdits)), girth_edit_ms: finite(median(girthAgain)) };
     console.log(`| ${c.name} | ${c.garment.positions.length / 3} | ${c.body.positions.length / 3} | ${counts.tet_vertices} | ${stageKeys.map((k) => f(median(t[k]))).join(' | ')} | ${f(median(alignTotals))} | ${f(median(regionEdits))} | ${f(median(girthEdits))} | ${f(median(girthAgain))} |`);
   }
   console.log('\nre-solves after an edit, their parts (ms; median)\n');
@@ -165,7 +177,8 @@ async function main() {
   console.log('\nrigged export: skin weights of the fitted garment from the body\'s (ms; median)\n');
   console.log('| case | body joints weighted | skin weights |\n|---|---|---|');
   for (const line of skins) console.log(line);
-  benchJointDrag(core);
+  jsonOut.joint_drag_ms = benchJointDrag(core);
+  if (jsonFile) writeFileSync(jsonFile, JSON.stringify(jsonOut, null, 1) + '\n');
   benchDrape(core, cases);
   benchMakeBody();
 }
@@ -198,7 +211,7 @@ function benchDrape(core: GarmentFitCore, cases: Case[]): void {
 // The app's slowest edit: a dragged garment-skeleton joint on the demo (the dress on the
 // average body) is embedded again, aligned and adjusted from cold. spine03 moved 2 cm sideways,
 // alternately left and right, as the e2e measurement drags it.
-function benchJointDrag(core: GarmentFitCore): void {
+function benchJointDrag(core: GarmentFitCore): number {
   const { mesh, skeleton } = readGltf(new Uint8Array(readFileSync(new URL('../../public/demo/average.glb', import.meta.url))), 'average.glb');
   const dress = makeDemoDress(mesh);
   const s = core.createSession();
@@ -225,6 +238,7 @@ function benchJointDrag(core: GarmentFitCore): void {
   console.log(`\njoint drag on the demo (${dress.positions.length / 3}-vertex dress, ${mesh.positions.length / 3}-vertex body; ms, median of ${2 * RUNS + 1})\n`);
   console.log(`| ${keys.join(' | ')} |\n|${keys.map(() => '---').join('|')}|`);
   console.log(`| ${keys.map((k) => (k.startsWith('penetration') ? String(median(rows[k])) : median(rows[k]).toFixed(1))).join(' | ')} |`);
+  return median(rows.total);
 }
 
 // A body made from measurements (web/src/body_model, TypeScript under Node): the model read
