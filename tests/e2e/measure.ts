@@ -1,10 +1,15 @@
 // Speed of the app in headless Chromium (records, does not assert): time from page load to
 // the demo's first fit, main-thread long tasks during fits, and edit -> re-fit latency for
-// each kind of edit. Run after `npm run build`:  npx tsx tests/e2e/measure.ts [runs]
-// Writes out/e2e/measure.json. Software WebGL (SwiftShader) makes every frame cost tens of
+// each kind of edit. Run after `npm run build`:  npx tsx tests/e2e/measure.ts [runs] [--json FILE]
+// Writes out/e2e/measure.json; --json FILE also writes the summary programs read (issue 21):
+// edit latencies (median, p95), the longest main-thread task, the example shop page's first fit
+// with the CPU throttled 4x, and the core's WASM memory on the largest shared case. Software WebGL (SwiftShader) makes every frame cost tens of
 // ms on the main thread here; frames are drawn on demand, so only edits and results draw.
-import { writeFileSync } from 'node:fs';
+import { existsSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
+import { loadCoreNode } from '../../web/src/core/node';
+import { parseObj } from '../../web/src/io/obj';
+import { parseSkeletonJson } from '../../web/src/io/skeleton';
 import { drag, idle, OUT, startHarness, waitForStatus } from './harness';
 import type { GarmentFitHook } from '../../web/src/app/test_hook';
 
@@ -124,10 +129,68 @@ function stats(x: number[]): { median: number; max: number; count: number } {
   return { median: Math.round(s[Math.floor(s.length / 2)] ?? 0), max: Math.round(s.at(-1) ?? 0), count: s.length };
 }
 
-const runs = Number(process.argv[2] ?? 1);
+// The example shop page with the CPU throttled 4x (DevTools protocol), as on a phone: time from
+// navigation start to <garment-fit-view status="done">.
+async function shopFirstFitCpu4x(): Promise<number> {
+  const h = await startHarness();
+  try {
+    const cdp = await h.context.newCDPSession(h.page);
+    await cdp.send('Emulation.setCPUThrottlingRate', { rate: 4 });
+    await h.page.goto(`${h.url}examples/shop.html`);
+    await h.page.waitForFunction(() => document.querySelector('garment-fit-view')?.getAttribute('status') === 'done', null, { timeout: 120_000, polling: 20 });
+    return await h.page.evaluate(() => performance.now());
+  } finally {
+    await h.close();
+  }
+}
+
+// The core's WASM memory after the largest shared case (the onepiece on base_walk) is fitted in a
+// fresh module, in Node (the same build the page runs); null where ../shared/data is absent.
+async function largestCaseWasmMemoryMb(): Promise<number | null> {
+  const data = new URL('../../../shared/data/', import.meta.url).pathname;
+  if (!existsSync(join(data, 'bodies/base_walk.obj'))) return null;
+  const core = await loadCoreNode();
+  const s = core.createSession();
+  s.setBody(parseObj(readFileSync(join(data, 'bodies/base_walk.obj')), 'base_walk'));
+  s.setBodySkeleton(parseSkeletonJson(readFileSync(join(data, 'bodies/base_walk.skeleton.json'), 'utf8'), 'base_walk'));
+  s.setGarment(parseObj(readFileSync(join(data, 'garments/outfit_shirt_jeans_onepiece.obj')), 'onepiece'));
+  const base = parseSkeletonJson(readFileSync(join(data, 'bodies/base.skeleton.json'), 'utf8'), 'base');
+  s.setGarmentSkeleton(base.heads, base.tails);
+  s.run('metrics');
+  s.dispose();
+  return Math.round(core.memoryBytes() / 2 ** 20);
+}
+
+function quantiles(x: number[]): { median: number; p95: number } | null {
+  if (!x.length) return null;
+  const s = [...x].sort((a, b) => a - b);
+  const at = (q: number) => s[Math.min(s.length - 1, Math.ceil(q * s.length) - 1)];
+  return { median: Math.round(s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2), p95: Math.round(at(0.95)) };
+}
+
+const args = process.argv.slice(2);
+const jsonAt = args.indexOf('--json');
+const jsonFile = jsonAt >= 0 ? args[jsonAt + 1] : undefined;
+if (jsonAt >= 0 && !jsonFile) throw new Error('--json needs a file name');
+const runs = Number(args.find((a, i) => /^\d+$/.test(a) && args[i - 1] !== '--json') ?? 1);
 const results: Run[] = [];
 for (let i = 0; i < runs; i++) results.push(await once());
 writeFileSync(join(OUT, 'measure.json'), JSON.stringify(results, null, 2));
+if (jsonFile) {
+  const edits = (kind: string) => results.flatMap((r) => r.edits.filter((e) => e.kind === kind && !e.cached).map((e) => e.editToResult_ms));
+  const summary = {
+    // The app re-fits a joint drag when the pointer is released: no preview during the drag yet.
+    drag_preview_ms: null,
+    drag_complete_ms: quantiles(edits('joint drag')),
+    region_ms: quantiles(edits('paint stroke')),
+    girth_ms: quantiles(edits('girth +1 cm')),
+    longest_main_thread_task_ms: Math.round(Math.max(0, ...results.flatMap((r) => [...r.longTasksDuringFit_ms, ...r.longTasksOther_ms]))),
+    shop_first_fit_ms_cpu4x: Math.round(await shopFirstFitCpu4x()),
+    wasm_memory_mb_max: await largestCaseWasmMemoryMb(),
+  };
+  writeFileSync(jsonFile, JSON.stringify(summary, null, 1) + '\n');
+  console.log(JSON.stringify(summary));
+}
 for (const [i, r] of results.entries()) {
   console.log(`run ${i + 1}: demo fitted ${Math.round(r.firstFit_ms)} ms after navigation start (fit itself ${Math.round(r.firstFitWall_ms)} ms, core ${Math.round(r.firstFitCore.total)} ms)`);
   console.log(`  long tasks during fits: ${r.longTasksDuringFit_ms.length} (drawing a frame: ${r.longTasksDuringFitDrawing_ms.join(', ') || 'none'}; not drawing: ${r.longTasksDuringFitNotDrawing_ms.join(', ') || 'none'} ms)`);

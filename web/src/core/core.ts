@@ -361,6 +361,10 @@ export class GarmentFitCore {
   createSession(): FitSession {
     return new FitSession(this.m);
   }
+  /** Bytes of WASM memory the module holds now (it grows, never shrinks): its peak so far. */
+  memoryBytes(): number {
+    return this.m.HEAPU8.buffer.byteLength;
+  }
 }
 
 class HeapScratch {
