@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The whole test suite: native unit tests (ctest), the WASM build, then Vitest in Node
+# The whole test suite: the web/src checks (layers, lengths), native unit tests (ctest), the WASM build, then Vitest in Node
 # (unit + WASM core), the browser end-to-end tests in headless Chromium, and the packed package.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+npm run check:web   # import layers and function/file lengths of web/src (seconds)
 bash scripts/test-native.sh
 bash scripts/build-wasm.sh
 npx tsc --noEmit -p tsconfig.json
