@@ -5,7 +5,7 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { Page } from 'playwright-core';
 import { makeBodySync } from '../../web/src/body_model/node';
 import { makeDemoDress } from '../../web/src/demo/dress';
-import { writeGlb } from '../../web/src/io/gltf';
+import { writeGlb } from '../../web/src/io/glb_write';
 import { startHarness, type Harness } from './harness';
 
 const STRICT_POLICY = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; worker-src 'self' blob:; "

@@ -2,8 +2,9 @@
 import { describe, expect, it } from 'vitest';
 import {
   MAX_VERTICES, checkMesh, detectUnits, matchSkeletons, parseObj, parseSkeletonJson,
-  readMesh, replaceObjPositions, restPose, skeletonToJson, writeObj, TAIL_CONTINUES_PARENT, type MeshData,
+  readMesh, replaceObjPositions, skeletonToJson, writeObj, TAIL_CONTINUES_PARENT, type MeshData,
 } from '../../web/src/io/index';
+import { restPose } from '../../web/src/core/rest_pose';
 import { expectInputError } from './expect_input_error';
 
 

@@ -7,7 +7,7 @@ import { join } from 'node:path';
 import { describe, expect, it } from 'vitest';
 import { makeBodySync } from '../../web/src/body_model/node';
 import { makeDemoDress } from '../../web/src/demo/dress';
-import { writeGlb } from '../../web/src/io/gltf';
+import { writeGlb } from '../../web/src/io/glb_write';
 import { recommendSize } from '../../web/src/lib/node';
 
 const CHART: Record<string, { bust: number; waist: number; hips: number }> = {

@@ -7,7 +7,7 @@ import { checkMesh } from '../io/mesh_check';
 import { readMesh, type ReadMeshResult } from '../io/read_mesh';
 import { checkSkeletonFitsBody, parseSkeletonJson } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
-import { detectUnits, extents } from '../io/units';
+import { bodyInMetres, garmentInMetres } from '../io/units';
 import type { BodyInput, GarmentInput } from '../editor/work';
 
 const MESH = /\.(obj|glb|gltf)$/i;
@@ -44,12 +44,6 @@ async function readMeshFile(file: File, others: File[], what: string): Promise<R
   return readMesh(`${what} ${file.name}`, bytes, { externalBuffers });
 }
 
-function scaleInPlace(a: Float64Array, s: number): Float64Array {
-  const out = new Float64Array(a.length);
-  for (let i = 0; i < a.length; i++) out[i] = a[i] * s;
-  return out;
-}
-
 /**
  * A body from the chosen files: one .glb/.gltf with a skin, or one .obj plus a skeleton .json
  * (a .json alone replaces the skeleton of `current`).
@@ -70,15 +64,12 @@ export async function readBodyFiles(files: File[], current: BodyInput | null): P
   if (meshFile) {
     const r = await readMeshFile(meshFile, buffers, 'body');
     name = meshFile.name;
-    const units = detectUnits(r.mesh, `body ${name}`);
-    mesh = units.mesh;
+    // One rule for units (io/units.ts): the skeleton and bind pose of the same glTF convert with the mesh.
+    const inMetres = bodyInMetres(r, `body ${name}`), units = inMetres.units;
+    ({ mesh, skeleton, bindPose } = inMetres);
     if (units.scale !== 1) warnings.push(units.note);
     if (units.warning) warnings.push(units.warning);
-    // A skeleton from the same glTF shares the mesh's units.
     if (units.scale === 1) skin = r.skin;
-    const b = r.bindPose, k = units.scale;
-    if (b) bindPose = k === 1 ? b : { positions: scaleInPlace(b.positions, k), heads: scaleInPlace(b.heads, k), tails: scaleInPlace(b.tails, k) };
-    if (r.skeleton) skeleton = units.scale === 1 ? r.skeleton : { ...r.skeleton, heads: scaleInPlace(r.skeleton.heads, units.scale), tails: scaleInPlace(r.skeleton.tails, units.scale) };
     warnings.push(...r.notes);
   } else {
     if (!current) throw new InputError(`${skeletonFile.name}: open the body mesh together with its skeleton`);
@@ -128,7 +119,7 @@ export async function readGarmentFiles(files: File[], body: BodyInput | null): P
   let mesh = document.mesh, documentScale = 1;
   let objText = extension(file.name) === 'obj' ? await file.text() : undefined;
   if (body) {
-    const units = detectUnits(mesh, what, { bodyHeight: extents(body.mesh.positions)[1] });
+    const units = garmentInMetres(mesh, what, body.mesh);
     mesh = units.mesh;
     documentScale = units.scale;
     if (units.scale !== 1) {

@@ -1,6 +1,6 @@
 // A shopper's body from their measurements, made on the device: solve the body model's
 // parameters (solve.ts), skin it on the 36-joint rig, write a rigged GLB in the rest pose.
-import { writeGlb } from '../io/gltf';
+import { writeGlb } from '../io/glb_write';
 import type { MeshData, SkeletonData } from '../io/types';
 import { type BodyModel, type BodyParams, readBodyModel } from './model';
 import { BODY_DENSITY_KG_M3, type GirthPlane, type MeasureSetup, type MeasurementKey, type Measurements, MEASUREMENT_KEYS, measureBody, measureSetup } from './measure';

@@ -4,13 +4,14 @@ import { copyFileSync, existsSync, mkdirSync, readFileSync, renameSync, statSync
 import { basename, dirname, extname, join, relative, resolve } from 'node:path';
 import type { FitReport, GirthTarget } from '../core/core';
 import { loadCoreNode } from '../core/node';
-import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
-import { readGltf, type GltfReadResult } from '../io/gltf';
+import { parseRegionsJson } from '../io/fit_inputs';
+import { parseEaseJson } from '../lib/ease_json';
 import { decodeUri, garmentResources, readGarmentDocument, smoothNormals, type GarmentDocument } from '../io/garment_document';
-import { parseObj, replaceObjPositions, writeObj } from '../io/obj';
+import { replaceObjPositions, writeObj } from '../io/obj';
+import { readMesh, type ReadMeshResult } from '../io/read_mesh';
 import { parseSkeletonJson } from '../io/skeleton';
-import { InputError, type MeshData, type SkeletonData } from '../io/types';
-import { fitMeshes, fittedGlb } from '../lib/fit_meshes';
+import { InputError, type SkeletonData } from '../io/types';
+import { fitMeshes, fittedGlb, fittedInBodyUnits, outputUnitsNote } from '../lib/fit_meshes';
 import { drapeCoreOptions, type DrapeOptions } from '../lib/fit_garment';
 import { UsageError } from './args';
 
@@ -47,15 +48,17 @@ export function readFileChecked(path: string, what: string): Uint8Array {
   return readFileSync(path);
 }
 
-export function loadMeshFile(path: string, what: string): Pick<GltfReadResult, 'skeleton' | 'skin' | 'bindPose'> & { mesh: MeshData } {
+/** The path names a mesh file by its extension (checked before the file is read). */
+function checkMeshExtension(path: string, what: string): void {
   const ext = extname(path).toLowerCase();
   if (!MESH_EXTENSIONS.includes(ext))
     throw new InputError(`${what} file ${path}: unknown extension '${ext || '(none)'}' (expected .obj, .glb or .gltf)`);
-  const bytes = readFileChecked(path, what);
-  const name = `${what} ${basename(path)}`;
-  if (ext === '.obj') return { mesh: parseObj(bytes, name) };
-  const g = readGltf(bytes, name);
-  return { mesh: g.mesh, skeleton: g.skeleton, skin: g.skin, bindPose: g.bindPose };
+}
+
+/** Reads a body or under-layer mesh file with io/read_mesh.ts, the one mesh reader. */
+export function loadMeshFile(path: string, what: string): ReadMeshResult {
+  checkMeshExtension(path, what);
+  return readMesh(`${what} ${basename(path)}`, readFileChecked(path, what));
 }
 
 /** The files a garment refers to (buffers, images, .mtl, textures), read from beside it. */
@@ -68,9 +71,7 @@ export function garmentResourcesOnDisk(path: string, bytes: Uint8Array): Promise
 
 /** Reads a garment file whole (its look kept for the output). */
 export async function loadGarmentFile(path: string): Promise<GarmentDocument> {
-  const ext = extname(path).toLowerCase();
-  if (!MESH_EXTENSIONS.includes(ext))
-    throw new InputError(`garment file ${path}: unknown extension '${ext || '(none)'}' (expected .obj, .glb or .gltf)`);
+  checkMeshExtension(path, 'garment');
   const bytes = readFileChecked(path, 'garment');
   return readGarmentDocument(`garment ${basename(path)}`, bytes, { resources: await garmentResourcesOnDisk(path, bytes) });
 }
@@ -85,10 +86,10 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
   const body = loadMeshFile(job.body, 'body');
   const garment = await loadGarmentFile(job.garment);
   for (const note of garment.notes) log(`note: ${note}`);
-  let bodySkeleton = body.skeleton;
-  if (job.bodySkeleton)
-    bodySkeleton = parseSkeletonJson(text(readFileChecked(job.bodySkeleton, 'body skeleton')), `body skeleton ${basename(job.bodySkeleton)}`);
-  if (!bodySkeleton) throw new InputError(`body ${basename(job.body)} has no skeleton: give --body-skeleton S.json or a rigged glTF body`);
+  const bodySkeleton = job.bodySkeleton
+    ? parseSkeletonJson(text(readFileChecked(job.bodySkeleton, 'body skeleton')), `body skeleton ${basename(job.bodySkeleton)}`)
+    : undefined;
+  if (!bodySkeleton && !body.skeleton) throw new InputError(`body ${basename(job.body)} has no skeleton: give --body-skeleton S.json or a rigged glTF body`);
 
   const garmentSkeleton: SkeletonData | 'auto' | 'body' = job.garmentSkeleton
     ? parseSkeletonJson(text(readFileChecked(job.garmentSkeleton, 'garment skeleton')), `garment skeleton ${basename(job.garmentSkeleton)}`)
@@ -106,22 +107,23 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
   const skin = rigged ? body.skin : undefined;
 
   const fit = fitMeshes(await loadCoreNode(), {
-    body: { mesh: body.mesh, name: `body ${basename(job.body)}` },
-    bodySkeleton,
+    body: { mesh: body.mesh, name: `body ${basename(job.body)}`, skeleton: body.skeleton, bindPose: body.bindPose },
+    ...(bodySkeleton && { bodySkeleton }),
     garment: { mesh: garment.mesh, name: `garment ${basename(job.garment)}` },
     garmentSkeleton, regions, girths, under,
     stages: job.stages,
     coreOptions: { ...(job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {}), ...drapeCoreOptions(job.drape) },
     ...(skin && { bodySkin: skin.weights }),
-    // The skin's bind pose belongs to its own joints, not to a skeleton given beside it.
-    ...(body.bindPose && !job.bodySkeleton && { bodyBindPose: body.bindPose }),
   }, log);
-  const { fitted, toGarmentUnits, report } = fit;
+  const { fitted, report } = fit;
   report.timings_ms.read_inputs = readMs;
   report.counts.garment_primitives = garment.primitives;
   if (outExt === '.glb') writeAtomic(job.out, await fittedGlb(fit, garment, skin?.rig));
   else {
-    const positions = toGarmentUnits(fitted).positions;
+    // An OBJ goes with the body it was fitted onto: in the body's units (said when not the garment's).
+    const positions = fittedInBodyUnits(fit);
+    const unitsNote = outputUnitsNote(fit, basename(job.out));
+    if (unitsNote) log(unitsNote);
     if (garment.objText !== undefined) {
       // An OBJ garment keeps its file: UVs, groups, materials; its .mtl and textures go along.
       writeAtomic(job.out, new TextEncoder().encode(replaceObjPositions(garment.objText, `garment ${basename(job.garment)}`, positions,

@@ -2,9 +2,8 @@
 // touches the Emscripten module. Inputs are copied into the heap, outputs copied out into fresh
 // typed arrays, and heap views are re-created after every call (the heap may grow).
 import type { GarmentFitModule } from './wasm/garment_fit_core.mjs';
-import type { BindPose } from '../io/gltf';
-import type { MeshData, SkeletonData } from '../io/types';
-import { restPose } from '../io/skeleton';
+import type { BindPose, MeshData, SkeletonData } from '../io/types';
+import { restPose } from './rest_pose';
 
 export const STATUS_NAMES = [
   'ok', 'invalid_argument', 'degenerate_input', 'no_overlap', 'not_ready', 'solver_failed',

@@ -8,26 +8,15 @@
 // between primitives and UV seams stay closed, and splits them back after.
 import { Document, GLB_BUFFER, Logger, WebIO, type Accessor, type Node, type Primitive, type Texture } from '@gltf-transform/core';
 import { KHRONOS_EXTENSIONS } from '@gltf-transform/extensions';
-import { InputError, type FileInput, type MeshData, type MeshPiece } from './types';
+import { InputError, type FileInput, type GarmentPrimitiveMap, type MeshData, type MeshPiece } from './types';
 import { MAX_VERTICES, countDegenerateTriangles } from './mesh_check';
 import { invertAffine, type Mat4 } from './mat4';
 import { objDocument, parseMtl } from './obj_document';
-import { gltfExternalUris } from './gltf';
+import { gltfExternalUris, looksLikeGlb } from './gltf_container';
 import { parseObj, toBytes } from './obj';
-import { looksLikeGlb } from './read_mesh';
 import { vertexNormals } from './normals';
 
-/** How one primitive of a written GLB maps to the fit mesh. */
-export interface GarmentPrimitiveMap {
-  /** Index of the mesh in the written document (glTF `meshes[]` order). */
-  mesh: number;
-  /** Index of the primitive in that mesh. */
-  primitive: number;
-  /** Per vertex of the primitive, its vertex in the fit mesh. */
-  fitVertex: Uint32Array;
-  /** 16, column-major: the world matrix of the node that holds the mesh (fit space = world). */
-  world: number[];
-}
+export type { GarmentPrimitiveMap };
 
 /** A garment file read for the fit and kept for writing it back. */
 export interface GarmentDocument {

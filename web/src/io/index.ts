@@ -3,9 +3,12 @@
 export * from './types';
 export { parseObj, writeObj, replaceObjPositions, MAX_VERTICES } from './obj';
 export type { WriteObjOptions } from './obj';
-export { readGltf, writeGlb, gltfExternalUris, vertexNormals } from './gltf';
-export type { ReadGltfOptions, GltfReadResult, WriteGlbOptions, GlbSkin } from './gltf';
-export { parseSkeletonJson, skeletonToJson, matchSkeletons, fillTails, restPose, TAIL_CONTINUES_PARENT } from './skeleton';
+export { readGltf, gltfExternalUris } from './gltf';
+export type { ReadGltfOptions, GltfReadResult } from './gltf';
+export { writeGlb } from './glb_write';
+export type { WriteGlbOptions, GlbSkin } from './glb_write';
+export { vertexNormals } from './normals';
+export { parseSkeletonJson, skeletonToJson, matchSkeletons, fillTails, TAIL_CONTINUES_PARENT } from './skeleton';
 export { detectUnits, UNIT_TO_METRES } from './units';
 export type { LengthUnit, UnitsResult, DetectUnitsOptions } from './units';
 export { checkMesh, countDegenerateTriangles } from './mesh_check';

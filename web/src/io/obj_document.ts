@@ -2,8 +2,7 @@
 // distinct (v, vt) pair of the faces, the MTL's diffuse colour, opacity and `map_Kd` texture as a
 // PBR material. So an OBJ product written as GLB keeps its look, and the viewer shows it.
 import { Document, type Material } from '@gltf-transform/core';
-import type { MeshData } from './types';
-import type { GarmentPrimitiveMap } from './garment_document';
+import type { GarmentPrimitiveMap, MeshData } from './types';
 import type { ObjLook } from './obj';
 import { vertexNormals } from './normals';
 

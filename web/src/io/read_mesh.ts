@@ -2,6 +2,7 @@
 import { InputError, type FileInput, type MeshData, type SkeletonData } from './types';
 import { parseObj } from './obj';
 import { readGltf, type BindPose, type BodySkin, type ReadGltfOptions } from './gltf';
+import { looksLikeGlb } from './gltf_container';
 
 export interface ReadMeshResult {
   mesh: MeshData;
@@ -15,12 +16,6 @@ export interface ReadMeshResult {
   notes: string[];
 }
 
-/** The bytes start with the GLB magic, "glTF". */
-export function looksLikeGlb(input: FileInput): boolean {
-  if (typeof input === 'string') return false;
-  const b = input instanceof Uint8Array ? input : new Uint8Array(input);
-  return b.length >= 4 && b[0] === 0x67 && b[1] === 0x6c && b[2] === 0x54 && b[3] === 0x46; // "glTF"
-}
 
 /**
  * `name`, or `name` with the extension its content calls for when it has none of .obj, .glb,

@@ -40,3 +40,22 @@ export class InputError extends Error {
 
 /** What the file readers accept: text, or the raw bytes of a file. */
 export type FileInput = string | Uint8Array | ArrayBuffer;
+
+/** A rigged body in its bind pose: vertex positions and the skeleton's joints and tails. */
+export interface BindPose {
+  positions: Float64Array;
+  heads: Float64Array;
+  tails: Float64Array;
+}
+
+/** How one primitive of a written GLB maps to the fit mesh. */
+export interface GarmentPrimitiveMap {
+  /** Index of the mesh in the written document (glTF `meshes[]` order). */
+  mesh: number;
+  /** Index of the primitive in that mesh. */
+  primitive: number;
+  /** Per vertex of the primitive, its vertex in the fit mesh. */
+  fitVertex: Uint32Array;
+  /** 16, column-major: the world matrix of the node that holds the mesh (fit space = world). */
+  world: number[];
+}

@@ -1,13 +1,14 @@
-// Unit detection (DESIGN.md: inputs in other units are detected or declared, never guessed
-// silently). A body's size tells its unit; a garment's unit is the one that makes it
-// body-sized next to the body. Every decision comes back as a one-line note for the user.
-import { InputError, type MeshData } from './types';
+// Unit detection and conversion, the one place for both (docs/contracts.md, units: inputs in
+// other units are detected or declared, never guessed silently). A body's size tells its unit;
+// a garment's unit is the one that makes it body-sized next to the body. Every decision comes
+// back as a one-line note for the user.
+import { InputError, type BindPose, type MeshData, type SkeletonData } from './types';
 
 export type LengthUnit = 'm' | 'dm' | 'cm' | 'mm';
 
 export const UNIT_TO_METRES: Record<LengthUnit, number> = { m: 1, dm: 0.1, cm: 0.01, mm: 0.001 };
 
-const UNIT_WORD: Record<LengthUnit, string> = { m: 'metres', dm: 'decimetres', cm: 'centimetres', mm: 'millimetres' };
+export const UNIT_WORD: Record<LengthUnit, string> = { m: 'metres', dm: 'decimetres', cm: 'centimetres', mm: 'millimetres' };
 
 export interface UnitsResult {
   /** The mesh in metres (the input object itself when it already was). */
@@ -108,4 +109,54 @@ export function detectUnits(mesh: MeshData, what: string, options: DetectUnitsOp
     }
   }
   throw new InputError(`${what}: cannot tell its units from its size ${fmt(size)} (a body is 0.5-3 m, 50-300 cm or 500-3000 mm); declare them (m, dm, cm or mm)`);
+}
+
+/** A copy of coordinates times `s` (the array itself when `s` is 1). */
+export function scaledPositions(a: Float64Array, s: number): Float64Array {
+  if (s === 1) return a;
+  const out = new Float64Array(a.length);
+  for (let i = 0; i < a.length; i++) out[i] = a[i] * s;
+  return out;
+}
+
+/** Coordinates in metres back in a unit of `metresPerUnit` metres (the array itself when it is 1). */
+export function positionsInUnits(a: Float64Array, metresPerUnit: number): Float64Array {
+  if (metresPerUnit === 1) return a;
+  const out = new Float64Array(a.length);
+  for (let i = 0; i < a.length; i++) out[i] = a[i] / metresPerUnit;
+  return out;
+}
+
+/** A body as one file gives it: its mesh, and the skeleton (a glTF skin) and bind pose read from the same file. */
+export interface BodyFromFile {
+  mesh: MeshData;
+  skeleton?: SkeletonData;
+  bindPose?: BindPose;
+}
+
+/** A body in metres, and how its units were decided. */
+export interface BodyInMetres extends BodyFromFile {
+  units: UnitsResult;
+}
+
+/**
+ * The one rule for a body's units (docs/contracts.md, units): the mesh's size tells them
+ * (detectUnits), and a skeleton or bind pose read from the same file shares them, so they are
+ * converted with it. A skeleton from a skeleton JSON file is in metres already (the JSON
+ * declares its units): the caller passes it beside, not here.
+ */
+export function bodyInMetres(body: BodyFromFile, what: string): BodyInMetres {
+  const units = detectUnits(body.mesh, what);
+  const k = units.scale;
+  const out: BodyInMetres = { mesh: units.mesh, units };
+  const s = body.skeleton;
+  if (s) out.skeleton = k === 1 ? s : { ...s, heads: scaledPositions(s.heads, k), tails: scaledPositions(s.tails, k) };
+  const b = body.bindPose;
+  if (b) out.bindPose = k === 1 ? b : { positions: scaledPositions(b.positions, k), heads: scaledPositions(b.heads, k), tails: scaledPositions(b.tails, k) };
+  return out;
+}
+
+/** A garment's units, sized against the body it goes on (`body` in metres, +Y up). */
+export function garmentInMetres(garment: MeshData, what: string, body: MeshData): UnitsResult {
+  return detectUnits(garment, what, { bodyHeight: extents(body.positions)[1] });
 }

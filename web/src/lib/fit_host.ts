@@ -2,7 +2,8 @@
 // fetch and parse the inputs, fit them (fit_meshes.ts), answer with typed arrays as transfers.
 // The environment supplies the two things that differ: how the core loads and how bytes are read.
 import { CoreError, type GarmentFitCore } from '../core/core';
-import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
+import { parseRegionsJson } from '../io/fit_inputs';
+import { parseEaseJson } from './ease_json';
 import { gltfExternalUris, type BindPose, type BodySkin } from '../io/gltf';
 import { readMesh, withMeshExtension } from '../io/read_mesh';
 import { garmentFromMesh, garmentResources, readGarmentDocument, type GarmentDocument } from '../io/garment_document';
@@ -54,9 +55,8 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
     const rig = req.glb && !bodySkeleton ? body.skin : undefined;
     notes.push(...garment.document.notes.map((n) => `note: ${n}`));
     const fit = fitMeshes(core, {
-      body, bodySkeleton: skeleton, garment: { mesh: garment.document.mesh, name: garment.name }, garmentSkeleton, regions, girths: girths || [], under,
+      body, bodySkeleton: bodySkeleton || undefined, garment: { mesh: garment.document.mesh, name: garment.name }, garmentSkeleton, regions, girths: girths || [], under,
       stages: req.stages, coreOptions: req.coreOptions, ...(rig && { bodySkin: rig.weights }),
-      ...(body.bindPose && !bodySkeleton && { bodyBindPose: body.bindPose }),
     }, (line) => notes.push(line), (stage, phase) => progress(stage, phase));
     const { fitted, report } = fit;
     report.timings_ms.load_inputs = loadMs;

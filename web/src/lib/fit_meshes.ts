@@ -2,14 +2,16 @@
 // Shared by the CLI (files in, files out) and the library's workers (bytes or URLs in, typed
 // arrays out), so that both fit the same way.
 import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
+import { InputError } from '../io/types';
 import { STAGES } from '../core/core';
-import type { BindPose, GltfRig } from '../io/gltf';
+import type { GltfRig } from '../io/gltf';
 import { writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
 import { garmentSkin } from '../io/garment_rig';
 import { checkMesh, usedVertices, withUnusedVertices, withoutUnusableFaces } from '../io/mesh_check';
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
-import { normaliseUnits } from '../cli/units';
+import { bodyInMetres, garmentInMetres, positionsInUnits, scaledPositions, UNIT_WORD, type BodyFromFile, type LengthUnit } from '../io/units';
+import { checkSkeletonFitsBody } from '../io/skeleton';
 import { version } from '../version';
 
 /** A mesh with the name used in messages ("garment dress.obj"). */
@@ -19,8 +21,10 @@ export interface NamedMesh {
 }
 
 export interface FitMeshesInput {
-  body: NamedMesh;
-  bodySkeleton: SkeletonData;
+  /** The body as its file gives it: mesh, and a glTF skin's skeleton and bind pose (the file's units). */
+  body: NamedMesh & BodyFromFile;
+  /** A skeleton JSON's skeleton (metres), in place of the body file's own (and its bind pose). */
+  bodySkeleton?: SkeletonData;
   garment: NamedMesh;
   /** The garment skeleton S_G: given, 'auto' (placed from the body's, §4.1) or 'body' (a copy of S_H). */
   garmentSkeleton: SkeletonData | 'auto' | 'body';
@@ -36,20 +40,30 @@ export interface FitMeshesInput {
   /** The body's skin weights (4 per vertex, joints index bodySkeleton): the output then has the
    *  fitted garment's, to rig it on the body's skeleton. */
   bodySkin?: SkinWeights;
-  /** A rigged body's bind pose (its file's units), for the 'auto' garment skeleton. */
-  bodyBindPose?: BindPose;
 }
 
 export interface FitMeshesOutput {
   /** The fitted garment in metres, the input's vertex order and triangles. */
   fitted: MeshData;
-  /** Converts a garment mesh in metres back to the garment input's own units. */
-  toGarmentUnits(m: MeshData): MeshData;
   report: FitReport;
   /** Skin weights of the fitted garment, when the body's were given. */
   skin?: SkinWeights;
-  /** Metres per unit of the body as given (1 unless it was converted). */
+  /** Metres per unit of the body as given (1 unless it was converted), and that unit. */
   bodyScale: number;
+  bodyUnits: LengthUnit;
+  /** Metres per unit of the garment as given. */
+  garmentScale: number;
+}
+
+/** The fitted garment's positions in the body file's units: what an OBJ output holds (it goes with that body). */
+export function fittedInBodyUnits(out: FitMeshesOutput): Float64Array {
+  return positionsInUnits(out.fitted.positions, out.bodyScale);
+}
+
+/** One line for the user when the output is not in the garment file's own units, else undefined. */
+export function outputUnitsNote(out: FitMeshesOutput, file: string): string | undefined {
+  if (out.garmentScale === out.bodyScale) return undefined;
+  return `note: ${file} is written in ${UNIT_WORD[out.bodyUnits]}, the units of the body it was fitted onto`;
 }
 
 /** Called as each stage starts and ends (a fit run stage by stage, for progress bars). */
@@ -78,19 +92,24 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     log(`note: ${garment.name}: ${unused} ${unused > 1 ? 'vertices' : 'vertex'} used by no face moved with the nearest fitted one`);
     garment = { mesh: compact.mesh, name: garment.name };
   }
-  // Metres everywhere inside; inputs in other units are converted, with a note.
-  const units = normaliseUnits(body.mesh, input.bodySkeleton, garment.mesh, body.name, garment.name);
-  for (const note of units.notes) log(`note: ${note}`);
-  let { bodySkeleton, garmentSkeleton } = input;
+  // Metres everywhere inside; inputs in other units are converted, with a note (io/units.ts).
+  const fromFile = bodyInMetres({ mesh: body.mesh, skeleton: input.body.skeleton, bindPose: input.body.bindPose }, body.name);
+  const garmentUnits = garmentInMetres(garment.mesh, garment.name, fromFile.mesh);
+  // The skin's bind pose belongs to its own joints, not to a skeleton given beside it.
+  const bind = input.bodySkeleton ? undefined : fromFile.bindPose;
+  let bodySkeleton = input.bodySkeleton ?? fromFile.skeleton;
+  if (!bodySkeleton) throw new InputError(`${body.name} has no skeleton: give a skeleton JSON or a rigged glTF body`);
+  checkSkeletonFitsBody(bodySkeleton, fromFile.mesh.positions, body.name);
+  for (const u of [fromFile.units, garmentUnits]) if (u.scale !== 1) log(`note: ${u.note}`);
+  let { garmentSkeleton } = input;
   if (typeof garmentSkeleton === 'object') ({ garment: garmentSkeleton, body: bodySkeleton } = matchSkeletons(garmentSkeleton, bodySkeleton));
 
   const session = core.createSession();
   try {
-    session.setBody(units.body);
+    session.setBody(fromFile.mesh);
     session.setBodySkeleton(bodySkeleton);
-    const bind = input.bodyBindPose, s = units.bodyScale;
-    if (bind) session.setBodyBindPose(s === 1 ? bind : { positions: bind.positions.map((x) => x * s), heads: bind.heads.map((x) => x * s), tails: bind.tails.map((x) => x * s) });
-    session.setGarment(units.garment);
+    if (bind) session.setBodyBindPose(bind);
+    session.setGarment(garmentUnits.mesh);
     for (const [name, value] of Object.entries(input.coreOptions ?? {})) session.setOption(name, value);
     for (const u of under) session.addUnderLayer(u.mesh);
     if (input.regions) session.setRegions(input.regions);
@@ -116,7 +135,7 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     } else session.run(last);
     // The input's own faces (also those left out of the fit), so outputs keep them.
     const result = session.result();
-    const fitted: MeshData = { ...input.garment.mesh, positions: compact ? withUnusedVertices(input.garment.mesh.positions.map((x) => x * units.garmentScale), compact.used, result) : result };
+    const fitted: MeshData = { ...input.garment.mesh, positions: compact ? withUnusedVertices(scaledPositions(input.garment.mesh.positions, garmentUnits.scale), compact.used, result) : result };
     // The version first, so that a report says which garment-fit made it.
     const report: FitReport = { version, ...session.report() };
     if (timings) report.timings_ms = timings;
@@ -125,7 +144,9 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     const t = performance.now();
     const skin = input.bodySkin ? session.skinWeights(input.bodySkin) : undefined;
     if (skin) report.timings_ms.skin_weights = performance.now() - t;
-    return { fitted, toGarmentUnits: units.toGarmentUnits, report, bodyScale: units.bodyScale, ...(skin && { skin }) };
+    return {
+      fitted, report, bodyScale: fromFile.units.scale, bodyUnits: fromFile.units.units, garmentScale: garmentUnits.scale, ...(skin && { skin }),
+    };
   } finally {
     session.dispose();
   }
@@ -137,8 +158,7 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
  * file's units, as its joints are; otherwise static, in the garment file's units and frame.
  */
 export function fittedGlb(out: FitMeshesOutput, garment: GarmentDocument, rig?: GltfRig): Promise<Uint8Array> {
-  const { fitted, skin, bodyScale } = out;
-  if (!rig || !skin) return writeGarmentGlb(garment, out.toGarmentUnits(fitted).positions);
-  const inBodyUnits = bodyScale === 1 ? fitted.positions : fitted.positions.map((x) => x / bodyScale);
-  return writeGarmentGlb(garment, inBodyUnits, { skin: garmentSkin(rig, skin.joints, skin.weights) });
+  const { fitted, skin } = out;
+  if (!rig || !skin) return writeGarmentGlb(garment, positionsInUnits(fitted.positions, out.garmentScale));
+  return writeGarmentGlb(garment, fittedInBodyUnits(out), { skin: garmentSkin(rig, skin.joints, skin.weights) });
 }

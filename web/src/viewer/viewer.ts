@@ -3,7 +3,7 @@
 // demand (requestRender), never in a loop.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
-import { vertexNormals } from '../io/gltf';
+import { vertexNormals } from '../io/normals';
 import type { MeshData } from '../io/types';
 import { GarmentLook, type GarmentPrimitiveMap } from './garment_look';
 import { heatColors, regionColors } from './heatmap';

@@ -8,7 +8,7 @@
 // The sign comes from the vertex normals interpolated at the closest point: cheap, and right
 // wherever the garment is close enough for the colour to matter.
 
-import { vertexNormals } from '../io/gltf';
+import { vertexNormals } from '../io/normals';
 
 const LEAF_TRIANGLES = 4;
 

@@ -3,7 +3,7 @@
 // time in arrival order; a fit reports each stage as it starts and ends.
 import { loadCoreBrowser } from '../core/browser';
 import { CoreError, STAGES, type FitReport, type FitSession, type Stage } from '../core/core';
-import { vertexNormals } from '../io/gltf';
+import { vertexNormals } from '../io/normals';
 import { InputError } from '../io/types';
 import { BodyDistanceField } from './body_distance';
 import type { FitOutput, FitRequest, FitResponse } from './protocol';
