@@ -1,6 +1,6 @@
 // Wavefront OBJ reading and writing. A hand-written byte scanner (no per-line regex or split):
 // a 2M-vertex file parses in about a second. Vertex order and count are kept exactly, since a
-// fitted OBJ garment must have the vertices of its input (DESIGN.md, CLI contract).
+// fitted OBJ garment must have the vertices of its input (docs/contracts.md, CLI).
 import { InputError, type FileInput, type MeshData, type MeshPiece } from './types';
 import { MAX_VERTICES, countDegenerateTriangles } from './mesh_check';
 
@@ -123,9 +123,274 @@ export interface ObjLook {
   hasNormals: boolean;
 }
 
+/**
+ * Where the statements a rewrite changes sit in the file (byte offsets into the input as given):
+ * what lets replaceObjPositions rewrite a file with this parser's reading of it.
+ */
+export interface ObjSpans {
+  /** Per `v` statement: the offset of its keyword's line start and of the end of its third coordinate. */
+  vertex: number[];
+  /** Per `vn` statement: the offsets of its line start and of its line feed (or the end). */
+  normal: number[];
+  /** Per face corner that has a normal reference (`v/vt/vn`, `v//vn`): token start, token end, its vertex (0-based). */
+  corner: number[];
+}
+
 export interface ParseObjOptions {
   /** Also read UVs, materials and material libraries (`look` in the result). */
   look?: boolean;
+  /** Also say where the `v`, `vn` and normal-referencing face corners are (`spans` in the result). */
+  spans?: boolean;
+}
+
+/** The file's statements, scanned once: the state of parseObj between statements. */
+class ObjScanner {
+  readonly b: Uint8Array;
+  readonly len: number;
+  positions: Float64Array;
+  indices: Uint32Array;
+  nv = 0;
+  nt = 0;
+  line = 1;
+  i = 0;
+  // Faces may refer to vertices defined later (positive indices); checked at the end.
+  forwardMax = 0;
+  forwardLine = 0;
+  poly = new Int32Array(64);
+  polyUv = new Int32Array(64);
+  // o and g names are tracked separately; pieces are cut from whichever kind the file uses.
+  readonly oRuns: { name: string; first: number }[] = [];
+  readonly gRuns: { name: string; first: number }[] = [];
+  // The look (options.look): UVs, per-corner UV references, materials.
+  readonly wantLook: boolean;
+  uvs: Float64Array;
+  nuv = 0;
+  cornerUv: Int32Array;
+  triangleMaterial: Int32Array;
+  readonly materials: string[] = [];
+  readonly mtllibs: string[] = [];
+  material = -1;
+  hasNormals = false;
+  readonly spans?: ObjSpans;
+
+  constructor(b: Uint8Array, len: number, counted: { v: number; f: number }, readonly name: string, options: ParseObjOptions, readonly bom: number) {
+    this.b = b;
+    this.len = len;
+    this.positions = new Float64Array(Math.max(3 * counted.v, 3));
+    this.indices = new Uint32Array(Math.max(3 * counted.f, 3));
+    this.wantLook = options.look === true;
+    this.uvs = new Float64Array(this.wantLook ? 64 : 0);
+    this.cornerUv = new Int32Array(this.wantLook ? Math.max(3 * counted.f, 3) : 0);
+    this.triangleMaterial = new Int32Array(this.wantLook ? Math.max(counted.f, 1) : 0);
+    if (options.spans) this.spans = { vertex: [], normal: [], corner: [] };
+  }
+
+  at(): string {
+    return `${this.name}, line ${this.line}`;
+  }
+
+  /** Skips blanks and backslash-newline continuations from b[j]; returns the new position. */
+  skipBlanks(j: number): number {
+    const b = this.b;
+    for (;;) {
+      const c = b[j];
+      if (c === SPACE || c === TAB || c === CR) { j++; continue; }
+      if (c === BACKSLASH) {
+        let k = j + 1;
+        while (b[k] === CR || b[k] === SPACE || b[k] === TAB) k++;
+        if (b[k] === LF && k < this.len) { j = k + 1; this.line++; continue; }
+      }
+      return j;
+    }
+  }
+
+  /** Every statement, one line (with its continuations) at a time. */
+  run(): void {
+    const b = this.b;
+    while (this.i < this.len) {
+      const lineStart = this.i;
+      let c = b[this.i];
+      while (c === SPACE || c === TAB) c = b[++this.i];
+      const c1 = b[this.i + 1];
+      const keyEnd = c1 === SPACE || c1 === TAB || c1 === CR || c1 === LF || c1 === BACKSLASH;
+      if (c === 118 && keyEnd) this.vertex(lineStart); // v x y z [more columns]
+      else if (c === 102 && keyEnd) this.face(); // f i[/t[/n]] ...
+      else if ((c === 111 || c === 103) && keyEnd) this.group(c); // o name, g name
+      else if (this.wantLook && c === 118 && c1 === 116) this.uv(); // vt u [v [w]]
+      else if (c === 118 && c1 === 110 && (this.wantLook || this.spans)) { // vn
+        this.hasNormals = true;
+        if (this.spans && (b[this.i + 2] === SPACE || b[this.i + 2] === TAB)) this.spans.normal.push(this.bom + lineStart, this.bom + this.lineEnd());
+      } else if (this.wantLook && (c === 117 || c === 109)) this.materialStatement(); // usemtl, mtllib
+      while (b[this.i] !== LF) this.i++;
+      this.i++;
+      this.line++;
+    }
+  }
+
+  /** Offset of the line feed that ends the current line. */
+  lineEnd(): number {
+    let e = this.i;
+    while (this.b[e] !== LF) e++;
+    return Math.min(e, this.len);
+  }
+
+  vertex(lineStart: number): void {
+    const b = this.b;
+    this.i++;
+    if (this.nv >= MAX_VERTICES) throw new InputError(`${this.at()}: more than ${MAX_VERTICES} vertices`);
+    if (3 * this.nv + 3 > this.positions.length) {
+      const grown = new Float64Array(this.positions.length * 2);
+      grown.set(this.positions);
+      this.positions = grown;
+    }
+    for (let k = 0; k < 3; k++) {
+      let c = b[this.i];
+      if (c === SPACE || c === TAB) { c = b[++this.i]; while (c === SPACE || c === TAB) c = b[++this.i]; }
+      if (c === CR || c === BACKSLASH) { this.i = this.skipBlanks(this.i); c = b[this.i]; }
+      if (c === LF || c === HASH) throw new InputError(`${this.at()}: a vertex needs 3 coordinates, found ${k}`);
+      let v = fastNumber(b, this.i);
+      if (v !== v) v = slowNumber(b, this.i, this.at());
+      this.positions[3 * this.nv + k] = v;
+      this.i = numEnd;
+    }
+    if (this.spans) this.spans.vertex.push(this.bom + lineStart, this.bom + this.i);
+    this.nv++;
+  }
+
+  /** One face corner's vertex index at b[i] (resolved, 0-based); leaves i after it. */
+  cornerIndex(uvOut: { uv: number }): number {
+    const b = this.b;
+    let c = b[this.i];
+    const s = this.i;
+    let neg = false;
+    if (c === MINUS) { neg = true; c = b[++this.i]; } else if (c === PLUS) c = b[++this.i];
+    let raw = 0, digits = 0;
+    while (c >= ZERO && c <= NINE) { if (raw < 1e12) raw = raw * 10 + (c - ZERO); digits++; c = b[++this.i]; }
+    if (digits === 0 || !(c === SLASH || isTerminator(c) || c === BACKSLASH)) {
+      throw new InputError(`${this.at()}: malformed face index '${shown(b, s, tokenEnd(b, this.i))}'`);
+    }
+    uvOut.uv = -1;
+    let normalRef = false;
+    if (c === SLASH) {
+      if (this.wantLook && b[this.i + 1] !== SLASH) uvOut.uv = uvReference(b, this.i + 1, this.nuv, () => this.at());
+      const end = tokenEnd(b, this.i); // normal references are not read
+      normalRef = this.spans !== undefined && hasSecondSlash(b, this.i + 1, end);
+      this.i = end;
+    }
+    let idx: number;
+    if (raw === 0) throw new InputError(`${this.at()}: face index 0 is invalid (OBJ indices start at 1)`);
+    if (neg) {
+      idx = this.nv - raw;
+      if (idx < 0) throw new InputError(`${this.at()}: face index -${raw} points before the first vertex (only ${this.nv} vertices so far)`);
+    } else {
+      idx = raw - 1;
+      if (raw > this.nv && raw > this.forwardMax) { this.forwardMax = raw; this.forwardLine = this.line; }
+    }
+    if (normalRef) this.spans!.corner.push(this.bom + s, this.bom + this.i, idx);
+    return idx;
+  }
+
+  face(): void {
+    const b = this.b;
+    this.i++;
+    let np = 0;
+    const corner = { uv: -1 };
+    for (;;) {
+      let c = b[this.i];
+      while (c === SPACE || c === TAB) c = b[++this.i];
+      if (c === CR || c === BACKSLASH) { this.i = this.skipBlanks(this.i); c = b[this.i]; }
+      if (c === LF || c === HASH) break;
+      const idx = this.cornerIndex(corner);
+      if (np === this.poly.length) {
+        const grown = new Int32Array(np * 2);
+        grown.set(this.poly);
+        this.poly = grown;
+        const grownUv = new Int32Array(np * 2);
+        grownUv.set(this.polyUv);
+        this.polyUv = grownUv;
+      }
+      this.polyUv[np] = corner.uv;
+      this.poly[np++] = idx;
+    }
+    if (np < 3) throw new InputError(`${this.at()}: a face needs at least 3 vertices, found ${np}`);
+    this.addFan(np);
+  }
+
+  /** The polygon in `poly` as a triangle fan. */
+  addFan(np: number): void {
+    const nt = this.nt;
+    if (3 * (nt + np - 2) > this.indices.length) {
+      const grown = new Uint32Array(Math.max(this.indices.length * 2, 3 * (nt + np - 2)));
+      grown.set(this.indices);
+      this.indices = grown;
+      if (this.wantLook) {
+        const grownUv = new Int32Array(grown.length);
+        grownUv.set(this.cornerUv);
+        this.cornerUv = grownUv;
+        const grownMat = new Int32Array(grown.length / 3);
+        grownMat.set(this.triangleMaterial);
+        this.triangleMaterial = grownMat;
+      }
+    }
+    const { indices, poly, polyUv, cornerUv } = this;
+    for (let k = 1; k + 1 < np; k++) {
+      const t = this.nt;
+      indices[3 * t] = poly[0];
+      indices[3 * t + 1] = poly[k];
+      indices[3 * t + 2] = poly[k + 1];
+      if (this.wantLook) {
+        cornerUv[3 * t] = polyUv[0]; cornerUv[3 * t + 1] = polyUv[k]; cornerUv[3 * t + 2] = polyUv[k + 1];
+        this.triangleMaterial[t] = this.material;
+      }
+      this.nt++;
+    }
+  }
+
+  group(c: number): void {
+    const s = this.i + 1;
+    let e = s;
+    while (this.b[e] !== LF && this.b[e] !== HASH) e++;
+    (c === 111 ? this.oRuns : this.gRuns).push({ name: DECODER.decode(this.b.subarray(s, e)).trim(), first: this.nt });
+    this.i = e;
+  }
+
+  uv(): void {
+    const b = this.b;
+    this.i += 2;
+    if (2 * this.nuv + 2 > this.uvs.length) {
+      const grown = new Float64Array(this.uvs.length * 2);
+      grown.set(this.uvs);
+      this.uvs = grown;
+    }
+    for (let k = 0; k < 2; k++) {
+      let c = b[this.i];
+      while (c === SPACE || c === TAB) c = b[++this.i];
+      if (c === LF || c === HASH || c === CR) { if (k === 0) throw new InputError(`${this.at()}: a texture coordinate needs a value`); break; }
+      let v = fastNumber(b, this.i);
+      if (v !== v) v = slowNumber(b, this.i, this.at());
+      this.uvs[2 * this.nuv + k] = v;
+      this.i = numEnd;
+    }
+    this.nuv++;
+  }
+
+  materialStatement(): void {
+    let e = this.i;
+    while (this.b[e] !== LF && this.b[e] !== HASH) e++;
+    const text = DECODER.decode(this.b.subarray(this.i, e)).trim();
+    const m = /^(usemtl|mtllib)\s+(.*)$/.exec(text);
+    if (m && m[1] === 'usemtl') {
+      this.material = this.materials.indexOf(m[2].trim());
+      if (this.material < 0) { this.materials.push(m[2].trim()); this.material = this.materials.length - 1; }
+    } else if (m) this.mtllibs.push(m[2].trim());
+    this.i = e;
+  }
+}
+
+/** A face token's part after its first slash has a second slash (a normal reference). */
+function hasSecondSlash(b: Uint8Array, from: number, end: number): boolean {
+  for (let k = from; k < end; k++) if (b[k] === SLASH) return true;
+  return false;
 }
 
 /**
@@ -136,7 +401,7 @@ export interface ParseObjOptions {
  * from `o` names if the file has any `o`, else from `g` names; each maximal run of faces of one
  * group is one piece.
  */
-export function parseObj(input: FileInput, name: string, options: ParseObjOptions = {}): MeshData & { look?: ObjLook } {
+export function parseObj(input: FileInput, name: string, options: ParseObjOptions = {}): MeshData & { look?: ObjLook; spans?: ObjSpans } {
   const src = toBytes(input);
   const bom = src[0] === 0xef && src[1] === 0xbb && src[2] === 0xbf ? 3 : 0;
   const len = src.length - bom;
@@ -154,194 +419,30 @@ export function parseObj(input: FileInput, name: string, options: ParseObjOption
   if (counted.v > MAX_VERTICES) {
     throw new InputError(`${name} has ${counted.v} vertices, more than the limit of ${MAX_VERTICES}`);
   }
-  let positions = new Float64Array(Math.max(3 * counted.v, 3));
-  let indices = new Uint32Array(Math.max(3 * counted.f, 3));
-  let nv = 0, nt = 0;
-  // Faces may refer to vertices defined later (positive indices); check those at the end.
-  let forwardMax = 0, forwardLine = 0;
-  let poly = new Int32Array(64);
-  // o and g names are tracked separately; pieces are cut from whichever kind the file uses.
-  const oRuns: { name: string; first: number }[] = [];
-  const gRuns: { name: string; first: number }[] = [];
-  // The look (options.look): UVs, per-corner UV references, materials.
-  const wantLook = options.look === true;
-  let uvs = new Float64Array(wantLook ? 64 : 0), nuv = 0;
-  let cornerUv = new Int32Array(wantLook ? Math.max(3 * counted.f, 3) : 0);
-  let triangleMaterial = new Int32Array(wantLook ? Math.max(counted.f, 1) : 0);
-  let polyUv = new Int32Array(64);
-  const materials: string[] = [], mtllibs: string[] = [];
-  let material = -1, hasNormals = false;
-
-  let line = 1;
-  let i = 0;
-  const at = (): string => `${name}, line ${line}`;
-  // Skips blanks and backslash-newline continuations; returns the new position.
-  const skipBlanks = (j: number): number => {
-    for (;;) {
-      const c = b[j];
-      if (c === SPACE || c === TAB || c === CR) { j++; continue; }
-      if (c === BACKSLASH) {
-        let k = j + 1;
-        while (b[k] === CR || b[k] === SPACE || b[k] === TAB) k++;
-        if (b[k] === LF && k < len) { j = k + 1; line++; continue; }
-      }
-      return j;
-    }
-  };
-
-  while (i < len) {
-    let c = b[i];
-    while (c === SPACE || c === TAB) c = b[++i];
-    const c1 = b[i + 1];
-    const keyEnd = c1 === SPACE || c1 === TAB || c1 === CR || c1 === LF || c1 === BACKSLASH;
-    if (c === 118 && keyEnd) { // v x y z [more columns]
-      i++;
-      if (nv >= MAX_VERTICES) throw new InputError(`${at()}: more than ${MAX_VERTICES} vertices`);
-      if (3 * nv + 3 > positions.length) {
-        const grown = new Float64Array(positions.length * 2);
-        grown.set(positions);
-        positions = grown;
-      }
-      for (let k = 0; k < 3; k++) {
-        c = b[i];
-        if (c === SPACE || c === TAB) { c = b[++i]; while (c === SPACE || c === TAB) c = b[++i]; }
-        if (c === CR || c === BACKSLASH) { i = skipBlanks(i); c = b[i]; }
-        if (c === LF || c === HASH) throw new InputError(`${at()}: a vertex needs 3 coordinates, found ${k}`);
-        let v = fastNumber(b, i);
-        if (v !== v) v = slowNumber(b, i, at());
-        positions[3 * nv + k] = v;
-        i = numEnd;
-      }
-      nv++;
-    } else if (c === 102 && keyEnd) { // f i[/t[/n]] ...
-      i++;
-      let np = 0;
-      for (;;) {
-        c = b[i];
-        while (c === SPACE || c === TAB) c = b[++i];
-        if (c === CR || c === BACKSLASH) { i = skipBlanks(i); c = b[i]; }
-        if (c === LF || c === HASH) break;
-        const s = i;
-        let neg = false;
-        if (c === MINUS) { neg = true; c = b[++i]; } else if (c === PLUS) c = b[++i];
-        let raw = 0, digits = 0;
-        while (c >= ZERO && c <= NINE) { if (raw < 1e12) raw = raw * 10 + (c - ZERO); digits++; c = b[++i]; }
-        if (digits === 0 || !(c === SLASH || isTerminator(c) || c === BACKSLASH)) {
-          throw new InputError(`${at()}: malformed face index '${shown(b, s, tokenEnd(b, i))}'`);
-        }
-        let uvIdx = -1;
-        if (c === SLASH) {
-          if (wantLook && b[i + 1] !== SLASH) uvIdx = uvReference(b, i + 1, nuv, at);
-          i = tokenEnd(b, i); // normal references are not used
-        }
-        let idx: number;
-        if (neg) {
-          idx = nv - raw;
-          if (raw === 0) throw new InputError(`${at()}: face index 0 is invalid (OBJ indices start at 1)`);
-          if (idx < 0) throw new InputError(`${at()}: face index -${raw} points before the first vertex (only ${nv} vertices so far)`);
-        } else {
-          if (raw === 0) throw new InputError(`${at()}: face index 0 is invalid (OBJ indices start at 1)`);
-          idx = raw - 1;
-          if (raw > nv && raw > forwardMax) { forwardMax = raw; forwardLine = line; }
-        }
-        if (np === poly.length) {
-          const grown = new Int32Array(np * 2);
-          grown.set(poly);
-          poly = grown;
-          const grownUv = new Int32Array(np * 2);
-          grownUv.set(polyUv);
-          polyUv = grownUv;
-        }
-        polyUv[np] = uvIdx;
-        poly[np++] = idx;
-      }
-      if (np < 3) throw new InputError(`${at()}: a face needs at least 3 vertices, found ${np}`);
-      if (3 * (nt + np - 2) > indices.length) {
-        const grown = new Uint32Array(Math.max(indices.length * 2, 3 * (nt + np - 2)));
-        grown.set(indices);
-        indices = grown;
-        if (wantLook) {
-          const grownUv = new Int32Array(indices.length);
-          grownUv.set(cornerUv);
-          cornerUv = grownUv;
-          const grownMat = new Int32Array(indices.length / 3);
-          grownMat.set(triangleMaterial);
-          triangleMaterial = grownMat;
-        }
-      }
-      for (let k = 1; k + 1 < np; k++) {
-        indices[3 * nt] = poly[0];
-        indices[3 * nt + 1] = poly[k];
-        indices[3 * nt + 2] = poly[k + 1];
-        if (wantLook) {
-          cornerUv[3 * nt] = polyUv[0]; cornerUv[3 * nt + 1] = polyUv[k]; cornerUv[3 * nt + 2] = polyUv[k + 1];
-          triangleMaterial[nt] = material;
-        }
-        nt++;
-      }
-    } else if ((c === 111 || c === 103) && keyEnd) { // o name, g name
-      const s = i + 1;
-      let e = s;
-      while (b[e] !== LF && b[e] !== HASH) e++;
-      (c === 111 ? oRuns : gRuns).push({ name: DECODER.decode(b.subarray(s, e)).trim(), first: nt });
-      i = e;
-    } else if (wantLook && c === 118 && c1 === 116) { // vt u [v [w]]
-      i += 2;
-      if (2 * nuv + 2 > uvs.length) {
-        const grown = new Float64Array(uvs.length * 2);
-        grown.set(uvs);
-        uvs = grown;
-      }
-      for (let k = 0; k < 2; k++) {
-        c = b[i];
-        while (c === SPACE || c === TAB) c = b[++i];
-        if (c === LF || c === HASH || c === CR) { if (k === 0) throw new InputError(`${at()}: a texture coordinate needs a value`); break; }
-        let v = fastNumber(b, i);
-        if (v !== v) v = slowNumber(b, i, at());
-        uvs[2 * nuv + k] = v;
-        i = numEnd;
-      }
-      nuv++;
-    } else if (wantLook && c === 118 && c1 === 110) { // vn
-      hasNormals = true;
-    } else if (wantLook && (c === 117 || c === 109)) { // usemtl name, mtllib file ...
-      let e = i;
-      while (b[e] !== LF && b[e] !== HASH) e++;
-      const text = DECODER.decode(b.subarray(i, e)).trim();
-      const m = /^(usemtl|mtllib)\s+(.*)$/.exec(text);
-      if (m && m[1] === 'usemtl') {
-        material = materials.indexOf(m[2].trim());
-        if (material < 0) { materials.push(m[2].trim()); material = materials.length - 1; }
-      } else if (m) mtllibs.push(m[2].trim());
-      i = e;
-    }
-    while (b[i] !== LF) i++;
-    i++;
-    line++;
-  }
-
+  const s = new ObjScanner(b, len, counted, name, options, bom);
+  s.run();
+  const { nv, nt } = s;
   if (nv === 0) throw new InputError(`${name} has no vertices (no 'v' lines)`);
   if (nt === 0) throw new InputError(`${name} has no faces (no 'f' lines)`);
-  if (forwardMax > nv) {
-    throw new InputError(`${name}, line ${forwardLine}: face index ${forwardMax} is out of range (the file has ${nv} vertices)`);
+  if (s.forwardMax > nv) {
+    throw new InputError(`${name}, line ${s.forwardLine}: face index ${s.forwardMax} is out of range (the file has ${nv} vertices)`);
   }
-  const mesh: MeshData = {
-    positions: positions.length === 3 * nv ? positions : positions.slice(0, 3 * nv),
-    indices: indices.length === 3 * nt ? indices : indices.slice(0, 3 * nt),
+  const mesh: MeshData & { look?: ObjLook; spans?: ObjSpans } = {
+    positions: s.positions.length === 3 * nv ? s.positions : s.positions.slice(0, 3 * nv),
+    indices: s.indices.length === 3 * nt ? s.indices : s.indices.slice(0, 3 * nt),
   };
   if (countDegenerateTriangles(mesh.positions, mesh.indices) === nt) {
     throw new InputError(`${name}: all ${nt} faces have zero area`);
   }
-  const pieces = cutPieces(oRuns.length > 0 ? oRuns : gRuns, nt);
+  const pieces = cutPieces(s.oRuns.length > 0 ? s.oRuns : s.gRuns, nt);
   if (pieces.length >= 2) mesh.pieces = pieces;
-  if (!wantLook) return mesh;
-  return {
-    ...mesh,
-    look: {
-      uvs: uvs.slice(0, 2 * nuv), cornerUv: cornerUv.slice(0, 3 * nt), triangleMaterial: triangleMaterial.slice(0, nt),
-      materials, mtllibs, hasNormals,
-    },
+  if (s.spans) mesh.spans = s.spans;
+  if (!s.wantLook) return mesh;
+  mesh.look = {
+    uvs: s.uvs.slice(0, 2 * s.nuv), cornerUv: s.cornerUv.slice(0, 3 * nt), triangleMaterial: s.triangleMaterial.slice(0, nt),
+    materials: s.materials, mtllibs: s.mtllibs, hasNormals: s.hasNormals,
   };
+  return mesh;
 }
 
 /** The `vt` index of a face token's second part at b[i] (1-based or negative), or -1 if empty. */
@@ -421,53 +522,48 @@ export function writeObj(mesh: MeshData, header = '', options: WriteObjOptions =
  * Normals no longer match the shape: with `normals` (one xyz per vertex) a file that had `vn`
  * lines gets one recomputed `vn` per vertex in place of its own, and each face corner refers to
  * its vertex's; without, `vn` lines and references are dropped. Extra columns of `v` lines
- * (vertex colours) are kept. `positions` must have one xyz per `v` line.
+ * (vertex colours) are kept. `positions` must have one xyz per `v` line. The file is read by
+ * parseObj (its `spans`), so that the rewrite sees the statements the fit saw.
  */
 export function replaceObjPositions(original: FileInput, name: string, positions: Float64Array,
   options: WriteObjOptions & { normals?: Float32Array } = {}): string {
   const fmt = formatter(options.precision);
-  const text = typeof original === 'string' ? original : DECODER.decode(toBytes(original));
-  const lines = text.split('\n');
+  const bytes = toBytes(original);
   const n = positions.length / 3;
   const normals = options.normals;
   if (normals && normals.length !== positions.length) throw new Error('replaceObjPositions: one normal per vertex');
-  let nv = 0, normalsWritten = false;
-  for (let li = 0; li < lines.length; li++) {
-    const line = lines[li];
-    const t = line.trimStart();
-    const c1 = t.charCodeAt(1);
-    const key1 = c1 === SPACE || c1 === TAB;
-    if (t.charCodeAt(0) === 118 && key1) { // v x y z [extra...]
-      if (nv >= n) throw new InputError(`${name}, line ${li + 1}: the file has more vertices than the ${n} given`);
-      const cols = t.slice(2).trim().split(/\s+/);
-      const extra = cols.slice(3).join(' ');
-      lines[li] = `v ${fmt(positions[3 * nv])} ${fmt(positions[3 * nv + 1])} ${fmt(positions[3 * nv + 2])}${extra ? ' ' + extra : ''}${line.endsWith('\r') ? '\r' : ''}`;
-      nv++;
-    } else if (t.startsWith('vn') && (t.charCodeAt(2) === SPACE || t.charCodeAt(2) === TAB)) {
-      // The first vn line becomes the recomputed block; the others go.
-      if (normals && !normalsWritten) {
-        const eol = line.endsWith('\r') ? '\r' : '';
-        const block: string[] = [];
-        for (let i = 0; i < n; i++) block.push(`vn ${fmtNormal(normals[3 * i])} ${fmtNormal(normals[3 * i + 1])} ${fmtNormal(normals[3 * i + 2])}${eol}`);
-        lines[li] = block.join('\n');
-        normalsWritten = true;
-      } else lines[li] = '\u0000'; // dropped below
-    } else if (t.charCodeAt(0) === 102 && key1) { // f: normal references
-      if (line.includes('/')) {
-        const before = nv;
-        lines[li] = line.replace(/(\S+)/g, (tok) => {
-          const parts = tok.split('/');
-          if (parts.length < 3) return tok;
-          if (!normals) return parts[1] === '' ? parts[0] : `${parts[0]}/${parts[1]}`;
-          const raw = Number(parts[0]);
-          const v = raw < 0 ? before + raw + 1 : raw;
-          return `${parts[0]}/${parts[1]}/${v}`;
-        });
-      }
-    }
-  }
+  const { vertex, normal, corner } = parseObj(bytes, name, { spans: true }).spans!;
+  const nv = vertex.length / 2;
+  if (nv > n) throw new InputError(`${name}: the file has more vertices than the ${n} given`);
   if (nv !== n) throw new InputError(`${name} has ${nv} vertices but ${n} positions were given`);
-  return lines.filter((l) => l !== '\u0000').join('\n');
+  // Edits in file order: [start, end, replacement]; the three kinds never overlap.
+  const edits: [number, number, string][] = [];
+  for (let v = 0; v < nv; v++) edits.push([vertex[2 * v], vertex[2 * v + 1], `v ${fmt(positions[3 * v])} ${fmt(positions[3 * v + 1])} ${fmt(positions[3 * v + 2])}`]);
+  for (let k = 0; k < normal.length; k += 2) {
+    const start = normal[k], lf = normal[k + 1];
+    if (normals && k === 0) {
+      // The first vn line becomes the recomputed block; the others go, with their line feed.
+      const eol = bytes[lf - 1] === CR ? '\r' : '';
+      const block: string[] = [];
+      for (let i = 0; i < n; i++) block.push(`vn ${fmtNormal(normals[3 * i])} ${fmtNormal(normals[3 * i + 1])} ${fmtNormal(normals[3 * i + 2])}${eol}`);
+      edits.push([start, lf, block.join('\n')]);
+    } else if (lf < bytes.length) edits.push([start, lf + 1, '']);
+    else edits.push([Math.max(start - 1, 0), lf, '']);
+  }
+  for (let k = 0; k < corner.length; k += 3) {
+    const parts = DECODER.decode(bytes.subarray(corner[k], corner[k + 1])).split('/');
+    const text = normals ? `${parts[0]}/${parts[1]}/${corner[k + 2] + 1}` : parts[1] === '' ? parts[0] : `${parts[0]}/${parts[1]}`;
+    edits.push([corner[k], corner[k + 1], text]);
+  }
+  edits.sort((a, b) => a[0] - b[0]);
+  const out: string[] = [];
+  let at = 0;
+  for (const [start, end, text] of edits) {
+    out.push(DECODER.decode(bytes.subarray(at, start)), text);
+    at = end;
+  }
+  out.push(DECODER.decode(bytes.subarray(at)));
+  return out.join('');
 }
 
 function fmtNormal(x: number): string {
