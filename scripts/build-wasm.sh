@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the WASM core into web/src/core/wasm/ (emcmake + ninja; see TOOLCHAIN.md).
+# Builds the WASM core into web/src/core/wasm/ (emcmake + ninja; see docs/toolchain.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v emcmake >/dev/null || { echo "emscripten is missing: run npm run setup (or apt-get install emscripten)" >&2; exit 1; }

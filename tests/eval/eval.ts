@@ -1,4 +1,4 @@
-// Fit quality on ../shared/data (DESIGN.md metrics), one command: `npm run eval [-- options]`.
+// Fit quality on ../shared/data (docs/metrics.md), one command: `npm run eval [-- options]`.
 //   --mode align   every garment aligned to every posed body, distance to MakeHuman's posed fit
 //   --mode fit     every garment fitted onto every body (default), against the bounds of issue 3
 //   --garments a,b --bodies x,y   restrict;   --out DIR   also write the fitted OBJs there
@@ -217,13 +217,14 @@ function summarize(mode: string, rows: Record<string, string | number>[]) {
       `(${((100 * pass.length) / rows.length).toFixed(1)}%); median strain p95 ${median(ok.map((r) => r.strain_p95 as number))}` +
       refs(` vs MakeHuman's ${median(withRef.map((r) => r.ref_strain_p95 as number))} (same cases with a reference: ours ${median(withRef.map((r) => r.strain_p95 as number))})`) +
       `; median time ${median(ok.map((r) => r.ms as number))} ms`);
-    // DESIGN's bounds as they are now: poke-through, folds against the cloth around them (not
-    // world-space flips, which count every face across a posed limb), and edges through the body.
+    // The bounds of docs/metrics.md as they are now: poke-through, folds against the cloth around
+    // them (not world-space flips, which count every face across a posed limb), and edges through
+    // the body.
     const local = ok.filter((r) => meets(r.inside as number, r.poking as number, r.local_flips as number));
     const noCrossing = ok.filter((r) => (r.body_crossing as number) === 0), fewCrossing = ok.filter((r) => (r.body_crossing as number) <= 3);
     const noSelf = ok.filter((r) => (r.self_crossing_new as number) === 0);
     const pc = (n: number) => `${n}/${rows.length} (${((100 * n) / rows.length).toFixed(1)}%)`;
-    console.log(`DESIGN bounds (inside and poking <= 0.5%, <= 5 local flips): ${pc(local.length)}; ` +
+    console.log(`Bounds of docs/metrics.md (inside and poking <= 0.5%, <= 5 local flips): ${pc(local.length)}; ` +
       `0 cloth edges through the body: ${pc(noCrossing.length)}, <= 3: ${pc(fewCrossing.length)} (median ${median(ok.map((r) => r.body_crossing as number))}` +
       `${withRef.length ? `, MakeHuman's ${median(withRef.map((r) => r.ref_body_crossing as number))}` : ''}); 0 new self-crossings: ${pc(noSelf.length)}`);
   }

@@ -69,6 +69,26 @@ describe('garment-fit fit', () => {
     expect(r.stderr.split('\n').filter((l) => /centimetres/.test(l))).toHaveLength(1);
   });
 
+  it('writes an OBJ garment given in centimetres in the units of the metre body, and says so', () => {
+    const cm = scaled(cylinderGarment(() => 0.16), 100);
+    const g = file('garment_cm_units.obj', writeObj(cm, 'cm'));
+    const outCm = join(dir, 'cm_units.obj'), outM = join(dir, 'm_units.obj');
+    const r = run(...base(), '--garment', g, '--out', outCm);
+    expect(r.code).toBe(0);
+    expect(r.stderr).toMatch(/cm_units\.obj is written in metres, the units of the body it was fitted onto/);
+    const m = run(...base(), '--garment', join(dir, 'garment.obj'), '--out', outM);
+    expect(m.code).toBe(0);
+    expect(m.stderr).not.toMatch(/is written in/); // garment and body both in metres: nothing to say
+    const coords = (p: string) => readFileSync(p, 'utf8').split('\n').filter((l) => l.startsWith('v ')).flatMap((l) => l.split(' ').slice(1, 4).map(Number));
+    const a = coords(outCm), b = coords(outM);
+    // The same fit as the garment in metres, in metres (not 100 times larger).
+    expect(a.length).toBe(cm.positions.length);
+    expect(Math.max(...a.map(Math.abs))).toBeLessThan(2);
+    let maxDiff = 0;
+    for (let i = 0; i < a.length; i++) maxDiff = Math.max(maxDiff, Math.abs(a[i] - b[i]));
+    expect(maxDiff).toBeLessThan(1e-6);
+  });
+
   const badCases: [string, () => string[], RegExp][] = [
     ['an empty garment file', () => ['--garment', file('empty.obj', '')], /empty/],
     ['a truncated OBJ', () => ['--garment', file('trunc.obj', 'v 0 0 0\nv 1 0 0\nv 0 1\nf 1 2 3\n')], /line 3/],

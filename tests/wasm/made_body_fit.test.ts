@@ -1,6 +1,6 @@
 // A body made from measurements takes garments as the shared bodies do: the demo dress (drafted
 // on the demo's average body) fitted onto made bodies of a small and a large size, from the GLB
-// that makeBody writes (its skin as skeleton), with the eval's bounds (DESIGN.md metrics).
+// that makeBody writes (its skin as skeleton), with the eval's bounds (docs/metrics.md).
 import { readFileSync } from 'node:fs';
 import { describe, expect, it } from 'vitest';
 import { makeBodySync } from '../../web/src/body_model/node';

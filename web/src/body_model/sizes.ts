@@ -35,7 +35,7 @@ export interface SizeRow {
   girths: Record<SizeGirth, SizeGirthRow>;
   tight: SizeGirth[];
   loose: SizeGirth[];
-  /** the fit's metrics (DESIGN.md), when the size was fitted. */
+  /** the fit's metrics (docs/metrics.md), when the size was fitted. */
   metrics?: Record<string, number>;
 }
 

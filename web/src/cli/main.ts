@@ -1,4 +1,4 @@
-// garment-fit command line: `garment-fit fit ...` (DESIGN.md "CLI") and `garment-fit batch ...`.
+// garment-fit command line: `garment-fit fit ...` (docs/contracts.md, CLI) and `garment-fit batch ...`.
 // Every failure is one line on stderr and a non-zero exit; outputs are written whole or not at all.
 import { CoreError } from '../core/core';
 import { InputError } from '../io/types';

@@ -310,7 +310,7 @@ export class FitSession {
     return out;
   }
 
-  /** DESIGN.md's metrics of any positions of the garment (input vertex order) on the body,
+  /** The metrics (docs/metrics.md) of any positions of the garment (input vertex order) on the body,
    *  e.g. the garment as designed or another tool's fit, on the same scale as report().metrics. */
   measure(positions: Float64Array | Float32Array): NonNullable<FitReport['metrics']> {
     if (positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');

@@ -1,5 +1,5 @@
 // Loads the core in Node (CLI, tests, batch): the glue cannot fetch a file path under Node 20,
-// so the binary is read here and handed over (TOOLCHAIN.md).
+// so the binary is read here and handed over (docs/toolchain.md).
 import { readFileSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import createGarmentFitCore from './wasm/garment_fit_core.mjs';

@@ -12,7 +12,7 @@ import { InputError, type FileInput, type GarmentPrimitiveMap, type MeshData, ty
 import { MAX_VERTICES, countDegenerateTriangles } from './mesh_check';
 import { invertAffine, type Mat4 } from './mat4';
 import { objDocument, parseMtl } from './obj_document';
-import { gltfExternalUris, looksLikeGlb } from './gltf_container';
+import { gltfExternalUris, looksLikeGlb, openContainer } from './gltf_container';
 import { parseObj, toBytes } from './obj';
 import { vertexNormals } from './normals';
 
@@ -102,17 +102,9 @@ interface JsonDoc {
 
 // The file's JSON and binary resources, checked: the parts of reading that can fail on bad input.
 function gltfJson(bytes: Uint8Array, name: string, resources: Record<string, Uint8Array>): JsonDoc {
-  let json: JsonDoc['json'];
-  let binary: Uint8Array | undefined;
-  try {
-    if (looksLikeGlb(bytes)) ({ json, binary } = splitGlb(bytes));
-    else json = JSON.parse(new TextDecoder().decode(bytes));
-  } catch (e) {
-    if (e instanceof InputError) throw new InputError(`${name}: ${e.message}`);
-    throw new InputError(`${name} is neither a GLB file nor valid glTF JSON`);
-  }
-  if (typeof json !== 'object' || json === null) throw new InputError(`${name} is not glTF JSON`);
-  if (!json.asset?.version?.startsWith('2.')) throw new InputError(`${name}: only glTF 2.0 is supported (asset.version is ${JSON.stringify(json.asset?.version ?? null)})`);
+  // The container (GLB chunks or JSON text, glTF 2.0 only) is opened as for a body.
+  const { doc, bin: binary } = openContainer(bytes, name);
+  const json = doc as JsonDoc['json'];
   const known = new Set(KHRONOS_EXTENSIONS.map((e) => e.EXTENSION_NAME));
   for (const e of json.extensionsRequired ?? []) {
     if (e === 'KHR_draco_mesh_compression') throw new InputError(`${name} is Draco-compressed (KHR_draco_mesh_compression): decompress it first, e.g. gltf-transform cp --decompress`);
@@ -142,24 +134,6 @@ function gltfJson(bytes: Uint8Array, name: string, resources: Record<string, Uin
 /** A URI's %-escapes decoded, or the URI as it is when they are malformed. */
 export function decodeUri(uri: string): string {
   try { return decodeURIComponent(uri); } catch { return uri; }
-}
-
-/** The JSON and binary chunks of a GLB. */
-function splitGlb(b: Uint8Array): { json: JsonDoc['json']; binary?: Uint8Array } {
-  const dv = new DataView(b.buffer, b.byteOffset, b.byteLength);
-  if (b.length < 20) throw new InputError('truncated GLB header');
-  const total = dv.getUint32(8, true);
-  if (total > b.length) throw new InputError(`truncated: the header says ${total} bytes, the file has ${b.length}`);
-  const jsonLength = dv.getUint32(12, true);
-  if (dv.getUint32(16, true) !== 0x4e4f534a || 20 + jsonLength > b.length) throw new InputError('the GLB has no readable JSON chunk');
-  const json = JSON.parse(new TextDecoder().decode(b.subarray(20, 20 + jsonLength)));
-  const at = 20 + jsonLength;
-  if (at + 8 <= b.length && dv.getUint32(at + 4, true) === 0x004e4942) {
-    const n = dv.getUint32(at, true);
-    if (at + 8 + n > b.length) throw new InputError('the GLB binary chunk runs past the end of the file');
-    return { json, binary: b.subarray(at + 8, at + 8 + n) };
-  }
-  return { json };
 }
 
 async function readDocument(jsonDoc: JsonDoc, name: string, logger: NoteLogger): Promise<Document> {

@@ -1,4 +1,4 @@
-// Skeleton JSON (DESIGN.md "Contracts"): {"units":"m","joints":[{"name","parent","position",
+// Skeleton JSON (docs/contracts.md, skeleton JSON): {"units":"m","joints":[{"name","parent","position",
 // ["tail"],["rotation"]}]}, parents before children. Also the tails rule shared with glTF skins.
 import { InputError, type SkeletonData } from './types';
 import { bounds } from './units';

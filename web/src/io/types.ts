@@ -1,4 +1,4 @@
-// Shared data types of the I/O layer (see DESIGN.md "Contracts": metres, +Y up, body faces +Z).
+// Shared data types of the I/O layer (docs/contracts.md, units: metres, +Y up, body faces +Z).
 // Plain typed arrays so that the same data goes to the WASM core, the viewer and the CLI.
 
 /** A contiguous run of triangles that forms one garment piece (an OBJ o/g group, a glTF primitive). */

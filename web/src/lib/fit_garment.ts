@@ -43,7 +43,7 @@ export function drapeCoreOptions(drape: boolean | DrapeOptions | undefined): Rec
 }
 
 export interface FitGarmentOptions {
-  /** The body's skeleton JSON (DESIGN.md "Skeleton JSON"), for a body without a rig (an OBJ). */
+  /** The body's skeleton JSON (docs/contracts.md, skeleton JSON), for a body without a rig (an OBJ). */
   bodySkeleton?: JsonSource | SkeletonData;
   /**
    * The garment skeleton S_G (§4.1): a skeleton JSON with the body's joints moved to where the
@@ -93,7 +93,7 @@ export interface FitGarmentResult {
   positions: Float64Array;
   /** Its triangles (those of the input). */
   indices: Uint32Array;
-  /** Timings per stage, counts, metrics (DESIGN.md), girths, warnings. */
+  /** Timings per stage, counts, metrics (docs/metrics.md), girths, warnings. */
   report: FitReport;
   /** Unit conversions and core warnings, one line each. */
   notes: string[];
