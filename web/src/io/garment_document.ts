@@ -492,7 +492,10 @@ export async function garmentResources(name: string, input: FileInput,
   };
   if (ext === 'gltf' && !looksLikeGlb(bytes)) await take(gltfExternalUris(bytes, name));
   else if (ext === 'obj' && !looksLikeGlb(bytes)) {
-    const libs = [...new TextDecoder().decode(bytes).matchAll(/^[ \t]*mtllib[ \t]+(.+?)[ \t]*\r?$/gm)].map((m) => m[1]);
+    // The .mtl files as the OBJ reader reads them; a broken OBJ has none here, and its reading
+    // (readGarmentDocument) says what is wrong.
+    let libs: string[] = [];
+    try { libs = parseObj(bytes, name, { look: true }).look!.mtllibs; } catch { /* reported when read */ }
     await take(libs);
     const maps = libs.flatMap((l) => (out[l] ? parseMtl(new TextDecoder().decode(out[l])) : []).flatMap((m) => (m.diffuseMap ? [m.diffuseMap] : [])));
     await take([...new Set(maps)]);
