@@ -5,6 +5,7 @@ import {
   readMesh, replaceObjPositions, skeletonToJson, writeObj, TAIL_CONTINUES_PARENT, type MeshData,
 } from '../../web/src/io/index';
 import { restPose } from '../../web/src/core/rest_pose';
+import { bodyInMetres, garmentInMetres, positionsInUnits, scaledPositions } from '../../web/src/io/units';
 import { expectInputError } from './expect_input_error';
 
 
@@ -281,6 +282,23 @@ describe('detectUnits', () => {
     const d = detectUnits(box(1.7), 'b', { declared: 'cm' });
     expect(d.scale).toBe(0.01);
     expect(d.note).toMatch(/declared/);
+  });
+
+  it('converts a body with the skeleton and bind pose of its file, one rule for every caller', () => {
+    const skeleton = { names: ['root', 'top'], parents: Int32Array.from([-1, 0]), heads: Float64Array.from([0, 90, 0, 0, 150, 0]), tails: Float64Array.from([0, 150, 0, 0, 165, 0]) };
+    const bindPose = { positions: box(170).positions, heads: skeleton.heads, tails: skeleton.tails };
+    const cm = bodyInMetres({ mesh: box(170), skeleton, bindPose }, 'body b.glb');
+    expect(cm.units.units).toBe('cm');
+    expect(Array.from(cm.skeleton!.heads)).toEqual([0, 0.9, 0, 0, 1.5, 0]);
+    [0, 1.5, 0, 0, 1.65, 0].forEach((v, i) => expect(cm.skeleton!.tails[i]).toBeCloseTo(v, 12));
+    expect(Math.max(...cm.bindPose!.positions)).toBeCloseTo(1.7, 12);
+    expect(Array.from(skeleton.heads)).toEqual([0, 90, 0, 0, 150, 0]); // the input is left as it was
+    // A body in metres comes back as given (the same objects).
+    const m = bodyInMetres({ mesh: box(1.7), skeleton }, 'body');
+    expect(m.skeleton).toBe(skeleton);
+    expect(m.units.scale).toBe(1);
+    expect(garmentInMetres(box(70), 'shirt', cm.mesh).units).toBe('cm');
+    expect(Array.from(positionsInUnits(scaledPositions(Float64Array.from([1.25, -3]), 0.01), 0.01))).toEqual([1.25, -3]);
   });
 });
 

@@ -2,16 +2,14 @@
 // Shared by the CLI (files in, files out) and the library's workers (bytes or URLs in, typed
 // arrays out), so that both fit the same way.
 import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
-import { InputError } from '../io/types';
 import { STAGES } from '../core/core';
 import type { GltfRig } from '../io/gltf';
 import { writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
 import { garmentSkin } from '../io/garment_rig';
 import { checkMesh, usedVertices, withUnusedVertices, withoutUnusableFaces } from '../io/mesh_check';
-import { matchSkeletons } from '../io/skeleton';
-import type { MeshData, SkeletonData } from '../io/types';
+import { checkSkeletonFitsBody, matchSkeletons } from '../io/skeleton';
+import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import { bodyInMetres, garmentInMetres, positionsInUnits, scaledPositions, UNIT_WORD, type BodyFromFile, type LengthUnit } from '../io/units';
-import { checkSkeletonFitsBody } from '../io/skeleton';
 import { version } from '../version';
 
 /** A mesh with the name used in messages ("garment dress.obj"). */
