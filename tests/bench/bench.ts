@@ -176,8 +176,8 @@ async function main() {
 // is seconds, not milliseconds): steps to rest, time, the slowest step, crossings.
 function benchDrape(core: GarmentFitCore, cases: Case[]): void {
   console.log('\ndrape after the fit (one run each; ms)\n');
-  console.log('| case | steps | at rest | drape ms | precompute ms | slowest step ms | residual speed m/s | body crossings before → after | new self-crossings before → after |');
-  console.log('|---|---|---|---|---|---|---|---|---|');
+  console.log('| case | steps | at rest | drape ms | ms per step | precompute ms | slowest step ms | solve / contact / body edges / self guard ms | residual speed m/s | body crossings before → after | new self-crossings before → after |');
+  console.log('|---|---|---|---|---|---|---|---|---|---|---|');
   for (const c of cases.filter((k) => k.name.startsWith('procedural G4.4k') || !k.name.startsWith('procedural'))) {
     const s = fresh(core, c);
     if (c.name.startsWith('procedural')) {
@@ -190,7 +190,8 @@ function benchDrape(core: GarmentFitCore, cases: Case[]): void {
     s.run('metrics');
     const d = s.report().drape!;
     s.dispose();
-    console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.precompute_ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ` +
+    const phases = [d.solve_ms, d.contact_ms, d.body_guard_ms, d.self_guard_ms].map((v) => (v ?? 0).toFixed(0)).join(' / ');
+    console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${(d.ms / Math.max(1, d.steps)).toFixed(1)} | ${d.precompute_ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${phases} | ` +
       `${d.residual_speed_m_s.toFixed(4)} | ${d.body_crossing_edges_before} → ${d.body_crossing_edges_after} | ${d.self_crossing_edges_before} → ${d.self_crossing_edges_after} |`);
   }
 }

@@ -68,6 +68,9 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int main() {
+  // BENCH_ONLY=drape: the drape alone.
+  const char* only = std::getenv("BENCH_ONLY");
+  const bool drape_only = only && std::string(only) == "drape";
   const int cases[3][2] = {{2000, 7000}, {3000, 13000}, {4400, 26000}};
   const char* keys[] = {"tet_volume", "align_precompute", "align_solve", "regions",
                         "adjust_precompute", "adjust", "metrics", "total"};
@@ -77,6 +80,7 @@ int main() {
   for (size_t i = 0; i < std::size(keys); ++i) std::printf("---|");
   std::printf("\n");
   for (const auto& c : cases) {
+    if (drape_only) break;
     const int segB = int(std::round(std::sqrt(c[1] / 2.0))), ringsB = c[1] / segB;
     const int segG = int(std::round(std::sqrt(c[0] / 1.2))), ringsG = c[0] / segG;
     std::map<std::string, std::vector<double>> t;

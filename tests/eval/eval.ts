@@ -106,14 +106,20 @@ async function main() {
     for (const g of garments) {
       const garment = parseObj(readFileSync(join(DATA, `garments/${g}.obj`)), `${g}.obj`);
       let report: FitReport, fitted: Float64Array;
+      let beforeDrape: Float64Array | undefined;
       try {
         session.setGarment(garment);
         if (process.argv.includes('--auto-skeleton')) session.autoGarmentSkeleton();
         else session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
-        for (const o of process.argv.filter((a) => a.startsWith('--option='))) {
-          const [name, value] = o.slice('--option='.length).split('=');
-          session.setOption(name, Number(value));
+        const options = process.argv.filter((a) => a.startsWith('--option=')).map((o) => o.slice('--option='.length).split('='));
+        // With the drape on, the fit is also kept as it was before the drape (the drape re-runs alone).
+        const draping = options.some(([name, value]) => name === 'drape' && Number(value) !== 0);
+        if (draping && mode !== 'align') {
+          session.setOption('drape', 0);
+          session.run('metrics');
+          beforeDrape = session.result();
         }
+        for (const [name, value] of options) session.setOption(name, Number(value));
         session.run(mode === 'align' ? 'align' : 'metrics');
         report = session.report();
         fitted = session.result();
@@ -155,6 +161,7 @@ async function main() {
         row.self_crossing_new = report.metrics.self_crossing_edges_new;
         row.iters = report.counts.penetration_iterations;
       }
+      if (report.drape && beforeDrape) Object.assign(row, drapeColumns(report, garment, beforeDrape, fitted));
       rows.push(row);
       results.push({ ...row, report });
       console.error(JSON.stringify(row));
@@ -164,6 +171,23 @@ async function main() {
   summarize(mode, rows);
   mkdirSync('.eval', { recursive: true });
   writeFileSync(`.eval/${mode}.json`, JSON.stringify(results, null, 1));
+}
+
+// The drape against the fit it started from: steps, time, rest; the fit's local flips and body
+// crossings; how far the top 5% of the garment (a waistband, shoulders) and its lowest 5% (a
+// hem) moved up or down (mm; < 0 lower), the vertices taken in the fit's order of height.
+function drapeColumns(report: FitReport, garment: MeshData, fit: Float64Array, draped: Float64Array): Record<string, string | number> {
+  const d = report.drape!;
+  const n = fit.length / 3;
+  const order = Array.from({ length: n }, (_, i) => i).sort((a, b) => fit[3 * a + 1] - fit[3 * b + 1]);
+  const k = Math.max(1, Math.round(0.05 * n));
+  const shift = (ids: number[]) => (1000 * ids.reduce((s, i) => s + draped[3 * i + 1] - fit[3 * i + 1], 0)) / ids.length;
+  return {
+    drape_steps: d.steps, drape_ms: Math.round(d.ms), drape_rest: d.at_rest ? 'yes' : 'no',
+    fit_local_flips: d.metrics_before.flipped_faces_local, fit_body_crossing: d.metrics_before.body_crossing_edges,
+    fit_strain_p95: +edgeStrainP95(garment.positions, fit, garment.indices).toFixed(4),
+    top_shift_mm: +shift(order.slice(n - k)).toFixed(1), hem_shift_mm: +shift(order.slice(0, k)).toFixed(1),
+  };
 }
 
 function flippedFaces(a: Float64Array, b: Float64Array, f: Uint32Array): number {

@@ -285,5 +285,70 @@ TEST(Drape, ClothThrownFastAtAFingerNeverPassesThroughIt) {
   EXPECT_GT(d.positions()((k / 2) * k + k / 2, 1), 0.0);
 }
 
+
+// Bending lagged on the right-hand side (the default for cloth) and bending in the matrix solve
+// for the same fixed point: the tube skirt comes to the same rest, with a sparser factor.
+TEST(Drape, BendingOutOfTheMatrixRestsWhereBendingInItDoes) {
+  const TriMesh body = capped_cylinder(0.15, 1.2, 48, 24, 1, Vec3(0, 0.6, 0));
+  const InsideTest inside(body);
+  const int rings = 20, segments = 48;
+  const TriMesh skirt = tube(0.5, 1.0, rings, segments, 0.165, 0.165);
+  const TriMesh flared = tube(0.5, 1.0, rings, segments, 0.25, 0.165);
+  VecX pins = VecX::Zero(skirt.V.rows());
+  for (int s = 0; s < segments; ++s) pins[rings * segments + s] = 1;
+  auto rest = [&](double ratio, DrapeReport* report) {
+    DrapeOptions o;
+    o.max_steps = 600;
+    o.bending_out_of_matrix_ratio = ratio;
+    Drape d;
+    d.precompute(skirt, pins, &inside, o);
+    d.start(flared.V);
+    d.set_pin_targets(skirt.V);
+    *report = d.run();
+    return MatX3(d.positions());
+  };
+  DrapeReport lagged, in_matrix;
+  const MatX3 a = rest(DrapeOptions().bending_out_of_matrix_ratio, &lagged), b = rest(0, &in_matrix);
+  EXPECT_FALSE(lagged.bending_in_matrix);
+  EXPECT_TRUE(in_matrix.bending_in_matrix);
+  EXPECT_LT(lagged.factor_nonzeros, in_matrix.factor_nonzeros);
+  EXPECT_TRUE(lagged.at_rest);
+  EXPECT_TRUE(in_matrix.at_rest);
+  const double diff = (a - b).rowwise().norm().maxCoeff();
+  std::printf("bending lagged: %d steps, L %ld non-zeros; in the matrix: %d steps, L %ld; largest difference %.2f mm\n",
+              lagged.steps, lagged.factor_nonzeros, in_matrix.steps, in_matrix.factor_nonzeros, diff * 1000);
+  EXPECT_LT(diff, 0.003);
+}
+
+// Far from the body the motion bound does not slow the cloth (no point of it can reach the body
+// within the step); near it, it does, and nothing passes through.
+TEST(Drape, ClothFallsFreelyFarFromTheBodyAndLandsWithNothingInside) {
+  const TriMesh sphere = test::uv_sphere(0.1, 24, 48);
+  const InsideTest body(sphere);
+  const TriMesh cloth = square_cloth(0.3, 30, 0.6);   // edges of 1 cm, 0.5 m above the sphere
+  DrapeOptions o;
+  o.max_steps = 300;
+  Drape d;
+  d.precompute(cloth, VecX(), &body, o);
+  d.start(cloth.V);
+  int crossings = 0, inside_count = 0;
+  while (d.report().steps < o.max_steps && !d.step()) {
+    crossings += d.body_crossing_edges(d.positions());
+    inside_count += vertices_inside(body, d.positions());
+  }
+  std::printf("free fall: %d steps, largest motion in a step %.1f mm (bound near the body %.1f mm)\n", d.report().steps,
+              d.report().max_motion_m * 1000, o.max_step_motion_m * 1000);
+  EXPECT_GT(d.report().max_motion_m, 2 * o.max_step_motion_m);
+  EXPECT_EQ(crossings, 0);
+  EXPECT_EQ(inside_count, 0);
+  // Caught on top of the sphere (a fold may lift the centre a little), the corners lower.
+  const int k = 31;
+  const MatX3& X = d.positions();
+  EXPECT_GT(X((k / 2) * k + k / 2, 1), 0.1);
+  EXPECT_LT(X((k / 2) * k + k / 2, 1), 0.13);
+  EXPECT_LT(X(0, 1), X((k / 2) * k + k / 2, 1) - 0.02);   // the corners hang lower
+  EXPECT_LT(X(k * k - 1, 1), X((k / 2) * k + k / 2, 1) - 0.02);
+}
+
 }  // namespace
 }  // namespace gf

@@ -27,7 +27,7 @@ double ms_since(Clock::time_point t0) {
 constexpr double kMinStretch = 1.0;
 constexpr double kMaxStretch = 1.0;
 constexpr int kGuardRounds = 12;
-constexpr double kClearanceQuery_m = 0.015;   // reach of a clearance query   // rounds of taking moves back before the whole step is
+constexpr double kClearanceQuery_m = 0.04;   // reach of a clearance query
 
 // Where a 3x2 deformation gradient F is projected (its singular values clamped), F^T returned.
 Eigen::Matrix<double, 2, 3> project_stretch(const Eigen::Matrix<double, 2, 3>& Ft) {
@@ -127,7 +127,18 @@ void Drape::precompute(const TriMesh& rest, const VecX& pin_weight, const Inside
   Eigen::SparseMatrix<double> S(n, n);
   S.setFromTriplets(trip.begin(), trip.end());
   bending_ = options.bend_stiffness > 0;
-  if (bending_) S += Eigen::SparseMatrix<double>(cot_.transpose() * bend_w_.asDiagonal() * cot_);
+  // Bending's stencil (two rings) triples the factor's fill (4.4k vertices: 129k -> 377k
+  // non-zeros in L). Where it is weak against the rest of the matrix, as cloth's bending is
+  // against its stretch, it stays out of the matrix and its lag goes to the right-hand side
+  // (the fixed point is the same); a stiff one stays in.
+  bending_in_matrix_ = false;
+  if (bending_) {
+    const Eigen::SparseMatrix<double> B = cot_.transpose() * bend_w_.asDiagonal() * cot_;
+    double ratio = 0;
+    for (int i = 0; i < n; ++i) ratio = std::max(ratio, B.coeff(i, i) / S.coeff(i, i));
+    bending_in_matrix_ = ratio > options.bending_out_of_matrix_ratio;
+    if (bending_in_matrix_) S += B;
+  }
   solver_.compute(S);
   if (solver_.info() != Eigen::Success)
     throw Error(Status::solver_failed, "drape: the system matrix could not be factorized");
@@ -139,6 +150,8 @@ void Drape::precompute(const TriMesh& rest, const VecX& pin_weight, const Inside
   v_ = MatX3::Zero(n, 3);
   report_ = DrapeReport();
   report_.precompute_ms = ms_since(t0);
+  report_.factor_nonzeros = long(solver_.matrixL().nestedExpression().nonZeros());
+  report_.bending_in_matrix = bending_in_matrix_;
 }
 
 bool Drape::edge_crosses_obstacle(const Vec3& a, const Vec3& b) const {
@@ -170,7 +183,11 @@ void Drape::start(const MatX3& x0, const MatX3& v0) {
   if (x0.rows() != n) throw Error(Status::invalid_argument, "drape: start positions do not match the garment");
   if (v0.size() && v0.rows() != n) throw Error(Status::invalid_argument, "drape: start velocities do not match the garment");
   if (!x0.allFinite()) throw Error(Status::invalid_argument, "drape: start positions are not finite");
-  report_ = DrapeReport{0, 0, 0, report_.precompute_ms};
+  DrapeReport fresh;
+  fresh.precompute_ms = report_.precompute_ms;
+  fresh.factor_nonzeros = report_.factor_nonzeros;
+  fresh.bending_in_matrix = report_.bending_in_matrix;
+  report_ = fresh;
   x_ = x0;
   v_ = v0.size() ? v0 : MatX3(MatX3::Zero(n, 3));
   pin_target_ = x0;
@@ -233,6 +250,8 @@ void Drape::local_global(const MatX3& y, MatX3& x) {
         P.row(i) = l > 1e-12 ? Eigen::RowVector3d(bend_w_[i] * bend_rest_[i] / l * CX.row(i))
                              : Eigen::RowVector3d::Zero();
       }
+      // Out of the matrix, the term's lag: -C^T W C x at this iterate.
+      if (!bending_in_matrix_) P -= bend_w_.asDiagonal() * CX;
       rhs += cot_.transpose() * P;
     }
     const Eigen::MatrixXd sol = solver_.solve(rhs);
@@ -240,14 +259,41 @@ void Drape::local_global(const MatX3& y, MatX3& x) {
   }
 }
 
+// How far each vertex may move in this step. Near the obstacle, max_step_motion_m (the exact
+// tests after the move catch what it crosses). Farther, as far as no point of its edges and
+// faces can reach the obstacle: a point of an edge or face lies within the longest edge L of
+// each of its vertices, so it starts at least min(clearance of the face's vertices) - L away,
+// and moves no more than its vertices do.
+VecX Drape::motion_allowance(const MatX3& prev) const {
+  const int n = int(prev.rows());
+  VecX near_clear = clearance_, longest = VecX::Zero(n);
+  for (const auto& e : edges_) {
+    const int a = e[0], b = e[1];
+    near_clear[a] = std::min(near_clear[a], clearance_[b]);
+    near_clear[b] = std::min(near_clear[b], clearance_[a]);
+    const double l = (prev.row(a) - prev.row(b)).norm();
+    longest[a] = std::max(longest[a], l);
+    longest[b] = std::max(longest[b], l);
+  }
+  // A second ring: the faces around a vertex reach the neighbours of its neighbours.
+  VecX allow = near_clear;
+  for (const auto& e : edges_) {
+    allow[e[0]] = std::min(allow[e[0]], near_clear[e[1]]);
+    allow[e[1]] = std::min(allow[e[1]], near_clear[e[0]]);
+  }
+  for (int i = 0; i < n; ++i)
+    allow[i] = std::max(opt_.max_step_motion_m, allow[i] - 2 * longest[i] - opt_.thickness_m);
+  return allow;
+}
+
 void Drape::contact(const MatX3& prev, MatX3& x) {
   const int n = int(x.rows());
-  const double cap = opt_.max_step_motion_m;
-  const double near = opt_.thickness_m + cap + 0.001;
+  const double near = opt_.thickness_m + opt_.max_step_motion_m + 0.001;
+  const VecX allow = obstacle_ ? motion_allowance(prev) : VecX::Constant(n, opt_.max_step_motion_m);
   for (int i = 0; i < n; ++i) {
     const Vec3 p0 = prev.row(i);
     Vec3 d = Vec3(x.row(i)) - p0;
-    const double len = d.norm();
+    const double len = d.norm(), cap = allow[i];
     if (len > cap) d *= cap / len;
     Vec3 q = p0 + d;
     if (obstacle_) {
@@ -351,6 +397,7 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
   bool found_current = false;   // `found` holds the crossings of the moved faces at x
   for (int round = 0; round < kGuardRounds; ++round) {
     std::vector<int> changed;
+    auto t_body = Clock::now();
     while (!check.empty() && obstacle_) {
       changed.clear();
       for (const int e : check) {
@@ -369,7 +416,9 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
       for (const int v : changed)
         for (const int e : vertex_edges_[v]) check.push_back(e);
     }
+    report_.body_guard_ms += ms_since(t_body);
     if (!opt_.self_crossing_guard) break;
+    const auto t_self = Clock::now();
     // New crossings of the cloth through itself: those the step began with are left alone.
     bool any = false;
     for (int f = 0; f < nf; ++f) {
@@ -386,6 +435,7 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
       revert(c.b, changed);
       for (int k = 0; k < 3; ++k) revert(F_(c.triangle, k), changed);
     }
+    report_.self_guard_ms += ms_since(t_self);
     if (changed.empty()) {
       found_current = true;
       break;
@@ -398,6 +448,7 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
     }
   }
   if (opt_.self_crossing_guard) {
+    const auto t_self = Clock::now();
     // The crossings at x: those of faces that did not move, and those found among the rest.
     bool any = false;
     for (int f = 0; f < nf; ++f) {
@@ -414,6 +465,7 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
       }
       for (const EdgeCrossing& c : found) self_now_.insert({c.a * n + c.b, c.triangle});
     }
+    report_.self_guard_ms += ms_since(t_self);
   }
   return taken_back;
 }
@@ -427,9 +479,13 @@ bool Drape::step() {
   MatX3 y = x_ + h * v_;
   y.col(1).array() -= h * h * opt_.gravity_m_s2;
   MatX3 x = y;
+  auto t = Clock::now();
   local_global(y, x);
+  report_.solve_ms += ms_since(t);
+  t = Clock::now();
   contact(prev, x);
   if (obstacle_) push_out_crossing_edges(x);
+  report_.contact_ms += ms_since(t);
   report_.moves_taken_back += guard_crossings(prev, x);
   if (obstacle_)
     for (size_t e = 0; e < edges_.size(); ++e)
@@ -446,6 +502,7 @@ bool Drape::step() {
   ++report_.steps;
   report_.residual_speed_m_s = vmax;
   report_.residual_motion_m = vmax * h;
+  report_.max_motion_m = std::max(report_.max_motion_m, vmax * h);
   report_.kinetic_energy_j = ke;
   const double ms = ms_since(t0);
   report_.ms += ms;

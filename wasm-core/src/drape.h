@@ -46,6 +46,9 @@ struct DrapeOptions {
   double rest_kinetic_j = 1e-6;        // ... and kinetic energy below this
   int rest_steps = 3;                  // ... for this many steps in a row
   bool self_crossing_guard = true;     // take back moves that make new cloth-cloth crossings
+  // Bending stays out of the system matrix (lagged on the right-hand side, same fixed point)
+  // while its diagonal is at most this share of the rest of the matrix's; 0: always in it.
+  double bending_out_of_matrix_ratio = 0.05;
 };
 
 struct DrapeReport {
@@ -61,6 +64,12 @@ struct DrapeReport {
   int self_crossing_edges_before = 0, self_crossing_edges_after = 0;   // new against the rest
   int vertices_inside_before = 0, vertices_inside_after = 0;
   int moves_taken_back = 0;            // vertex moves undone by the crossing guards, all steps
+  // Where the steps' time went (ms, all steps): the local/global solve, the contact with the
+  // obstacle, the body-crossing edge tests, the cloth self-crossing guard.
+  double solve_ms = 0, contact_ms = 0, body_guard_ms = 0, self_guard_ms = 0;
+  long factor_nonzeros = 0;            // in L of the system matrix's LDLT
+  bool bending_in_matrix = false;
+  double max_motion_m = 0;             // largest vertex motion in any step
 };
 
 class Drape {
@@ -93,6 +102,7 @@ class Drape {
  private:
   void start_cloth();
   void local_global(const MatX3& y, MatX3& x);
+  VecX motion_allowance(const MatX3& prev) const;
   void contact(const MatX3& prev, MatX3& x);
   bool edge_crosses_obstacle(const Vec3& a, const Vec3& b) const;
   void push_out_crossing_edges(MatX3& x);
@@ -113,6 +123,7 @@ class Drape {
   Eigen::SparseMatrix<double> cot_;
   VecX bend_rest_, bend_w_;
   bool bending_ = true;
+  bool bending_in_matrix_ = false;   // else lagged on the right-hand side
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
   std::vector<std::pair<int, int>> rest_self_;   // (edge, triangle) crossings of the rest shape
   std::vector<char> edge_crossing_;              // per edge: crosses the obstacle now

@@ -677,7 +677,12 @@ std::string Fitter::report_json() const {
         << ",\"self_crossing_edges_after\":" << d.self_crossing_edges_after
         << ",\"vertices_inside_before\":" << d.vertices_inside_before
         << ",\"vertices_inside_after\":" << d.vertices_inside_after
-        << ",\"moves_taken_back\":" << d.moves_taken_back << ",\"metrics_before\":";
+        << ",\"moves_taken_back\":" << d.moves_taken_back
+        << ",\"solve_ms\":" << d.solve_ms << ",\"contact_ms\":" << d.contact_ms
+        << ",\"body_guard_ms\":" << d.body_guard_ms << ",\"self_guard_ms\":" << d.self_guard_ms
+        << ",\"factor_nonzeros\":" << d.factor_nonzeros
+        << ",\"bending_in_matrix\":" << (d.bending_in_matrix ? "true" : "false")
+        << ",\"metrics_before\":";
     append_metrics_json(out, drape_metrics_before_);
     out << "}";
   }

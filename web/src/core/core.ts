@@ -84,6 +84,14 @@ export interface DrapeReport {
   vertices_inside_before: number;
   vertices_inside_after: number;
   moves_taken_back: number;
+  /** Where the steps' time went (ms, all steps): local/global solve, contact, body-crossing edge tests, self-crossing guard. */
+  solve_ms: number;
+  contact_ms: number;
+  body_guard_ms: number;
+  self_guard_ms: number;
+  /** Non-zeros in L of the system matrix's LDLT; bending is in that matrix only where it is stiff. */
+  factor_nonzeros: number;
+  bending_in_matrix: boolean;
   /** The metrics of the fit before the drape (the report's `metrics` are after it). */
   metrics_before: NonNullable<FitReport['metrics']>;
 }
