@@ -380,11 +380,15 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
   std::vector<char> moved(n, 0);
   for (int i = 0; i < n; ++i) moved[i] = (x.row(i) - prev.row(i)).squaredNorm() > 0;
   int taken_back = 0;
+  // Vertices changed since the last self-crossing check: only pairs of faces touching them can
+  // cross differently from what that check found.
+  std::vector<char> dirty(n, 0);
   auto revert = [&](int v, std::vector<int>& changed) {
     if (!moved[v]) return;
     if (clearance_.size()) clearance_[v] -= (x.row(v) - prev.row(v)).norm();
     x.row(v) = prev.row(v);
     moved[v] = 0;
+    dirty[v] = 1;
     ++taken_back;
     changed.push_back(v);
   };
@@ -392,9 +396,39 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
   std::vector<int> check;
   for (size_t e = 0; e < edges_.size(); ++e)
     if (moved[edges_[e][0]] || moved[edges_[e][1]]) check.push_back(int(e));
-  std::vector<char> moved_face(nf, 0);
-  std::vector<EdgeCrossing> found;
-  bool found_current = false;   // `found` holds the crossings of the moved faces at x
+  std::vector<char> moved_face(nf, 0), flagged(nf, 0);
+  std::vector<EdgeCrossing> found;   // the crossings at x of pairs with a moved face
+  bool first_check = true;
+  // Brings `found` up to date at x (all moved faces the first time, then the faces touching a
+  // changed vertex) and returns the crossings it had to recompute.
+  auto check_self = [&]() {
+    for (int f = 0; f < nf; ++f) {
+      const bool d = dirty[F_(f, 0)] || dirty[F_(f, 1)] || dirty[F_(f, 2)];
+      flagged[f] = first_check ? moved_face[f] : d;
+    }
+    cloth_.refit(x);
+    std::vector<EdgeCrossing> fresh = self_crossings(cloth_, flagged.data());
+    if (first_check) {
+      found = fresh;
+    } else {
+      found.erase(std::remove_if(found.begin(), found.end(), [&](const EdgeCrossing& c) {
+        return dirty[c.a] || dirty[c.b] || dirty[F_(c.triangle, 0)] || dirty[F_(c.triangle, 1)] || dirty[F_(c.triangle, 2)];
+      }), found.end());
+      found.insert(found.end(), fresh.begin(), fresh.end());
+      sort_crossings(found);
+    }
+    std::fill(dirty.begin(), dirty.end(), 0);
+    first_check = false;
+    return fresh;
+  };
+  auto any_moved_face = [&]() {
+    bool any = false;
+    for (int f = 0; f < nf; ++f) {
+      moved_face[f] = moved[F_(f, 0)] || moved[F_(f, 1)] || moved[F_(f, 2)];
+      any = any || moved_face[f];
+    }
+    return any;
+  };
   for (int round = 0; round < kGuardRounds; ++round) {
     std::vector<int> changed;
     auto t_body = Clock::now();
@@ -420,26 +454,17 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
     if (!opt_.self_crossing_guard) break;
     const auto t_self = Clock::now();
     // New crossings of the cloth through itself: those the step began with are left alone.
-    bool any = false;
-    for (int f = 0; f < nf; ++f) {
-      moved_face[f] = moved[F_(f, 0)] || moved[F_(f, 1)] || moved[F_(f, 2)];
-      any = any || moved_face[f];
-    }
-    if (!any) break;
-    cloth_.refit(x);
-    found = self_crossings(cloth_, moved_face.data());
+    if (first_check && !any_moved_face()) break;
+    const std::vector<EdgeCrossing> fresh = check_self();
     changed.clear();
-    for (const EdgeCrossing& c : found) {
+    for (const EdgeCrossing& c : fresh) {
       if (self_now_.count({c.a * n + c.b, c.triangle})) continue;
       revert(c.a, changed);
       revert(c.b, changed);
       for (int k = 0; k < 3; ++k) revert(F_(c.triangle, k), changed);
     }
     report_.self_guard_ms += ms_since(t_self);
-    if (changed.empty()) {
-      found_current = true;
-      break;
-    }
+    if (changed.empty()) break;
     for (const int v : changed)
       for (const int e : vertex_edges_[v]) check.push_back(e);
     if (round == kGuardRounds - 1) {
@@ -450,14 +475,8 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
   if (opt_.self_crossing_guard) {
     const auto t_self = Clock::now();
     // The crossings at x: those of faces that did not move, and those found among the rest.
-    bool any = false;
-    for (int f = 0; f < nf; ++f) {
-      moved_face[f] = moved[F_(f, 0)] || moved[F_(f, 1)] || moved[F_(f, 2)];
-      any = any || moved_face[f];
-    }
-    cloth_.refit(x);
-    if (any && !found_current) found = self_crossings(cloth_, moved_face.data());
-    if (any) {
+    if (any_moved_face()) {
+      if (first_check || std::find(dirty.begin(), dirty.end(), 1) != dirty.end()) check_self();
       for (auto it = self_now_.begin(); it != self_now_.end();) {
         const int a = it->first / n, b = it->first % n;
         if (moved[a] || moved[b] || moved_face[it->second]) it = self_now_.erase(it);
