@@ -2,9 +2,8 @@
 // touches the Emscripten module. Inputs are copied into the heap, outputs copied out into fresh
 // typed arrays, and heap views are re-created after every call (the heap may grow).
 import type { GarmentFitModule } from './wasm/garment_fit_core.mjs';
-import type { BindPose } from '../io/gltf';
-import type { MeshData, SkeletonData } from '../io/types';
-import { restPose } from '../io/skeleton';
+import type { BindPose, MeshData, SkeletonData } from '../io/types';
+import { restPose } from './rest_pose';
 
 // The status codes of the C API, by number: gf::Status in wasm-core/src/types.h, in its order
 // (npm run check:core checks the two agree).
@@ -90,6 +89,14 @@ export interface DrapeReport {
   vertices_inside_before: number;
   vertices_inside_after: number;
   moves_taken_back: number;
+  /** Where the steps' time went (ms, all steps): local/global solve, contact, body-crossing edge tests, self-crossing guard. */
+  solve_ms: number;
+  contact_ms: number;
+  body_guard_ms: number;
+  self_guard_ms: number;
+  /** Non-zeros in L of the system matrix's LDLT; bending is in that matrix only where it is stiff. */
+  factor_nonzeros: number;
+  bending_in_matrix: boolean;
   /** The metrics of the fit before the drape (the report's `metrics` are after it). */
   metrics_before: NonNullable<FitReport['metrics']>;
 }
@@ -366,6 +373,10 @@ export class GarmentFitCore {
   constructor(private readonly m: GarmentFitModule) {}
   createSession(): FitSession {
     return new FitSession(this.m);
+  }
+  /** Bytes of WASM memory the module holds now (it grows, never shrinks): its peak so far. */
+  memoryBytes(): number {
+    return this.m.HEAPU8.buffer.byteLength;
   }
 }
 
