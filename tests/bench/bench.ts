@@ -3,7 +3,8 @@
 // 7k-26k), plus the named real cases of ../shared/data when it is present, and the re-solve
 // after an edit (a region, a first girth target, that target edited again), the skin weights of a
 // rigged export, the demo's joint drag (the app's slowest edit), and the drape after the fit
-// (BENCH_ONLY=drape for that table alone; BENCH_ONLY=body for the body from measurements).
+// (BENCH_ONLY=drape for that table alone; BENCH_ONLY=body for the body from measurements;
+// BENCH_ONLY=skeleton for the garment's own skeleton found automatically).
 // The native numbers come from build/native/bench_native.
 import { existsSync, readFileSync } from 'node:fs';
 import { makeBodyWith } from '../../web/src/body_model/make_body';
@@ -96,6 +97,8 @@ async function main() {
   if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases);
   // BENCH_ONLY=body: the body from measurements alone.
   if (process.env.BENCH_ONLY === 'body') return benchMakeBody();
+  // BENCH_ONLY=skeleton: the automatic garment skeleton alone.
+  if (process.env.BENCH_ONLY === 'skeleton') return benchGarmentSkeleton(core);
   const stageKeys = ['tet_volume', 'align_precompute', 'align_solve', 'body_bvh', 'regions', 'adjust_precompute', 'adjust', 'metrics', 'total'];
   console.log(`WASM under Node ${process.version}, median of ${RUNS} runs (ms)\n`);
   console.log(`| case | garment v | body v | tet v | ${stageKeys.join(' | ')} | align total | re-solve region | re-solve girth | girth edited again |`);
@@ -193,6 +196,39 @@ function benchDrape(core: GarmentFitCore, cases: Case[]): void {
     console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.precompute_ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ` +
       `${d.residual_speed_m_s.toFixed(4)} | ${d.body_crossing_edges_before} → ${d.body_crossing_edges_after} | ${d.self_crossing_edges_before} → ${d.self_crossing_edges_after} |`);
   }
+}
+
+// The automatic garment skeleton (FitSession.autoGarmentSkeleton) on garments of 3.8k-8.4k
+// vertices, made on the base body, on a heavy body and in an arms-up pose, onto another body.
+// Timed after the prepare stage (weld, volume, BVHs), which the fit needs anyway.
+function benchGarmentSkeleton(core: GarmentFitCore): void {
+  if (!existsSync(join(DATA, 'bodies'))) return console.log('skeleton: ../shared/data is absent — skipped');
+  const read = (file: string) => parseObj(readFileSync(join(DATA, file)), file);
+  const body = read('bodies/female_average.obj');
+  const skeleton = parseSkeletonJson(readFileSync(join(DATA, 'bodies/female_average.skeleton.json'), 'utf8'), 'female_average');
+  const garments = ['garments/outfit_worksuit.obj', 'reference/posed/outfit_worksuit__base_arms_up40.obj', 'garments/suit_jacket.obj',
+    'reference/suit_jacket__female_heavy.obj', 'garments/outfit_shirt_jeans_onepiece.obj'];
+  console.log(`\nautomatic garment skeleton onto female_average (WASM, ms, median of ${2 * RUNS + 1})\n`);
+  console.log('| garment | vertices | ms | covered joints |\n|---|---|---|---|');
+  const s = core.createSession();
+  s.setBody(body);
+  s.setBodySkeleton(skeleton);
+  for (const g of garments) {
+    const mesh = read(g);
+    s.setGarment(mesh);
+    s.run('prepare');
+    s.autoGarmentSkeleton();  // warm: the body's inside test is built once
+    const times: number[] = [];
+    let covered = 0;
+    for (let k = 0; k < 2 * RUNS + 1; k++) {
+      const t0 = performance.now();
+      const found = s.autoGarmentSkeleton();
+      times.push(performance.now() - t0);
+      covered = found.confidence?.filter((c) => c >= 0.5).length ?? 0;
+    }
+    console.log(`| ${g} | ${mesh.positions.length / 3} | ${median(times).toFixed(1)} | ${covered} |`);
+  }
+  s.dispose();
 }
 
 // The app's slowest edit: a dragged garment-skeleton joint on the demo (the dress on the

@@ -3,6 +3,9 @@
 //   --mode fit     every garment fitted onto every body (default), against the bounds of issue 3
 //   --garments a,b --bodies x,y   restrict;   --out DIR   also write the fitted OBJs there
 //   --option=name=value           a core option (FitSession.setOption), repeatable
+//   --garment-source reference   garments made on other bodies (the reference fits) fitted
+//                  with the automatic skeleton, one set per body they were made on
+//                  (tests/eval/eval_reference.ts: --targets, --sources, --core-wasm)
 //   --auto-skeleton  the garment skeleton from FitSession.autoGarmentSkeleton (the body's own rig
 //                  fitted into the garment) instead of the base body's
 //   --body-obj B.obj [--body-skeleton S.json]   one OBJ body instead (skeleton: base's), e.g. a
@@ -22,6 +25,7 @@ import { readGltf, type BindPose } from '../../web/src/io/gltf';
 import { parseObj, writeObj } from '../../web/src/io/obj';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
 import { matchSkeletons, parseSkeletonJson } from '../../web/src/io/skeleton';
+import { evalReferenceSets } from './eval_reference';
 
 const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
 const POSED = ['base_arms_up40', 'base_arms_down35', 'base_walk', 'base_sit', 'female_heavy_walk'];
@@ -81,6 +85,7 @@ async function main() {
     ? readdirSync(glbDir).filter((f) => f.endsWith('.glb') && f !== 'average.glb').map((f) => f.slice(0, -4)).sort()
     : readdirSync(join(DATA, 'bodies')).filter((f) => f.endsWith('.skeleton.json')).map((f) => f.replace('.skeleton.json', '')).sort();
   const garments = option('garments')?.split(',') ?? allGarments;
+  if (option('garment-source') === 'reference') return evalReferenceSets(DATA, garments, option);
   const bodies = objBody ? [basename(objBody, '.obj')] : option('bodies')?.split(',') ?? (mode === 'align' && !glbDir ? POSED : allBodies);
   const loadBody = (b: string): { mesh: MeshData; skeleton: SkeletonData; bindPose?: BindPose } => objBody
     ? { mesh: parseObj(readFileSync(objBody), objBody), skeleton: parseSkeletonJson(readFileSync(objSkeleton, 'utf8'), objSkeleton) }

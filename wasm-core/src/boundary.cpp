@@ -288,3 +288,15 @@ GF_EXPORT const char* gf_report_json(int h) {
   if (guarded([&] { g_report = session(h).report_json(); }) != 0) g_report = "{}";
   return g_report.c_str();
 }
+
+// Confidence (0..1) of each joint of the automatic garment skeleton (garment_skeleton.h): how
+// surely the garment surrounds it. All -1 when the skeleton was given or dragged by hand.
+GF_EXPORT int gf_get_garment_skeleton_confidence(int h, double* confidence, int nj) {
+  return guarded([&] {
+    gf::Fitter& f = session(h);
+    if (nj != f.garment_skeleton().size())
+      throw gf::Error(gf::Status::invalid_argument, "joint count mismatch");
+    const std::vector<double>& c = f.joint_confidence();
+    for (int i = 0; i < nj; ++i) confidence[i] = i < int(c.size()) ? c[size_t(i)] : -1.0;
+  });
+}

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "garment_skeleton.h"
 #include "laplacian.h"
 #include "loading_regions.h"
 
@@ -186,7 +187,7 @@ const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const Mat
   // The body's inside test (with its under layers, or the body at rest) tells the height the
   // garment was made for.
   support();
-  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, copy,
+  embedding_ = gf::find_garment_skeleton(welded_.mesh, garment_bvh_, copy,
                                          rest_inside ? rest_inside.get() : support_inside_.get());
   garment_skeleton_ = embedding_.skeleton;
   garment_skeleton_set_ = true;
@@ -681,6 +682,7 @@ std::string Fitter::report_json() const {
     append_metrics_json(out, drape_metrics_before_);
     out << "}";
   }
+  if (!embedding_.confidence.empty()) append_garment_skeleton_json(out, embedding_.confidence);
   if (!girth_reports_.empty()) {
     out << ",\"girths\":[";
     for (size_t i = 0; i < girth_reports_.size(); ++i) {

@@ -71,6 +71,8 @@ class Fitter {
   const MatX3& result() const { return result_; }   // garment positions, input vertex order
   const Skeleton& garment_skeleton() const { return garment_skeleton_; }
   const std::vector<bool>& constrained_joints() const { return embedding_.constrained; }
+  // Per joint, 0..1, of the automatic skeleton (garment_skeleton.h); empty otherwise.
+  const std::vector<double>& joint_confidence() const { return embedding_.confidence; }
   const VecX& region_t();
   int garment_vertex_count() const { return int(garment_.V.rows()); }
   int body_vertex_count() const { return int(body_.V.rows()); }

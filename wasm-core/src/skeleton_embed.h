@@ -9,6 +9,9 @@ namespace gf {
 struct Embedding {
   Skeleton skeleton;                 // the embedded garment skeleton (heads and tails moved)
   std::vector<bool> constrained;     // per joint: its line hit the garment
+  // Per joint (bone head), 0..1: how surely the garment surrounds it (garment_skeleton.h);
+  // empty when not measured (a skeleton given or dragged by hand).
+  std::vector<double> confidence;
 };
 
 struct EmbedOptions {

@@ -553,7 +553,7 @@ export class App {
     if (!s || !b) return;
     const box = this.work.garment ? boxOf(this.work.garment.mesh.positions) : null;
     this.shownJoints = jointsToShow(b.skeleton.names, s.heads, box);
-    this.viewer.garmentSkeleton.setSkeleton(s.heads, s.tails, this.shownJoints, s.constrained);
+    this.viewer.garmentSkeleton.setSkeleton(s.heads, s.tails, this.shownJoints, s.constrained, s.confidence ?? null);
     // Hidden outside the skeleton tool: then nothing on screen changed.
     if (this.viewer.garmentSkeleton.visible) this.viewer.requestRender();
     this.changed();

@@ -11,6 +11,7 @@ const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|g
          [--report REPORT.json] [--drape [--drape-steps N] [--drape-time-ms MS]]
        garment-fit batch --garments DIR --bodies DIR --out DIR [--garment-skeleton S.json | --auto-skeleton]
          [--format obj|glb] [--jobs N] [--shard K/N]
+       garment-fit skeleton --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json] --out S.json
        garment-fit body --measurements M.json --out BODY.glb [--report REPORT.json] [--approximate]
        garment-fit sizes --garment [NAME=]S.glb --garment [NAME=]M.glb ... (--body B | --measurements M.json) [--chart C.json | --design-ease-cm N]
        garment-fit --version`;
@@ -30,6 +31,7 @@ export async function main(argv: string[]): Promise<number> {
     // answer at once.
     else if (argv[0] === 'batch') await (await import('./batch')).batchCommand(argv);
     else if (argv[0] === 'sizes') await (await import('./sizes')).sizesCommand(argv, (line) => console.error(`garment-fit: ${line}`));
+    else if (argv[0] === 'skeleton') await (await import('./skeleton')).skeletonCommand(argv, (line) => console.error(`garment-fit: ${line}`));
     else if (argv[0] === 'body') await (await import('./body')).bodyCommand(argv, (line) => console.error(`garment-fit: ${line}`));
     else throw new UsageError(`unknown command '${argv[0]}' (try: garment-fit fit --help)`);
     return 0;

@@ -93,6 +93,11 @@ export interface EmbeddedSkeleton {
   tails: Float64Array;
   /** 1 where the joint's embedding line hit the garment (§4.1), 0 for a free joint. */
   constrained: Uint8Array;
+  /**
+   * Per joint, 0..1, of the automatic skeleton: how surely the garment surrounds the joint (0: a
+   * wrist past a short sleeve). Absent for a skeleton given or dragged by hand.
+   */
+  confidence?: Float64Array;
 }
 
 /** Linear blend skin weights: 4 joint indices and 4 weights (summing to 1) per vertex. */
@@ -218,7 +223,22 @@ export class FitSession {
       out = { heads: a.getF64(h, 3 * n), tails: a.getF64(t, 3 * n), constrained: a.getU8(c, n) };
       return status;
     });
+    const confidence = this.garmentSkeletonConfidence();
+    if (confidence) out.confidence = confidence;
     return out;
+  }
+
+  /** Per joint confidence of the automatic garment skeleton (see EmbeddedSkeleton), or null. */
+  garmentSkeletonConfidence(): Float64Array | null {
+    const n = this.joints;
+    let out!: Float64Array;
+    this.call((a) => {
+      const p = a.alloc(8 * n);
+      const status = this.m._gf_get_garment_skeleton_confidence(this.handle, p, n);
+      out = a.getF64(p, n);
+      return status;
+    });
+    return n > 0 && out[0] >= 0 ? out : null;
   }
 
   /** Per-body-vertex loading coefficients in [0, 1]; null restores the default regions. */

@@ -31,6 +31,7 @@ export interface GarmentFitModule {
   _gf_measure(h: number, V: number, nv: number): number;
   _gf_skin_weights(h: number, bodyJoint: number, bodyWeight: number, nb: number, joint: number, weight: number, nv: number): number;
   _gf_measured_json(): number;
+  _gf_get_garment_skeleton_confidence(h: number, confidence: number, nj: number): number;
 }
 export interface ModuleOptions {
   wasmBinary?: ArrayBuffer | Uint8Array;

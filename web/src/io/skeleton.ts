@@ -159,14 +159,19 @@ export function parseSkeletonJson(text: string, name: string): SkeletonData {
   return skel;
 }
 
-/** Writes the skeleton JSON format (metres), one joint per line. `extra` fields go to the top level. */
-export function skeletonToJson(skel: SkeletonData, extra: Record<string, unknown> = {}): string {
+/**
+ * Writes the skeleton JSON format (metres), one joint per line. `extra` fields go to the top
+ * level; `confidence` (per joint, 0..1: how surely an automatic skeleton placed it) goes into
+ * each joint, where readers ignore it.
+ */
+export function skeletonToJson(skel: SkeletonData, extra: Record<string, unknown> = {}, confidence?: ArrayLike<number>): string {
   const n = skel.names.length;
   const vec = (a: Float64Array, j: number, d: number) => `[${Array.from(a.subarray(d * j, d * j + d)).join(', ')}]`;
   const lines: string[] = [];
   for (let j = 0; j < n; j++) {
     let s = `{"name": ${JSON.stringify(skel.names[j])}, "parent": ${skel.parents[j]}, "position": ${vec(skel.heads, j, 3)}, "tail": ${vec(skel.tails, j, 3)}`;
     if (skel.rotations) s += `, "rotation": ${vec(skel.rotations, j, 4)}`;
+    if (confidence) s += `, "confidence": ${Math.round(100 * confidence[j]) / 100}`;
     lines.push(s + '}');
   }
   const head: string[] = ['"units": "m"'];

@@ -1,7 +1,7 @@
 // One fit of parsed inputs through a FitSession: checks, units, skeletons, side inputs, the run.
 // Shared by the CLI (files in, files out) and the library's workers (bytes or URLs in, typed
 // arrays out), so that both fit the same way.
-import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
+import type { EmbeddedSkeleton, FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
 import { STAGES } from '../core/core';
 import type { BindPose, GltfRig } from '../io/gltf';
 import { writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
@@ -29,8 +29,8 @@ export interface FitMeshesInput {
   girths?: GirthTarget[];
   /** Already fitted garments that become part of the body (§6). */
   under?: NamedMesh[];
-  /** 'align' stops after global alignment. */
-  stages?: 'align' | 'all';
+  /** 'align' stops after global alignment; 'skeleton' after the garment skeleton (nothing fitted). */
+  stages?: 'align' | 'all' | 'skeleton';
   /** Core options by name (e.g. voxel_size_m). */
   coreOptions?: Record<string, number>;
   /** The body's skin weights (4 per vertex, joints index bodySkeleton): the output then has the
@@ -50,6 +50,8 @@ export interface FitMeshesOutput {
   skin?: SkinWeights;
   /** Metres per unit of the body as given (1 unless it was converted). */
   bodyScale: number;
+  /** The garment skeleton the fit used, in metres (with per joint confidence when automatic). */
+  garmentSkeleton: EmbeddedSkeleton;
 }
 
 /** Called as each stage starts and ends (a fit run stage by stage, for progress bars). */
@@ -102,9 +104,9 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
       session.autoGarmentSkeleton();
       autoMs = performance.now() - t;
     }
-    const last: Stage = input.stages === 'align' ? 'align' : 'metrics';
+    const last: Stage | null = input.stages === 'skeleton' ? null : input.stages === 'align' ? 'align' : 'metrics';
     let timings: Record<string, number> | undefined;
-    if (onStage) {
+    if (!last) { /* the garment skeleton alone */ } else if (onStage) {
       // Each run() reports only the timings of the stages it ran: sum them.
       timings = { total: 0 };
       for (const stage of STAGES.slice(0, STAGES.indexOf(last) + 1)) {
@@ -115,7 +117,7 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
       }
     } else session.run(last);
     // The input's own faces (also those left out of the fit), so outputs keep them.
-    const result = session.result();
+    const result = last ? session.result() : units.garment.positions;
     const fitted: MeshData = { ...input.garment.mesh, positions: compact ? withUnusedVertices(input.garment.mesh.positions.map((x) => x * units.garmentScale), compact.used, result) : result };
     // The version first, so that a report says which garment-fit made it.
     const report: FitReport = { version, ...session.report() };
@@ -125,7 +127,8 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     const t = performance.now();
     const skin = input.bodySkin ? session.skinWeights(input.bodySkin) : undefined;
     if (skin) report.timings_ms.skin_weights = performance.now() - t;
-    return { fitted, toGarmentUnits: units.toGarmentUnits, report, bodyScale: units.bodyScale, ...(skin && { skin }) };
+    const usedSkeleton = session.garmentSkeleton();
+    return { fitted, toGarmentUnits: units.toGarmentUnits, report, bodyScale: units.bodyScale, garmentSkeleton: usedSkeleton, ...(skin && { skin }) };
   } finally {
     session.dispose();
   }

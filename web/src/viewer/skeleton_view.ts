@@ -19,6 +19,7 @@ export class SkeletonView extends THREE.Group {
   private readonly sphere: THREE.SphereGeometry;
   private shown: number[] = [];
   private constrained: Uint8Array | null = null;
+  private confidence: ArrayLike<number> | null = null;
   private hovered = -1;
 
   constructor(private readonly options: SkeletonViewOptions) {
@@ -32,10 +33,16 @@ export class SkeletonView extends THREE.Group {
     this.add(this.lines);
   }
 
-  /** Shows the bones of `shown` joints (and their handles); heads/tails 3 per joint. */
-  setSkeleton(heads: ArrayLike<number>, tails: ArrayLike<number>, shown: number[], constrained: Uint8Array | null): void {
+  /**
+   * Shows the bones of `shown` joints (and their handles); heads/tails 3 per joint. With an
+   * automatic skeleton's `confidence` (per joint, 0..1), a handle's colour and size say how sure
+   * it is: small and grey where the garment does not surround the joint. Every handle drags.
+   */
+  setSkeleton(heads: ArrayLike<number>, tails: ArrayLike<number>, shown: number[], constrained: Uint8Array | null,
+    confidence: ArrayLike<number> | null = null): void {
     this.shown = shown;
     this.constrained = constrained;
+    this.confidence = confidence;
     for (const h of this.handles) {
       this.remove(h);
       (h.material as THREE.Material).dispose();
@@ -81,8 +88,11 @@ export class SkeletonView extends THREE.Group {
   private recolor(): void {
     for (const h of this.handles) {
       const j = h.userData.joint as number;
-      const c = j === this.hovered ? HOVER : this.constrained && !this.constrained[j] ? FREE : CONSTRAINED;
-      (h.material as THREE.MeshBasicMaterial).color.copy(c);
+      const material = h.material as THREE.MeshBasicMaterial;
+      if (j === this.hovered) material.color.copy(HOVER);
+      else if (this.confidence) material.color.lerpColors(FREE, CONSTRAINED, this.confidence[j]);
+      else material.color.copy(this.constrained && !this.constrained[j] ? FREE : CONSTRAINED);
+      h.scale.setScalar(this.confidence ? 0.6 + 0.4 * this.confidence[j] : 1);
     }
   }
 }

@@ -1,0 +1,433 @@
+#include "garment_skeleton.h"
+
+#include <array>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace gf {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180;
+constexpr double kSame_m = 1e-3;          // a tail this close to a head is at that joint
+constexpr double kMinSegment_m = 0.06;    // shorter limb segments (hands, toes) just follow
+constexpr double kBend = 20 * kDeg;       // a limb's segments end where the chain bends more
+constexpr double kLongSegment_m = 0.15;   // or where they are this long
+constexpr double kMaxShift_m = 0.05;      // how far a shoulder or hip may move to a tube's axis
+constexpr double kPriorWeight = 0.1;      // cost of turning a segment 90 degrees from the guess
+// Cloth further than this on either side of a limb is no sleeve or trouser leg around it (the
+// torso around an arm turned into it, a skirt around a leg).
+constexpr double kMaxTubeHalf_m = 0.15;
+// A limb points away from the body's midline, or at most this far towards it (x of a unit
+// direction): an arm turned into the torso finds the torso's cloth centred around it.
+constexpr double kMaxInward = 0.15;
+constexpr double kSampleAt[] = {0.2, 0.45, 0.7, 0.95};  // points along a segment, fractions
+// A segment is in a tube when this fraction of the lines across it meet cloth on both sides (a
+// short sleeve covers two of the four points of the upper arm).
+constexpr double kInTube = 0.3;
+
+// Unit vectors u, w with (d, u, w) orthonormal.
+void perpendiculars(const Vec3& d, Vec3& u, Vec3& w) {
+  const Vec3 a = std::abs(d.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  u = d.cross(a).normalized();
+  w = d.cross(u).normalized();
+}
+
+// The four lines across a bone of direction d (d unit): even directions in its normal plane.
+std::array<Vec3, 4> lines_across(const Vec3& d) {
+  Vec3 u, w;
+  perpendiculars(d, u, w);
+  return {u, w, (u + w).normalized(), (u - w).normalized()};
+}
+
+// The cloth along a line through p: the nearest hit on each side.
+struct Across {
+  bool enclosed = false;   // cloth on both sides
+  double centre = 0;       // the midpoint between them, as an offset from p along the line
+  double half = 0;         // half the distance between them
+};
+
+Across across(const TriangleBvh& bvh, const Vec3& p, const Vec3& dir, std::vector<RayHit>& hits) {
+  bvh.line_hits(p, dir, hits);
+  double before = -std::numeric_limits<double>::infinity();
+  double after = std::numeric_limits<double>::infinity();
+  for (const RayHit& h : hits) {
+    if (h.t <= 0) before = std::max(before, h.t);
+    if (h.t >= 0) after = std::min(after, h.t);
+  }
+  Across a;
+  if (!std::isfinite(before) || !std::isfinite(after)) return a;
+  a.enclosed = true;
+  a.centre = 0.5 * (before + after);
+  a.half = std::max(0.5 * (after - before), 1e-6);
+  return a;
+}
+
+// Bones from b up to its root, b first.
+std::vector<int> ancestors(const Skeleton& s, int b) {
+  std::vector<int> out;
+  for (int guard = 0; b >= 0 && guard <= s.size(); ++guard, b = s.parent[size_t(b)])
+    out.push_back(b);
+  return out;
+}
+
+int common_ancestor(const Skeleton& s, int a, int b) {
+  const std::vector<int> pa = ancestors(s, a);
+  for (int x : ancestors(s, b))
+    if (std::find(pa.begin(), pa.end(), x) != pa.end()) return x;
+  return -1;
+}
+
+// An arm or a leg: bones from its root (shoulder or hip joint) to its end (finger or toe).
+struct Limb {
+  std::vector<int> chain;
+  bool leg = false;
+  double side = 1;   // +1: on the body's left (+X), -1: right
+};
+
+// The skeleton's parts, found from its shape alone (names differ between rigs): the feet are
+// the lowest joints on each side, the hands the most lateral joints outside the legs, the
+// head the highest joint. Empty limbs when the shape is not a standing human's.
+struct Parts {
+  std::vector<Limb> limbs;
+  std::vector<char> torso;   // per bone: on the chain from the pelvis to the neck base
+  double mid_x = 0;          // the pelvis' x (the body's plane of symmetry)
+  bool found = false;
+};
+
+// The chain of bones after `from` (exclusive) down to `to`, root side first.
+std::vector<int> path_below(const Skeleton& s, int from, int to) {
+  std::vector<int> up = ancestors(s, to);
+  const auto stop = std::find(up.begin(), up.end(), from);
+  std::vector<int> out(up.begin(), stop);
+  std::reverse(out.begin(), out.end());
+  return out;
+}
+
+Parts find_parts(const Skeleton& s) {
+  Parts parts;
+  const int n = s.size();
+  parts.torso.assign(size_t(n), 0);
+  int foot[2] = {-1, -1}, hand[2] = {-1, -1}, top = -1;
+  for (int b = 0; b < n; ++b) {
+    const int k = s.head(b, 0) >= 0 ? 0 : 1;
+    if (foot[k] < 0 || s.head(b, 1) < s.head(foot[k], 1)) foot[k] = b;
+    if (top < 0 || s.head(b, 1) > s.head(top, 1)) top = b;
+  }
+  if (foot[0] < 0 || foot[1] < 0) return parts;
+  const int pelvis = common_ancestor(s, foot[0], foot[1]);
+  if (pelvis < 0) return parts;
+  parts.mid_x = s.head(pelvis, 0);
+  std::vector<char> in_leg(size_t(n), 0);
+  std::vector<int> legs[2];
+  for (int k = 0; k < 2; ++k) {
+    legs[k] = path_below(s, pelvis, foot[k]);
+    for (int b : legs[k]) in_leg[size_t(b)] = 1;
+  }
+  for (int b = 0; b < n; ++b)
+    if (s.parent[size_t(b)] >= 0 && in_leg[size_t(s.parent[size_t(b)])]) in_leg[size_t(b)] = 1;
+  for (int b = 0; b < n; ++b) {
+    if (in_leg[size_t(b)]) continue;
+    const int k = s.head(b, 0) >= parts.mid_x ? 0 : 1;
+    if (hand[k] < 0 ||
+        std::abs(s.head(b, 0) - parts.mid_x) > std::abs(s.head(hand[k], 0) - parts.mid_x))
+      hand[k] = b;
+  }
+  if (hand[0] < 0 || hand[1] < 0 || hand[0] == top || hand[1] == top) return parts;
+  int branch[2];
+  for (int k = 0; k < 2; ++k) branch[k] = common_ancestor(s, hand[k], top);
+  if (branch[0] < 0 || branch[1] < 0) return parts;
+  const int chest = std::max(branch[0], branch[1]);  // parents come first: the higher one
+  const std::vector<int> neck_path = path_below(s, chest, top);
+  if (neck_path.empty()) return parts;
+  const int neck = neck_path.front();
+  for (int b : ancestors(s, neck)) {
+    parts.torso[size_t(b)] = 1;
+    if (b == pelvis) break;
+  }
+  const double torso_length = (s.head.row(neck) - s.head.row(pelvis)).norm();
+  for (int k = 0; k < 2; ++k) {
+    // Arm root: the first joint clearly out of the torso (a clavicle starts at the midline).
+    Limb arm;
+    arm.side = k == 0 ? 1 : -1;
+    for (int b : path_below(s, branch[k], hand[k]))
+      if (!arm.chain.empty() || std::abs(s.head(b, 0) - parts.mid_x) > 0.25 * torso_length)
+        arm.chain.push_back(b);
+    // Leg root: the first joint a good part of the way out to the foot.
+    Limb leg;
+    leg.leg = true;
+    leg.side = k == 0 ? 1 : -1;
+    const double foot_lateral = std::abs(s.head(foot[k], 0) - parts.mid_x);
+    for (int b : legs[k])
+      if (!leg.chain.empty() || std::abs(s.head(b, 0) - parts.mid_x) > 0.4 * foot_lateral)
+        leg.chain.push_back(b);
+    if (arm.chain.empty() || leg.chain.empty()) return Parts{};
+    parts.limbs.push_back(arm);
+    parts.limbs.push_back(leg);
+  }
+  parts.found = true;
+  return parts;
+}
+
+// Joints along a limb: the heads of its bones, then the last bone's tail.
+std::vector<Vec3> chain_points(const Skeleton& s, const Limb& limb) {
+  std::vector<Vec3> p;
+  for (int b : limb.chain) p.push_back(s.head.row(b).transpose());
+  p.push_back(s.tail.row(limb.chain.back()).transpose());
+  return p;
+}
+
+// Pieces of a limb, as [start, end] indices into its chain points: a piece ends where the chain
+// turns by more than kBend, or at a joint kLongSegment_m or more along it (an elbow, a knee, a
+// wrist, even when straight: a short sleeve covers an upper arm, not the whole arm).
+std::vector<std::pair<int, int>> limb_segments(const std::vector<Vec3>& p) {
+  std::vector<std::pair<int, int>> out;
+  int start = 0;
+  const int m = int(p.size()) - 1;
+  for (int i = 1; i < m; ++i) {
+    const Vec3 so_far = p[size_t(i)] - p[size_t(start)], next = p[size_t(i) + 1] - p[size_t(i)];
+    if (so_far.norm() < 0.04 || next.norm() < 0.015) continue;
+    const bool bend = std::acos(std::clamp(so_far.normalized().dot(next.normalized()), -1.0, 1.0)) > kBend;
+    if (bend || (so_far.norm() >= kLongSegment_m && next.norm() >= kMinSegment_m)) {
+      out.emplace_back(start, i);
+      start = i;
+    }
+  }
+  out.emplace_back(start, m);
+  return out;
+}
+
+// Smallest rotation taking unit a to unit b.
+Eigen::Matrix3d turn(const Vec3& a, const Vec3& b) {
+  return Quat::FromTwoVectors(a, b).toRotationMatrix();
+}
+
+// Moves bone `root` and every bone below it by x -> R (x - pivot) + pivot + shift, and the tail
+// of any other bone that ends at root's head (so that bones stay joined).
+void move_subtree(Skeleton& s, int root, const Eigen::Matrix3d& R, const Vec3& pivot,
+                  const Vec3& shift) {
+  const int n = s.size();
+  std::vector<char> in(size_t(n), 0);
+  in[size_t(root)] = 1;
+  for (int b = root + 1; b < n; ++b)
+    if (s.parent[size_t(b)] >= 0 && in[size_t(s.parent[size_t(b)])]) in[size_t(b)] = 1;
+  const Vec3 old_head = s.head.row(root);
+  auto map = [&](const Vec3& x) { return Vec3(R * (x - pivot) + pivot + shift); };
+  for (int b = 0; b < n; ++b) {
+    if (in[size_t(b)]) {
+      s.head.row(b) = map(s.head.row(b).transpose()).transpose();
+      s.tail.row(b) = map(s.tail.row(b).transpose()).transpose();
+    } else if ((s.tail.row(b).transpose() - old_head).norm() < kSame_m) {
+      s.tail.row(b) = map(old_head).transpose();
+    }
+  }
+}
+
+// How well a limb segment from p along d (unit), of length len, lies in a tube of cloth.
+struct SegmentFit {
+  double cost = 1;         // mean over lines across it: (offset / half width)^2, 1 off cloth
+  double enclosed = 0;     // fraction of those lines with cloth on both sides
+  Vec3 offset = Vec3::Zero();  // mean offset from the points to the tube's axis
+};
+
+class LimbFitter {
+ public:
+  LimbFitter(const TriangleBvh& bvh, double mid_x) : bvh_(bvh), mid_x_(mid_x) {}
+
+  SegmentFit measure(const Vec3& p, const Vec3& d, double len, bool leg) const {
+    // The first point is near the shoulder or hip, in the torso's cloth: it scores the
+    // direction but does not say where the tube's axis is.
+    bool first = true;
+    SegmentFit fit;
+    const std::array<Vec3, 4> lines = lines_across(d);
+    double cost = 0;
+    int count = 0, enclosed = 0, centred = 0;
+    for (const double f : kSampleAt) {
+      const Vec3 x = p + f * len * d;
+      // A leg in a tube it shares with the other leg (a skirt) says nothing about its axis.
+      if (leg) {
+        const Across lateral = across(bvh_, x, Vec3::UnitX(), hits_);
+        const double mirror = 2 * mid_x_ - x.x() - x.x();  // from x to the mirrored point
+        if (lateral.enclosed && std::abs(mirror - lateral.centre) < lateral.half) continue;
+      }
+      Vec3 offset = Vec3::Zero();
+      for (const Vec3& l : lines) {
+        const Across a = across(bvh_, x, l, hits_);
+        ++count;
+        if (!a.enclosed || a.half > kMaxTubeHalf_m) {
+          cost += 1;
+          continue;
+        }
+        ++enclosed;
+        cost += std::min(1.0, (a.centre / a.half) * (a.centre / a.half));
+        offset += (2.0 / lines.size()) * a.centre * l;
+      }
+      if (!first && offset.norm() > 0) {
+        fit.offset += offset;
+        ++centred;
+      }
+      first = false;
+    }
+    if (count == 0) return fit;
+    fit.cost = cost / count;
+    fit.enclosed = double(enclosed) / count;
+    if (centred > 0) fit.offset /= centred;
+    return fit;
+  }
+
+  // The direction near d0 (within 90 degrees) whose segment lies best in a tube; d0 when no
+  // direction puts kInTube of the lines across it in cloth.
+  Vec3 best_direction(const Vec3& p, const Vec3& d0, double len, const Limb& limb) const {
+    const bool leg = limb.leg;
+    Vec3 best = d0;
+    double best_score = std::numeric_limits<double>::infinity();
+    double best_enclosed = 0;
+    auto consider = [&](const Vec3& d) {
+      if (d.x() * limb.side < -kMaxInward) return;
+      const double angle = std::acos(std::clamp(d.dot(d0), -1.0, 1.0)) / (kPi / 2);
+      const SegmentFit f = measure(p, d, len, leg);
+      const double score = f.cost + kPriorWeight * angle * angle;
+      if (score < best_score) best_score = score, best = d, best_enclosed = f.enclosed;
+    };
+    // Coarse: cones of 10..90 degrees around d0, then finer cones around the best.
+    consider(d0);
+    sweep(d0, 10 * kDeg, 90 * kDeg, 10 * kDeg, 12, consider);
+    for (const double step : {5 * kDeg, 2.5 * kDeg, 1.25 * kDeg}) {
+      const Vec3 centre = best;
+      sweep(centre, step, step, step, 8, consider);
+    }
+    return best_enclosed >= kInTube ? best : d0;
+  }
+
+ private:
+  template <typename F>
+  static void sweep(const Vec3& axis, double from, double to, double step, int around, F&& f) {
+    Vec3 u, w;
+    perpendiculars(axis, u, w);
+    for (double theta = from; theta <= to + 1e-9; theta += step)
+      for (int k = 0; k < around; ++k) {
+        const double phi = 2 * kPi * k / around;
+        f(Vec3(std::cos(theta) * axis +
+               std::sin(theta) * (std::cos(phi) * u + std::sin(phi) * w)));
+      }
+  }
+
+  const TriangleBvh& bvh_;
+  double mid_x_;
+  mutable std::vector<RayHit> hits_;
+};
+
+// Turns each segment of a limb, from its root, into the tube around it (see the header); the
+// root segment may also move sideways (up to kMaxShift_m) onto the tube's axis. Stops at the
+// first segment that lies in no tube: the rest of the limb has turned with its parents.
+void fit_limb(Skeleton& s, const Limb& limb, const LimbFitter& fitter) {
+  const std::vector<std::pair<int, int>> segments = limb_segments(chain_points(s, limb));
+  for (size_t k = 0; k < segments.size(); ++k) {
+    const auto [a, e] = segments[k];
+    const std::vector<Vec3> p = chain_points(s, limb);
+    const Vec3 from = p[size_t(a)], span = p[size_t(e)] - from;
+    const double len = span.norm();
+    if (len < kMinSegment_m) break;
+    const Vec3 d0 = span / len;
+    const Vec3 d = fitter.best_direction(from, d0, len, limb);
+    if (d == d0 && fitter.measure(from, d0, len, limb.leg).enclosed < kInTube) break;
+    const int bone = limb.chain[size_t(a)];
+    move_subtree(s, bone, turn(d0, d), from, Vec3::Zero());
+    if (k == 0) {
+      Vec3 shift = fitter.measure(from, d, len, limb.leg).offset;
+      shift -= shift.dot(d) * d;
+      if (shift.norm() > kMaxShift_m) shift *= kMaxShift_m / shift.norm();
+      move_subtree(s, bone, Eigen::Matrix3d::Identity(), from, shift);
+    }
+  }
+}
+
+// Error naming what the garment lacks when it surrounds no joint of the torso or legs.
+void require_torso_or_legs(const Skeleton& s, const Parts& parts, const std::vector<double>& c) {
+  const int n = s.size();
+  std::vector<char> in_arm(size_t(n), 0), in_leg(size_t(n), 0);
+  for (const Limb& limb : parts.limbs)
+    for (int b : limb.chain) (limb.leg ? in_leg : in_arm)[size_t(b)] = 1;
+  int torso = 0, legs = 0, arms = 0, other = 0;
+  for (int b = 0; b < n; ++b) {
+    if (c[size_t(b)] < 0.5) continue;
+    if (!parts.found) ++torso;
+    else if (parts.torso[size_t(b)]) ++torso;
+    else if (in_leg[size_t(b)]) ++legs;
+    else if (in_arm[size_t(b)]) ++arms;
+    else ++other;
+  }
+  // A skeleton of no recognisable human shape (a test rig, a spine) needs one covered joint.
+  const int needed = parts.found ? 2 : 1;
+  if (torso + legs >= needed) return;
+  throw Error(Status::no_overlap,
+              "no skeleton can be found in this garment: it surrounds " +
+                  std::to_string(torso + legs) + " joints of the torso and legs (at least " +
+                  std::to_string(needed) + " are needed; it surrounds " + std::to_string(arms) + " arm joints and " +
+                  std::to_string(other) + " others, e.g. of the head): a hat, a scarf or an "
+                  "accessory has no torso to place a skeleton in; give its skeleton by hand");
+}
+
+}  // namespace
+
+std::vector<double> joint_confidence(const TriangleBvh& bvh, const Skeleton& s) {
+  const int n = s.size();
+  std::vector<double> out(size_t(n), 0.0);
+  std::vector<RayHit> hits;
+  for (int b = 0; b < n; ++b) {
+    // The bone's direction, or its parent's for a bone too short to have one.
+    Vec3 d = Vec3::UnitY();
+    for (int a = b; a >= 0; a = s.parent[size_t(a)]) {
+      const Vec3 v = s.tail.row(a) - s.head.row(a);
+      if (v.norm() >= 0.01) {
+        d = v.normalized();
+        break;
+      }
+    }
+    int enclosed = 0;
+    const std::array<Vec3, 4> lines = lines_across(d);
+    for (const Vec3& l : lines) enclosed += across(bvh, s.head.row(b).transpose(), l, hits).enclosed;
+    out[size_t(b)] = double(enclosed) / lines.size();
+  }
+  return out;
+}
+
+Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
+                                const Skeleton& body_skeleton, const InsideTest* body_inside) {
+  if (body_skeleton.size() == 0)
+    throw Error(Status::invalid_argument, "the body skeleton has no joints");
+  if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
+    throw Error(Status::degenerate_input, "the garment has no faces");
+  // The torso: height, sideways centring and the front-view embedding. When not one joint lies
+  // inside the garment from the front, the limbs below may still find it.
+  Embedding out;
+  try {
+    out = auto_garment_skeleton(garment, garment_bvh, body_skeleton, body_inside);
+  } catch (const Error& e) {
+    if (e.status != Status::no_overlap) throw;
+    out.skeleton = body_skeleton;
+  }
+  const Parts parts = find_parts(out.skeleton);
+  const LimbFitter fitter(garment_bvh, parts.mid_x);
+  for (const Limb& limb : parts.limbs) fit_limb(out.skeleton, limb, fitter);
+  out.confidence = joint_confidence(garment_bvh, out.skeleton);
+  require_torso_or_legs(out.skeleton, parts, out.confidence);
+  out.constrained.assign(size_t(out.skeleton.size()), false);
+  for (int b = 0; b < out.skeleton.size(); ++b)
+    out.constrained[size_t(b)] = out.confidence[size_t(b)] >= 0.5;
+  return out;
+}
+
+void append_garment_skeleton_json(std::ostream& out, const std::vector<double>& confidence) {
+  int covered = 0;
+  for (const double c : confidence) covered += c >= 0.5;
+  out << ",\"garment_skeleton\":{\"covered_joints\":" << covered << ",\"confidence\":[";
+  for (size_t i = 0; i < confidence.size(); ++i)
+    out << (i ? "," : "") << std::round(confidence[i] * 100) / 100;
+  out << "]}";
+}
+
+}  // namespace gf
