@@ -5,7 +5,7 @@
 //   --option=name=value           a core option (FitSession.setOption), repeatable
 //   --garment-source reference   garments made on other bodies (the reference fits) fitted
 //                  with the automatic skeleton, one set per body they were made on
-//                  (tests/eval/eval_reference.ts: --targets, --sources, --core-wasm)
+//                  (tests/eval/eval_reference.ts: --targets, --sources, --core-dir)
 //   --auto-skeleton  the garment skeleton from FitSession.autoGarmentSkeleton (the body's own rig
 //                  fitted into the garment) instead of the base body's
 //   --body-obj B.obj [--body-skeleton S.json]   one OBJ body instead (skeleton: base's), e.g. a

@@ -5,13 +5,15 @@
 // with the base skeleton). One set per body the garments were made on.
 //   --targets a,b    the bodies fitted onto (default female_average,male_muscular,female_short)
 //   --sources a,b    the bodies the garments were made on (default: all with references)
-//   --core-wasm F    another build of the core (e.g. the current method's, for a before/after)
+//   --core-dir D     another build of the core: D/garment_fit_core.{mjs,wasm} (e.g. the method
+//                    before this one, for a before/after)
 // Per set: fits within DESIGN's bounds (inside and poking <= 0.5%, <= 5 local flips), the
 // automatic skeleton's joints against body b's own skeleton for the joints the garment covers
 // (its constrained joints), and the mean distance to the fit from the base body.
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
+import { GarmentFitCore } from '../../web/src/core/core';
 import { loadCoreNode } from '../../web/src/core/node';
 import { parseObj } from '../../web/src/io/obj';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
@@ -57,11 +59,16 @@ function jointErrors(found: Float64Array, covered: Uint8Array, truth: SkeletonDa
   return out;
 }
 
+async function loadCoreFrom(dir: string): Promise<GarmentFitCore> {
+  const { default: create } = await import(pathToFileURL(join(dir, 'garment_fit_core.mjs')).href);
+  return new GarmentFitCore(await create({ wasmBinary: readFileSync(join(dir, 'garment_fit_core.wasm')) }));
+}
+
 export async function evalReferenceSets(data: string, garments: string[], option: (name: string) => string | undefined) {
   const targets = option('targets')?.split(',') ?? TARGETS;
   const sources = option('sources')?.split(',') ?? [...SHAPES, ...POSES];
-  const wasm = option('core-wasm');
-  const core = await loadCoreNode(wasm ? pathToFileURL(wasm) : undefined);
+  const dir = option('core-dir');
+  const core = dir ? await loadCoreFrom(dir) : await loadCoreNode();
   const readSkeleton = (b: string) => parseSkeletonJson(readFileSync(join(data, `bodies/${b}.skeleton.json`), 'utf8'), `${b}.skeleton.json`);
   const readMesh = (file: string): MeshData => parseObj(readFileSync(file), file);
   const baseSkeleton = readSkeleton('base');

@@ -22,8 +22,8 @@ beforeAll(() => {
   writeFileSync(join(dir, 'body.obj'), writeObj(cylinderBody(), 'body'));
   writeFileSync(join(dir, 'body.skeleton.json'), skeletonToJson(spineSkeleton()));
   writeFileSync(join(dir, 'garment.obj'), writeObj(cylinderGarment(() => 0.16), 'garment'));
-  // A band above the top of the spine: it surrounds no joint (a hat).
-  writeFileSync(join(dir, 'hat.obj'), writeObj(cylinderGarment(() => 0.1, 1.05, 1.2), 'hat'));
+  // A band around the top of the body, above the spine's joints: it surrounds none (a hat).
+  writeFileSync(join(dir, 'hat.obj'), writeObj(cylinderGarment(() => 0.17, 0.9, 1.2), 'hat'));
 });
 
 const body = () => ['--body', join(dir, 'body.obj'), '--body-skeleton', join(dir, 'body.skeleton.json')];

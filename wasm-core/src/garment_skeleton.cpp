@@ -320,13 +320,27 @@ class LimbFitter {
   mutable std::vector<RayHit> hits_;
 };
 
+// The chain point where the hand or foot starts: the first bone with 3 or more children
+// (fingers, toes), else the last bone (a rig without fingers). Its segments are not fitted: a
+// cuff around a wrist says nothing about which way the hand points.
+int hand_or_foot(const Skeleton& s, const Limb& limb) {
+  for (size_t i = 1; i < limb.chain.size(); ++i) {
+    const int b = limb.chain[i];
+    if (std::count(s.parent.begin(), s.parent.end(), b) >= 3) return int(i);
+  }
+  return int(limb.chain.size()) - 1;
+}
+
 // Turns each segment of a limb, from its root, into the tube around it (see the header); the
 // root segment may also move sideways (up to kMaxShift_m) onto the tube's axis. Stops at the
-// first segment that lies in no tube: the rest of the limb has turned with its parents.
+// hand or foot, or at the first segment that lies in no tube: the rest of the limb has turned
+// with its parents.
 void fit_limb(Skeleton& s, const Limb& limb, const LimbFitter& fitter) {
   const std::vector<std::pair<int, int>> segments = limb_segments(chain_points(s, limb));
+  const int end = hand_or_foot(s, limb);
   for (size_t k = 0; k < segments.size(); ++k) {
     const auto [a, e] = segments[k];
+    if (a >= end) break;
     const std::vector<Vec3> p = chain_points(s, limb);
     const Vec3 from = p[size_t(a)], span = p[size_t(e)] - from;
     const double len = span.norm();

@@ -230,6 +230,8 @@ export class FitSession {
 
   /** Per joint confidence of the automatic garment skeleton (see EmbeddedSkeleton), or null. */
   garmentSkeletonConfidence(): Float64Array | null {
+    // A core built before confidences (the eval's --core-wasm, for a before/after) has none.
+    if (typeof this.m._gf_get_garment_skeleton_confidence !== 'function') return null;
     const n = this.joints;
     let out!: Float64Array;
     this.call((a) => {
