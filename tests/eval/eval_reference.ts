@@ -135,8 +135,8 @@ function summarize(rows: Row[]) {
     const pass = ok.filter((r) => r.pass).length;
     const base = ok.filter((r) => r.to_base_fit_mm !== undefined).map((r) => r.to_base_fit_mm!);
     console.log(`| ${name} | ${rs.length} | ${rs.length - ok.length} | ${pass}/${rs.length} (${((100 * pass) / rs.length).toFixed(1)}%) | ` +
-      `${covered} | ${median(ok.map((r) => r.joint_median_cm!).filter(Number.isFinite))} | ` +
-      `${covered ? ((100 * within) / covered).toFixed(1) : '-'}% | ${median(base)} |`);
+      `${covered} | ${median(ok.map((r) => r.joint_median_cm!).filter(Number.isFinite)).toFixed(2)} | ` +
+      `${covered ? ((100 * within) / covered).toFixed(1) : '-'}% | ${median(base).toFixed(1)} |`);
   };
   for (const s of sets) line(s, rows.filter((r) => r.set === s));
   line('all', rows);

@@ -25,9 +25,9 @@ constexpr double kMaxTubeHalf_m = 0.15;
 // direction): an arm turned into the torso finds the torso's cloth centred around it.
 constexpr double kMaxInward = 0.15;
 constexpr double kSampleAt[] = {0.2, 0.45, 0.7, 0.95};  // points along a segment, fractions
-// A segment is in a tube when this fraction of the lines across it meet cloth on both sides (a
-// short sleeve covers two of the four points of the upper arm).
-constexpr double kInTube = 0.3;
+// A segment is in a tube when this fraction of its points are (a short sleeve covers two of
+// the four points of the upper arm).
+constexpr double kInTube = 0.5;
 
 // Unit vectors u, w with (d, u, w) orthonormal.
 void perpendiculars(const Vec3& d, Vec3& u, Vec3& w) {
@@ -228,8 +228,8 @@ void move_subtree(Skeleton& s, int root, const Eigen::Matrix3d& R, const Vec3& p
 
 // How well a limb segment from p along d (unit), of length len, lies in a tube of cloth.
 struct SegmentFit {
-  double cost = 1;         // mean over lines across it: (offset / half width)^2, 1 off cloth
-  double enclosed = 0;     // fraction of those lines with cloth on both sides
+  double cost = 1;         // mean over its points: (offset / half width)^2 in a tube, else 1
+  double enclosed = 0;     // fraction of its points in a tube of cloth
   Vec3 offset = Vec3::Zero();  // mean offset from the points to the tube's axis
 };
 
@@ -238,48 +238,53 @@ class LimbFitter {
   LimbFitter(const TriangleBvh& bvh, double mid_x) : bvh_(bvh), mid_x_(mid_x) {}
 
   SegmentFit measure(const Vec3& p, const Vec3& d, double len, bool leg) const {
-    // The first point is near the shoulder or hip, in the torso's cloth: it scores the
-    // direction but does not say where the tube's axis is.
-    bool first = true;
     SegmentFit fit;
     const std::array<Vec3, 4> lines = lines_across(d);
     double cost = 0;
-    int count = 0, enclosed = 0, centred = 0;
-    for (const double f : kSampleAt) {
-      const Vec3 x = p + f * len * d;
+    int count = 0, in_tube = 0, centred = 0;
+    for (size_t i = 0; i < std::size(kSampleAt); ++i) {
+      const Vec3 x = p + kSampleAt[i] * len * d;
       // A leg in a tube it shares with the other leg (a skirt) says nothing about its axis.
       if (leg) {
         const Across lateral = across(bvh_, x, Vec3::UnitX(), hits_);
         const double mirror = 2 * mid_x_ - x.x() - x.x();  // from x to the mirrored point
         if (lateral.enclosed && std::abs(mirror - lateral.centre) < lateral.half) continue;
       }
+      // In a tube: cloth all around, near on every side, the point not far off its middle (an
+      // arm turned into the side of a bodice has cloth around it, but far to one side).
+      double sample_cost = 0;
+      bool tube = true;
       Vec3 offset = Vec3::Zero();
       for (const Vec3& l : lines) {
         const Across a = across(bvh_, x, l, hits_);
-        ++count;
-        if (!a.enclosed || a.half > kMaxTubeHalf_m) {
-          cost += 1;
-          continue;
-        }
-        ++enclosed;
-        cost += std::min(1.0, (a.centre / a.half) * (a.centre / a.half));
+        const double r = a.enclosed ? a.centre / a.half : 1.0;
+        tube = tube && a.enclosed && a.half <= kMaxTubeHalf_m && std::abs(r) <= 0.5;
+        sample_cost += std::min(1.0, r * r) / lines.size();
         offset += (2.0 / lines.size()) * a.centre * l;
       }
-      if (!first && offset.norm() > 0) {
+      ++count;
+      if (!tube) {
+        cost += 1;
+        continue;
+      }
+      ++in_tube;
+      cost += sample_cost;
+      // The first point is near the shoulder or hip, in the torso's cloth: it scores the
+      // direction but does not say where the tube's axis is.
+      if (i > 0) {
         fit.offset += offset;
         ++centred;
       }
-      first = false;
     }
     if (count == 0) return fit;
     fit.cost = cost / count;
-    fit.enclosed = double(enclosed) / count;
+    fit.enclosed = double(in_tube) / count;
     if (centred > 0) fit.offset /= centred;
     return fit;
   }
 
   // The direction near d0 (within 90 degrees) whose segment lies best in a tube; d0 when no
-  // direction puts kInTube of the lines across it in cloth.
+  // direction puts kInTube of its points in one.
   Vec3 best_direction(const Vec3& p, const Vec3& d0, double len, const Limb& limb) const {
     const bool leg = limb.leg;
     Vec3 best = d0;
