@@ -28,6 +28,10 @@ constexpr double kSampleAt[] = {0.2, 0.45, 0.7, 0.95};  // points along a segmen
 // A segment is in a tube when this fraction of its points are (a short sleeve covers two of
 // the four points of the upper arm).
 constexpr double kInTube = 0.5;
+// A segment already in its tube (most points in it, little off its axis) keeps its place: a
+// garment made on a body like this one (tights) fits best on the body's own joints, which need
+// not lie on a tube's geometric axis.
+constexpr double kAlreadyIn = 0.75, kAlreadyCentred = 0.1;
 
 // Unit vectors u, w with (d, u, w) orthonormal.
 void perpendiculars(const Vec3& d, Vec3& u, Vec3& w) {
@@ -337,7 +341,8 @@ int hand_or_foot(const Skeleton& s, const Limb& limb) {
 }
 
 // Turns each segment of a limb, from its root, into the tube around it (see the header); the
-// root segment may also move sideways (up to kMaxShift_m) onto the tube's axis. Stops at the
+// root segment may also move sideways (up to kMaxShift_m) onto the tube's axis. A segment
+// already in its tube is left as it is. Stops at the
 // hand or foot, or at the first segment that lies in no tube: the rest of the limb has turned
 // with its parents.
 void fit_limb(Skeleton& s, const Limb& limb, const LimbFitter& fitter) {
@@ -351,8 +356,10 @@ void fit_limb(Skeleton& s, const Limb& limb, const LimbFitter& fitter) {
     const double len = span.norm();
     if (len < kMinSegment_m) break;
     const Vec3 d0 = span / len;
+    const SegmentFit here = fitter.measure(from, d0, len, limb.leg);
+    if (here.enclosed >= kAlreadyIn && here.cost <= kAlreadyCentred) continue;
     const Vec3 d = fitter.best_direction(from, d0, len, limb);
-    if (d == d0 && fitter.measure(from, d0, len, limb.leg).enclosed < kInTube) break;
+    if (d == d0 && here.enclosed < kInTube) break;
     const int bone = limb.chain[size_t(a)];
     move_subtree(s, bone, turn(d0, d), from, Vec3::Zero());
     if (k == 0) {
