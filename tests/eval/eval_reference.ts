@@ -7,7 +7,7 @@
 //   --sources a,b    the bodies the garments were made on (default: all with references)
 //   --core-dir D     another build of the core: D/garment_fit_core.{mjs,wasm} (e.g. the method
 //                    before this one, for a before/after)
-// Per set: fits within DESIGN's bounds (inside and poking <= 0.5%, <= 5 local flips), the
+// Per set: fits within the eval's bounds (inside and poking <= 0.5%, <= 5 local flips), the
 // automatic skeleton's joints against body b's own skeleton for the joints the garment covers
 // (its constrained joints), and the mean distance to the fit from the base body.
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';

@@ -28,10 +28,10 @@ constexpr double kSampleAt[] = {0.2, 0.45, 0.7, 0.95};  // points along a segmen
 // A segment is in a tube when this fraction of its points are (a short sleeve covers two of
 // the four points of the upper arm).
 constexpr double kInTube = 0.5;
-// A segment already in its tube (most points in it, little off its axis) keeps its place: a
-// garment made on a body like this one (tights) fits best on the body's own joints, which need
-// not lie on a tube's geometric axis.
-constexpr double kAlreadyIn = 0.75, kAlreadyCentred = 0.1;
+// A segment already in its tube (most of its points in it) keeps its place: a garment made on
+// a body like this one (tights, a loose jacket) fits best on the body's own joints, which need
+// not lie on a tube's geometric axis (an arm rests on the top of a loose sleeve).
+constexpr double kAlreadyIn = 0.75;
 
 // Unit vectors u, w with (d, u, w) orthonormal.
 void perpendiculars(const Vec3& d, Vec3& u, Vec3& w) {
@@ -357,7 +357,7 @@ void fit_limb(Skeleton& s, const Limb& limb, const LimbFitter& fitter) {
     if (len < kMinSegment_m) break;
     const Vec3 d0 = span / len;
     const SegmentFit here = fitter.measure(from, d0, len, limb.leg);
-    if (here.enclosed >= kAlreadyIn && here.cost <= kAlreadyCentred) continue;
+    if (here.enclosed >= kAlreadyIn) continue;
     const Vec3 d = fitter.best_direction(from, d0, len, limb);
     if (d == d0 && here.enclosed < kInTube) break;
     const int bone = limb.chain[size_t(a)];
