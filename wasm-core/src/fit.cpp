@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "garment_skeleton.h"
 #include "loading_regions.h"
 #include "mesh_geometry.h"
 #include "report.h"
@@ -165,7 +166,7 @@ const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const Mat
   // The body's inside test (with its under layers, or the body at rest) tells the height the
   // garment was made for.
   support();
-  embedding_ = gf::auto_garment_skeleton(welded_.mesh, garment_bvh_, copy,
+  embedding_ = gf::find_garment_skeleton(welded_.mesh, garment_bvh_, copy,
                                          rest_inside ? rest_inside.get() : support_inside_.get());
   garment_skeleton_ = embedding_.skeleton;
   garment_skeleton_set_ = true;
@@ -667,6 +668,7 @@ std::string Fitter::report_json() const {
     parts.drape_step_cap = options_.drape_steps;
     parts.drape_time_cap_ms = options_.drape_time_ms;
   }
+  if (!embedding_.confidence.empty()) parts.garment_skeleton_confidence = &embedding_.confidence;
   if (!girth_reports_.empty()) parts.girths = &girth_reports_;
   parts.warnings = warnings_;
   if (measured) parts.warnings.insert(parts.warnings.end(), fit_warnings_.begin(), fit_warnings_.end());

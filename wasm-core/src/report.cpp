@@ -82,6 +82,15 @@ std::string report_json(const FitReportParts& parts) {
     append_metrics_json(out, *parts.metrics);
   }
   if (parts.drape) append_drape_json(out, parts);
+  if (parts.garment_skeleton_confidence) {
+    const std::vector<double>& confidence = *parts.garment_skeleton_confidence;
+    int covered = 0;
+    for (const double c : confidence) covered += c >= 0.5;
+    out << ",\"garment_skeleton\":{\"covered_joints\":" << covered << ",\"confidence\":[";
+    for (size_t i = 0; i < confidence.size(); ++i)
+      out << (i ? "," : "") << std::round(confidence[i] * 100) / 100;
+    out << "]}";
+  }
   if (parts.girths && !parts.girths->empty()) {
     out << ",\"girths\":[";
     for (size_t i = 0; i < parts.girths->size(); ++i) {

@@ -1,5 +1,5 @@
 // The fit's report as JSON (docs/contracts.md, report JSON): timings, counts, metrics, the
-// drape, girths and warnings of a Fitter session. Written here, read by web/src/core/core.ts.
+// drape, the found garment skeleton, girths and warnings of a Fitter session. Written here, read by web/src/core/core.ts.
 #pragma once
 #include <map>
 #include <string>
@@ -25,6 +25,7 @@ struct FitReportParts {
   int drape_step_cap = 0;
   double drape_time_cap_ms = 0;
   const std::vector<GirthReport>* girths = nullptr;
+  const std::vector<double>* garment_skeleton_confidence = nullptr;   // per joint, when found
   std::vector<std::string> warnings;
   int stages_done = 0;
 };

@@ -1,7 +1,7 @@
 // One fit of parsed inputs through a FitSession: checks, units, skeletons, side inputs, the run.
 // Shared by the CLI (files in, files out) and the library's workers (bytes or URLs in, typed
 // arrays out), so that both fit the same way.
-import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
+import type { EmbeddedSkeleton, FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
 import { STAGES } from '../core/core';
 import type { GltfRig } from '../io/gltf';
 import { writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
@@ -31,8 +31,8 @@ export interface FitMeshesInput {
   girths?: GirthTarget[];
   /** Already fitted garments that become part of the body (§6). */
   under?: NamedMesh[];
-  /** 'align' stops after global alignment. */
-  stages?: 'align' | 'all';
+  /** 'align' stops after global alignment; 'skeleton' after the garment skeleton (nothing fitted). */
+  stages?: 'align' | 'all' | 'skeleton';
   /** Core options by name (e.g. voxel_size_m). */
   coreOptions?: Record<string, number>;
   /** The body's skin weights (4 per vertex, joints index bodySkeleton): the output then has the
@@ -51,6 +51,8 @@ export interface FitMeshesOutput {
   bodyUnits: LengthUnit;
   /** Metres per unit of the garment as given. */
   garmentScale: number;
+  /** The garment skeleton the fit used, in metres (with per joint confidence when automatic). */
+  garmentSkeleton: EmbeddedSkeleton;
 }
 
 /** The fitted garment's positions in the body file's units: what an OBJ output holds (it goes with that body). */
@@ -119,9 +121,9 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
       session.autoGarmentSkeleton();
       autoMs = performance.now() - t;
     }
-    const last: Stage = input.stages === 'align' ? 'align' : 'metrics';
+    const last: Stage | null = input.stages === 'skeleton' ? null : input.stages === 'align' ? 'align' : 'metrics';
     let timings: Record<string, number> | undefined;
-    if (onStage) {
+    if (!last) { /* the garment skeleton alone */ } else if (onStage) {
       // Each run() reports only the timings of the stages it ran: sum them.
       timings = { total: 0 };
       for (const stage of STAGES.slice(0, STAGES.indexOf(last) + 1)) {
@@ -132,7 +134,7 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
       }
     } else session.run(last);
     // The input's own faces (also those left out of the fit), so outputs keep them.
-    const result = session.result();
+    const result = last ? session.result() : garmentUnits.mesh.positions;
     const fitted: MeshData = { ...input.garment.mesh, positions: compact ? withUnusedVertices(scaledPositions(input.garment.mesh.positions, garmentUnits.scale), compact.used, result) : result };
     // The version first, so that a report says which garment-fit made it.
     const report: FitReport = { version, ...session.report() };
@@ -143,7 +145,8 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     const skin = input.bodySkin ? session.skinWeights(input.bodySkin) : undefined;
     if (skin) report.timings_ms.skin_weights = performance.now() - t;
     return {
-      fitted, report, bodyScale: fromFile.units.scale, bodyUnits: fromFile.units.units, garmentScale: garmentUnits.scale, ...(skin && { skin }),
+      fitted, report, bodyScale: fromFile.units.scale, bodyUnits: fromFile.units.units, garmentScale: garmentUnits.scale,
+      garmentSkeleton: session.garmentSkeleton(), ...(skin && { skin }),
     };
   } finally {
     session.dispose();
