@@ -14,7 +14,7 @@ let h: Harness;
 
 beforeAll(async () => {
   h = await startHarness();
-  await h.page.goto(h.url);
+  await h.page.goto(h.appUrl);
   await waitForStatus(h.page, ['done', 'error']);
 });
 
@@ -310,6 +310,19 @@ describe('garment-fit app', () => {
     await h.page.screenshot({ path: join(OUT, 'other-body.png') });
     writeFileSync(join(OUT, 'console-errors.json'), JSON.stringify(h.consoleErrors, null, 2));
     expect(h.consoleErrors).toEqual([]);
+  });
+
+  it('installs the test hook only when the URL asks for it, as the tests do', async () => {
+    expect(await h.page.evaluate(() => typeof window.__garmentFit)).toBe('object');
+    const plain = await h.newPage();
+    try {
+      await plain.goto(h.url);
+      // The app has started (its status is set at once), and no hook came with it.
+      await plain.waitForFunction(() => !!document.documentElement.dataset.fitStatus);
+      expect(await plain.evaluate(() => typeof window.__garmentFit)).toBe('undefined');
+    } finally {
+      await plain.close();
+    }
   });
 });
 

@@ -18,7 +18,7 @@ const tall = readGltf(readFileSync(join(ROOT, 'public', 'demo', 'male_tall.glb')
 
 beforeAll(async () => {
   h = await startHarness();
-  await h.page.goto(h.url);
+  await h.page.goto(h.appUrl);
   await waitForStatus(h.page, ['done', 'error']);
   await idle(h.page);
 });

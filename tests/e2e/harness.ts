@@ -1,6 +1,7 @@
 // Shared set-up of the browser tests: `vite preview` of the built dist/ on a free port, and
-// headless Chromium (TOOLCHAIN.md §4 flags) with console errors, page errors and requests to
-// other origins recorded.
+// headless Chromium (the flags of docs/toolchain.md) with console errors, page errors and
+// requests to other origins recorded. The app is opened at `appUrl`, which asks it for the test
+// hook (window.__garmentFit); without the flag, as in production, the page installs none.
 import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
 import { createServer as createNetServer } from 'node:net';
 import { tmpdir } from 'node:os';
@@ -8,7 +9,7 @@ import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium, type BrowserContext, type Page } from 'playwright-core';
 import { preview, type PreviewServer } from 'vite';
-import type { GarmentFitHook } from '../../web/src/app/test_hook';
+import { TEST_HOOK_FLAG, type GarmentFitHook } from '../../web/src/app/test_hook';
 
 export const ROOT = fileURLToPath(new URL('../..', import.meta.url));
 export const OUT = join(ROOT, 'out', 'e2e');
@@ -20,6 +21,8 @@ const FLAGS = [
 
 export interface Harness {
   url: string;
+  /** The app's page with the test hook installed. */
+  appUrl: string;
   context: BrowserContext;
   page: Page;
   consoleErrors: string[];
@@ -79,7 +82,7 @@ export async function startHarness(viewport = { width: 1280, height: 800 }, opti
   const page = context.pages()[0] ?? (await context.newPage());
   watch(page);
   return {
-    url, context, page, consoleErrors, foreignRequests,
+    url, appUrl: `${url}?${TEST_HOOK_FLAG}`, context, page, consoleErrors, foreignRequests,
     async newPage() {
       const p = await context.newPage();
       watch(p);

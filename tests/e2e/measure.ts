@@ -37,7 +37,7 @@ async function once(): Promise<Run> {
   const h = await startHarness();
   const page = h.page;
   try {
-    await page.goto(h.url);
+    await page.goto(h.appUrl);
     await waitForStatus(page, ['done']);
     await idle(page);
     const first = await page.evaluate(() => ({ perf: window.__garmentFit.perf(), report: window.__garmentFit.state().report as { timings_ms: Record<string, number> } }));

@@ -9,7 +9,7 @@ const requests: string[] = [];
 beforeAll(async () => {
   h = await startHarness();
   h.page.on('request', (r) => requests.push(`${r.method()} ${r.url()} ${r.postData() ?? ''}`));
-  await h.page.goto(h.url);
+  await h.page.goto(h.appUrl);
   await waitForStatus(h.page, ['done', 'error']);
 });
 

@@ -288,3 +288,76 @@ GF_EXPORT const char* gf_report_json(int h) {
   if (guarded([&] { g_report = session(h).report_json(); }) != 0) g_report = "{}";
   return g_report.c_str();
 }
+
+// ------------------------------------------------------------------- distance field
+// Signed distance of points to a mesh (the body), for the app's heat map of the fitted garment:
+// the fit's own InsideTest (bvh.h) over that mesh, kept under a handle of its own, so that the
+// page's worker builds it once per body and queries it after every fit. Handles count from 1,
+// apart from the sessions'.
+
+namespace {
+std::vector<std::unique_ptr<gf::InsideTest>> g_fields;  // handle h is g_fields[h - 1]
+
+const gf::InsideTest& field(int h) {
+  if (h <= 0 || h > int(g_fields.size()) || !g_fields[h - 1])
+    throw gf::Error(gf::Status::invalid_argument, "invalid distance field handle " + std::to_string(h));
+  return *g_fields[h - 1];
+}
+}  // namespace
+
+// A distance field over the mesh; returns its handle (> 0), or minus the status on failure.
+GF_EXPORT int gf_distance_field_create(const double* V, int nv, const uint32_t* F, int nf) {
+  int h = 0;
+  const int status = guarded([&] {
+    auto f = std::make_unique<gf::InsideTest>(mesh(V, nv, F, nf));
+    g_fields.push_back(std::move(f));
+    h = int(g_fields.size());
+  });
+  return status == 0 ? h : -status;
+}
+
+GF_EXPORT void gf_distance_field_destroy(int h) {
+  if (h > 0 && h <= int(g_fields.size())) g_fields[h - 1].reset();
+}
+
+// Signed distance (m, negative inside) of np points P to the field's mesh, into out. A point
+// with no surface within cap_m is "far" and gets +cap_m (for the heat map, loose ease), the
+// others their distance, so every value lies in [-cap_m, cap_m].
+GF_EXPORT int gf_distance_field_query(int h, const double* P, int np, double cap_m, float* out) {
+  return guarded([&] {
+    const gf::InsideTest& f = field(h);
+    if (!(cap_m > 0) || !std::isfinite(cap_m))
+      throw gf::Error(gf::Status::invalid_argument, "the distance cap must be positive");
+    if (np > 0 && !out) throw gf::Error(gf::Status::invalid_argument, "missing output");
+    const gf::MatX3 points = positions(P, np);
+    for (int i = 0; i < np; ++i) {
+      const gf::Vec3 p = points.row(i).transpose();
+      if (f.bvh().closest(p, cap_m).triangle < 0) {
+        out[i] = float(cap_m);
+        continue;
+      }
+      out[i] = float(std::clamp(f.signed_distance(p, nullptr, cap_m), -cap_m, cap_m));
+    }
+  });
+}
+
+// ------------------------------------------------------------------- girth curve weights
+// The girth curves' closed B-spline (girth.h) evaluated once for the page: the weight of each of
+// ncontrol control points at each of nsamples points evenly in parameter, row by row
+// (out[s * ncontrol + k]). The curve is linear in its control points, so the page draws a curve
+// being dragged, and measures it, by these weights without a B-spline of its own.
+GF_EXPORT int gf_girth_curve_weights(int ncontrol, int nsamples, double* out) {
+  return guarded([&] {
+    if (ncontrol < 4 || nsamples < 1)
+      throw gf::Error(gf::Status::invalid_argument, "a girth curve needs at least 4 control points and 1 sample");
+    if (!out) throw gf::Error(gf::Status::invalid_argument, "missing output");
+    gf::GirthCurve unit;
+    unit.control = gf::MatX3::Zero(ncontrol, 3);
+    for (int k = 0; k < ncontrol; ++k) {
+      unit.control(k, 0) = 1;   // the curve of control point k alone, in x
+      const gf::MatX3 s = unit.sample(nsamples);
+      for (int j = 0; j < nsamples; ++j) out[size_t(j) * ncontrol + k] = s(j, 0);
+      unit.control(k, 0) = 0;
+    }
+  });
+}

@@ -1,11 +1,12 @@
 // Entry point of the page: starts the fit worker (it loads the WASM core while the page sets
 // up), records main-thread long tasks from the start, builds the app, wires the panels,
-// exposes the test hook and loads the autosave or the demo.
+// exposes the test hook when the browser tests ask for it (`?test-hook` in the URL) and loads
+// the autosave or the demo.
 import './ui/style.css';
 import { App } from './app/app';
 import { bindPanels } from './app/panels';
 import { bindMyBody } from './app/my_body';
-import { installTestHook } from './app/test_hook';
+import { installTestHook, TEST_HOOK_FLAG } from './app/test_hook';
 import { byId } from './ui/dom';
 import { createFitWorker } from './worker/fit_client';
 
@@ -22,6 +23,6 @@ try {
 performance.mark('gf:app-created');
 bindPanels(app);
 bindMyBody(app, document.querySelector<HTMLElement>('aside.panel.left') ?? document.body);
-installTestHook(app);
+if (new URLSearchParams(location.search).has(TEST_HOOK_FLAG)) installTestHook(app);
 window.addEventListener('beforeunload', () => void app.autosave.flush());
 void app.start();

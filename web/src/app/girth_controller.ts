@@ -1,15 +1,44 @@
 // Girths (§5.4) in the app: placing cutting planes, measuring their curves on the current
 // result (the core's girthCurve), editing control points, and turning edited girths into the
 // core's targets. A girth that was never edited only measures: it is not sent to the core.
+// Curves are drawn and measured by the core's weights (core/girth_sampler.ts), loaded once.
 import * as THREE from 'three';
-import { GIRTH_CONTROL_POINTS, type GirthTarget, type Plane } from '../core/core';
+import { GIRTH_CONTROL_POINTS, type GirthCurve, type GirthTarget, type Plane } from '../core/core';
+import type { GirthCurveSampler } from '../core/girth_sampler';
 import { EditCommand } from '../editor/history';
 import type { Girth, GirthMeasure } from '../editor/work';
-import { closedBSplineLength, tiltedNormal } from '../tools/bspline';
 import { GirthEditControls } from '../tools/girth_edit';
 import { GIRTH_COLORS, GirthView } from '../viewer/girth_view';
+import type { Viewer } from '../viewer/viewer';
 import { CancelledError } from '../worker/fit_client';
-import type { App, ToolName } from './app';
+import type { ToolName } from './tool_name';
+
+/** Points a girth curve is drawn with, and measured with (a polyline this fine is within 0.1 mm of the curve). */
+const DRAWN_SAMPLES = 192;
+const MEASURED_SAMPLES = 24 * GIRTH_CONTROL_POINTS;
+
+/** What the girths need of the app: the work's girths, the view, the worker, and the one way to record an edit. */
+export interface GirthHost {
+  readonly viewer: Viewer;
+  girths(): Girth[];
+  /** Whether a fit is on screen (girths are measured on it). */
+  hasFit(): boolean;
+  tool(): ToolName;
+  /** Records an edit of the girths (undoable) and re-fits. */
+  execute(cmd: EditCommand): void;
+  /** Something the panels show changed. */
+  changed(): void;
+  showError(message: string): void;
+  setGirths(targets: GirthTarget[]): Promise<null>;
+  girthCurve(plane: Plane): Promise<GirthCurve>;
+  girthCurveSampler(samples: number): Promise<GirthCurveSampler>;
+}
+
+/** The curves as the core evaluates them: drawn, and measured. */
+interface CurveSamplers {
+  drawn: GirthCurveSampler;
+  measured: GirthCurveSampler;
+}
 
 export interface GirthRow {
   girth: Girth;
@@ -33,13 +62,16 @@ export class GirthController {
   private sentKey = '';
   private visibleForTool = true;
   private measureGeneration = 0;
+  private curves: CurveSamplers | null = null;
+  private curvesLoading: Promise<CurveSamplers> | null = null;
 
-  constructor(private readonly app: App) {
+  constructor(private readonly app: GirthHost) {
     app.viewer.overlay.add(this.group);
     this.controls = new GirthEditControls(app.viewer, {
       views: () => [...this.views.values()],
       control: (id) => this.shownControl(id),
       plane: (id) => this.find(id)?.plane ?? null,
+      length: (control) => this.length(control),
     });
     this.controls.addEventListener('place', (e) => void this.place(e.point));
     this.controls.addEventListener('select', (e) => this.select(e.girthId));
@@ -54,7 +86,22 @@ export class GirthController {
   }
 
   get list(): Girth[] {
-    return this.app.work.girths;
+    return this.app.girths();
+  }
+
+  /** Loads the core's curve weights (once; again after a failure). Girths are shown after it. */
+  async loadCurves(): Promise<void> {
+    if (this.curves) return;
+    this.curvesLoading ??= Promise.all([this.app.girthCurveSampler(DRAWN_SAMPLES), this.app.girthCurveSampler(MEASURED_SAMPLES)])
+      .then(([drawn, measured]) => (this.curves = { drawn, measured }))
+      .finally(() => (this.curvesLoading = null));
+    await this.curvesLoading;
+  }
+
+  /** Length (m) of the curve of these control points (after loadCurves()). */
+  length(control: ArrayLike<number>): number {
+    if (!this.curves) throw new Error('the girth curves are not loaded yet');
+    return this.curves.measured.length(control);
   }
 
   rows(): GirthRow[] {
@@ -65,7 +112,7 @@ export class GirthController {
         color: GIRTH_COLORS[i % GIRTH_COLORS.length],
         garment_m: m ? m.curve.garment_m : null,
         body_m: m ? m.curve.body_m : null,
-        target_m: g.target ? closedBSplineLength(g.target) : null,
+        target_m: g.target && this.curves ? this.length(g.target) : null,
       };
     });
   }
@@ -112,10 +159,12 @@ export class GirthController {
         this.measures.delete(id);
       }
     }
+    const drawn = this.curves?.drawn;
+    if (this.list.length && !drawn) throw new Error('the girth curves are not loaded yet');
     this.list.forEach((g, i) => {
       let v = this.views.get(g.id);
       if (!v) {
-        v = new GirthView(g.id, GIRTH_COLORS[i % GIRTH_COLORS.length], this.handleGeometry);
+        v = new GirthView(g.id, GIRTH_COLORS[i % GIRTH_COLORS.length], this.handleGeometry, drawn!);
         this.views.set(g.id, v);
         this.group.add(v);
       }
@@ -131,7 +180,7 @@ export class GirthController {
     const changed = key !== this.sentKey;
     if (changed) {
       this.sentKey = key;
-      this.app.client.setGirths(targets).catch((e: Error) => {
+      this.app.setGirths(targets).catch((e: Error) => {
         if (!(e instanceof CancelledError)) this.app.showError(`The girth targets were refused: ${e.message}`);
       });
     } else {
@@ -161,14 +210,14 @@ export class GirthController {
 
   /** Measures every girth on the current result (after each fit). */
   async remeasure(): Promise<void> {
-    if (!this.app.lastFit || !this.list.length) return;
+    if (!this.app.hasFit() || !this.list.length || !this.curves) return;
     const generation = ++this.measureGeneration;
     await Promise.all(
       this.list.map(async (g) => {
         try {
-          const curve = await this.app.client.girthCurve(g.plane);
+          const curve = await this.app.girthCurve(g.plane);
           if (generation !== this.measureGeneration || !this.find(g.id)) return;
-          this.measures.set(g.id, { curve, shown_m: closedBSplineLength(g.target ?? curve.control) });
+          this.measures.set(g.id, { curve, shown_m: this.length(g.target ?? curve.control) });
           const v = this.views.get(g.id);
           if (v) {
             v.visible = true;
@@ -200,7 +249,7 @@ export class GirthController {
   async place(point: [number, number, number]): Promise<void> {
     const plane: Plane = { point, normal: [0, 1, 0] };
     try {
-      await this.app.client.girthCurve(plane);
+      await this.app.girthCurve(plane);
     } catch (e) {
       if (!(e instanceof CancelledError)) this.app.showError(`No girth here: ${(e as Error).message}`);
       return;
@@ -234,7 +283,7 @@ export class GirthController {
   ease(id: number, delta_m: number): void {
     const c = this.shownControl(id);
     if (!c) return;
-    const len = closedBSplineLength(c);
+    const len = this.length(c);
     if (!(len > 0) || len + delta_m <= 0.05) return;
     const s = (len + delta_m) / len;
     const k = GIRTH_CONTROL_POINTS;
@@ -256,7 +305,15 @@ export class GirthController {
     this.app.execute(new EditCommand(label, 'girths', this.list, this.list.map((g) => (g.id === id ? f(g) : g))));
   }
 
-  private updateSelection(showHandles = this.app.tool === 'girth'): void {
+  private updateSelection(showHandles = this.app.tool() === 'girth'): void {
     for (const [id, v] of this.views) v.setSelected(showHandles && id === this.selected);
   }
+}
+
+/** Unit normal of a plane tilted by (about X, about Z) degrees from horizontal (+Y). */
+export function tiltedNormal(tiltX_deg: number, tiltZ_deg: number): [number, number, number] {
+  const a = (tiltX_deg * Math.PI) / 180, b = (tiltZ_deg * Math.PI) / 180;
+  // R_z(b) R_x(a) (0, 1, 0)
+  const y0 = Math.cos(a), z0 = Math.sin(a);
+  return [-Math.sin(b) * y0, Math.cos(b) * y0, z0];
 }

@@ -1,8 +1,12 @@
 // window.__garmentFit: read-only views of the app's state for the browser tests and the speed
 // measurements, plus helpers that map scene points to screen pixels (to aim real mouse drags).
+// Installed only when the page's URL carries TEST_HOOK_FLAG (tests/e2e/harness.ts adds it).
 import * as THREE from 'three';
 import type { App, ToolName } from './app';
 import { projectJson } from './project';
+
+/** The URL query parameter that asks the page for the hook: `index.html?test-hook`. */
+export const TEST_HOOK_FLAG = 'test-hook';
 
 export interface GarmentFitHook {
   status(): string;

@@ -361,6 +361,25 @@ export class GarmentFitCore {
   createSession(): FitSession {
     return new FitSession(this.m);
   }
+  /**
+   * The weights of the `controlPoints` control points of a closed girth curve at `samples`
+   * points evenly in parameter (row by row): see GirthCurveSampler (girth_sampler.ts).
+   */
+  girthCurveWeights(controlPoints: number, samples: number): Float64Array {
+    const a = new HeapScratch(this.m);
+    try {
+      const out = a.alloc(8 * controlPoints * samples);
+      const status = this.m._gf_girth_curve_weights(controlPoints, samples, out);
+      if (status !== 0) throw new CoreError(status, this.m.UTF8ToString(this.m._gf_last_error()) || STATUS_NAMES[status] || 'error');
+      return a.getF64(out, controlPoints * samples);
+    } finally {
+      a.free();
+    }
+  }
+  /** Signed distances to `mesh` (the body), for the heat map: see DistanceField. */
+  createDistanceField(mesh: MeshData): DistanceField {
+    return new DistanceField(this.m, mesh);
+  }
 }
 
 class HeapScratch {
@@ -402,4 +421,47 @@ function f64(a: ArrayLike<number>): Float64Array {
 
 function checkLength(a: ArrayLike<number>, n: number, what: string): void {
   if (a.length !== n) throw new CoreError(1, `${what}: expected ${n} values, got ${a.length}`);
+}
+
+/**
+ * Signed distance of points to a mesh (negative inside), by the core's inside test
+ * (gf_distance_field_*): built once per mesh, queried after every fit. The app's heat map
+ * colours the fitted garment by it.
+ */
+export class DistanceField {
+  private handle: number;
+  constructor(private readonly m: GarmentFitModule, mesh: MeshData) {
+    if (mesh.positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');
+    if (mesh.indices.length % 3 !== 0) throw new CoreError(1, 'indices length is not a multiple of 3');
+    const a = new HeapScratch(m);
+    try {
+      this.handle = m._gf_distance_field_create(a.put(f64(mesh.positions)), mesh.positions.length / 3, a.put(Uint32Array.from(mesh.indices)), mesh.indices.length / 3);
+    } finally {
+      a.free();
+    }
+    if (this.handle <= 0) throw new CoreError(-this.handle, m.UTF8ToString(m._gf_last_error()) || 'the distance field could not be built');
+  }
+
+  /** Distances (m) of `points` (xyz each), in [-cap_m, cap_m]; a point with no surface within cap_m gets +cap_m ("far"). */
+  signedDistances(points: Float64Array, cap_m: number): Float32Array {
+    if (!this.handle) throw new CoreError(1, 'the distance field was disposed');
+    if (points.length % 3 !== 0) throw new CoreError(1, 'points length is not a multiple of 3');
+    const n = points.length / 3;
+    const a = new HeapScratch(this.m);
+    let out: Float32Array, status: number;
+    try {
+      const o = a.alloc(4 * n);
+      status = this.m._gf_distance_field_query(this.handle, a.put(points), n, cap_m, o);
+      out = new Float32Array(this.m.HEAPU8.buffer.slice(o, o + 4 * n));
+    } finally {
+      a.free();
+    }
+    if (status !== 0) throw new CoreError(status, this.m.UTF8ToString(this.m._gf_last_error()) || STATUS_NAMES[status] || 'error');
+    return out;
+  }
+
+  dispose(): void {
+    if (this.handle > 0) this.m._gf_distance_field_destroy(this.handle);
+    this.handle = 0;
+  }
 }

@@ -31,6 +31,10 @@ export interface GarmentFitModule {
   _gf_measure(h: number, V: number, nv: number): number;
   _gf_skin_weights(h: number, bodyJoint: number, bodyWeight: number, nb: number, joint: number, weight: number, nv: number): number;
   _gf_measured_json(): number;
+  _gf_distance_field_create(V: number, nv: number, F: number, nf: number): number;
+  _gf_distance_field_destroy(h: number): void;
+  _gf_distance_field_query(h: number, P: number, np: number, cap: number, out: number): number;
+  _gf_girth_curve_weights(ncontrol: number, nsamples: number, out: number): number;
 }
 export interface ModuleOptions {
   wasmBinary?: ArrayBuffer | Uint8Array;

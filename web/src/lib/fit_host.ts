@@ -1,13 +1,14 @@
 // The worker's side of fitGarment(), the same in a Web Worker and in a worker_threads thread:
 // fetch and parse the inputs, fit them (fit_meshes.ts), answer with typed arrays as transfers.
 // The environment supplies the two things that differ: how the core loads and how bytes are read.
-import { CoreError, type GarmentFitCore } from '../core/core';
+import type { GarmentFitCore } from '../core/core';
 import { parseEaseJson, parseRegionsJson } from '../io/fit_inputs';
 import { gltfExternalUris, type BindPose, type BodySkin } from '../io/gltf';
 import { readMesh, withMeshExtension } from '../io/read_mesh';
 import { garmentFromMesh, garmentResources, readGarmentDocument, type GarmentDocument } from '../io/garment_document';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type FileInput, type MeshData, type SkeletonData } from '../io/types';
+import { errorReply } from '../session/run_session';
 import { fitMeshes, fittedGlb, type NamedMesh } from './fit_meshes';
 import type { FitWorkerMessage, FitWorkerRequest, WireFile, WireMesh } from './protocol';
 
@@ -76,8 +77,7 @@ export async function hostFitRequest(req: FitWorkerRequest, env: FitHostEnvironm
     if (glb) transfer.push(glb.buffer as ArrayBuffer);
     post({ kind: 'done', positions, indices, body: bodyOut, glb, report, notes }, transfer);
   } catch (e) {
-    const status = e instanceof CoreError ? e.status : e instanceof InputError ? 'invalid_argument' : 'internal';
-    post({ kind: 'error', message: e instanceof Error ? e.message : String(e), status }, []);
+    post({ kind: 'error', ...errorReply(e) }, []);
   }
 }
 

@@ -2,7 +2,6 @@
 // Shared by the CLI (files in, files out) and the library's workers (bytes or URLs in, typed
 // arrays out), so that both fit the same way.
 import type { FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
-import { STAGES } from '../core/core';
 import type { BindPose, GltfRig } from '../io/gltf';
 import { writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
 import { garmentSkin } from '../io/garment_rig';
@@ -10,6 +9,7 @@ import { checkMesh, usedVertices, withUnusedVertices, withoutUnusableFaces } fro
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
 import { normaliseUnits } from '../cli/units';
+import { runStages, type StageListener } from '../session/run_session';
 import { version } from '../version';
 
 /** A mesh with the name used in messages ("garment dress.obj"). */
@@ -53,7 +53,7 @@ export interface FitMeshesOutput {
 }
 
 /** Called as each stage starts and ends (a fit run stage by stage, for progress bars). */
-export type StageListener = (stage: Stage, phase: 'start' | 'end') => void;
+export type { StageListener };
 
 /**
  * Fits `input.garment` onto `input.body`; `log` gets unit notes and core warnings, one line each.
@@ -105,14 +105,8 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     const last: Stage = input.stages === 'align' ? 'align' : 'metrics';
     let timings: Record<string, number> | undefined;
     if (onStage) {
-      // Each run() reports only the timings of the stages it ran: sum them.
-      timings = { total: 0 };
-      for (const stage of STAGES.slice(0, STAGES.indexOf(last) + 1)) {
-        onStage(stage, 'start');
-        session.run(stage);
-        for (const [k, v] of Object.entries(session.report().timings_ms ?? {})) timings[k] = k === 'total' ? timings.total + v : v;
-        onStage(stage, 'end');
-      }
+      const run = runStages(session, last, onStage);
+      timings = { total: run.total, ...run.stages };
     } else session.run(last);
     // The input's own faces (also those left out of the fit), so outputs keep them.
     const result = session.result();

@@ -5,7 +5,6 @@ import * as THREE from 'three';
 import type { Plane } from '../core/core';
 import type { GirthView } from '../viewer/girth_view';
 import type { Viewer } from '../viewer/viewer';
-import { closedBSplineLength } from './bspline';
 import { ViewTool } from './view_tool';
 
 export interface GirthEditEventMap {
@@ -20,6 +19,8 @@ export interface GirthSource {
   views(): GirthView[];
   control(girthId: number): Float64Array | null;
   plane(girthId: number): Plane | null;
+  /** Length (m) of the curve of these control points. */
+  length(control: Float64Array): number;
 }
 
 export class GirthEditControls extends ViewTool<GirthEditEventMap> {
@@ -74,7 +75,7 @@ export class GirthEditControls extends ViewTool<GirthEditEventMap> {
     const view = this.source.views().find((v) => v.girthId === this.girthId);
     view?.setControl(this.control);
     this.viewer.requestRender();
-    this.dispatchEvent({ type: 'drag', girthId: this.girthId, control: this.control, length_m: closedBSplineLength(this.control) });
+    this.dispatchEvent({ type: 'drag', girthId: this.girthId, control: this.control, length_m: this.source.length(this.control) });
   }
 
   protected end(): void {

@@ -2,57 +2,70 @@
 // factorizations between edits), driven by the messages of protocol.ts. Requests run one at a
 // time in arrival order; a fit reports each stage as it starts and ends.
 import { loadCoreBrowser } from '../core/browser';
-import { CoreError, STAGES, type FitReport, type FitSession, type Stage } from '../core/core';
+import type { DistanceField, FitReport, FitSession, GarmentFitCore, Stage } from '../core/core';
 import { vertexNormals } from '../io/gltf';
-import { InputError } from '../io/types';
-import { BodyDistanceField } from './body_distance';
+import type { MeshData } from '../io/types';
+import { errorReply, runStages } from '../session/run_session';
 import type { FitOutput, FitRequest, FitResponse } from './protocol';
 
+/** The heat map's range: a garment vertex farther from the body than this is "far" (loose). */
+const DISTANCE_CAP_M = 0.05;
+
 class FitWorkerHost {
-  private session: Promise<FitSession>;
-  private body: { positions: Float64Array; indices: Uint32Array } | null = null;
+  private readonly core: Promise<GarmentFitCore>;
+  private readonly session: Promise<FitSession>;
+  private body: MeshData | null = null;
   private garmentIndices: Uint32Array = new Uint32Array(0);
-  private field: BodyDistanceField | null = null;
+  /** The body's distance field for the heat map (the core's), built once per body. */
+  private field: DistanceField | null = null;
   private queue: Promise<void> = Promise.resolve();
   private pending = 0;
 
   constructor(private readonly post: (r: FitResponse, transfer?: Transferable[]) => void) {
-    this.session = loadCoreBrowser().then((core) => core.createSession());
+    this.core = loadCoreBrowser();
+    this.session = this.core.then((core) => core.createSession());
   }
 
   receive(req: FitRequest): void {
     // Chained so that the first requests wait for the core to load, and order is kept.
     this.pending++;
     this.queue = this.queue.then(() => this.handle(req)).then(() => {
-      if (--this.pending === 0) setTimeout(() => this.whenIdle(), 0);
+      if (--this.pending === 0) setTimeout(() => void this.whenIdle().catch(() => undefined), 0);
     });
   }
 
-  // Idle with a new body: its distance field (tens of ms) is built now rather than in the first fit.
-  private whenIdle(): void {
-    if (this.pending === 0 && !this.field && this.body) this.field = new BodyDistanceField(this.body.positions, this.body.indices);
+  // Idle with a new body: its distance field is built now rather than in the first fit (a
+  // failure here is the first fit's to report).
+  private async whenIdle(): Promise<void> {
+    if (this.pending !== 0 || this.field || !this.body) return;
+    const core = await this.core;
+    if (this.pending === 0) this.bodyField(core);
+  }
+
+  private bodyField(core: GarmentFitCore): DistanceField | null {
+    if (!this.field && this.body) this.field = core.createDistanceField(this.body);
+    return this.field;
   }
 
   private async handle(req: FitRequest): Promise<void> {
     try {
       const s = await this.session;
       const transfer: Transferable[] = [];
-      const value = this.execute(s, req, transfer);
+      const value = this.execute(s, await this.core, req, transfer);
       this.post({ id: req.id, kind: 'ok', value }, transfer);
     } catch (e) {
-      const status = e instanceof CoreError ? e.status : e instanceof InputError ? 'invalid_argument' : 'internal';
-      const message = e instanceof Error ? e.message : String(e);
-      this.post({ id: req.id, kind: 'error', message, status });
+      this.post({ id: req.id, kind: 'error', ...errorReply(e) });
     }
   }
 
-  private execute(s: FitSession, req: FitRequest, transfer: Transferable[]): unknown {
+  private execute(s: FitSession, core: GarmentFitCore, req: FitRequest, transfer: Transferable[]): unknown {
     switch (req.op) {
       case 'setBody':
         s.setBody(req.mesh);
         s.setBodySkeleton(req.skeleton);
         s.setBodyBindPose(req.bindPose ?? null);
         this.body = { positions: req.mesh.positions, indices: req.mesh.indices };
+        this.field?.dispose();
         this.field = null;
         return null;
       case 'setGarment':
@@ -85,7 +98,7 @@ class FitWorkerHost {
         return c;
       }
       case 'fit':
-        return this.fit(s, req.id, req.stage, transfer);
+        return this.fit(s, core, req.id, req.stage, transfer);
       case 'metrics':
         return this.metrics(s, req.id);
       case 'run':
@@ -96,32 +109,27 @@ class FitWorkerHost {
         transfer.push(w.joints.buffer, w.weights.buffer);
         return w;
       }
+      case 'girthCurveWeights': {
+        const w = core.girthCurveWeights(req.controlPoints, req.samples);
+        transfer.push(w.buffer);
+        return w;
+      }
     }
   }
 
-  private fit(s: FitSession, id: number, last: Stage, transfer: Transferable[]): FitOutput {
+  private fit(s: FitSession, core: GarmentFitCore, id: number, last: Stage, transfer: Transferable[]): FitOutput {
     const t0 = performance.now();
-    // One run() per stage, for progress; each run reports only its own stages' timings.
-    const timings: Record<string, number> = {};
-    let total = 0;
-    for (const stage of STAGES.slice(0, STAGES.indexOf(last) + 1)) {
-      this.post({ id, kind: 'progress', stage, phase: 'start', ms: performance.now() - t0 });
-      s.run(stage);
-      for (const [k, v] of Object.entries(s.report().timings_ms ?? {})) {
-        if (k === 'total') total += v;
-        else timings[k] = v;
-      }
-      this.post({ id, kind: 'progress', stage, phase: 'end', ms: performance.now() - t0 });
-    }
+    // One run() per stage, for progress.
+    const { stages, total } = runStages(s, last, (stage, phase) => this.post({ id, kind: 'progress', stage, phase, ms: performance.now() - t0 }));
     const positions = s.result();
-    this.field ??= this.body ? new BodyDistanceField(this.body.positions, this.body.indices) : null;
-    const distance = this.field ? this.field.signedDistances(positions) : new Float32Array(positions.length / 3);
+    const field = this.bodyField(core);
+    const distance = field ? field.signedDistances(positions, DISTANCE_CAP_M) : new Float32Array(positions.length / 3);
     // Normals here too: the page then only copies arrays into the garment's geometry.
     const normals = vertexNormals({ positions, indices: this.garmentIndices });
     transfer.push(positions.buffer, normals.buffer, distance.buffer);
     const report = s.report();
-    report.timings_ms = { ...timings, total };
-    return { positions, normals, distance, distanceCap_m: this.field?.cap_m ?? 0.05, report, worker_ms: performance.now() - t0 };
+    report.timings_ms = { ...stages, total };
+    return { positions, normals, distance, distanceCap_m: DISTANCE_CAP_M, report, worker_ms: performance.now() - t0 };
   }
 
   // The metrics stage on its own: the page shows a fit first and measures it after, so an

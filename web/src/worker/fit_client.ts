@@ -2,7 +2,8 @@
 // cancel = terminate + restart with the latest inputs re-sent (the only way to stop a WASM
 // call mid-way). Inputs are mirrored here for that restart, so callers must treat the arrays
 // they send as immutable; outputs arrive as transferred buffers.
-import type { EmbeddedSkeleton, FitReport, GirthTarget, Plane, SkinWeights, Stage } from '../core/core';
+import { GIRTH_CONTROL_POINTS, type EmbeddedSkeleton, type FitReport, type GirthTarget, type Plane, type SkinWeights, type Stage } from '../core/core';
+import { GirthCurveSampler } from '../core/girth_sampler';
 import type { BindPose } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
 import type { FitOutput, FitReplies, FitRequestBody, FitResponse } from './protocol';
@@ -107,6 +108,12 @@ export class FitClient {
   /** Skin weights of the last fit from the body's, to rig it on the body's skeleton. */
   skinWeights(body: SkinWeights): Promise<SkinWeights> {
     return this.send({ op: 'skinWeights', body });
+  }
+
+  /** Girth curves as the core evaluates them, at `samples` points (core/girth_sampler.ts). */
+  async girthCurveSampler(samples: number): Promise<GirthCurveSampler> {
+    const weights = await this.send({ op: 'girthCurveWeights', controlPoints: GIRTH_CONTROL_POINTS, samples });
+    return new GirthCurveSampler(GIRTH_CONTROL_POINTS, samples, weights);
   }
 
   /** Drops every request in flight (they reject with CancelledError) and restarts the worker. */

@@ -21,7 +21,9 @@ export type FitRequestBody =
   /** Brings the session's stages up to `stage` without returning a result (after a kept fit is shown). */
   | { op: 'run'; stage: Stage }
   /** Skin weights of the last fit from the body's (for a rigged export). */
-  | { op: 'skinWeights'; body: SkinWeights };
+  | { op: 'skinWeights'; body: SkinWeights }
+  /** The core's weights for drawing and measuring girth curves (core/girth_sampler.ts). */
+  | { op: 'girthCurveWeights'; controlPoints: number; samples: number };
 
 export type FitRequest = FitRequestBody & { id: number };
 
@@ -54,6 +56,7 @@ export interface FitReplies {
   metrics: FitReport;
   run: null;
   skinWeights: SkinWeights;
+  girthCurveWeights: Float64Array;
 }
 
 export type FitResponse =
