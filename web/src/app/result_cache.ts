@@ -1,6 +1,6 @@
 // Fits of recent edit states, so that undo and redo (and an edit that returns to an earlier
 // state) show a fit already computed at once instead of fitting again. The key names the
-// state of the edits (App.editKey); least recently used entries go first.
+// state of the edits (FitScheduler.key); least recently used entries go first.
 import type { FitOutput } from '../worker/protocol';
 
 export class ResultCache {
