@@ -8,7 +8,7 @@ import { readMesh, withMeshExtension } from '../io/read_mesh';
 import { garmentFromMesh, garmentResources, readGarmentDocument, type GarmentDocument } from '../io/garment_document';
 import { parseSkeletonJson } from '../io/skeleton';
 import { InputError, type FileInput, type MeshData, type SkeletonData } from '../io/types';
-import { errorReply } from '../session/run_session';
+import { errorReply } from '../core/run_stages';
 import { fitMeshes, fittedGlb, type NamedMesh } from './fit_meshes';
 import type { FitWorkerMessage, FitWorkerRequest, WireFile, WireMesh } from './protocol';
 

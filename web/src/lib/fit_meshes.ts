@@ -9,8 +9,8 @@ import { checkMesh, usedVertices, withUnusedVertices, withoutUnusableFaces } fro
 import { matchSkeletons } from '../io/skeleton';
 import type { MeshData, SkeletonData } from '../io/types';
 import { normaliseUnits } from '../cli/units';
-import { runStages, type StageListener } from '../session/run_session';
 import { version } from '../version';
+import { runStages, type StageListener } from '../core/run_stages';
 
 /** A mesh with the name used in messages ("garment dress.obj"). */
 export interface NamedMesh {

@@ -5,7 +5,7 @@ import { loadCoreBrowser } from '../core/browser';
 import type { DistanceField, FitReport, FitSession, GarmentFitCore, Stage } from '../core/core';
 import { vertexNormals } from '../io/gltf';
 import type { MeshData } from '../io/types';
-import { errorReply, runStages } from '../session/run_session';
+import { errorReply, runStages } from '../core/run_stages';
 import type { FitOutput, FitRequest, FitResponse } from './protocol';
 
 /** The heat map's range: a garment vertex farther from the body than this is "far" (loose). */

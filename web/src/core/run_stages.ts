@@ -1,8 +1,8 @@
 // What the two hosts of a FitSession share, the app's fit worker (worker/fit.worker.ts) and the
 // library's (lib/fit_host.ts): running the stages one at a time, so that each can report
-// progress, with the timings summed over the runs; and a failure told as a status name.
-// On core and io only, so that both layers may use it.
-import { CoreError, STAGES, type FitSession, type Stage, type StatusName } from '../core/core';
+// progress, with the timings summed over the runs; and a failure told as a status name. In
+// core (beside the wrapper, on io/types.ts only), so that both layers may use it.
+import { CoreError, STAGES, type FitSession, type Stage, type StatusName } from './core';
 import { InputError } from '../io/types';
 
 /** Called as each stage starts and ends. */
