@@ -3,7 +3,7 @@
 // time in arrival order; a fit reports each stage as it starts and ends.
 import { loadCoreBrowser } from '../core/browser';
 import type { DistanceField, FitReport, FitSession, GarmentFitCore, Stage } from '../core/core';
-import { vertexNormals } from '../io/gltf';
+import { vertexNormals } from '../io/normals';
 import type { MeshData } from '../io/types';
 import { errorReply, runStages } from '../core/run_stages';
 import type { FitOutput, FitRequest, FitResponse } from './protocol';
