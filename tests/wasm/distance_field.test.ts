@@ -1,11 +1,12 @@
 // The core's exports for the app's display: the distance field the heat map is coloured by
 // (gf_distance_field_*), on a closed UV sphere of radius 0.2 m against the exact distance to its
-// triangles, and the girth curve weights the page draws and measures girths with
+// triangles (and the worker's reuse of it for vertices that barely moved), and the girth curve weights the page draws and measures girths with
 // (gf_girth_curve_weights), against the uniform cubic B-spline written out here.
 import { beforeAll, describe, expect, it } from 'vitest';
 import { CoreError, GIRTH_CONTROL_POINTS, type GarmentFitCore } from '../../web/src/core/core';
 import { GirthCurveSampler } from '../../web/src/core/girth_sampler';
 import { loadCoreNode } from '../../web/src/core/node';
+import { HeatDistances } from '../../web/src/worker/heat_distances';
 
 let core: GarmentFitCore;
 beforeAll(async () => {
@@ -99,6 +100,25 @@ describe('distance field', () => {
     expect(far).toBeGreaterThan(10);
     expect(inside).toBeGreaterThan(10);
     field.dispose();
+  });
+
+  it('keeps the distance of a point that moved less than reuse_m in the heat map, and measures one that moved more', () => {
+    const heat = new HeatDistances(core.createDistanceField(body), 0.05, 1e-4);
+    const p = Float64Array.from([0, 0, 0.23, 0, 0.22, 0]);
+    const first = heat.of(p);
+    expect(first[0]).toBeCloseTo(0.03, 2);
+    p[2] += 5e-5; // first point: 0.05 mm
+    p[4] += 0.01; // second: 1 cm further out
+    const second = heat.of(p);
+    expect(second[0]).toBe(first[0]);
+    expect(second[1]).toBeCloseTo(first[1] + 0.01, 4);
+    // Without reuse the moved point is measured again (0.05 mm further).
+    const fresh = new HeatDistances(core.createDistanceField(body), 0.05, 0);
+    expect(fresh.of(p)[0]).toBeCloseTo(first[0] + 5e-5, 6);
+    // Another vertex count starts over.
+    expect(heat.of(Float64Array.from([0, 0, 0.3]))[0]).toBeCloseTo(0.05, 6);
+    heat.dispose();
+    fresh.dispose();
   });
 
   it('refuses a bad cap, a bad mesh and a disposed field with a CoreError', () => {

@@ -2,10 +2,11 @@
 // factorizations between edits), driven by the messages of protocol.ts. Requests run one at a
 // time in arrival order; a fit reports each stage as it starts and ends.
 import { loadCoreBrowser } from '../core/browser';
-import type { DistanceField, FitReport, FitSession, GarmentFitCore, Stage } from '../core/core';
+import type { FitReport, FitSession, GarmentFitCore, Stage } from '../core/core';
 import { vertexNormals } from '../io/normals';
 import type { MeshData } from '../io/types';
 import { errorReply, runStages } from '../core/run_stages';
+import { HeatDistances } from './heat_distances';
 import type { FitOutput, FitRequest, FitResponse } from './protocol';
 
 /** The heat map's range: a garment vertex farther from the body than this is "far" (loose). */
@@ -16,8 +17,8 @@ class FitWorkerHost {
   private readonly session: Promise<FitSession>;
   private body: MeshData | null = null;
   private garmentIndices: Uint32Array = new Uint32Array(0);
-  /** The body's distance field for the heat map (the core's), built once per body. */
-  private field: DistanceField | null = null;
+  /** The heat map's distances to the body (the core's distance field), built once per body. */
+  private field: HeatDistances | null = null;
   private queue: Promise<void> = Promise.resolve();
   private pending = 0;
 
@@ -42,8 +43,8 @@ class FitWorkerHost {
     if (this.pending === 0) this.bodyField(core);
   }
 
-  private bodyField(core: GarmentFitCore): DistanceField | null {
-    if (!this.field && this.body) this.field = core.createDistanceField(this.body);
+  private bodyField(core: GarmentFitCore): HeatDistances | null {
+    if (!this.field && this.body) this.field = new HeatDistances(core.createDistanceField(this.body), DISTANCE_CAP_M);
     return this.field;
   }
 
@@ -123,7 +124,7 @@ class FitWorkerHost {
     const { stages, total } = runStages(s, last, (stage, phase) => this.post({ id, kind: 'progress', stage, phase, ms: performance.now() - t0 }));
     const positions = s.result();
     const field = this.bodyField(core);
-    const distance = field ? field.signedDistances(positions, DISTANCE_CAP_M) : new Float32Array(positions.length / 3);
+    const distance = field ? field.of(positions) : new Float32Array(positions.length / 3);
     // Normals here too: the page then only copies arrays into the garment's geometry.
     const normals = vertexNormals({ positions, indices: this.garmentIndices });
     transfer.push(positions.buffer, normals.buffer, distance.buffer);
