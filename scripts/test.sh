@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# The whole test suite: the web/src checks (layers, lengths), native unit tests (ctest), the WASM build, then Vitest in Node
-# (unit + WASM core), the browser end-to-end tests in headless Chromium, and the packed package.
+# The whole test suite: the structure checks of web/src (layers, lengths) and of the core (sizes,
+# include layers, the C++/TypeScript contract), native unit tests (ctest), the WASM build, then
+# Vitest in Node (unit + WASM core), the browser end-to-end tests in headless Chromium, and the
+# packed package.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-npm run check:web   # import layers and function/file lengths of web/src (seconds)
+npm run check:web    # import layers and function/file lengths of web/src (seconds)
+npm run check:core   # the core's sizes, include layers and C++/TypeScript contract (fast)
 bash scripts/test-native.sh
 bash scripts/build-wasm.sh
 npx tsc --noEmit -p tsconfig.json
