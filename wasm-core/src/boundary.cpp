@@ -292,10 +292,10 @@ GF_EXPORT const char* gf_report_json(int h) {
 }
 
 // ------------------------------------------------------------------- distance field
-// Signed distance of points to a mesh (the body), for the app's heat map of the fitted garment:
-// the fit's own InsideTest (bvh.h) over that mesh, kept under a handle of its own, so that the
-// page's worker builds it once per body and queries it after every fit. Handles count from 1,
-// apart from the sessions'.
+// Signed distance of points to a mesh (the body), for the app's heat map of the fitted
+// garment: the fit's own InsideTest (inside_test.h) over that mesh, kept under a handle of its
+// own, so that the page's worker builds it once per body and queries it after every fit.
+// Handles count from 1, apart from the sessions'.
 
 namespace {
 std::vector<std::unique_ptr<gf::InsideTest>> g_fields;  // handle h is g_fields[h - 1]

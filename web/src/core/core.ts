@@ -383,7 +383,7 @@ export class GarmentFitCore {
     try {
       const out = a.alloc(8 * controlPoints * samples);
       const status = this.m._gf_girth_curve_weights(controlPoints, samples, out);
-      if (status !== 0) throw new CoreError(status, this.m.UTF8ToString(this.m._gf_last_error()) || STATUS_NAMES[status] || 'error');
+      if (status !== STATUS.ok) throw new CoreError(status, this.m.UTF8ToString(this.m._gf_last_error()) || STATUS_NAMES[status] || 'error');
       return a.getF64(out, controlPoints * samples);
     } finally {
       a.free();
@@ -448,8 +448,8 @@ function checkLength(a: ArrayLike<number>, n: number, what: string): void {
 export class DistanceField {
   private handle: number;
   constructor(private readonly m: GarmentFitModule, mesh: MeshData) {
-    if (mesh.positions.length % 3 !== 0) throw new CoreError(1, 'positions length is not a multiple of 3');
-    if (mesh.indices.length % 3 !== 0) throw new CoreError(1, 'indices length is not a multiple of 3');
+    if (mesh.positions.length % 3 !== 0) throw new CoreError(STATUS.invalid_argument, 'positions length is not a multiple of 3');
+    if (mesh.indices.length % 3 !== 0) throw new CoreError(STATUS.invalid_argument, 'indices length is not a multiple of 3');
     const a = new HeapScratch(m);
     try {
       this.handle = m._gf_distance_field_create(a.put(f64(mesh.positions)), mesh.positions.length / 3, a.put(Uint32Array.from(mesh.indices)), mesh.indices.length / 3);
@@ -461,8 +461,8 @@ export class DistanceField {
 
   /** Distances (m) of `points` (xyz each), in [-cap_m, cap_m]; a point with no surface within cap_m gets +cap_m ("far"). */
   signedDistances(points: Float64Array, cap_m: number): Float32Array {
-    if (!this.handle) throw new CoreError(1, 'the distance field was disposed');
-    if (points.length % 3 !== 0) throw new CoreError(1, 'points length is not a multiple of 3');
+    if (!this.handle) throw new CoreError(STATUS.invalid_argument, 'the distance field was disposed');
+    if (points.length % 3 !== 0) throw new CoreError(STATUS.invalid_argument, 'points length is not a multiple of 3');
     const n = points.length / 3;
     const a = new HeapScratch(this.m);
     let out: Float32Array, status: number;
@@ -473,7 +473,7 @@ export class DistanceField {
     } finally {
       a.free();
     }
-    if (status !== 0) throw new CoreError(status, this.m.UTF8ToString(this.m._gf_last_error()) || STATUS_NAMES[status] || 'error');
+    if (status !== STATUS.ok) throw new CoreError(status, this.m.UTF8ToString(this.m._gf_last_error()) || STATUS_NAMES[status] || 'error');
     return out;
   }
 
