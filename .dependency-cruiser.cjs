@@ -33,12 +33,7 @@ module.exports = {
       comment: 'No import cycles anywhere: a cycle makes two modules one, in two files.',
       severity: 'error',
       from: { path: SRC },
-      to: {
-        circular: true,
-        // TEMPORARY, removed when web-arch-b merges: app.ts and girth_controller.ts import each
-        // other (the controller takes the whole App).
-        viaOnly: { pathNot: ['^web/src/app/(app|girth_controller)\\.ts$'] },
-      },
+      to: { circular: true },
     },
     onlyOn('io-is-a-base-layer', 'io', ['version\\.ts'],
       'io reads and writes files and meshes; it knows nothing of the core, the fit or the page.'),
@@ -56,9 +51,7 @@ module.exports = {
     onlyOn('editor-on-core-and-io', 'editor', ['core', 'io', 'version\\.ts'],
       "The editor's state (work, history) holds meshes and core types, and draws nothing."),
     onlyOn('viewer-never-on-tools', 'viewer', ['core', 'io', 'version\\.ts'],
-      'The viewer draws; the tools (which drive it) sit above it.',
-      // TEMPORARY, removed when web-arch-b merges: the girth view evaluates tools/bspline.ts.
-      ['^web/src/tools/bspline\\.ts$']),
+      'The viewer draws; the tools (which drive it) sit above it.'),
     onlyOn('ui-on-core', 'ui', ['core', 'version\\.ts'],
       'DOM helpers and panels: the core\'s report types at most.'),
     onlyOn('demo-on-io', 'demo', ['io', 'version\\.ts'],

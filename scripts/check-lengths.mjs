@@ -11,11 +11,9 @@ const SRC = join(ROOT, 'web/src');
 const MAX_FUNCTION_LINES = 150;
 const MAX_FILE_LINES = 700;
 
-// TEMPORARY, removed when web-arch-b merges (its files: app, worker, tools, viewer, editor).
-// Each entry is the longest it may be until then; anything longer, or anything else, fails.
-const ALLOWED = {
-  'app/app.ts': { file: 767 },
-};
+// Files ('dir/file.ts': { file }) or functions ('dir/file.ts#name': { fn }) allowed over the
+// limits for a while, each with the longest it may be: none now.
+const ALLOWED = {};
 
 function sourceFiles(dir) {
   const out = [];

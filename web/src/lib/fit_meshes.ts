@@ -2,7 +2,6 @@
 // Shared by the CLI (files in, files out) and the library's workers (bytes or URLs in, typed
 // arrays out), so that both fit the same way.
 import type { EmbeddedSkeleton, FitReport, GarmentFitCore, GirthTarget, SkinWeights, Stage } from '../core/core';
-import { STAGES } from '../core/core';
 import type { GltfRig } from '../io/gltf';
 import { writeGarmentGlb, type GarmentDocument } from '../io/garment_document';
 import { garmentSkin } from '../io/garment_rig';
@@ -11,6 +10,7 @@ import { checkSkeletonFitsBody, matchSkeletons } from '../io/skeleton';
 import { InputError, type MeshData, type SkeletonData } from '../io/types';
 import { bodyInMetres, garmentInMetres, positionsInUnits, scaledPositions, UNIT_WORD, type BodyFromFile, type LengthUnit } from '../io/units';
 import { version } from '../version';
+import { runStages, type StageListener } from '../core/run_stages';
 
 /** A mesh with the name used in messages ("garment dress.obj"). */
 export interface NamedMesh {
@@ -67,7 +67,7 @@ export function outputUnitsNote(out: FitMeshesOutput, file: string): string | un
 }
 
 /** Called as each stage starts and ends (a fit run stage by stage, for progress bars). */
-export type StageListener = (stage: Stage, phase: 'start' | 'end') => void;
+export type { StageListener };
 
 /**
  * Fits `input.garment` onto `input.body`; `log` gets unit notes and core warnings, one line each.
@@ -124,14 +124,8 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     const last: Stage | null = input.stages === 'skeleton' ? null : input.stages === 'align' ? 'align' : 'metrics';
     let timings: Record<string, number> | undefined;
     if (!last) { /* the garment skeleton alone */ } else if (onStage) {
-      // Each run() reports only the timings of the stages it ran: sum them.
-      timings = { total: 0 };
-      for (const stage of STAGES.slice(0, STAGES.indexOf(last) + 1)) {
-        onStage(stage, 'start');
-        session.run(stage);
-        for (const [k, v] of Object.entries(session.report().timings_ms ?? {})) timings[k] = k === 'total' ? timings.total + v : v;
-        onStage(stage, 'end');
-      }
+      const run = runStages(session, last, onStage);
+      timings = { total: run.total, ...run.stages };
     } else session.run(last);
     // The input's own faces (also those left out of the fit), so outputs keep them.
     const result = last ? session.result() : garmentUnits.mesh.positions;
