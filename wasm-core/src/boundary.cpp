@@ -300,6 +300,8 @@ GF_EXPORT int gf_get_garment_skeleton_confidence(int h, double* confidence, int 
       throw gf::Error(gf::Status::invalid_argument, "joint count mismatch");
     const std::vector<double>& c = f.joint_confidence();
     for (int i = 0; i < nj; ++i) confidence[i] = i < int(c.size()) ? c[size_t(i)] : -1.0;
+  });
+}
 
 // ------------------------------------------------------------------- distance field
 // Signed distance of points to a mesh (the body), for the app's heat map of the fitted
