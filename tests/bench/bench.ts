@@ -4,7 +4,8 @@
 // after an edit (a region, a first girth target, that target edited again), the skin weights of a
 // rigged export, the demo's joint drag (the app's slowest edit), and the drape after the fit
 // (BENCH_ONLY=drape for that table alone; BENCH_ONLY=body for the body from measurements;
-// BENCH_ONLY=skeleton for the garment's own skeleton found automatically).
+// BENCH_ONLY=skeleton for the garment's own skeleton found automatically; BENCH_ONLY=fit for the
+// fit and edit tables alone).
 // The native numbers come from build/native/bench_native.
 // `--json FILE` also writes the edit latencies for programs (issue 21): {"wasm": {case key:
 // {full_fit_ms, region_resolve_ms, first_girth_ms, girth_edit_ms}}, "joint_drag_ms"} (medians;
@@ -182,6 +183,8 @@ async function main() {
   for (const line of skins) console.log(line);
   jsonOut.joint_drag_ms = benchJointDrag(core);
   if (jsonFile) writeFileSync(jsonFile, JSON.stringify(jsonOut, null, 1) + '\n');
+  // BENCH_ONLY=fit: the fit and edit tables alone (no drape, no body from measurements).
+  if (process.env.BENCH_ONLY === 'fit') return;
   benchDrape(core, cases);
   benchMakeBody();
 }
