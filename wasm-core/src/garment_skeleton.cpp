@@ -371,30 +371,64 @@ void fit_limb(Skeleton& s, const Limb& limb, const LimbFitter& fitter) {
   }
 }
 
-// Error naming what the garment lacks when it surrounds no joint of the torso or legs.
-void require_torso_or_legs(const Skeleton& s, const Parts& parts, const std::vector<double>& c) {
+// Whether the cloth surrounds bone b somewhere along it below height max_y (head, and a quarter,
+// half and three quarters of the way to its end): a minimal rig's long spine bone starts at the
+// waist, below a short top, so its head alone would say nothing.
+bool bone_surrounded(const TriangleBvh& bvh, const Skeleton& s, int b, double max_y,
+                     std::vector<RayHit>& hits) {
+  Vec3 end = s.tail.row(b).transpose();
+  if ((end - s.head.row(b).transpose()).norm() < 0.01)
+    for (int c = 0; c < s.size(); ++c)
+      if (s.parent[size_t(c)] == b) {
+        end = s.head.row(c).transpose();
+        break;
+      }
+  const Vec3 head = s.head.row(b).transpose();
+  const Vec3 d = (end - head).norm() >= 0.01 ? Vec3((end - head).normalized()) : Vec3::UnitY();
+  for (const double t : {0.0, 0.25, 0.5, 0.75}) {
+    const Vec3 p = head + t * (end - head);
+    if (p.y() > max_y) continue;
+    int enclosed = 0;
+    for (const Vec3& l : lines_across(d)) enclosed += across(bvh, p, l, hits).enclosed;
+    if (enclosed >= 2) return true;
+  }
+  return false;
+}
+
+// Error naming what the garment lacks when it surrounds no bone of the torso or legs.
+void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const Skeleton& s,
+                           const Parts& parts, const std::vector<double>& c) {
   const int n = s.size();
   std::vector<char> in_arm(size_t(n), 0), in_leg(size_t(n), 0);
   for (const Limb& limb : parts.limbs)
     for (int b : limb.chain) (limb.leg ? in_leg : in_arm)[size_t(b)] = 1;
-  int torso = 0, legs = 0, arms = 0, other = 0;
+  // The torso counts below the shoulders (the arms' roots): a hat or a scarf surrounds the neck.
+  double shoulders = std::numeric_limits<double>::infinity();
+  for (const Limb& limb : parts.limbs)
+    if (!limb.leg && !limb.chain.empty()) shoulders = std::min(shoulders, s.head(limb.chain.front(), 1));
+  std::vector<RayHit> hits;
+  int body = 0, arms = 0, other = 0;
   for (int b = 0; b < n; ++b) {
-    if (c[size_t(b)] < 0.5) continue;
-    if (!parts.found) ++torso;
-    else if (parts.torso[size_t(b)]) ++torso;
-    else if (in_leg[size_t(b)]) ++legs;
-    else if (in_arm[size_t(b)]) ++arms;
-    else ++other;
+    const bool torso_or_leg = !parts.found || parts.torso[size_t(b)] || in_leg[size_t(b)];
+    if (torso_or_leg && bone_surrounded(bvh, s, b, in_leg[size_t(b)] ? std::numeric_limits<double>::infinity() : shoulders, hits)) ++body;
+    else if (c[size_t(b)] >= 0.5) ++(in_arm[size_t(b)] ? arms : other);
   }
-  // A skeleton of no recognisable human shape (a test rig, a spine) needs one covered joint.
-  const int needed = parts.found ? 2 : 1;
-  if (torso + legs >= needed) return;
+  if (body >= 1) return;
+  // A garment mostly below the shoulders is clothing on the body even when the skeleton placed
+  // in it surrounds no bone (a body far from the garment's own): it is fitted as placed. One
+  // mostly above them (a hat, a scarf) is not.
+  double top = shoulders;
+  if (!std::isfinite(top)) {
+    top = -std::numeric_limits<double>::infinity();
+    for (int b = 0; b < n; ++b) top = std::max({top, s.head(b, 1), s.tail(b, 1)});
+  }
+  const double below = (garment.V.col(1).array() < top).cast<double>().mean();
+  if (below >= 0.5) return;
   throw Error(Status::no_overlap,
-              "no skeleton can be found in this garment: it surrounds " +
-                  std::to_string(torso + legs) + " joints of the torso and legs (at least " +
-                  std::to_string(needed) + " are needed; it surrounds " + std::to_string(arms) + " arm joints and " +
-                  std::to_string(other) + " others, e.g. of the head): a hat, a scarf or an "
-                  "accessory has no torso to place a skeleton in; give its skeleton by hand");
+              "no skeleton can be found in this garment: it surrounds no bone of the torso or legs "
+              "(it surrounds " + std::to_string(arms) + " arm joints and " + std::to_string(other) +
+                  " others, e.g. of the head): a hat, a scarf or an accessory has no torso to place "
+                  "a skeleton in; give its skeleton by hand");
 }
 
 }  // namespace
@@ -440,7 +474,7 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   const LimbFitter fitter(garment_bvh, parts.mid_x);
   for (const Limb& limb : parts.limbs) fit_limb(out.skeleton, limb, fitter);
   out.confidence = joint_confidence(garment_bvh, out.skeleton);
-  require_torso_or_legs(out.skeleton, parts, out.confidence);
+  require_torso_or_legs(garment, garment_bvh, out.skeleton, parts, out.confidence);
   out.constrained.assign(size_t(out.skeleton.size()), false);
   for (int b = 0; b < out.skeleton.size(); ++b)
     out.constrained[size_t(b)] = out.confidence[size_t(b)] >= 0.5;
