@@ -6,6 +6,8 @@
 #include <limits>
 #include <string>
 
+#include "skeleton_tree.h"
+
 namespace gf {
 
 namespace {
@@ -70,21 +72,6 @@ Across across(const TriangleBvh& bvh, const Vec3& p, const Vec3& dir, std::vecto
   return a;
 }
 
-// Bones from b up to its root, b first.
-std::vector<int> ancestors(const Skeleton& s, int b) {
-  std::vector<int> out;
-  for (int guard = 0; b >= 0 && guard <= s.size(); ++guard, b = s.parent[size_t(b)])
-    out.push_back(b);
-  return out;
-}
-
-int common_ancestor(const Skeleton& s, int a, int b) {
-  const std::vector<int> pa = ancestors(s, a);
-  for (int x : ancestors(s, b))
-    if (std::find(pa.begin(), pa.end(), x) != pa.end()) return x;
-  return -1;
-}
-
 // An arm or a leg: bones from its root (shoulder or hip joint) to its end (finger or toe).
 struct Limb {
   std::vector<int> chain;
@@ -115,14 +102,10 @@ Parts find_parts(const Skeleton& s) {
   Parts parts;
   const int n = s.size();
   parts.torso.assign(size_t(n), 0);
-  int foot[2] = {-1, -1}, hand[2] = {-1, -1}, top = -1;
-  for (int b = 0; b < n; ++b) {
-    const int k = s.head(b, 0) >= 0 ? 0 : 1;
-    if (foot[k] < 0 || s.head(b, 1) < s.head(foot[k], 1)) foot[k] = b;
-    if (top < 0 || s.head(b, 1) > s.head(top, 1)) top = b;
-  }
-  if (foot[0] < 0 || foot[1] < 0) return parts;
-  const int pelvis = common_ancestor(s, foot[0], foot[1]);
+  const FeetAndTop ends = feet_and_top(s);
+  const int* foot = ends.foot;
+  const int top = ends.top, pelvis = ends.pelvis;
+  int hand[2] = {-1, -1};
   if (pelvis < 0) return parts;
   parts.mid_x = s.head(pelvis, 0);
   std::vector<char> in_leg(size_t(n), 0);

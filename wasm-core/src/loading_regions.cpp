@@ -9,6 +9,7 @@
 
 #include "bvh.h"
 #include "mesh_geometry.h"
+#include "skeleton_tree.h"
 
 namespace gf {
 
@@ -91,19 +92,6 @@ struct Landmarks {
   }
 };
 
-std::vector<int> ancestors_inclusive(const Skeleton& s, int b) {
-  std::vector<int> out;
-  for (int guard = 0; b >= 0 && guard <= s.size(); ++guard, b = s.parent[b]) out.push_back(b);
-  return out;
-}
-
-int common_ancestor(const Skeleton& s, int a, int b) {
-  const std::vector<int> pa = ancestors_inclusive(s, a);
-  for (int x : ancestors_inclusive(s, b))
-    if (std::find(pa.begin(), pa.end(), x) != pa.end()) return x;
-  return -1;
-}
-
 // Hips, shoulders and neck in one tree, the neck above the hips' common ancestor.
 bool connected(const Skeleton& s, const Landmarks& lm) {
   const int base = common_ancestor(s, lm.hip[0], lm.neck);
@@ -134,20 +122,16 @@ Landmarks landmarks_from_names(const Skeleton& s) {
 Landmarks landmarks_from_geometry(const Skeleton& s) {
   Landmarks lm;
   const int n = s.size();
-  int foot[2] = {-1, -1}, hand[2] = {-1, -1}, top = -1;
-  for (int b = 0; b < n; ++b) {
-    const int k = s.head(b, 0) >= 0 ? 0 : 1;
-    if (foot[k] < 0 || s.head(b, 1) < s.head(foot[k], 1)) foot[k] = b;
-    if (top < 0 || s.head(b, 1) > s.head(top, 1)) top = b;
-  }
-  if (foot[0] < 0 || foot[1] < 0) return lm;
-  const int pelvis = common_ancestor(s, foot[0], foot[1]);
+  const FeetAndTop ends = feet_and_top(s);
+  const int* foot = ends.foot;
+  const int top = ends.top, pelvis = ends.pelvis;
+  int hand[2] = {-1, -1};
   if (pelvis < 0) return lm;
   const Vec3 mid = s.head.row(pelvis);
   // Hip joint: first joint below the pelvis that is a good part of the way out to the foot.
   std::vector<char> in_leg(n, 0);
   for (int k = 0; k < 2; ++k) {
-    std::vector<int> path = ancestors_inclusive(s, foot[k]);   // foot first
+    std::vector<int> path = ancestors(s, foot[k]);   // foot first
     const auto stop = std::find(path.begin(), path.end(), pelvis);
     std::reverse(path.begin(), stop);                              // pelvis' child first
     const double foot_lat = std::abs(s.head(foot[k], 0) - mid.x());
@@ -167,7 +151,7 @@ Landmarks landmarks_from_geometry(const Skeleton& s) {
   }
   if (hand[0] < 0 || hand[1] < 0) return Landmarks{};
   // The arms branch off the head's chain; the neck base is the next joint up that chain.
-  const std::vector<int> head_chain = ancestors_inclusive(s, top);   // top first
+  const std::vector<int> head_chain = ancestors(s, top);   // top first
   int branch[2] = {-1, -1};
   for (int k = 0; k < 2; ++k) branch[k] = common_ancestor(s, hand[k], top);
   if (branch[0] < 0 || branch[1] < 0) return lm;
@@ -179,7 +163,7 @@ Landmarks landmarks_from_geometry(const Skeleton& s) {
   // quarter of the torso's length (the clavicle's head is close to the midline).
   const double torso = (s.head.row(lm.neck) - mid.transpose()).norm();
   for (int k = 0; k < 2; ++k) {
-    std::vector<int> path = ancestors_inclusive(s, hand[k]);
+    std::vector<int> path = ancestors(s, hand[k]);
     std::reverse(path.begin(), path.end());
     bool after = false;
     for (int b : path) {

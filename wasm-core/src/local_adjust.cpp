@@ -8,6 +8,8 @@
 #include "metrics.h"
 #include "self_crossing.h"
 
+#include "disjoint_sets.h"
+
 namespace gf {
 
 namespace {
@@ -35,11 +37,6 @@ double contact_fade(double d, double full, double none) {
   if (d >= none) return 0.0;
   const double x = (none - d) / (none - full);
   return x * x * (3 - 2 * x);
-}
-
-int find_root(std::vector<int>& p, int x) {
-  while (p[x] != x) x = p[x] = p[p[x]];
-  return x;
 }
 
 // The constraints' lambda summed per w (their part of the system), sorted by w.

@@ -8,6 +8,8 @@
 #include "mesh_geometry.h"
 #include "self_crossing.h"
 
+#include "disjoint_sets.h"
+
 namespace gf {
 
 namespace {
@@ -40,11 +42,6 @@ EdgeFaces edge_faces(const MatX3i& F, int nv) {
 
 int other_end(const MatX3i& F, int h) {
   return std::max(F(h / 3, h % 3), F(h / 3, (h % 3 + 1) % 3));
-}
-
-int find_root(std::vector<int>& parent, int i) {
-  while (parent[i] != i) i = parent[i] = parent[parent[i]];
-  return i;
 }
 
 // Boundary vertices (on an edge with one face) and connected pieces (faces joined across edges

@@ -40,7 +40,7 @@ struct Skeleton {
   int size() const { return int(parent.size()); }
 };
 
-// Status codes that cross the WASM boundary (see boundary.cpp, web/src/core/status.ts).
+// Status codes that cross the WASM boundary (see boundary.cpp; core.ts STATUS_NAMES, checked by check:core).
 enum class Status : int {
   ok = 0,
   invalid_argument = 1,   // malformed input: NaN, indices out of range, size mismatch

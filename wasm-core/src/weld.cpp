@@ -5,20 +5,11 @@
 #include <cmath>
 #include <numeric>
 
+#include "disjoint_sets.h"
+
 namespace gf {
 
 namespace {
-
-int find_root(std::vector<int>& parent, int i) {
-  int r = i;
-  while (parent[r] != r) r = parent[r];
-  while (parent[i] != r) {   // path compression
-    const int next = parent[i];
-    parent[i] = r;
-    i = next;
-  }
-  return r;
-}
 
 // The smaller index becomes the root, so every set is named by its first input vertex.
 void unite(std::vector<int>& parent, int a, int b) {

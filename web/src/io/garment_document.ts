@@ -12,7 +12,7 @@ import { InputError, type FileInput, type GarmentPrimitiveMap, type MeshData, ty
 import { MAX_VERTICES, countDegenerateTriangles } from './mesh_check';
 import { invertAffine, type Mat4 } from './mat4';
 import { objDocument, parseMtl } from './obj_document';
-import { gltfExternalUris, looksLikeGlb, openContainer } from './gltf_container';
+import { gltfExternalUris, looksLikeGlb, openContainer, triangleList } from './gltf_container';
 import { parseObj, toBytes } from './obj';
 import { vertexNormals } from './normals';
 
@@ -263,22 +263,7 @@ function primitiveTriangles(prim: Primitive, n: number, base: number, where: str
   const acc = prim.getIndices();
   const idx = acc ? acc.getArray()! : Uint32Array.from({ length: n }, (_, i) => i);
   for (let i = 0; i < idx.length; i++) if (idx[i] >= n) throw new InputError(`${where}: index ${idx[i]} is out of range (${n} vertices)`);
-  const mode = prim.getMode();
-  if (mode === 4) {
-    const m = Math.floor(idx.length / 3) * 3;
-    const out = new Uint32Array(m);
-    for (let i = 0; i < m; i++) out[i] = base + idx[i];
-    return out;
-  }
-  const m = Math.max(idx.length - 2, 0);
-  const out = new Uint32Array(3 * m);
-  for (let t = 0; t < m; t++) {
-    // Strips alternate winding; fans pivot on the first index.
-    const a = mode === 5 ? idx[t + (t & 1)] : idx[0];
-    const b = mode === 5 ? idx[t + 1 - (t & 1)] : idx[t + 1];
-    out[3 * t] = base + a; out[3 * t + 1] = base + b; out[3 * t + 2] = base + idx[t + 2];
-  }
-  return out;
+  return triangleList(idx, prim.getMode(), base);
 }
 
 export interface GarmentSkin {

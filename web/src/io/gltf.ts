@@ -7,7 +7,7 @@ import { InputError, type BindPose, type FileInput, type MeshData, type MeshPiec
 import { countDegenerateTriangles, MAX_VERTICES } from './mesh_check';
 import { fromTRS, identity, invertAffine, isIdentity, multiply, type Mat4 } from './mat4';
 import { coincidentVertices, mergeVertices } from './weld_coincident';
-import { GltfAccessors, openContainer, type ExternalBuffers, type GDoc, type GMesh, type GPrimitive, type GSkin } from './gltf_container';
+import { GltfAccessors, openContainer, triangleList, type ExternalBuffers, type GDoc, type GMesh, type GPrimitive, type GSkin } from './gltf_container';
 import { skinRig, skinSkeleton, type BodySkin } from './gltf_skin';
 
 export { gltfExternalUris } from './gltf_container';
@@ -359,21 +359,7 @@ function primitiveTriangles(rd: GltfAccessors, prim: GPrimitive, mode: number, c
     for (let i = 0; i < count; i++) idx[i] = i;
   }
   for (let i = 0; i < idx.length; i++) if (idx[i] >= count) rd.fail(`${what}: index ${idx[i]} is out of range (${count} vertices)`);
-  if (mode === 4) {
-    const m = Math.floor(idx.length / 3);
-    const tris = new Uint32Array(3 * m);
-    for (let i = 0; i < 3 * m; i++) tris[i] = base + idx[i];
-    return tris;
-  }
-  const m = Math.max(idx.length - 2, 0);
-  const tris = new Uint32Array(3 * m);
-  for (let t = 0; t < m; t++) {
-    // Strips alternate winding; fans pivot on the first index.
-    const a = mode === 5 ? idx[t + (t & 1)] : idx[0];
-    const b = mode === 5 ? idx[t + 1 - (t & 1)] : idx[t + 1];
-    tris[3 * t] = base + a; tris[3 * t + 1] = base + b; tris[3 * t + 2] = base + idx[t + 2];
-  }
-  return tris;
+  return triangleList(idx, mode, base);
 }
 
 // Vertices split at UV seams are one vertex of the body: merged where they coincide in the

@@ -218,3 +218,24 @@ export class GltfAccessors {
     return { data, count: acc.count, ncomp };
   }
 }
+
+/**
+ * The triangles of a primitive's index list in glTF mode `mode` (4 list, 5 strip, 6 fan), each
+ * index offset by `base`: strips alternate winding, fans pivot on the first index.
+ */
+export function triangleList(idx: ArrayLike<number>, mode: number, base: number): Uint32Array {
+  if (mode === 4) {
+    const m = 3 * Math.floor(idx.length / 3);
+    const tris = new Uint32Array(m);
+    for (let i = 0; i < m; i++) tris[i] = base + idx[i];
+    return tris;
+  }
+  const m = Math.max(idx.length - 2, 0);
+  const tris = new Uint32Array(3 * m);
+  for (let t = 0; t < m; t++) {
+    const a = mode === 5 ? idx[t + (t & 1)] : idx[0];
+    const b = mode === 5 ? idx[t + 1 - (t & 1)] : idx[t + 1];
+    tris[3 * t] = base + a; tris[3 * t + 1] = base + b; tris[3 * t + 2] = base + idx[t + 2];
+  }
+  return tris;
+}
