@@ -21,9 +21,9 @@ const MAX_FILE_LINES = 700;
 // on the adjuster), adjust_state.h (the adjuster's iteration state) only by the adjuster, and
 // triangle_geometry.h only by the BVH and the inside test.
 const BOUNDARY = new Set(['boundary.cpp']);
-const SESSION = new Set(['fit.h', 'fit.cpp', 'report.h', 'report.cpp']);
+const SESSION = new Set(['fit.h', 'fit.cpp', 'fit_drape.cpp', 'report.h', 'report.cpp']);
 const INCLUDERS_OF = {
-  'fit.h': new Set(['boundary.cpp', 'fit.cpp', 'report.cpp']),
+  'fit.h': new Set(['boundary.cpp', 'fit.cpp', 'fit_drape.cpp', 'report.cpp']),
   'report.h': new Set(['fit.h', 'fit.cpp', 'report.cpp']),
   'local_adjust.h': new Set(['fit.h', 'local_adjust.cpp', 'adjust_state.h']),
   'adjust_state.h': new Set(['local_adjust.cpp', 'penetration.cpp']),

@@ -5,7 +5,8 @@ import { mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { beforeAll, describe, expect, it } from 'vitest';
-import type { FitReport } from '../../web/src/core/core';
+import type { FitReport, FitSession, GarmentFitCore } from '../../web/src/core/core';
+import { loadCoreNode } from '../../web/src/core/node';
 import { parseObj, writeObj } from '../../web/src/io/obj';
 import { skeletonToJson } from '../../web/src/io/skeleton';
 import { fitGarment } from '../../web/src/lib/node';
@@ -89,5 +90,65 @@ describe('fitGarment({ drape })', () => {
     let diff = 0;
     for (let i = 0; i < plain.positions.length; i++) diff = Math.max(diff, Math.abs(plain.positions[i] - draped.positions[i]));
     expect(diff).toBeGreaterThan(1e-4);
+  }, 120_000);
+});
+
+describe('the live drape (FitSession.drapeStart/drapeStep/drapeFinish/drapeDiscard)', () => {
+  let core: GarmentFitCore;
+  beforeAll(async () => {
+    core = await loadCoreNode();
+  });
+
+  function fitted(): FitSession {
+    const s = core.createSession();
+    s.setBody(body);
+    s.setBodySkeleton(spineSkeleton());
+    s.setGarment(garment);
+    const regions = new Float64Array(body.positions.length / 3);
+    for (const i of band) regions[i] = 1;
+    s.setRegions(regions);
+    s.autoGarmentSkeleton();
+    s.setOption('drape_steps', 40);
+    s.run('metrics');
+    return s;
+  }
+
+  it('steps in slices to the step cap, keeps the drape as the result, and discards it for the fit', () => {
+    const s = fitted();
+    const fit = s.result();
+    expect(() => s.drapeStep(1, 50)).toThrow(/no drape was started/);
+    s.drapeStart();
+    const first = s.drapeStep(5, 1e6);
+    expect(first.steps).toBe(5);
+    expect(first.done).toBe(false);
+    expect(first.positions.length).toBe(fit.length);
+    let last = first;
+    for (let i = 0; i < 20 && !last.done; i++) last = s.drapeStep(10, 1e6);
+    expect(last.done).toBe(true);
+    expect(last.steps).toBeLessThanOrEqual(40);
+    expect(last.maxStep_ms).toBeGreaterThan(0);
+    // The session's result is still the fit until the drape is kept.
+    expect(s.result()).toEqual(fit);
+    s.drapeFinish();
+    const kept = s.result();
+    expect(kept).toEqual(last.positions);
+    expect(s.report().drape!.steps).toBe(last.steps);
+    s.run('metrics');
+    expect(s.report().metrics!.body_crossing_edges).toBe(0);
+    s.drapeDiscard();
+    expect(s.result()).toEqual(fit);
+    expect(s.report().drape).toBeUndefined();
+    s.dispose();
+  }, 120_000);
+
+  it('stops a slice at its time limit, refuses bad slices, and an edit drops the drape', () => {
+    const s = fitted();
+    s.drapeStart();
+    expect(s.drapeStep(1000, 1e-3).steps).toBe(1);   // one step always, then the time is up
+    expect(() => s.drapeStep(0, 50)).toThrow(/at least one step/);
+    expect(() => s.drapeStep(1, Number.NaN)).toThrow(/positive time/);
+    s.setRegions(null);
+    expect(() => s.drapeStep(1, 50)).toThrow(/no drape was started/);
+    s.dispose();
   }, 120_000);
 });

@@ -375,3 +375,39 @@ GF_EXPORT int gf_girth_curve_weights(int ncontrol, int nsamples, double* out) {
     }
   });
 }
+
+// ------------------------------------------------------------------- live drape
+// The drape stepped from outside (the app shows the garment settling): started from the
+// session's fit, stepped in batches, its positions read after each, then kept as the
+// session's result (gf_drape_finish) or dropped for the fit (gf_drape_discard).
+
+GF_EXPORT int gf_drape_start(int h) {
+  return guarded([&] { session(h).drape_start(); });
+}
+
+// Runs up to `steps` steps or max_ms (whichever first), writes the positions (nv, input vertex
+// order) and state[5]: steps so far, done (1: at rest or a cap), at rest (1), the largest
+// vertex speed now (m/s), the longest step so far (ms).
+GF_EXPORT int gf_drape_step(int h, int steps, double max_ms, double* V, int nv, double* state) {
+  return guarded([&] {
+    gf::Fitter& f = session(h);
+    if (!V || !state) throw gf::Error(gf::Status::invalid_argument, "missing output");
+    if (nv != f.garment_vertex_count())
+      throw gf::Error(gf::Status::invalid_argument, "the garment has a different vertex count");
+    const gf::DrapeReport& r = f.drape_step(steps, max_ms);
+    Eigen::Map<gf::MatX3>(V, nv, 3) = f.drape_positions();
+    state[0] = r.steps;
+    state[1] = f.drape_done() ? 1 : 0;
+    state[2] = r.at_rest ? 1 : 0;
+    state[3] = r.residual_speed_m_s;
+    state[4] = r.max_step_ms;
+  });
+}
+
+GF_EXPORT int gf_drape_finish(int h) {
+  return guarded([&] { session(h).drape_finish(); });
+}
+
+GF_EXPORT int gf_drape_discard(int h) {
+  return guarded([&] { session(h).drape_discard(); });
+}

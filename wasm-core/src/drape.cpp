@@ -532,14 +532,18 @@ bool Drape::step() {
 }
 
 const DrapeReport& Drape::run() {
-  while (report_.steps < opt_.max_steps && report_.ms < opt_.max_time_ms)
-    if (step()) break;
+  while (!done()) step();
+  finish();
+  return report_;
+}
+
+void Drape::finish() {
   report_.body_crossing_edges_after = body_crossing_edges(x_);
   report_.self_crossing_edges_after = new_self_crossing_edges(x_);
+  report_.vertices_inside_after = 0;
   if (obstacle_)
     for (int i = 0; i < x_.rows(); ++i)
       report_.vertices_inside_after += obstacle_->signed_distance(x_.row(i), nullptr, 0.05) < 0;
-  return report_;
 }
 
 double Drape::energy() const {

@@ -86,8 +86,15 @@ class Drape {
   void set_pin_targets(const MatX3& targets) { pin_target_ = targets; }
   // One time step; returns true once at rest (see DrapeOptions).
   bool step();
-  // Steps until at rest, the step cap or the time cap.
+  // Steps until at rest, the step cap or the time cap, then finish().
   const DrapeReport& run();
+  // At rest, or the step or the time cap reached.
+  bool done() const {
+    return report_.at_rest || report_.steps >= opt_.max_steps || report_.ms >= opt_.max_time_ms;
+  }
+  // Counts what crosses the obstacle or the cloth and what lies inside, at the current
+  // positions (the report's *_after); for a drape stepped from outside.
+  void finish();
 
   const MatX3& positions() const { return x_; }
   const MatX3& velocities() const { return v_; }

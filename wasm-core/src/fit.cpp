@@ -27,9 +27,6 @@ constexpr double kPenetrationNote = 0.005;
 constexpr int kCutTriangles = 20;
 constexpr double kCutReach_m = 0.02;
 
-// A fitted vertex this close to the support takes the loading coefficient there as its pin.
-constexpr double kDrapePinReach_m = 0.02;
-
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -281,6 +278,7 @@ std::vector<Step> built_from(Step s) {
 
 void Fitter::invalidate(Step from) {
   dirty_[size_t(from)] = true;
+  if (from <= Step::drape) live_drape_.reset();   // it starts from the fit and holds the support
   // Steps come after those they are built from: one pass in order spreads the change.
   for (int s = int(from) + 1; s < int(Step::count); ++s)
     for (const Step input : built_from(Step(s)))
@@ -520,29 +518,14 @@ void Fitter::adjust() {
 }
 
 void Fitter::drape() {
-  support();
   const auto t0 = Clock::now();
   DrapeOptions o;
   o.max_steps = options_.drape_steps;
   o.max_time_ms = options_.drape_time_ms;
-  // The loading regions carry the garment: a vertex lying on the support (within
-  // kDrapePinReach_m) is pinned where the fit put it, as strongly as the region's t there.
-  const int n = int(adjusted_.rows());
-  VecX pins = VecX::Zero(n);
-  for (int i = 0; i < n; ++i) {
-    const ClosestPoint cp = support_inside_->bvh().closest(adjusted_.row(i), kDrapePinReach_m);
-    if (cp.triangle < 0) continue;
-    for (int k = 0; k < 3; ++k) pins[i] += cp.bary[k] * support_t_[support_.F(cp.triangle, k)];
-  }
-  Drape d;
-  d.precompute(welded_.mesh, pins, support_inside_.get(), o);
-  d.start(adjusted_);
-  drape_report_ = d.run();
-  draped_ = d.positions();
-  drape_metrics_before_ = measure_fit(garment_, unweld(welded_, adjusted_), support_, *support_inside_, support_t_, &designed_garment());
-  counts_["drape_pinned_vertices"] = double((pins.array() > 0).count());
+  const std::unique_ptr<Drape> d = new_drape(o);
+  d->run();
+  keep_drape(*d);
   timings_ms_["drape"] = ms_since(t0);
-  built(Step::drape);
 }
 
 SkinWeights Fitter::skin_weights(const SkinWeights& body) {

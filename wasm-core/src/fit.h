@@ -85,6 +85,18 @@ class Fitter {
   // vertex: the fitted garment then animates with the body's rig (skin_transfer.h).
   SkinWeights skin_weights(const SkinWeights& body);
   std::string report_json() const;
+
+  // The drape stepped from outside, for the app's live drape (fit_drape.cpp): drape_start()
+  // begins from the fit (fitting first if needed) with the session's step and time caps;
+  // drape_step() runs up to `steps` steps or `max_ms`, and its report says whether the drape
+  // is done (at rest or a cap); drape_finish() makes its positions the result (the report's
+  // drape section; the metrics re-run when next asked); drape_discard() brings the fit back.
+  void drape_start();
+  const DrapeReport& drape_step(int steps, double max_ms);
+  bool drape_done() const;
+  MatX3 drape_positions() const;   // input vertex order
+  void drape_finish();
+  void drape_discard();
   // The metrics (docs/metrics.md) of any positions of the garment (input vertex order) on the body and
   // its under layers: the garment as designed, another tool's fit. JSON like the report's.
   std::string measure_json(const MatX3& positions);
@@ -119,6 +131,10 @@ class Fitter {
   void adjust();
   void measure();
   void drape();   // the fitted garment settles under gravity on the support (after adjust)
+  // A drape of the fit with the loading regions as pins, started (fit_drape.cpp).
+  std::unique_ptr<Drape> new_drape(const DrapeOptions& o);
+  void keep_drape(const Drape& d);   // its positions and report become the session's drape
+  Drape& live_drape() const;
   const TriMesh& support() ;   // the body plus under layers: what the garment must not enter
   // p, or the nearest point `offset` outside the support where p is inside or closer than that.
   Vec3 outside_support(const Vec3& p, double offset) const;
@@ -155,6 +171,7 @@ class Fitter {
   mutable std::unique_ptr<RestGarment> rest_garment_;
   const RestGarment& designed_garment() const;
   DrapeReport drape_report_;
+  std::unique_ptr<Drape> live_drape_;   // the drape being stepped from outside, if any
   FitMetrics drape_metrics_before_;
   std::map<std::string, double> timings_ms_;
   std::map<std::string, double> counts_;

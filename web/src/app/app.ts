@@ -19,6 +19,7 @@ import { CancelledError, FitClient } from '../worker/fit_client';
 import type { FitOutput } from '../worker/protocol';
 import { Autosave } from './autosave';
 import { DemoLibrary } from './demo';
+import { DrapeAction } from './drape_action';
 import { FitScheduler } from './fit_scheduler';
 import type { FitRunner, FitOutcome } from './fit_runner';
 import { GarmentExport, type ExportedFile } from './garment_export';
@@ -53,6 +54,7 @@ export class App {
   readonly joints: JointDragControls;
   readonly paint: RegionPaintControls;
   readonly girths: GirthController;
+  readonly drape: DrapeAction;
   status: FitStatus = 'loading';
   tool: ToolName = 'view';
   lastFit: FitOutput | null = null;
@@ -88,12 +90,16 @@ export class App {
       skeleton: this.work.garmentSkeleton, regions: this.work.regions, girths: this.girths.targetsKey(),
     }), {
       start: () => {
+        this.drape.dropped();
         this.setStatus('fitting');
         this.panel.fitStarted();
       },
       progress: (stage, i, n) => this.panel.progress(`${STAGE_TEXT[stage]}… (${i + 1}/${n})`, (i + 0.5) / n),
       returned: (wall_ms) => this.telemetry.fitReturned(wall_ms),
-      show: (out, wall_ms) => this.showResult(out, wall_ms),
+      show: (out, wall_ms) => {
+        this.drape.dropped();
+        this.showResult(out, wall_ms);
+      },
       measured: (out) => this.showMeasured(out),
       failure: (e) => {
         this.lastFailure = e.message;
@@ -132,6 +138,16 @@ export class App {
       setGirths: (targets) => this.client.setGirths(targets),
       girthCurve: (plane) => this.client.girthCurve(plane),
       girthCurveSampler: (samples) => this.client.girthCurveSampler(samples),
+    });
+    this.drape = new DrapeAction({
+      client: this.client,
+      fit: () => this.lastFit,
+      showFrame: (positions, normals) => this.viewer.setResult(positions, normals, null, 0),
+      showResult: (out, wall_ms) => this.showResult(out, wall_ms),
+      progress: (label, fraction) => this.panel.progress(label, fraction),
+      status: (line) => this.setStatus(this.status, line),
+      error: (message) => this.showError(message),
+      changed: () => this.changed(),
     });
     // Asked now, so that the worker answers as soon as the core is loaded.
     this.girths.loadCurves().catch(() => undefined);
@@ -320,6 +336,7 @@ export class App {
   }
 
   undo(): void {
+    if (this.drape.undo()) return;
     const cmd = this.history.undo();
     if (cmd) {
       this.telemetry.editReleased();
@@ -428,6 +445,7 @@ export class App {
   }
 
   cancel(): void {
+    if (this.drape.cancel()) return;
     this.scheduler.cancel();
   }
 

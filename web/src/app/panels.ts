@@ -62,6 +62,7 @@ function bindTopBar(app: App): void {
   byId('redo').addEventListener('click', () => app.redo());
   byId('fit').addEventListener('click', () => app.fit());
   byId('cancel').addEventListener('click', () => app.cancel());
+  byId('drape').addEventListener('click', () => void app.drape.start());
   byId('export-glb').addEventListener('click', () => app.export('glb'));
   byId('export-obj').addEventListener('click', () => app.export('obj'));
   const rigJoint = byId<HTMLSelectElement>('rig-joint'), rigAngle = byId<HTMLInputElement>('rig-angle');
@@ -375,13 +376,15 @@ function refresh(app: App): void {
   for (const t of TOOLS) byId(`tool-${t.name}`).setAttribute('aria-checked', String(app.tool === t.name));
   byId('tool-hint').textContent = TOOLS.find((t) => t.name === app.tool)!.hint;
   const undo = byId<HTMLButtonElement>('undo'), redo = byId<HTMLButtonElement>('redo');
-  undo.disabled = !app.history.canUndo;
+  const undoLabel = app.drape.canUndo ? 'Drape' : app.history.undoLabel;
+  undo.disabled = !undoLabel;
   redo.disabled = !app.history.canRedo;
-  undo.title = app.history.undoLabel ? `Undo: ${app.history.undoLabel} (Ctrl+Z)` : 'Nothing to undo';
+  undo.title = undoLabel ? `Undo: ${undoLabel} (Ctrl+Z)` : 'Nothing to undo';
   redo.title = app.history.redoLabel ? `Redo: ${app.history.redoLabel} (Ctrl+Shift+Z)` : 'Nothing to redo';
   const ready = !!app.work.body && !!app.work.garment;
   byId<HTMLButtonElement>('fit').disabled = !ready || app.runner.busy;
-  byId<HTMLButtonElement>('cancel').disabled = !app.runner.busy;
+  byId<HTMLButtonElement>('cancel').disabled = !app.runner.busy && !app.drape.running;
+  byId<HTMLButtonElement>('drape').disabled = !app.lastFit || app.runner.busy || app.drape.running;
   byId<HTMLButtonElement>('export-glb').disabled = !app.lastFit;
   byId<HTMLButtonElement>('export-obj').disabled = !app.lastFit;
   refreshRigTest(app);

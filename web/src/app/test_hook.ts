@@ -56,6 +56,8 @@ export interface HookState {
   inFlight: string[];
   autosaves: number;
   renders: number;
+  /** The Drape action: idle, running or draped (kept), and the frames its last drape drew. */
+  drape: { state: string; frames: number; fps: number };
 }
 
 export function installTestHook(app: App): void {
@@ -88,6 +90,7 @@ export function installTestHook(app: App): void {
         inFlight: app.client.inFlight,
         autosaves: app.autosave.saves,
         renders: app.viewer.renders,
+        drape: { state: app.drape.state, frames: app.drape.frames, fps: app.drape.fps },
       };
     },
     result: () => (app.lastFit ? Array.from(app.lastFit.positions) : null),

@@ -101,6 +101,21 @@ export interface DrapeReport {
   metrics_before: NonNullable<FitReport['metrics']>;
 }
 
+/** Where a drape stepped from outside stands (FitSession.drapeStep). */
+export interface DrapeFrame {
+  /** Garment positions now, in the input's vertex order. */
+  positions: Float64Array;
+  /** Steps since the drape started. */
+  steps: number;
+  /** At rest, or the session's step or time cap reached: nothing more to step. */
+  done: boolean;
+  atRest: boolean;
+  /** The largest vertex speed now (m/s). */
+  speed_m_s: number;
+  /** The longest step so far (ms). */
+  maxStep_ms: number;
+}
+
 export interface EmbeddedSkeleton {
   heads: Float64Array;
   tails: Float64Array;
@@ -352,6 +367,38 @@ export class FitSession {
     if (positions.length % 3 !== 0) throw new CoreError(STATUS.invalid_argument, 'positions length is not a multiple of 3');
     this.call((a) => this.m._gf_measure(this.handle, a.put(f64(positions)), positions.length / 3));
     return JSON.parse(this.m.UTF8ToString(this.m._gf_measured_json())) as NonNullable<FitReport['metrics']>;
+  }
+
+  /**
+   * Starts a drape of the fit (fitting first if needed), to step from outside: the app shows
+   * the garment settling. The options `drape_steps` and `drape_time_ms` cap it.
+   */
+  drapeStart(): void {
+    this.call(() => this.m._gf_drape_start(this.handle));
+  }
+
+  /** Steps the started drape: up to `steps` steps or `maxMs` ms, whichever comes first. */
+  drapeStep(steps: number, maxMs: number): DrapeFrame {
+    const n = this.m._gf_garment_vertex_count(this.handle);
+    let out!: DrapeFrame;
+    this.call((a) => {
+      const p = a.alloc(24 * Math.max(n, 0)), st = a.alloc(8 * 5);
+      const status = this.m._gf_drape_step(this.handle, Math.floor(steps), maxMs, p, n, st);
+      const s = a.getF64(st, 5);
+      out = { positions: a.getF64(p, 3 * n), steps: s[0], done: s[1] === 1, atRest: s[2] === 1, speed_m_s: s[3], maxStep_ms: s[4] };
+      return status;
+    });
+    return out;
+  }
+
+  /** Keeps the drape: its positions become the result (and the report's `drape`). */
+  drapeFinish(): void {
+    this.call(() => this.m._gf_drape_finish(this.handle));
+  }
+
+  /** Drops the drape (started or kept): the result is the fit again. */
+  drapeDiscard(): void {
+    this.call(() => this.m._gf_drape_discard(this.handle));
   }
 
   report(): FitReport {

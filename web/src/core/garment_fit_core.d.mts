@@ -37,6 +37,10 @@ export interface GarmentFitModule {
   _gf_distance_field_destroy(h: number): void;
   _gf_distance_field_query(h: number, P: number, np: number, cap: number, out: number): number;
   _gf_girth_curve_weights(ncontrol: number, nsamples: number, out: number): number;
+  _gf_drape_start(h: number): number;
+  _gf_drape_step(h: number, steps: number, maxMs: number, V: number, nv: number, state: number): number;
+  _gf_drape_finish(h: number): number;
+  _gf_drape_discard(h: number): number;
 }
 export interface ModuleOptions {
   wasmBinary?: ArrayBuffer | Uint8Array;

@@ -6,6 +6,7 @@ import type { FitReport, FitSession, GarmentFitCore, Stage } from '../core/core'
 import { vertexNormals } from '../io/normals';
 import type { MeshData } from '../io/types';
 import { errorReply, runStages } from '../core/run_stages';
+import { streamDrape } from './drape_stream';
 import { HeatDistances } from './heat_distances';
 import type { FitOutput, FitRequest, FitResponse } from './protocol';
 
@@ -21,6 +22,8 @@ class FitWorkerHost {
   private field: HeatDistances | null = null;
   private queue: Promise<void> = Promise.resolve();
   private pending = 0;
+  /** Ids of drape requests to stop (a drapeCancel may come before its drape starts). */
+  private readonly cancelledDrapes = new Set<number>();
 
   constructor(private readonly post: (r: FitResponse, transfer?: Transferable[]) => void) {
     this.core = loadCoreBrowser();
@@ -28,6 +31,12 @@ class FitWorkerHost {
   }
 
   receive(req: FitRequest): void {
+    if (req.op === 'drapeCancel') {
+      // Not queued: the drape it stops is the request being handled (or one queued).
+      this.cancelledDrapes.add(req.drape);
+      this.post({ id: req.id, kind: 'ok', value: null });
+      return;
+    }
     // Chained so that the first requests wait for the core to load, and order is kept.
     this.pending++;
     this.queue = this.queue.then(() => this.handle(req)).then(() => {
@@ -52,14 +61,14 @@ class FitWorkerHost {
     try {
       const s = await this.session;
       const transfer: Transferable[] = [];
-      const value = this.execute(s, await this.core, req, transfer);
+      const value = await this.execute(s, await this.core, req, transfer);
       this.post({ id: req.id, kind: 'ok', value }, transfer);
     } catch (e) {
       this.post({ id: req.id, kind: 'error', ...errorReply(e) });
     }
   }
 
-  private execute(s: FitSession, core: GarmentFitCore, req: FitRequest, transfer: Transferable[]): unknown {
+  private execute(s: FitSession, core: GarmentFitCore, req: FitRequest, transfer: Transferable[]): unknown | Promise<unknown> {
     switch (req.op) {
       case 'setBody':
         s.setBody(req.mesh);
@@ -115,6 +124,17 @@ class FitWorkerHost {
         transfer.push(w.buffer);
         return w;
       }
+      case 'drape':
+        return streamDrape(s, req.frameMs, this.garmentIndices, {
+          frame: (frame, t) => this.post({ id: req.id, kind: 'frame', frame }, t),
+          cancelled: () => this.cancelledDrapes.has(req.id),
+          output: (t0) => this.output(s, core, t0, transfer),
+        }).finally(() => this.cancelledDrapes.delete(req.id));
+      case 'drapeCancel':
+        return null;
+      case 'drapeDiscard':
+        s.drapeDiscard();
+        return null;
     }
   }
 
@@ -122,6 +142,13 @@ class FitWorkerHost {
     const t0 = performance.now();
     // One run() per stage, for progress.
     const { stages, total } = runStages(s, last, (stage, phase) => this.post({ id, kind: 'progress', stage, phase, ms: performance.now() - t0 }));
+    const out = this.output(s, core, t0, transfer);
+    out.report.timings_ms = { ...stages, total };
+    return out;
+  }
+
+  // The session's result as the page shows it: positions, normals, heat-map distances, report.
+  private output(s: FitSession, core: GarmentFitCore, t0: number, transfer: Transferable[]): FitOutput {
     const positions = s.result();
     const field = this.bodyField(core);
     const distance = field ? field.of(positions) : new Float32Array(positions.length / 3);
@@ -129,7 +156,6 @@ class FitWorkerHost {
     const normals = vertexNormals({ positions, indices: this.garmentIndices });
     transfer.push(positions.buffer, normals.buffer, distance.buffer);
     const report = s.report();
-    report.timings_ms = { ...stages, total };
     return { positions, normals, distance, distanceCap_m: DISTANCE_CAP_M, report, worker_ms: performance.now() - t0 };
   }
 

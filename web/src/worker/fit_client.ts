@@ -6,7 +6,7 @@ import { GIRTH_CONTROL_POINTS, type EmbeddedSkeleton, type FitReport, type Girth
 import { GirthCurveSampler } from '../core/girth_sampler';
 import type { BindPose } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
-import type { FitOutput, FitReplies, FitRequestBody, FitResponse } from './protocol';
+import type { DrapeFrameMessage, FitOutput, FitReplies, FitRequestBody, FitResponse } from './protocol';
 
 export type ProgressListener = (stage: Stage, phase: 'start' | 'end', ms: number) => void;
 
@@ -31,6 +31,7 @@ interface Pending {
   resolve: (v: unknown) => void;
   reject: (e: Error) => void;
   progress?: ProgressListener;
+  frame?: (f: DrapeFrameMessage) => void;
 }
 
 // The inputs that define the session, replayed in this order after a restart.
@@ -110,6 +111,26 @@ export class FitClient {
     return this.send({ op: 'skinWeights', body });
   }
 
+  /**
+   * Drapes the last fit live (worker/drape_stream.ts): `frame` gets the garment about every
+   * `frameMs`; resolves to the kept drape (now the session's result), or null once
+   * cancelDrape() stopped it. `started` gets the request's id, for cancelDrape().
+   */
+  drape(frame: (f: DrapeFrameMessage) => void, frameMs: number, started?: (id: number) => void): Promise<FitOutput | null> {
+    const id = this.nextId;
+    const reply = this.post({ op: 'drape', frameMs }, undefined, frame) as Promise<FitOutput | null>;
+    started?.(id);
+    return reply;
+  }
+  /** Stops the drape request `id`: it resolves to null, and the fit is the result again. */
+  cancelDrape(id: number): Promise<null> {
+    return this.send({ op: 'drapeCancel', drape: id });
+  }
+  /** Drops a kept drape: the session's result is the fit again. */
+  discardDrape(): Promise<null> {
+    return this.send({ op: 'drapeDiscard' });
+  }
+
   /** Girth curves as the core evaluates them, at `samples` points (core/girth_sampler.ts). */
   async girthCurveSampler(samples: number): Promise<GirthCurveSampler> {
     const weights = await this.send({ op: 'girthCurveWeights', controlPoints: GIRTH_CONTROL_POINTS, samples });
@@ -140,10 +161,10 @@ export class FitClient {
     return this.post(body, progress) as Promise<FitReplies[B['op']]>;
   }
 
-  private post(body: FitRequestBody, progress?: ProgressListener): Promise<unknown> {
+  private post(body: FitRequestBody, progress?: ProgressListener, frame?: (f: DrapeFrameMessage) => void): Promise<unknown> {
     const id = this.nextId++;
     return new Promise((resolve, reject) => {
-      this.pending.set(id, { op: body.op, resolve, reject, progress });
+      this.pending.set(id, { op: body.op, resolve, reject, progress, frame });
       // Inputs are cloned, not transferred: the mirror keeps them for a restart.
       this.worker.postMessage({ ...body, id });
     });
@@ -166,6 +187,10 @@ export class FitClient {
     if (!p) return;
     if (r.kind === 'progress') {
       p.progress?.(r.stage, r.phase, r.ms);
+      return;
+    }
+    if (r.kind === 'frame') {
+      p.frame?.(r.frame);
       return;
     }
     this.pending.delete(r.id);

@@ -23,7 +23,17 @@ export type FitRequestBody =
   /** Skin weights of the last fit from the body's (for a rigged export). */
   | { op: 'skinWeights'; body: SkinWeights }
   /** The core's weights for drawing and measuring girth curves (core/girth_sampler.ts). */
-  | { op: 'girthCurveWeights'; controlPoints: number; samples: number };
+  | { op: 'girthCurveWeights'; controlPoints: number; samples: number }
+  /**
+   * Drapes the fit live: sends a frame message about every `frameMs` until the garment is at
+   * rest or a cap, then keeps the drape as the result and replies with it (metrics after the
+   * drape); replies null when a drapeCancel stopped it (the fit is the result again).
+   */
+  | { op: 'drape'; frameMs: number }
+  /** Stops the drape request `drape`; answered at once, not after the requests queued before it. */
+  | { op: 'drapeCancel'; drape: number }
+  /** Drops a kept drape: the session's result is the fit again. */
+  | { op: 'drapeDiscard' };
 
 export type FitRequest = FitRequestBody & { id: number };
 
@@ -38,6 +48,20 @@ export interface FitOutput {
   report: FitReport;
   /** Wall time of this request inside the worker (ms). */
   worker_ms: number;
+}
+
+/** One frame of a live drape: the garment now (normals for display) and where the drape stands. */
+export interface DrapeFrameMessage {
+  positions: Float64Array;
+  normals: Float32Array;
+  steps: number;
+  atRest: boolean;
+  /** The largest vertex speed now (m/s). */
+  speed_m_s: number;
+  /** The longest step so far (ms). */
+  maxStep_ms: number;
+  /** Since the drape began, in the worker (ms). */
+  elapsed_ms: number;
 }
 
 /** The value each request resolves to. */
@@ -57,9 +81,13 @@ export interface FitReplies {
   run: null;
   skinWeights: SkinWeights;
   girthCurveWeights: Float64Array;
+  drape: FitOutput | null;
+  drapeCancel: null;
+  drapeDiscard: null;
 }
 
 export type FitResponse =
   | { id: number; kind: 'ok'; value: unknown }
   | { id: number; kind: 'error'; message: string; status: string }
-  | { id: number; kind: 'progress'; stage: Stage; phase: 'start' | 'end'; ms: number };
+  | { id: number; kind: 'progress'; stage: Stage; phase: 'start' | 'end'; ms: number }
+  | { id: number; kind: 'frame'; frame: DrapeFrameMessage };
