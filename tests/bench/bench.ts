@@ -192,11 +192,12 @@ async function main() {
 // The drape after the fit (drape.h): the 4.4k-vertex procedural garment on the 26k-vertex body,
 // carried by a band of the body under its top (the procedural skeleton has no landmarks for
 // default regions), and the named real cases with their default regions. One run each (a drape
-// is seconds, not milliseconds): steps to rest, time, the slowest step, crossings.
+// is seconds, not milliseconds): steps to rest, time, the slowest step, crossings, and the frames
+// per second the app's live drape would get from the core (positions read after every 40 ms).
 function benchDrape(core: GarmentFitCore, cases: Case[]): void {
   console.log('\ndrape after the fit (one run each; ms)\n');
-  console.log('| case | steps | at rest | drape ms | ms per step | precompute ms | slowest step ms | solve / contact / body edges / self guard ms | residual speed m/s | body crossings before → after | new self-crossings before → after |');
-  console.log('|---|---|---|---|---|---|---|---|---|---|---|');
+  console.log('| case | steps | at rest | drape ms | ms per step | precompute ms | slowest step ms | solve / contact / body edges / self guard ms | residual speed m/s | body crossings before → after | new self-crossings before → after | live frames/s |');
+  console.log('|---|---|---|---|---|---|---|---|---|---|---|---|');
   for (const c of cases.filter((k) => k.name.startsWith('procedural G4.4k') || !k.name.startsWith('procedural'))) {
     const s = fresh(core, c);
     if (c.name.startsWith('procedural')) {
@@ -205,13 +206,20 @@ function benchDrape(core: GarmentFitCore, cases: Case[]): void {
       s.setRegions(t);
     }
     s.run('adjust');
-    s.setOption('drape', 1);
+    // Stepped as the app's live drape does (worker/drape_stream.ts): slices of 40 ms, a frame
+    // of positions read after each; then kept, as option `drape` would.
+    s.drapeStart();
+    const t0 = performance.now();
+    let frames = 0;
+    for (let done = false; !done; frames++) done = s.drapeStep(1000, 40).done;
+    const fps = (1000 * frames) / (performance.now() - t0);
+    s.drapeFinish();
     s.run('metrics');
     const d = s.report().drape!;
     s.dispose();
     const phases = [d.solve_ms, d.contact_ms, d.body_guard_ms, d.self_guard_ms].map((v) => (v ?? 0).toFixed(0)).join(' / ');
     console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${(d.ms / Math.max(1, d.steps)).toFixed(1)} | ${d.precompute_ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${phases} | ` +
-      `${d.residual_speed_m_s.toFixed(4)} | ${d.body_crossing_edges_before} → ${d.body_crossing_edges_after} | ${d.self_crossing_edges_before} → ${d.self_crossing_edges_after} |`);
+      `${d.residual_speed_m_s.toFixed(4)} | ${d.body_crossing_edges_before} → ${d.body_crossing_edges_after} | ${d.self_crossing_edges_before} → ${d.self_crossing_edges_after} | ${fps.toFixed(1)} |`);
   }
 }
 

@@ -350,5 +350,24 @@ TEST(Drape, ClothFallsFreelyFarFromTheBodyAndLandsWithNothingInside) {
   EXPECT_LT(X(k * k - 1, 1), X((k / 2) * k + k / 2, 1) - 0.02);
 }
 
+// The damping grows only where the energy stalls after the fall (DrapeOptions::damping_growth):
+// a cloth falling freely falls exactly as with constant damping.
+TEST(Drape, AdaptiveDampingLeavesAFreeFallAlone) {
+  const TriMesh cloth = square_cloth(0.4, 8, 1.0);
+  MatX3 fall[2];
+  for (const int adaptive : {0, 1}) {
+    DrapeOptions o;
+    o.damping_growth = adaptive ? 0.05 : 0.0;
+    o.max_step_motion_m = 1;   // nothing to tunnel through
+    Drape d;
+    d.precompute(cloth, VecX(), nullptr, o);
+    d.start(cloth.V);
+    for (int s = 0; s < 30; ++s) d.step();
+    fall[adaptive] = d.positions();
+  }
+  EXPECT_LT(fall[0].col(1).maxCoeff(), 1.0 - 0.3);   // it fell (about 0.5 m in 1 s, less the damping)
+  EXPECT_LT((fall[0] - fall[1]).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 }  // namespace
 }  // namespace gf

@@ -39,6 +39,11 @@ struct DrapeOptions {
   double pin_stiffness = 50;           // N/m per unit pin weight, times the vertex's area / mean area
   double gravity_m_s2 = 9.81;
   double damping = 0.05;               // share of the velocity removed per step (air, internal)
+  // While the kinetic energy stops falling after the fall (below half its peak: folds jittering
+  // against the body and the crossing guards instead of settling), the damping grows by this much per step, up to max_damping;
+  // it falls back as soon as the energy falls again. 0: constant damping.
+  double damping_growth = 0.05;
+  double max_damping = 0.6;
   double friction = 0.4;               // Coulomb coefficient against the obstacle
   double thickness_m = 0.002;          // the cloth keeps this far off the obstacle
   double max_step_motion_m = 0.004;    // per vertex and step (the guard against tunnelling)
@@ -141,6 +146,8 @@ class Drape {
   // less every move since): vertices and edges far from it skip the contact and crossing tests.
   VecX clearance_;
   int calm_steps_ = 0;
+  double damping_now_ = 0;      // the damping of the next step (adaptive: see damping_growth)
+  double last_kinetic_j_ = 0, peak_kinetic_j_ = 0;
   DrapeReport report_;
 };
 
