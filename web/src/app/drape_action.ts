@@ -2,7 +2,7 @@
 // frames the worker streams (worker/drape_stream.ts), with progress and Cancel. The kept drape
 // becomes the result on screen and in the core (the export takes it); Undo brings the fit
 // back. Any new fit (an edit, Fit) drops the drape: it was of the fit before.
-import type { FitClient } from '../worker/fit_client';
+import { CancelledError, type FitClient } from '../worker/fit_client';
 import type { DrapeFrameMessage, FitOutput } from '../worker/protocol';
 
 /** Time the worker steps between two frames (ms): at most ~66 ms keeps 15 frames a second. */
@@ -76,6 +76,11 @@ export class DrapeAction {
       this.host.status(d ? `Draped in ${d.steps} steps (${(d.ms / 1000).toFixed(1)} s, ${this.fps.toFixed(0)} frames/s)${d.at_rest ? ', at rest' : `, stopped at a cap (still moving ${(100 * d.residual_speed_m_s).toFixed(1)} cm/s)`}. Undo returns to the fit.` : 'Draped.');
     } catch (e) {
       if (this.request !== id || this.state !== 'running') return;
+      // The worker was restarted under it (a fit cancelled the hard way): the fit comes back.
+      if (e instanceof CancelledError) {
+        this.back('Drape cancelled: the fit is back.');
+        return;
+      }
       this.back(null);
       this.host.error(`The drape failed: ${e instanceof Error ? e.message : String(e)}`);
     } finally {
