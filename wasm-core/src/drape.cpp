@@ -387,6 +387,7 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
   std::vector<char> moved(n, 0);
   for (int i = 0; i < n; ++i) moved[i] = (x.row(i) - prev.row(i)).squaredNorm() > 0;
   int taken_back = 0;
+  bool self_phase = false;   // reverts now are the self-crossing guard's
   // Vertices changed since the last self-crossing check: only pairs of faces touching them can
   // cross differently from what that check found.
   std::vector<char> dirty(n, 0);
@@ -397,6 +398,7 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
     moved[v] = 0;
     dirty[v] = 1;
     ++taken_back;
+    if (self_phase) ++report_.moves_taken_back_self;
     changed.push_back(v);
   };
   // Edges to check: every edge with a moved end, first; then those of vertices taken back.
@@ -449,8 +451,16 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
         const double half = 0.5 * (x.row(a) - x.row(b)).norm();
         if (std::min(clearance_[a], clearance_[b]) > half + 1e-4) continue;
         if (edge_crosses_obstacle(x.row(a), x.row(b))) {
-          revert(a, changed);
-          revert(b, changed);
+          // One end taken back, where that clears the edge (the other end keeps its move: a
+          // cloth stopped whole at every touch jams and crumples), else both.
+          if (moved[a] && !edge_crosses_obstacle(prev.row(a), x.row(b))) {
+            revert(a, changed);
+          } else if (moved[b] && !edge_crosses_obstacle(x.row(a), prev.row(b))) {
+            revert(b, changed);
+          } else {
+            revert(a, changed);
+            revert(b, changed);
+          }
         }
       }
       check.clear();
@@ -464,12 +474,14 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
     if (first_check && !any_moved_face()) break;
     const std::vector<EdgeCrossing> fresh = check_self();
     changed.clear();
+    self_phase = true;
     for (const EdgeCrossing& c : fresh) {
       if (self_now_.count({c.a * n + c.b, c.triangle})) continue;
       revert(c.a, changed);
       revert(c.b, changed);
       for (int k = 0; k < 3; ++k) revert(F_(c.triangle, k), changed);
     }
+    self_phase = false;
     report_.self_guard_ms += ms_since(t_self);
     if (changed.empty()) break;
     for (const int v : changed)

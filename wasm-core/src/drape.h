@@ -69,6 +69,7 @@ struct DrapeReport {
   int self_crossing_edges_before = 0, self_crossing_edges_after = 0;   // new against the rest
   int vertices_inside_before = 0, vertices_inside_after = 0;
   int moves_taken_back = 0;            // vertex moves undone by the crossing guards, all steps
+  int moves_taken_back_self = 0;       // ... of which by the self-crossing guard
   // Where the steps' time went (ms, all steps): the local/global solve, the contact with the
   // obstacle, the body-crossing edge tests, the cloth self-crossing guard.
   double solve_ms = 0, contact_ms = 0, body_guard_ms = 0, self_guard_ms = 0;

@@ -51,6 +51,7 @@ void append_drape_json(std::ostringstream& out, const FitReportParts& parts) {
       << ",\"vertices_inside_before\":" << d.vertices_inside_before
       << ",\"vertices_inside_after\":" << d.vertices_inside_after
       << ",\"moves_taken_back\":" << d.moves_taken_back
+      << ",\"moves_taken_back_self\":" << d.moves_taken_back_self
       << ",\"solve_ms\":" << d.solve_ms << ",\"contact_ms\":" << d.contact_ms
       << ",\"body_guard_ms\":" << d.body_guard_ms << ",\"self_guard_ms\":" << d.self_guard_ms
       << ",\"factor_nonzeros\":" << d.factor_nonzeros

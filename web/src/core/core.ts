@@ -89,6 +89,8 @@ export interface DrapeReport {
   vertices_inside_before: number;
   vertices_inside_after: number;
   moves_taken_back: number;
+  /** Of moves_taken_back, those the self-crossing guard took back (the rest: the body's). */
+  moves_taken_back_self: number;
   /** Where the steps' time went (ms, all steps): local/global solve, contact, body-crossing edge tests, self-crossing guard. */
   solve_ms: number;
   contact_ms: number;
