@@ -5,6 +5,7 @@
 // with the base skeleton). One set per body the garments were made on.
 //   --targets a,b    the bodies fitted onto (default female_average,male_muscular,female_short)
 //   --sources a,b    the bodies the garments were made on (default: all with references)
+//   --skeleton-only  only the automatic skeleton and its joint errors, no fits (fast)
 //   --core-dir D     another build of the core: D/garment_fit_core.{mjs,wasm} (e.g. the method
 //                    before this one, for a before/after)
 // Per set: fits within the eval's bounds (inside and poking <= 0.5%, <= 5 local flips), the
@@ -37,6 +38,24 @@ interface Row {
   joints_covered?: number;
   joint_median_cm?: number;
   joints_within_3cm?: number;
+  // Per joint group (jointGroup): [covered, within 3 cm].
+  groups?: Record<string, [number, number]>;
+  // Per joint group: the mean signed error (cm) outwards (|x|), up (y) and forwards (z).
+  bias?: Record<string, [number, number, number]>;
+}
+
+// The group of a joint of the MakeHuman rig, by its name: where the errors come from.
+const GROUPS = ['torso', 'neck', 'shoulder', 'elbow', 'wrist', 'hip', 'knee', 'ankle', 'other'] as const;
+function jointGroup(name: string): string {
+  if (/^(root|pelvis|spine|breast)/.test(name)) return 'torso';
+  if (/^(neck|clavicle|head)/.test(name)) return 'neck';
+  if (/^(shoulder|upperarm01)/.test(name)) return 'shoulder';
+  if (/^(upperarm02|lowerarm01)/.test(name)) return 'elbow';
+  if (/^(lowerarm02|wrist)/.test(name)) return 'wrist';
+  if (/^upperleg/.test(name)) return 'hip';
+  if (/^lowerleg01/.test(name)) return 'knee';
+  if (/^(lowerleg02|foot)/.test(name)) return 'ankle';
+  return 'other';
 }
 
 const median = (xs: number[]) => {
@@ -50,13 +69,27 @@ function meanDistance(a: Float64Array, b: Float64Array): number {
   return sum / (a.length / 3);
 }
 
-// Distances (m) of the found joints to the true ones, for the joints marked covered.
-function jointErrors(found: Float64Array, covered: Uint8Array, truth: SkeletonData): number[] {
-  const out: number[] = [];
-  if (truth.heads.length !== found.length) return out;
-  for (let j = 0; j < covered.length; j++)
-    if (covered[j]) out.push(Math.hypot(found[3 * j] - truth.heads[3 * j], found[3 * j + 1] - truth.heads[3 * j + 1], found[3 * j + 2] - truth.heads[3 * j + 2]));
-  return out;
+// Distances (m) of the found joints to the true ones, for the joints marked covered, and per
+// joint group the covered count and how many are within the bound.
+function jointErrors(found: Float64Array, covered: Uint8Array, truth: SkeletonData) {
+  const errors: number[] = [];
+  const groups: Record<string, [number, number]> = {};
+  const bias: Record<string, [number, number, number]> = {};
+  if (truth.heads.length !== found.length) return { errors, groups, bias };
+  for (let j = 0; j < covered.length; j++) {
+    if (!covered[j]) continue;
+    const e = Math.hypot(found[3 * j] - truth.heads[3 * j], found[3 * j + 1] - truth.heads[3 * j + 1], found[3 * j + 2] - truth.heads[3 * j + 2]);
+    errors.push(e);
+    const g = (groups[jointGroup(truth.names[j])] ??= [0, 0]);
+    g[0]++;
+    if (e <= JOINT_BOUND_M) g[1]++;
+    const b = (bias[jointGroup(truth.names[j])] ??= [0, 0, 0]);
+    b[0] += Math.abs(found[3 * j]) - Math.abs(truth.heads[3 * j]);
+    b[1] += found[3 * j + 1] - truth.heads[3 * j + 1];
+    b[2] += found[3 * j + 2] - truth.heads[3 * j + 2];
+  }
+  for (const [g, b] of Object.entries(bias)) bias[g] = b.map((v) => +((100 * v) / groups[g][0]).toFixed(1)) as [number, number, number];
+  return { errors, groups, bias };
 }
 
 async function loadCoreFrom(dir: string): Promise<GarmentFitCore> {
@@ -68,6 +101,7 @@ export async function evalReferenceSets(data: string, garments: string[], option
   const targets = option('targets')?.split(',') ?? TARGETS;
   const sources = option('sources')?.split(',') ?? [...SHAPES, ...POSES];
   const dir = option('core-dir');
+  const skeletonOnly = process.argv.includes('--skeleton-only');
   const core = dir ? await loadCoreFrom(dir) : await loadCoreNode();
   const readSkeleton = (b: string) => parseSkeletonJson(readFileSync(join(data, `bodies/${b}.skeleton.json`), 'utf8'), `${b}.skeleton.json`);
   const readMesh = (file: string): MeshData => parseObj(readFileSync(file), file);
@@ -81,7 +115,7 @@ export async function evalReferenceSets(data: string, garments: string[], option
     for (const g of garments) {
       // The same garment fitted from the base body, with the base body's skeleton.
       let baseFit: Float64Array | undefined;
-      try {
+      if (!skeletonOnly) try {
         session.setGarment(readMesh(join(data, `garments/${g}.obj`)));
         session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
         session.run('metrics');
@@ -96,17 +130,26 @@ export async function evalReferenceSets(data: string, garments: string[], option
         try {
           session.setGarment(readMesh(file));
           const found = session.autoGarmentSkeleton();
+          const { errors, groups, bias } = jointErrors(found.heads, found.constrained, readSkeleton(source));
+          const joints = {
+            joints_covered: errors.length,
+            joint_median_cm: +(100 * median(errors)).toFixed(2),
+            joints_within_3cm: errors.filter((e) => e <= JOINT_BOUND_M).length,
+            groups,
+            bias,
+          };
+          if (skeletonOnly) {
+            rows.push({ set, garment: g, target, ...joints });
+            continue;
+          }
           session.run('metrics');
           const m = session.report().metrics!;
-          const errors = jointErrors(found.heads, found.constrained, readSkeleton(source));
           const fitted = session.result();
           const row: Row = {
             set, garment: g, target,
             inside: m.garment_inside_body, poking: m.body_poking_through, local_flips: m.flipped_faces_local,
             pass: m.garment_inside_body <= 0.005 && m.body_poking_through <= 0.005 && m.flipped_faces_local <= 5,
-            joints_covered: errors.length,
-            joint_median_cm: +(100 * median(errors)).toFixed(2),
-            joints_within_3cm: errors.filter((e) => e <= JOINT_BOUND_M).length,
+            ...joints,
           };
           if (baseFit && baseFit.length === fitted.length) row.to_base_fit_mm = +(1000 * meanDistance(fitted, baseFit)).toFixed(1);
           rows.push(row);
@@ -140,4 +183,37 @@ function summarize(rows: Row[]) {
   };
   for (const s of sets) line(s, rows.filter((r) => r.set === s));
   line('all', rows);
+  console.log('\n| set | ' + GROUPS.map((g) => `${g} within 3 cm`).join(' | ') + ' |');
+  console.log('|---|' + GROUPS.map(() => '---|').join(''));
+  const groupLine = (name: string, rs: Row[]) => {
+    const cells = GROUPS.map((g) => {
+      let covered = 0, within = 0;
+      for (const r of rs) {
+        const c = r.groups?.[g];
+        if (c) covered += c[0], within += c[1];
+      }
+      return covered ? `${((100 * within) / covered).toFixed(0)}% of ${covered}` : '-';
+    });
+    console.log(`| ${name} | ${cells.join(' | ')} |`);
+  };
+  for (const s of sets) groupLine(s, rows.filter((r) => r.set === s));
+  groupLine('all', rows);
+  console.log('\n| set | ' + GROUPS.map((g) => `${g} bias out/up/fwd cm`).join(' | ') + ' |');
+  console.log('|---|' + GROUPS.map(() => '---|').join(''));
+  const biasLine = (name: string, rs: Row[]) => {
+    const cells = GROUPS.map((g) => {
+      const sum = [0, 0, 0];
+      let n = 0;
+      for (const r of rs) {
+        const b = r.bias?.[g], c = r.groups?.[g];
+        if (!b || !c) continue;
+        for (let k = 0; k < 3; k++) sum[k] += b[k] * c[0];
+        n += c[0];
+      }
+      return n ? sum.map((v) => (v / n).toFixed(1)).join('/') : '-';
+    });
+    console.log(`| ${name} | ${cells.join(' | ')} |`);
+  };
+  for (const s of sets) biasLine(s, rows.filter((r) => r.set === s));
+  biasLine('all', rows);
 }

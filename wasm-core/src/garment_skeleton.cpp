@@ -6,6 +6,7 @@
 #include <limits>
 #include <string>
 
+#include "garment_proportions.h"
 #include "skeleton_tree.h"
 
 namespace gf {
@@ -414,6 +415,60 @@ void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const
                   "a skeleton in; give its skeleton by hand");
 }
 
+// The body skeleton scaled to the proportions of the body the garment was made on
+// (garment_proportions.h): its height, and its legs against its torso. Unchanged without the
+// body's inside test or when the skeleton's legs are not found.
+Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside) {
+  if (!body_inside || s.size() == 0 || garment.V.rows() == 0) return s;
+  // A malformed skeleton is left to auto_garment_skeleton, which says what is wrong with it.
+  if (s.head.rows() != s.size() || s.tail.rows() != s.size() || !s.head.allFinite() ||
+      !s.tail.allFinite())
+    return s;
+  for (int b = 0; b < s.size(); ++b)
+    if (s.parent[size_t(b)] >= b || s.parent[size_t(b)] < -1) return s;
+  Vec3 feet = Vec3::Zero();
+  double floor_y = std::numeric_limits<double>::infinity();
+  for (int b = 0; b < s.size(); ++b) {
+    feet += 0.5 * (s.head.row(b) + s.tail.row(b)).transpose();
+    floor_y = std::min({floor_y, s.head(b, 1), s.tail(b, 1)});
+  }
+  feet /= double(s.size());
+  feet.y() = floor_y;
+  const double height = garment_body_height(garment, *body_inside, feet);
+  const Parts parts = find_parts(s);
+  double hips_y = 0;
+  int legs = 0;
+  for (const Limb& limb : parts.limbs)
+    if (limb.leg) hips_y += s.head(limb.chain.front(), 1), ++legs;
+  BodyProportions proportions;
+  proportions.feet = feet;
+  proportions.legs = proportions.torso = height;
+  if (legs > 0) {
+    proportions = fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height);
+  } else {
+    proportions.hips_y = floor_y;  // all above the "hips": one scale about the feet
+  }
+  Skeleton out = scale_skeleton(s, proportions);
+  // The arms keep the one height scale's length (a torso longer than this body's need not
+  // come with longer arms); they hang from the shoulders where the torso put them.
+  const double arm_scale = height / proportions.torso;
+  for (const Limb& limb : parts.limbs) {
+    if (limb.leg || std::abs(arm_scale - 1) < 1e-9) continue;
+    const int root = limb.chain.front();
+    const Vec3 pivot = out.head.row(root).transpose();
+    std::vector<char> in(size_t(s.size()), 0);
+    in[size_t(root)] = 1;
+    for (int b = root + 1; b < s.size(); ++b)
+      if (s.parent[size_t(b)] >= 0 && in[size_t(s.parent[size_t(b)])]) in[size_t(b)] = 1;
+    for (int b = root; b < s.size(); ++b) {
+      if (!in[size_t(b)]) continue;
+      out.head.row(b) = (pivot + arm_scale * (out.head.row(b).transpose() - pivot)).transpose();
+      out.tail.row(b) = (pivot + arm_scale * (out.tail.row(b).transpose() - pivot)).transpose();
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<double> joint_confidence(const TriangleBvh& bvh, const Skeleton& s) {
@@ -446,12 +501,13 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
     throw Error(Status::degenerate_input, "the garment has no faces");
   // The torso: height, sideways centring and the front-view embedding. When not one joint lies
   // inside the garment from the front, the limbs below may still find it.
+  const Skeleton scaled = made_for(garment, body_skeleton, body_inside);
   Embedding out;
   try {
-    out = auto_garment_skeleton(garment, garment_bvh, body_skeleton, body_inside);
+    out = auto_garment_skeleton(garment, garment_bvh, scaled, nullptr);
   } catch (const Error& e) {
     if (e.status != Status::no_overlap) throw;
-    out.skeleton = body_skeleton;
+    out.skeleton = scaled;
   }
   const Parts parts = find_parts(out.skeleton);
   const LimbFitter fitter(garment_bvh, parts.mid_x);

@@ -1,0 +1,35 @@
+// The proportions of the body a garment was made for: the target body at rest, scaled about its
+// feet along its height with one scale for the legs and another for the torso above the hips
+// (bodies differ in leg to torso ratio, not only in height), fitted so that it fills the garment.
+#pragma once
+#include "inside_test.h"
+#include "types.h"
+
+namespace gf {
+
+// y' = feet.y + legs (y - feet.y) below the hips, hips' + torso (y - hips.y) above them; x and z
+// scale by `torso` about the feet (the torso's width follows its size).
+struct BodyProportions {
+  double legs = 1;    // scale of the height from the feet up to the hips
+  double torso = 1;   // scale of everything above the hips, and of widths and depths
+  Vec3 feet = Vec3::Zero();
+  double hips_y = 0;  // height of the hip joints on the body at rest
+
+  Vec3 apply(const Vec3& p) const;
+  // The body point that apply() takes to p.
+  Vec3 invert(const Vec3& p) const;
+};
+
+// Fits BodyProportions (each scale in [0.75, 1.3]) to the garment: the scaled body (at its best
+// girth across, a nuisance: garments are loose or tight) with the garment's vertices close
+// outside it and none inside. Starts from one height scale for both (start_scale) and keeps the
+// two scales only when they fit clearly better than it.
+// @param[in] feet    the body's feet: mean x and z of its joints, y of the lowest
+// @param[in] hips_y  height of the body's hip joints (the top of the legs)
+BodyProportions fit_body_proportions(const TriMesh& garment, const InsideTest& body_inside,
+                                     const Vec3& feet, double hips_y, double start_scale);
+
+// The skeleton with every head and tail moved by proportions.apply.
+Skeleton scale_skeleton(const Skeleton& s, const BodyProportions& proportions);
+
+}  // namespace gf
