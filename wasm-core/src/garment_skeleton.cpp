@@ -504,7 +504,8 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   const Skeleton scaled = made_for(garment, body_skeleton, body_inside);
   Embedding out;
   try {
-    out = auto_garment_skeleton(garment, garment_bvh, scaled, nullptr);
+    // Scaled to the garment's body already when the body was given: centring only.
+    out = auto_garment_skeleton(garment, garment_bvh, scaled, nullptr, body_inside == nullptr);
   } catch (const Error& e) {
     if (e.status != Status::no_overlap) throw;
     out.skeleton = scaled;

@@ -410,7 +410,8 @@ double garment_body_height(const TriMesh& garment, const InsideTest& body_inside
 }
 
 Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                                const Skeleton& input_skeleton, const InsideTest* body_inside) {
+                                const Skeleton& input_skeleton, const InsideTest* body_inside,
+                                bool fit_scale) {
   check_skeleton(input_skeleton, "body skeleton");
   Skeleton body_skeleton = input_skeleton;
   if (body_inside && input_skeleton.size() > 0 && garment.V.rows() > 0) {
@@ -531,7 +532,7 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
       sxc += (q->x - mx) * (q->target - mc);
     }
     // A scale needs samples spread sideways (sleeves or legs), not only the spine.
-    const bool spread = sxx > double(use.size()) * 0.05 * 0.05;
+    const bool spread = fit_scale && sxx > double(use.size()) * 0.05 * 0.05;
     const double ns = spread ? std::clamp(sxc / sxx, 0.85, 1.2) : 1.0;
     const double nt = std::clamp(mc - mx, -0.05, 0.05);
     const bool converged = std::abs(ns - s) * height < 5e-4 && std::abs(nt - t) < 5e-4;

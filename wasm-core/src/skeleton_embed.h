@@ -53,10 +53,11 @@ Embedding embed_skeleton(const TriangleBvh& garment_bvh, const Skeleton& guess,
 //       front-view line passes through G move to the centre of G's horizontal cross-section
 //       around them. That fit is kept only when those joints are clearly off-centre (> 2 cm
 //       rms) and it halves that. The embedding then keeps the depth of joints that lie inside
-//       G, and only those are constrained.
+//       G, and only those are constrained. With fit_scale false, only the sideways shift is
+//       fitted (the caller has already scaled the copy to the garment's body).
 Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
                                 const Skeleton& body_skeleton,
-                                const InsideTest* body_inside = nullptr);
+                                const InsideTest* body_inside = nullptr, bool fit_scale = true);
 
 // Height scale about the point `feet` of the body the garment was made on, relative to this
 // body (see auto_garment_skeleton); 1 when no other height clearly fits better.
