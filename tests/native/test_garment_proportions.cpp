@@ -27,9 +27,10 @@ TriMesh body() {
                           ellipsoid({0.18, 0.3, 0.12}, {0, kHips + 0.3, 0}));
 }
 
-// A top around the torso of a body whose torso is `torso` times as long, 1.5 cm off it.
+// A top around the torso of a body whose torso is `torso` times as long, 1.5 cm off it
+// sideways, from its hips to its neck.
 TriMesh top(double torso) {
-  return ellipsoid({0.195, 0.3 * torso + 0.015, 0.135}, {0, kHips + 0.3 * torso, 0});
+  return ellipsoid({0.195, 0.3 * torso, 0.135}, {0, kHips + 0.3 * torso, 0});
 }
 
 TEST(GarmentProportions, ALongerTorsoIsFoundWhereTheLegsStay) {
