@@ -80,13 +80,13 @@ class ProportionCost {
 Vec3 BodyProportions::apply(const Vec3& p) const {
   const double hips = feet.y() + legs * (hips_y - feet.y());
   const double y = p.y() < hips_y ? feet.y() + legs * (p.y() - feet.y()) : hips + torso * (p.y() - hips_y);
-  return Vec3(feet.x() + torso * (p.x() - feet.x()), y, feet.z() + torso * (p.z() - feet.z()));
+  return Vec3(feet.x() + width * (p.x() - feet.x()), y, feet.z() + width * (p.z() - feet.z()));
 }
 
 Vec3 BodyProportions::invert(const Vec3& p) const {
   const double hips = feet.y() + legs * (hips_y - feet.y());
   const double y = p.y() < hips ? feet.y() + (p.y() - feet.y()) / legs : hips_y + (p.y() - hips) / torso;
-  return Vec3(feet.x() + (p.x() - feet.x()) / torso, y, feet.z() + (p.z() - feet.z()) / torso);
+  return Vec3(feet.x() + (p.x() - feet.x()) / width, y, feet.z() + (p.z() - feet.z()) / width);
 }
 
 BodyProportions fit_body_proportions(const TriMesh& garment, const InsideTest& body_inside,
@@ -94,7 +94,7 @@ BodyProportions fit_body_proportions(const TriMesh& garment, const InsideTest& b
   BodyProportions out;
   out.feet = feet;
   out.hips_y = hips_y;
-  out.legs = out.torso = start_scale;
+  out.legs = out.torso = out.width = start_scale;
   if (garment.V.rows() == 0 || !(hips_y > feet.y())) return out;
   const double hips = out.apply(Vec3(feet.x(), hips_y, feet.z())).y();
   if ((garment.V.col(1).array() > hips).cast<double>().mean() < kTopShare) return out;

@@ -8,10 +8,11 @@
 namespace gf {
 
 // y' = feet.y + legs (y - feet.y) below the hips, hips' + torso (y - hips.y) above them; x and z
-// scale by `torso` about the feet (the torso's width follows its size).
+// scale by `width` about the feet (the one height scale: a longer torso need not be wider).
 struct BodyProportions {
   double legs = 1;    // scale of the height from the feet up to the hips
-  double torso = 1;   // scale of everything above the hips, and of widths and depths
+  double torso = 1;   // scale of the height above the hips
+  double width = 1;   // scale of widths and depths
   Vec3 feet = Vec3::Zero();
   double hips_y = 0;  // height of the hip joints on the body at rest
 

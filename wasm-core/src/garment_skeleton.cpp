@@ -442,15 +442,16 @@ Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* b
     if (limb.leg) hips_y += s.head(limb.chain.front(), 1), ++legs;
   BodyProportions proportions;
   proportions.feet = feet;
-  proportions.legs = proportions.torso = height;
+  proportions.legs = proportions.torso = proportions.width = height;
   if (legs > 0) {
     proportions = fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height);
   } else {
     proportions.hips_y = floor_y;  // all above the "hips": one scale about the feet
   }
   Skeleton out = scale_skeleton(s, proportions);
-  // The arms keep the one height scale's length (a torso longer than this body's need not
-  // come with longer arms); they hang from the shoulders where the torso put them.
+  // The arms keep the one height scale's shape (a torso longer than this body's need not come
+  // with longer arms): their heights below the shoulders, where the torso put them, are
+  // scaled back from the torso's scale to the one scale (widths already are the one scale's).
   const double arm_scale = height / proportions.torso;
   for (const Limb& limb : parts.limbs) {
     if (limb.leg || std::abs(arm_scale - 1) < 1e-9) continue;
@@ -462,8 +463,8 @@ Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* b
       if (s.parent[size_t(b)] >= 0 && in[size_t(s.parent[size_t(b)])]) in[size_t(b)] = 1;
     for (int b = root; b < s.size(); ++b) {
       if (!in[size_t(b)]) continue;
-      out.head.row(b) = (pivot + arm_scale * (out.head.row(b).transpose() - pivot)).transpose();
-      out.tail.row(b) = (pivot + arm_scale * (out.tail.row(b).transpose() - pivot)).transpose();
+      out.head(b, 1) = pivot.y() + arm_scale * (out.head(b, 1) - pivot.y());
+      out.tail(b, 1) = pivot.y() + arm_scale * (out.tail(b, 1) - pivot.y());
     }
   }
   return out;
