@@ -416,9 +416,12 @@ void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const
 }
 
 // The body skeleton scaled to the proportions of the body the garment was made on
-// (garment_proportions.h): its height, and its legs against its torso. Unchanged without the
-// body's inside test or when the skeleton's legs are not found.
-Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside) {
+// (garment_proportions.h): its height, and its legs against its torso; `scaled` says whether it
+// was. Unchanged without the body's inside test or when the skeleton's arms and legs are not
+// found (a spine alone: auto_garment_skeleton scales it as before).
+Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside,
+                  bool& scaled) {
+  scaled = false;
   if (!body_inside || s.size() == 0 || garment.V.rows() == 0) return s;
   // A malformed skeleton is left to auto_garment_skeleton, which says what is wrong with it.
   if (s.head.rows() != s.size() || s.tail.rows() != s.size() || !s.head.allFinite() ||
@@ -434,21 +437,17 @@ Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* b
   }
   feet /= double(s.size());
   feet.y() = floor_y;
-  const double height = garment_body_height(garment, *body_inside, feet);
   const Parts parts = find_parts(s);
+  if (!parts.found) return s;
+  const double height = garment_body_height(garment, *body_inside, feet);
   double hips_y = 0;
   int legs = 0;
   for (const Limb& limb : parts.limbs)
     if (limb.leg) hips_y += s.head(limb.chain.front(), 1), ++legs;
-  BodyProportions proportions;
-  proportions.feet = feet;
-  proportions.legs = proportions.torso = proportions.width = height;
-  if (legs > 0) {
-    proportions = fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height);
-  } else {
-    proportions.hips_y = floor_y;  // all above the "hips": one scale about the feet
-  }
+  const BodyProportions proportions =
+      fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height);
   Skeleton out = scale_skeleton(s, proportions);
+  scaled = true;
   // The arms keep the one height scale's shape (a torso longer than this body's need not come
   // with longer arms): their heights below the shoulders, where the torso put them, are
   // scaled back from the torso's scale to the one scale (widths already are the one scale's).
@@ -502,11 +501,13 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
     throw Error(Status::degenerate_input, "the garment has no faces");
   // The torso: height, sideways centring and the front-view embedding. When not one joint lies
   // inside the garment from the front, the limbs below may still find it.
-  const Skeleton scaled = made_for(garment, body_skeleton, body_inside);
+  bool proportioned = false;
+  const Skeleton scaled = made_for(garment, body_skeleton, body_inside, proportioned);
   Embedding out;
   try {
-    // Scaled to the garment's body already when the body was given: centring only.
-    out = auto_garment_skeleton(garment, garment_bvh, scaled, nullptr, body_inside == nullptr);
+    // Scaled to the garment's body already: centred sideways only.
+    out = proportioned ? auto_garment_skeleton(garment, garment_bvh, scaled, nullptr, false)
+                       : auto_garment_skeleton(garment, garment_bvh, scaled, body_inside);
   } catch (const Error& e) {
     if (e.status != Status::no_overlap) throw;
     out.skeleton = scaled;
