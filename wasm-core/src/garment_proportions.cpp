@@ -8,7 +8,7 @@ namespace gf {
 
 namespace {
 
-constexpr int kSamples = 200;           // garment vertices probed (an even stride)
+constexpr int kSamples = 150;           // garment vertices probed (an even stride)
 constexpr double kMinScale = 0.75, kMaxScale = 1.3;
 constexpr double kMinGirth = 0.7, kMaxGirth = 1.4, kGirthStep = 0.05;
 constexpr double kReach_m = 0.05;       // distances are clamped here (loose parts, far misses)
@@ -107,8 +107,9 @@ BodyProportions fit_body_proportions(const TriMesh& garment, const InsideTest& b
   }
   const double one_scale = cost.best_girth(start_scale, start_scale, girth);
   // Coordinate descent on the two scales, in halving steps; each keeps going while it gains.
+  // A move is tried at the current girth (it changes slowly), which is refitted once taken.
   double best = one_scale, legs = start_scale, torso = start_scale;
-  for (const double step : {0.04, 0.02, 0.01, 0.005}) {
+  for (const double step : {0.04, 0.02, 0.01}) {
     for (bool moved = true; moved;) {
       moved = false;
       for (int which = 0; which < 2; ++which)
@@ -116,9 +117,9 @@ BodyProportions fit_body_proportions(const TriMesh& garment, const InsideTest& b
           double l = legs, t = torso;
           (which == 0 ? l : t) += dir * step;
           if (l < kMinScale || l > kMaxScale || t < kMinScale || t > kMaxScale) continue;
-          double w = girth;
-          const double c = cost.best_girth(l, t, w);
-          if (c < best) best = c, legs = l, torso = t, girth = w, moved = true;
+          if (!(cost(l, t, girth) < best)) continue;
+          legs = l, torso = t, moved = true;
+          best = cost.best_girth(l, t, girth);
         }
     }
   }
