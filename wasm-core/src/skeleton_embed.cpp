@@ -438,7 +438,6 @@ Embedding auto_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   EmbedOptions options;
   options.keep_inside_depth = true;
   options.require_inside = true;
-
   const JointGraph graph = make_joint_graph(body_skeleton, body_skeleton);
   const int nj = graph.size();
   MatX3 joints(nj, 3);
