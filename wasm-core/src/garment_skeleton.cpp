@@ -493,22 +493,16 @@ std::vector<double> joint_confidence(const TriangleBvh& bvh, const Skeleton& s) 
   return out;
 }
 
-Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                                const Skeleton& body_skeleton, const InsideTest* body_inside) {
-  if (body_skeleton.size() == 0)
-    throw Error(Status::invalid_argument, "the body skeleton has no joints");
-  if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
-    throw Error(Status::degenerate_input, "the garment has no faces");
-  // The torso: height, sideways centring and the front-view embedding. When not one joint lies
-  // inside the garment from the front, the limbs below may still find it.
-  bool proportioned = false;
-  const Skeleton scaled = made_for(garment, body_skeleton, body_inside, proportioned);
+// The torso placed by auto_garment_skeleton (with body_inside: scaled to one height first;
+// fit_scale: the centring may scale), then the limbs turned into their tubes and the
+// confidences measured; throws as find_garment_skeleton does.
+static Embedding place_in(const TriMesh& garment, const TriangleBvh& garment_bvh,
+                          const Skeleton& scaled, const InsideTest* body_inside, bool fit_scale) {
   Embedding out;
   try {
-    // Scaled to the garment's body already: centred sideways only.
-    out = proportioned ? auto_garment_skeleton(garment, garment_bvh, scaled, nullptr, false)
-                       : auto_garment_skeleton(garment, garment_bvh, scaled, body_inside);
+    out = auto_garment_skeleton(garment, garment_bvh, scaled, body_inside, fit_scale);
   } catch (const Error& e) {
+    // When not one joint lies inside the garment from the front, the limbs may still find it.
     if (e.status != Status::no_overlap) throw;
     out.skeleton = scaled;
   }
@@ -521,6 +515,26 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   for (int b = 0; b < out.skeleton.size(); ++b)
     out.constrained[size_t(b)] = out.confidence[size_t(b)] >= 0.5;
   return out;
+}
+
+Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
+                                const Skeleton& body_skeleton, const InsideTest* body_inside) {
+  if (body_skeleton.size() == 0)
+    throw Error(Status::invalid_argument, "the body skeleton has no joints");
+  if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
+    throw Error(Status::degenerate_input, "the garment has no faces");
+  bool proportioned = false;
+  const Skeleton scaled = made_for(garment, body_skeleton, body_inside, proportioned);
+  if (!proportioned) return place_in(garment, garment_bvh, scaled, body_inside, true);
+  // Scaled to the garment's body already: centred sideways only. Where that skeleton surrounds
+  // no torso or leg bone (a body far from the garment's own, as a big-headed avatar's), the
+  // one-height placement is tried before the garment is refused.
+  try {
+    return place_in(garment, garment_bvh, scaled, nullptr, false);
+  } catch (const Error& e) {
+    if (e.status != Status::no_overlap) throw;
+    return place_in(garment, garment_bvh, body_skeleton, body_inside, true);
+  }
 }
 
 }  // namespace gf
