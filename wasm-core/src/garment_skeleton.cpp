@@ -6,6 +6,7 @@
 #include <limits>
 #include <string>
 
+#include "garment_proportions.h"
 #include "skeleton_tree.h"
 
 namespace gf {
@@ -414,6 +415,60 @@ void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const
                   "a skeleton in; give its skeleton by hand");
 }
 
+// The body skeleton scaled to the proportions of the body the garment was made on
+// (garment_proportions.h): its height, and its legs against its torso; `scaled` says whether it
+// was. Unchanged without the body's inside test or when the skeleton's arms and legs are not
+// found (a spine alone: auto_garment_skeleton scales it as before).
+Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside,
+                  bool& scaled) {
+  scaled = false;
+  if (!body_inside || s.size() == 0 || garment.V.rows() == 0) return s;
+  // A malformed skeleton is left to auto_garment_skeleton, which says what is wrong with it.
+  if (s.head.rows() != s.size() || s.tail.rows() != s.size() || !s.head.allFinite() ||
+      !s.tail.allFinite())
+    return s;
+  for (int b = 0; b < s.size(); ++b)
+    if (s.parent[size_t(b)] >= b || s.parent[size_t(b)] < -1) return s;
+  Vec3 feet = Vec3::Zero();
+  double floor_y = std::numeric_limits<double>::infinity();
+  for (int b = 0; b < s.size(); ++b) {
+    feet += 0.5 * (s.head.row(b) + s.tail.row(b)).transpose();
+    floor_y = std::min({floor_y, s.head(b, 1), s.tail(b, 1)});
+  }
+  feet /= double(s.size());
+  feet.y() = floor_y;
+  const Parts parts = find_parts(s);
+  if (!parts.found) return s;
+  const double height = garment_body_height(garment, *body_inside, feet);
+  double hips_y = 0;
+  int legs = 0;
+  for (const Limb& limb : parts.limbs)
+    if (limb.leg) hips_y += s.head(limb.chain.front(), 1), ++legs;
+  const BodyProportions proportions =
+      fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height);
+  Skeleton out = scale_skeleton(s, proportions);
+  scaled = true;
+  // The arms keep the one height scale's shape (a torso longer than this body's need not come
+  // with longer arms): their heights below the shoulders, where the torso put them, are
+  // scaled back from the torso's scale to the one scale (widths already are the one scale's).
+  const double arm_scale = height / proportions.torso;
+  for (const Limb& limb : parts.limbs) {
+    if (limb.leg || std::abs(arm_scale - 1) < 1e-9) continue;
+    const int root = limb.chain.front();
+    const Vec3 pivot = out.head.row(root).transpose();
+    std::vector<char> in(size_t(s.size()), 0);
+    in[size_t(root)] = 1;
+    for (int b = root + 1; b < s.size(); ++b)
+      if (s.parent[size_t(b)] >= 0 && in[size_t(s.parent[size_t(b)])]) in[size_t(b)] = 1;
+    for (int b = root; b < s.size(); ++b) {
+      if (!in[size_t(b)]) continue;
+      out.head(b, 1) = pivot.y() + arm_scale * (out.head(b, 1) - pivot.y());
+      out.tail(b, 1) = pivot.y() + arm_scale * (out.tail(b, 1) - pivot.y());
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<double> joint_confidence(const TriangleBvh& bvh, const Skeleton& s) {
@@ -438,20 +493,18 @@ std::vector<double> joint_confidence(const TriangleBvh& bvh, const Skeleton& s) 
   return out;
 }
 
-Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                                const Skeleton& body_skeleton, const InsideTest* body_inside) {
-  if (body_skeleton.size() == 0)
-    throw Error(Status::invalid_argument, "the body skeleton has no joints");
-  if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
-    throw Error(Status::degenerate_input, "the garment has no faces");
-  // The torso: height, sideways centring and the front-view embedding. When not one joint lies
-  // inside the garment from the front, the limbs below may still find it.
+// The torso placed by auto_garment_skeleton (with body_inside: scaled to one height first;
+// fit_scale: the centring may scale), then the limbs turned into their tubes and the
+// confidences measured; throws as find_garment_skeleton does.
+static Embedding place_in(const TriMesh& garment, const TriangleBvh& garment_bvh,
+                          const Skeleton& scaled, const InsideTest* body_inside, bool fit_scale) {
   Embedding out;
   try {
-    out = auto_garment_skeleton(garment, garment_bvh, body_skeleton, body_inside);
+    out = auto_garment_skeleton(garment, garment_bvh, scaled, body_inside, fit_scale);
   } catch (const Error& e) {
+    // When not one joint lies inside the garment from the front, the limbs may still find it.
     if (e.status != Status::no_overlap) throw;
-    out.skeleton = body_skeleton;
+    out.skeleton = scaled;
   }
   const Parts parts = find_parts(out.skeleton);
   const LimbFitter fitter(garment_bvh, parts.mid_x);
@@ -462,6 +515,26 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   for (int b = 0; b < out.skeleton.size(); ++b)
     out.constrained[size_t(b)] = out.confidence[size_t(b)] >= 0.5;
   return out;
+}
+
+Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
+                                const Skeleton& body_skeleton, const InsideTest* body_inside) {
+  if (body_skeleton.size() == 0)
+    throw Error(Status::invalid_argument, "the body skeleton has no joints");
+  if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
+    throw Error(Status::degenerate_input, "the garment has no faces");
+  bool proportioned = false;
+  const Skeleton scaled = made_for(garment, body_skeleton, body_inside, proportioned);
+  if (!proportioned) return place_in(garment, garment_bvh, scaled, body_inside, true);
+  // Scaled to the garment's body already: centred sideways only. Where that skeleton surrounds
+  // no torso or leg bone (a body far from the garment's own, as a big-headed avatar's), the
+  // one-height placement is tried before the garment is refused.
+  try {
+    return place_in(garment, garment_bvh, scaled, nullptr, false);
+  } catch (const Error& e) {
+    if (e.status != Status::no_overlap) throw;
+    return place_in(garment, garment_bvh, body_skeleton, body_inside, true);
+  }
 }
 
 }  // namespace gf
