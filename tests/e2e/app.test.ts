@@ -114,6 +114,40 @@ describe('garment-fit app', () => {
     expect(maxDifference(before!, undone!)).toBeLessThan(maxDifference(before!, after!));
   });
 
+  it('a joint drag shows the garment following the pointer before the release, and the pause its complete fit', async () => {
+    await h.page.keyboard.press('s');
+    await idle(h.page);
+    const fitsBefore = (await hook(h.page, (g) => g.state())).fits;
+    const before = await hook(h.page, (g) => g.shownGarment());
+    const shown = await hook(h.page, (g) => g.state().shownJoints);
+    const name = shown.find((n) => /spine0?3|spine02|spine04|chest/i.test(n)) ?? shown[Math.floor(shown.length / 2)];
+    const joint = (await h.page.evaluate((n) => window.__garmentFit.jointScreen(n), name))!;
+    await h.page.mouse.move(joint.x, joint.y);
+    await h.page.mouse.down();
+    for (let i = 1; i <= 6; i++) {
+      await h.page.mouse.move(joint.x + 6 * i, joint.y + 2 * i);
+      await h.page.waitForTimeout(30);
+    }
+    // Still held: a preview came, it moved the garment, and it is not a fit (no edit yet).
+    await h.page.waitForFunction(() => window.__garmentFit.perf().dragPreview_ms.length > 0, null, { timeout: 20_000 });
+    const during = await hook(h.page, (g) => g.shownGarment());
+    expect(maxDifference(before, during)).toBeGreaterThan(0.002);
+    expect((await hook(h.page, (g) => g.state())).fits).toBe(fitsBefore);
+    // The pointer rests: the complete fit of the dragged skeleton is shown, still before the release.
+    await h.page.waitForFunction(() => window.__garmentFit.perf().dragPreviewsComplete > 0, null, { timeout: 20_000 });
+    const paused = await hook(h.page, (g) => g.shownGarment());
+    await h.page.mouse.up();
+    await waitForStatus(h.page, ['done', 'error']);
+    await idle(h.page);
+    const s = await hook(h.page, (g) => g.state());
+    expect(s.history.undo).toBe('Move joint');
+    expect(s.fits).toBe(fitsBefore + 1);
+    // The release's fit is the one the pause showed (to 0.1 mm; the shown garment is float32).
+    expect(maxDifference(paused, (await hook(h.page, (g) => g.result()))!)).toBeLessThan(1e-4);
+    await h.page.keyboard.press('Control+z');
+    await idle(h.page);
+  });
+
   it('a painted stroke changes the loading-region values', async () => {
     await h.page.keyboard.press('r');
     const before = await hook(h.page, (g) => g.regions());

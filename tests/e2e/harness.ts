@@ -127,6 +127,17 @@ export async function drag(page: Page, from: { x: number; y: number }, to: { x: 
   await page.mouse.up();
 }
 
+/** A drag at a hand's pace: `steps` pointer moves `interval_ms` apart, then the release. */
+export async function pacedDrag(page: Page, from: { x: number; y: number }, to: { x: number; y: number }, steps: number, interval_ms: number): Promise<void> {
+  await page.mouse.move(from.x, from.y);
+  await page.mouse.down();
+  for (let i = 1; i <= steps; i++) {
+    await page.mouse.move(from.x + ((to.x - from.x) * i) / steps, from.y + ((to.y - from.y) * i) / steps);
+    await page.waitForTimeout(interval_ms);
+  }
+  await page.mouse.up();
+}
+
 /** Fraction of a PNG's pixels that are saturated (> 0.3) with a hue in [lo, hi] degrees. */
 export async function hueShare(page: Page, png: Buffer, lo: number, hi: number): Promise<number> {
   return page.evaluate(async ([b64, lo, hi]) => {

@@ -10,7 +10,7 @@ import { join } from 'node:path';
 import { loadCoreNode } from '../../web/src/core/node';
 import { parseObj } from '../../web/src/io/obj';
 import { parseSkeletonJson } from '../../web/src/io/skeleton';
-import { drag, idle, OUT, startHarness, waitForStatus } from './harness';
+import { drag, idle, OUT, pacedDrag, startHarness, waitForStatus } from './harness';
 import type { GarmentFitHook } from '../../web/src/app/test_hook';
 
 declare const window: { __garmentFit: GarmentFitHook };
@@ -34,6 +34,10 @@ interface Run {
    */
   /** "My body": from a changed measurement to the new body shown (made in its worker, drawn). */
   myBodyShown_ms: number[];
+  /** Joint drags: pointer move -> preview drawn (ms), complete fits among the previews, moves no preview showed. */
+  dragPreview_ms: number[];
+  dragPreviewsComplete: number;
+  dragMovesUnshown: number;
   edits: { kind: string; editToResult_ms: number; core_ms: number; metrics_ms: number; worker_ms: number; cached: boolean; timings_ms: Record<string, number> }[];
   raw: { longTasks: { start: number; duration: number }[]; fitIntervals: { start: number; end: number }[]; frames: { start: number; duration: number }[] };
 }
@@ -64,10 +68,11 @@ async function once(): Promise<Run> {
       await record('paint stroke', () => drag(page, { x: p!.x - 15, y: p!.y }, { x: p!.x + 15, y: p!.y }, 6));
     }
     await page.evaluate(() => window.__garmentFit.setTool('skeleton'));
+    // At a hand's pace: a move every 33 ms (a 30 Hz pointer), released without a pause.
     for (let k = 0; k < 3; k++) {
       const j = await page.evaluate(() => window.__garmentFit.jointScreen('spine03') ?? window.__garmentFit.jointScreen('spine02'));
-      const dx = k % 2 ? -12 : 12;
-      await record('joint drag', () => drag(page, j!, { x: j!.x + dx, y: j!.y }, 6));
+      const dx = k % 2 ? -24 : 24;
+      await record('joint drag', () => pacedDrag(page, j!, { x: j!.x + dx, y: j!.y }, 12, 33));
     }
     await page.evaluate(() => window.__garmentFit.setTool('girth'));
     const g = await page.evaluate(() => window.__garmentFit.frontPoint('garment', 1.0));
@@ -97,6 +102,9 @@ async function once(): Promise<Run> {
     const perf = await page.evaluate(() => window.__garmentFit.perf());
     return {
       myBodyShown_ms,
+      dragPreview_ms: perf.dragPreview_ms,
+      dragPreviewsComplete: perf.dragPreviewsComplete,
+      dragMovesUnshown: perf.dragMovesUnshown,
       firstFit_ms: first.perf.firstFit_ms!,
       firstFitWall_ms: first.perf.fitWall_ms[0],
       firstFitCore: first.report.timings_ms,
@@ -179,8 +187,7 @@ writeFileSync(join(OUT, 'measure.json'), JSON.stringify(results, null, 2));
 if (jsonFile) {
   const edits = (kind: string) => results.flatMap((r) => r.edits.filter((e) => e.kind === kind && !e.cached).map((e) => e.editToResult_ms));
   const summary = {
-    // The app re-fits a joint drag when the pointer is released: no preview during the drag yet.
-    drag_preview_ms: null,
+    drag_preview_ms: quantiles(results.flatMap((r) => r.dragPreview_ms)),
     drag_complete_ms: quantiles(edits('joint drag')),
     region_ms: quantiles(edits('paint stroke')),
     girth_ms: quantiles(edits('girth +1 cm')),
@@ -195,6 +202,7 @@ for (const [i, r] of results.entries()) {
   console.log(`run ${i + 1}: demo fitted ${Math.round(r.firstFit_ms)} ms after navigation start (fit itself ${Math.round(r.firstFitWall_ms)} ms, core ${Math.round(r.firstFitCore.total)} ms)`);
   console.log(`  long tasks during fits: ${r.longTasksDuringFit_ms.length} (drawing a frame: ${r.longTasksDuringFitDrawing_ms.join(', ') || 'none'}; not drawing: ${r.longTasksDuringFitNotDrawing_ms.join(', ') || 'none'} ms)`);
   console.log(`  frames: ${r.frame_ms.count}, render() median ${r.frame_ms.median} ms, max ${r.frame_ms.max} ms; long tasks outside fits: ${r.longTasksOther_ms.length}, max ${Math.max(0, ...r.longTasksOther_ms)} ms`);
+  console.log(`  joint drags: ${r.dragPreview_ms.length} moves previewed (${r.dragPreviewsComplete} previews complete fits), pointer move -> preview drawn median ${quantiles(r.dragPreview_ms)?.median ?? '-'} ms, p95 ${quantiles(r.dragPreview_ms)?.p95 ?? '-'} ms; ${r.dragMovesUnshown} moves released before a preview`);
   console.log(`  my body: measurement changed -> new body shown ${r.myBodyShown_ms.map((x) => Math.round(x)).join(', ')} ms`);
   for (const e of r.edits) {
     const core = e.cached ? 'kept fit shown' : `core ${Math.round(e.core_ms)} ms + metrics after ${Math.round(e.metrics_ms)} ms, worker ${Math.round(e.worker_ms)} ms`;

@@ -64,6 +64,13 @@ double mean_edge_length(const TriMesh& m) {
   return edges.empty() ? 0.0 : sum / double(edges.size());
 }
 
+// Whether a skeleton has exactly these joints: a drag preview has aligned the garment to the
+// skeleton the release then sets again, and that alignment stays (bit-identical input).
+bool same_joints(const Skeleton& s, const MatX3& head, const MatX3& tail) {
+  return s.head.rows() == head.rows() && s.tail.rows() == tail.rows() && s.head == head &&
+         s.tail == tail;
+}
+
 Eigen::AlignedBox3d bounds(const MatX3& V) {
   Eigen::AlignedBox3d box;
   for (int i = 0; i < V.rows(); ++i) box.extend(Vec3(V.row(i)));
@@ -135,12 +142,13 @@ void Fitter::set_garment_skeleton(const MatX3& head, const MatX3& tail) {
   if (body_skeleton_.size() == 0)
     throw Error(Status::not_ready, "set the body skeleton before the garment skeleton");
   check_skeleton_shape(head, tail, body_skeleton_.size(), "garment skeleton");
+  const bool same = garment_skeleton_set_ && same_joints(garment_skeleton_, head, tail);
   garment_skeleton_ = body_skeleton_;
   garment_skeleton_.head = head;
   garment_skeleton_.tail = tail;
   garment_skeleton_set_ = true;
   embedding_ = Embedding{garment_skeleton_, std::vector<bool>(head.rows(), true)};
-  invalidate(Step::deformer);
+  if (!same) invalidate(Step::deformer);
 }
 
 const Embedding& Fitter::auto_garment_skeleton(const MatX3* rest_head, const MatX3* rest_tail,
@@ -185,9 +193,11 @@ const Embedding& Fitter::embed_garment_skeleton(const MatX3& head, const MatX3& 
   guess.head = head;
   guess.tail = tail;
   embedding_ = embed_skeleton(garment_bvh_, guess, body_skeleton_, view.normalized());
+  const bool same = garment_skeleton_set_ &&
+                    same_joints(garment_skeleton_, embedding_.skeleton.head, embedding_.skeleton.tail);
   garment_skeleton_ = embedding_.skeleton;
   garment_skeleton_set_ = true;
-  invalidate(Step::deformer);
+  if (!same) invalidate(Step::deformer);
   return embedding_;
 }
 

@@ -16,9 +16,10 @@ import { StatusPanel } from '../ui/status_panel';
 import { jointsToShow } from '../viewer/skeleton_view';
 import { Viewer } from '../viewer/viewer';
 import { CancelledError, FitClient } from '../worker/fit_client';
-import type { FitOutput } from '../worker/protocol';
+import type { FitOutput, PreviewOutput } from '../worker/protocol';
 import { Autosave } from './autosave';
 import { DemoLibrary } from './demo';
+import { DragPreview } from './drag_preview';
 import { FitScheduler } from './fit_scheduler';
 import type { FitRunner, FitOutcome } from './fit_runner';
 import { GarmentExport, type ExportedFile } from './garment_export';
@@ -74,6 +75,7 @@ export class App {
   private readonly telemetry = new PageTelemetry();
   private readonly output: GarmentExport;
   private readonly looks = new GarmentLooks(this.demo);
+  private readonly dragPreview: DragPreview;
   private jointsEmbedding = 0;
   /** Wall time of the fit on screen (ms), null when it was kept from before. */
   private lastWall_ms: number | null = null;
@@ -113,7 +115,18 @@ export class App {
       },
     });
     this.joints = new JointDragControls(this.viewer, this.viewer.garmentSkeleton, () => this.work.garmentSkeleton);
+    // While a joint is dragged the garment follows each move (DragPreview), once there is a fit.
+    this.dragPreview = new DragPreview(this.client, (out, seq) => this.showPreview(out, seq));
+    this.joints.addEventListener('dragstart', () => {
+      if (this.lastFit) this.dragPreview.begin();
+    });
+    this.joints.addEventListener('drag', (e) => {
+      if (this.dragPreview.dragging) this.telemetry.dragMoved(this.dragPreview.move(e));
+    });
+    this.joints.addEventListener('dragcancel', () => this.dropDragPreview());
     this.joints.addEventListener('dragend', (e) => {
+      this.dragPreview.stop();
+      this.telemetry.dragEnded();
       this.telemetry.editReleased();
       void this.skeletonFromWorker('Move joint', this.client.embedSkeleton(e.heads, e.tails, e.view), 'The joint could not be placed');
     });
@@ -565,6 +578,26 @@ export class App {
     if (out.report.metrics) this.setStatus('done', fitSummary(this.work, out.report, wall_ms));
     else this.setStatus('fitting', fitSummary(this.work, out.report, wall_ms));
     this.scheduleAutosave();
+  }
+
+  // A joint drag's preview: drawn, not kept (the release's fit is the edit's result).
+  private showPreview(out: PreviewOutput, seq: number): void {
+    if (this.rigAngle !== 0 && this.work.body) this.viewer.setBodyPositions(this.work.body.mesh.positions);
+    this.rigAngle = 0;
+    this.viewer.setResult(out.positions, out.normals, out.distance, out.distanceCap_m);
+    // Timed once drawn: the viewer draws in the next animation frame, before this callback.
+    requestAnimationFrame(() => this.telemetry.previewDrawn(seq, out.complete));
+  }
+
+  // A drag dropped mid-way: the worker's session goes back to the skeleton of the fit on screen.
+  private dropDragPreview(): void {
+    const sent = this.dragPreview.sent;
+    this.dragPreview.stop();
+    this.telemetry.dragEnded();
+    const s = this.work.garmentSkeleton;
+    if (!sent || !s) return;
+    this.client.setGarmentSkeleton(s.heads, s.tails).catch(() => undefined);
+    if (this.lastFit) this.viewer.setResult(this.lastFit.positions, this.lastFit.normals, this.lastFit.distance, this.lastFit.distanceCap_m);
   }
 
   // The fit on screen, now with its metrics.

@@ -16,16 +16,43 @@ export interface PagePerf {
   longTasks: { start: number; duration: number }[];
   /** When fits ran: from the request to the worker until the result arrived. */
   fitIntervals: { start: number; end: number }[];
+  /** Joint drags: each pointer move -> the first preview of it (or of a later move) drawn (ms). */
+  dragPreview_ms: number[];
+  /** Of those previews, how many were the complete fit (the pointer had paused). */
+  dragPreviewsComplete: number;
+  /** Moves the drag ended before any preview showed (the release's fit shows them). */
+  dragMovesUnshown: number;
 }
 
 export class PageTelemetry {
-  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], edits: [], fitWall_ms: [], longTasks: [], fitIntervals: [] };
+  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], edits: [], fitWall_ms: [], longTasks: [], fitIntervals: [], dragPreview_ms: [], dragPreviewsComplete: 0, dragMovesUnshown: 0 };
   /** When the edit waiting for its result was released (null: none waits). */
   private released: number | null = null;
 
   /** An edit was released now: its time runs until a fit is shown. */
   editReleased(): void {
     this.released = performance.now();
+  }
+
+  /** Pointer moves of a joint drag not yet shown in a preview: their number and time. */
+  private moves: { seq: number; t: number }[] = [];
+
+  /** A joint drag's pointer move, numbered as its preview will be. */
+  dragMoved(seq: number): void {
+    this.moves.push({ seq, t: performance.now() });
+  }
+
+  /** A preview of move `seq` was drawn now: it shows that move and every one before it. */
+  previewDrawn(seq: number, complete: boolean): void {
+    const now = performance.now();
+    while (this.moves.length && this.moves[0].seq <= seq) this.perf.dragPreview_ms.push(now - this.moves.shift()!.t);
+    if (complete) this.perf.dragPreviewsComplete++;
+  }
+
+  /** The drag ended: its moves no preview showed are not timed. */
+  dragEnded(): void {
+    this.perf.dragMovesUnshown += this.moves.length;
+    this.moves = [];
   }
 
   /** The edit needs no fit (or it was cancelled): nothing to time. */

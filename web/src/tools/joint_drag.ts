@@ -1,6 +1,7 @@
 // Dragging garment-skeleton joints (§4.1): a joint moves in the plane through it that is
 // perpendicular to the view; on release the app re-embeds the whole skeleton along the view
-// direction. The drag works on a draft copy; one drag = one dragend = one undoable edit.
+// direction. The drag works on a draft copy, sent with each move (for previews); one drag =
+// one dragend = one undoable edit.
 import * as THREE from 'three';
 import type { SkeletonView } from '../viewer/skeleton_view';
 import type { Viewer } from '../viewer/viewer';
@@ -8,9 +9,12 @@ import { ViewTool } from './view_tool';
 
 export interface JointDragEventMap {
   dragstart: { joint: number };
-  drag: { joint: number };
+  /** The draft after this move (the tool's own arrays: copy to keep), as dragend carries it. */
+  drag: { joint: number; heads: Float64Array; tails: Float64Array; view: [number, number, number] };
   /** The drafted skeleton after the drag; `view` is the unit view direction during it. */
   dragend: { joint: number; heads: Float64Array; tails: Float64Array; view: [number, number, number] };
+  /** The drag was dropped (the tool switched off mid-drag): the skeleton stays as it was. */
+  dragcancel: object;
   hoveron: { joint: number };
   hoveroff: object;
 }
@@ -72,7 +76,7 @@ export class JointDragControls extends ViewTool<JointDragEventMap> {
     for (const k of this.followers) this.hit.toArray(this.tails, 3 * k);
     this.view.update(this.heads, this.tails);
     this.viewer.requestRender();
-    this.dispatchEvent({ type: 'drag', joint: j });
+    this.dispatchEvent({ type: 'drag', joint: j, heads: this.heads, tails: this.tails, view: [this.dir.x, this.dir.y, this.dir.z] });
   }
 
   protected end(): void {
@@ -85,6 +89,7 @@ export class JointDragControls extends ViewTool<JointDragEventMap> {
     const src = this.source();
     if (src) this.view.update(src.heads, src.tails);
     this.joint = -1;
+    this.dispatchEvent({ type: 'dragcancel' });
   }
 
   protected override hover(e: PointerEvent): void {

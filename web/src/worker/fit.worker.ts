@@ -6,8 +6,9 @@ import type { FitReport, FitSession, GarmentFitCore, Stage } from '../core/core'
 import { vertexNormals } from '../io/normals';
 import type { MeshData } from '../io/types';
 import { errorReply, runStages } from '../core/run_stages';
+import { AdjustmentCarry } from './adjustment_carry';
 import { HeatDistances } from './heat_distances';
-import type { FitOutput, FitRequest, FitResponse } from './protocol';
+import type { FitOutput, FitRequest, FitResponse, PreviewOutput } from './protocol';
 
 /** The heat map's range: a garment vertex farther from the body than this is "far" (loose). */
 const DISTANCE_CAP_M = 0.05;
@@ -19,6 +20,10 @@ class FitWorkerHost {
   private garmentIndices: Uint32Array = new Uint32Array(0);
   /** The heat map's distances to the body (the core's distance field), built once per body. */
   private field: HeatDistances | null = null;
+  /** The last complete fit's adjustment, carried onto a joint drag's previews. */
+  private readonly carry = new AdjustmentCarry();
+  /** The session's alignment as its align stage last gave it (null: not known here). */
+  private aligned: Float64Array | null = null;
   private queue: Promise<void> = Promise.resolve();
   private pending = 0;
 
@@ -68,10 +73,14 @@ class FitWorkerHost {
         this.body = { positions: req.mesh.positions, indices: req.mesh.indices };
         this.field?.dispose();
         this.field = null;
+        this.carry.clear();
+        this.aligned = null;
         return null;
       case 'setGarment':
         s.setGarment(req.mesh);
         this.garmentIndices = req.mesh.indices;
+        this.carry.clear(req.mesh.indices);
+        this.aligned = null;
         return null;
       case 'setGarmentSkeleton':
         s.setGarmentSkeleton(req.heads, req.tails);
@@ -94,7 +103,7 @@ class FitWorkerHost {
         s.setGirths(req.girths);
         return null;
       case 'girthCurve': {
-        const c = s.girthCurve(req.plane);
+        const c = this.untracked(s, () => s.girthCurve(req.plane));
         transfer.push(c.control.buffer);
         return c;
       }
@@ -103,7 +112,7 @@ class FitWorkerHost {
       case 'metrics':
         return this.metrics(s, req.id);
       case 'run':
-        s.run(req.stage);
+        this.untracked(s, () => s.run(req.stage));
         return null;
       case 'skinWeights': {
         const w = s.skinWeights(req.body);
@@ -115,14 +124,23 @@ class FitWorkerHost {
         transfer.push(w.buffer);
         return w;
       }
+      case 'preview':
+        return this.preview(s, core, req, transfer);
     }
   }
 
   private fit(s: FitSession, core: GarmentFitCore, id: number, last: Stage, transfer: Transferable[]): FitOutput {
     const t0 = performance.now();
-    // One run() per stage, for progress.
-    const { stages, total } = runStages(s, last, (stage, phase) => this.post({ id, kind: 'progress', stage, phase, ms: performance.now() - t0 }));
+    // One run() per stage, for progress; the alignment is kept when it ran (for the carry).
+    let aligned: Float64Array | null = null;
+    const { stages, total } = runStages(s, last, (stage, phase) => {
+      if (stage === 'align' && phase === 'end') aligned = s.result();
+      this.post({ id, kind: 'progress', stage, phase, ms: performance.now() - t0 });
+    });
+    if (stages.align_solve !== undefined) this.aligned = aligned;
     const positions = s.result();
+    const adjusted = stages.adjust !== undefined || stages.ease !== undefined;
+    if (adjusted && this.aligned?.length === positions.length) this.carry.remember(this.aligned, positions);
     const field = this.bodyField(core);
     const distance = field ? field.of(positions) : new Float32Array(positions.length / 3);
     // Normals here too: the page then only copies arrays into the garment's geometry.
@@ -131,6 +149,49 @@ class FitWorkerHost {
     const report = s.report();
     report.timings_ms = { ...stages, total };
     return { positions, normals, distance, distanceCap_m: DISTANCE_CAP_M, report, worker_ms: performance.now() - t0 };
+  }
+
+  // Runs a request that may align the garment without telling this host the alignment: the
+  // one it knew is then no longer the session's.
+  private untracked<T>(s: FitSession, f: () => T): T {
+    const aligned = s.report().stages_done >= 2;
+    const value = f();
+    if (!aligned) this.aligned = null;
+    return value;
+  }
+
+  // A joint drag's preview (protocol.ts 'preview'): the alignment exact, the adjustment carried
+  // from the last complete fit, or run when the drag paused.
+  private preview(s: FitSession, core: GarmentFitCore, req: Extract<FitRequest, { op: 'preview' }>, transfer: Transferable[]): PreviewOutput {
+    const t0 = performance.now();
+    s.embedGarmentSkeleton(req.heads, req.tails, req.view);
+    s.run('align');
+    const r = s.report();
+    let positions: Float64Array;
+    let complete = true;
+    if (r.stages_done >= 3) {
+      positions = s.result();   // the skeleton did not change: its fit is the one in place
+    } else if (r.timings_ms.align_solve !== undefined) {
+      const aligned = s.result();
+      this.aligned = aligned;
+      complete = req.complete;
+      if (complete) {
+        s.run('adjust');
+        positions = s.result();
+        this.carry.remember(aligned, positions);
+      } else {
+        positions = this.carry.carry(aligned);
+      }
+    } else {
+      // Aligned before, not adjusted since: the alignment is not at hand to carry onto.
+      s.run('adjust');
+      positions = s.result();
+    }
+    const field = this.bodyField(core);
+    const distance = field ? field.of(positions) : new Float32Array(positions.length / 3);
+    const normals = vertexNormals({ positions, indices: this.garmentIndices });
+    transfer.push(positions.buffer, normals.buffer, distance.buffer);
+    return { positions, normals, distance, distanceCap_m: DISTANCE_CAP_M, complete, worker_ms: performance.now() - t0 };
   }
 
   // The metrics stage on its own: the page shows a fit first and measures it after, so an

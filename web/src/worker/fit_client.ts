@@ -6,7 +6,7 @@ import { GIRTH_CONTROL_POINTS, type EmbeddedSkeleton, type FitReport, type Girth
 import { GirthCurveSampler } from '../core/girth_sampler';
 import type { BindPose } from '../io/gltf';
 import type { MeshData, SkeletonData } from '../io/types';
-import type { FitOutput, FitReplies, FitRequestBody, FitResponse } from './protocol';
+import type { FitOutput, FitReplies, FitRequestBody, FitResponse, PreviewOutput } from './protocol';
 
 export type ProgressListener = (stage: Stage, phase: 'start' | 'end', ms: number) => void;
 
@@ -103,6 +103,14 @@ export class FitClient {
   /** Runs the metrics stage on the last fit; resolves to the report with them. */
   metrics(progress?: ProgressListener): Promise<FitReport> {
     return this.send({ op: 'metrics' }, progress);
+  }
+
+  /**
+   * A joint drag's preview of the garment on the dragged skeleton (protocol.ts 'preview'). Not
+   * mirrored: the release's embedSkeleton (or a cancelled drag's setGarmentSkeleton) follows.
+   */
+  preview(heads: Float64Array, tails: Float64Array, view: [number, number, number], complete: boolean): Promise<PreviewOutput> {
+    return this.send({ op: 'preview', heads, tails, view, complete });
   }
 
   /** Skin weights of the last fit from the body's, to rig it on the body's skeleton. */

@@ -23,7 +23,13 @@ export type FitRequestBody =
   /** Skin weights of the last fit from the body's (for a rigged export). */
   | { op: 'skinWeights'; body: SkinWeights }
   /** The core's weights for drawing and measuring girth curves (core/girth_sampler.ts). */
-  | { op: 'girthCurveWeights'; controlPoints: number; samples: number };
+  | { op: 'girthCurveWeights'; controlPoints: number; samples: number }
+  /**
+   * A joint drag's preview: the dragged skeleton embedded and the garment aligned to it exactly,
+   * the last adjustment carried along (worker/adjustment_carry.ts); `complete`: adjusted too
+   * (the drag paused). Leaves the session on that skeleton (the release then sets it again).
+   */
+  | { op: 'preview'; heads: Float64Array; tails: Float64Array; view: [number, number, number]; complete: boolean };
 
 export type FitRequest = FitRequestBody & { id: number };
 
@@ -37,6 +43,16 @@ export interface FitOutput {
   distanceCap_m: number;
   report: FitReport;
   /** Wall time of this request inside the worker (ms). */
+  worker_ms: number;
+}
+
+/** What a preview returns: the garment as a fit does, and whether it is the complete fit. */
+export interface PreviewOutput {
+  positions: Float64Array;
+  normals: Float32Array;
+  distance: Float32Array;
+  distanceCap_m: number;
+  complete: boolean;
   worker_ms: number;
 }
 
@@ -57,6 +73,7 @@ export interface FitReplies {
   run: null;
   skinWeights: SkinWeights;
   girthCurveWeights: Float64Array;
+  preview: PreviewOutput;
 }
 
 export type FitResponse =
