@@ -118,6 +118,7 @@ describe('garment-fit app', () => {
     await h.page.keyboard.press('s');
     await idle(h.page);
     const fitsBefore = (await hook(h.page, (g) => g.state())).fits;
+    const previews = await hook(h.page, (g) => g.perf().dragPreview_ms.length);
     const before = await hook(h.page, (g) => g.shownGarment());
     const shown = await hook(h.page, (g) => g.state().shownJoints);
     const name = shown.find((n) => /spine0?3|spine02|spine04|chest/i.test(n)) ?? shown[Math.floor(shown.length / 2)];
@@ -126,15 +127,15 @@ describe('garment-fit app', () => {
     await h.page.mouse.down();
     for (let i = 1; i <= 6; i++) {
       await h.page.mouse.move(joint.x + 6 * i, joint.y + 2 * i);
-      await h.page.waitForTimeout(30);
+      await h.page.waitForTimeout(20);
     }
     // Still held: a preview came, it moved the garment, and it is not a fit (no edit yet).
-    await h.page.waitForFunction(() => window.__garmentFit.perf().dragPreview_ms.length > 0, null, { timeout: 20_000 });
+    await h.page.waitForFunction((n) => window.__garmentFit.perf().dragPreview_ms.length > n, previews, { timeout: 20_000 });
     const during = await hook(h.page, (g) => g.shownGarment());
     expect(maxDifference(before, during)).toBeGreaterThan(0.002);
     expect((await hook(h.page, (g) => g.state())).fits).toBe(fitsBefore);
     // The pointer rests: the complete fit of the dragged skeleton is shown, still before the release.
-    await h.page.waitForFunction(() => window.__garmentFit.perf().dragPreviewsComplete > 0, null, { timeout: 20_000 });
+    await h.page.waitForFunction(() => window.__garmentFit.perf().dragShowsCompleteFit, null, { timeout: 20_000 });
     const paused = await hook(h.page, (g) => g.shownGarment());
     await h.page.mouse.up();
     await waitForStatus(h.page, ['done', 'error']);

@@ -1,9 +1,11 @@
 // A joint drag's previews. Each pointer move's skeleton goes to the worker ('preview' in
 // worker/protocol.ts: the alignment exact, the last adjustment carried along), one request at
 // a time: moves made while one is computed coalesce into the next request, which takes the
-// latest, so no stale move is ever computed. When the pointer rests for `pauseMs` the complete
-// fit of that skeleton is asked for instead, so that a release there shows it at once (the core
-// keeps a skeleton set again unchanged). A preview that returns after the drag ended is dropped:
+// latest, so no stale move is ever computed. When the pointer rests for `pauseMs` after the
+// preview of its last move was shown, the complete fit of that skeleton is asked for, so that a
+// release there shows it at once (the core keeps a skeleton set again unchanged). Counted from
+// the preview, not the move: where previews lag (a slow device), the moves still coming are no
+// pause, and a complete fit among them would hold the next previews up. A preview that returns after the drag ended is dropped:
 // the release's own fit follows it.
 import { CancelledError, type FitClient } from '../worker/fit_client';
 import type { PreviewOutput } from '../worker/protocol';
@@ -17,8 +19,8 @@ export interface DragDraft {
 
 type Numbered = DragDraft & { seq: number };
 
-/** How long the pointer rests before the complete fit is asked for (ms). */
-export const DRAG_PAUSE_MS = 120;
+/** How long the pointer rests after its last move's preview before the complete fit is asked for (ms). */
+export const DRAG_PAUSE_MS = 250;
 
 export class DragPreview {
   private active = false;
@@ -56,9 +58,8 @@ export class DragPreview {
     const d: Numbered = { heads: draft.heads.slice(), tails: draft.tails.slice(), view: [...draft.view], seq: ++this.seq };
     this.last = d;
     this.next = { ...d, complete: false };
-    this.pump();
     clearTimeout(this.pauseTimer);
-    this.pauseTimer = setTimeout(() => this.paused(), this.pauseMs);
+    this.pump();
     return d.seq;
   }
 
@@ -88,7 +89,9 @@ export class DragPreview {
     this.client.preview(d.heads, d.tails, d.view, d.complete).then(
       (out) => {
         this.inFlight = false;
-        if (this.active) this.show(out, d.seq);
+        if (!this.active) return;
+        this.show(out, d.seq);
+        if (!out.complete && d.seq === this.last?.seq) this.pauseTimer = setTimeout(() => this.paused(), this.pauseMs);
         this.pump();
       },
       (e: unknown) => {

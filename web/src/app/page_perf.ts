@@ -22,10 +22,12 @@ export interface PagePerf {
   dragPreviewsComplete: number;
   /** Moves the drag ended before any preview showed (the release's fit shows them). */
   dragMovesUnshown: number;
+  /** Whether the preview drawn is the complete fit of the drag's latest move (the pointer rests). */
+  dragShowsCompleteFit: boolean;
 }
 
 export class PageTelemetry {
-  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], edits: [], fitWall_ms: [], longTasks: [], fitIntervals: [], dragPreview_ms: [], dragPreviewsComplete: 0, dragMovesUnshown: 0 };
+  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], edits: [], fitWall_ms: [], longTasks: [], fitIntervals: [], dragPreview_ms: [], dragPreviewsComplete: 0, dragMovesUnshown: 0, dragShowsCompleteFit: false };
   /** When the edit waiting for its result was released (null: none waits). */
   private released: number | null = null;
 
@@ -36,10 +38,13 @@ export class PageTelemetry {
 
   /** Pointer moves of a joint drag not yet shown in a preview: their number and time. */
   private moves: { seq: number; t: number }[] = [];
+  private latestMove = -1;
 
   /** A joint drag's pointer move, numbered as its preview will be. */
   dragMoved(seq: number): void {
     this.moves.push({ seq, t: performance.now() });
+    this.latestMove = seq;
+    this.perf.dragShowsCompleteFit = false;
   }
 
   /** A preview of move `seq` was drawn now: it shows that move and every one before it. */
@@ -47,12 +52,14 @@ export class PageTelemetry {
     const now = performance.now();
     while (this.moves.length && this.moves[0].seq <= seq) this.perf.dragPreview_ms.push(now - this.moves.shift()!.t);
     if (complete) this.perf.dragPreviewsComplete++;
+    this.perf.dragShowsCompleteFit = complete && seq === this.latestMove;
   }
 
   /** The drag ended: its moves no preview showed are not timed. */
   dragEnded(): void {
     this.perf.dragMovesUnshown += this.moves.length;
     this.moves = [];
+    this.perf.dragShowsCompleteFit = false;
   }
 
   /** The edit needs no fit (or it was cancelled): nothing to time. */

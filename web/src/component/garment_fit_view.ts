@@ -173,9 +173,13 @@ export class GarmentFitView extends HTMLElement {
         const file = this.readGarment(garment!);
         doc = await file.document;
         if (this.running !== run) return;
-        result = await fitGarment(doc ? { positions: doc.mesh.positions, indices: doc.mesh.indices } : garment!, body, options);
+        const fitting = fitGarment(doc ? { positions: doc.mesh.positions, indices: doc.mesh.indices } : garment!, body, options);
+        // The look (its GLB written, its textures decoded) loads on the page while the worker
+        // fits, not after: it is off the first fit's critical path.
+        const lookLoading = doc && this.fitScene ? this.lookOf(file, doc) : null;
+        result = await fitting;
         if (this.running !== run) return;
-        look = doc && this.fitScene ? await this.lookOf(file, doc) : null;
+        look = lookLoading ? await lookLoading : null;
       }
       if (!result) return;
       if (this.running !== run) return;
