@@ -34,7 +34,7 @@ describe('joint drag previews', () => {
   it('sends one request at a time; moves made meanwhile coalesce into the latest', async () => {
     const { client, sent } = fakeClient();
     const shown: number[] = [];
-    const p = new DragPreview(client, (out, seq) => shown.push(seq, out.positions[0]), 1000);
+    const p = new DragPreview(client, (out, seq) => shown.push(seq, out.positions[0]), () => false, 1000);
     p.begin();
     for (let x = 1; x <= 5; x++) move(p, x);
     expect(sent.map((s) => s.x)).toEqual([1]);
@@ -50,7 +50,7 @@ describe('joint drag previews', () => {
   it('shows nothing that returns after the drag ended, and sends nothing more', async () => {
     const { client, sent } = fakeClient();
     const shown: number[] = [];
-    const p = new DragPreview(client, (_out, seq) => shown.push(seq), 10);
+    const p = new DragPreview(client, (_out, seq) => shown.push(seq), () => false, 10);
     p.begin();
     move(p, 1);
     move(p, 2);
@@ -64,7 +64,7 @@ describe('joint drag previews', () => {
 
   it('asks for the complete fit once the pointer rests after its last preview, not while moves come', async () => {
     const { client, sent } = fakeClient();
-    const p = new DragPreview(client, () => undefined, 100);
+    const p = new DragPreview(client, () => undefined, () => false, 100);
     p.begin();
     move(p, 1);
     await vi.advanceTimersByTimeAsync(300);   // the preview is slow: no pause is counted meanwhile

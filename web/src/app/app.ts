@@ -116,7 +116,7 @@ export class App {
     });
     this.joints = new JointDragControls(this.viewer, this.viewer.garmentSkeleton, () => this.work.garmentSkeleton);
     // While a joint is dragged the garment follows each move (DragPreview), once there is a fit.
-    this.dragPreview = new DragPreview(this.client, (out, seq) => this.showPreview(out, seq));
+    this.dragPreview = new DragPreview(this.client, (out, seq) => this.showPreview(out, seq), () => this.viewer.display.heatmap);
     this.joints.addEventListener('dragstart', () => {
       if (this.lastFit) this.dragPreview.begin();
     });

@@ -39,6 +39,8 @@ export class DragPreview {
     private readonly client: FitClient,
     /** Shows a preview of move `seq` (or a later one: never an older one than shown before). */
     private readonly show: (out: PreviewOutput, seq: number) => void,
+    /** Whether the heat map is shown (the previews then carry its distances). */
+    private readonly heat: () => boolean,
     private readonly pauseMs = DRAG_PAUSE_MS,
   ) {}
 
@@ -86,7 +88,7 @@ export class DragPreview {
     this.next = null;
     this.inFlight = true;
     this.sent = true;
-    this.client.preview(d.heads, d.tails, d.view, d.complete).then(
+    this.client.preview(d.heads, d.tails, d.view, d.complete, this.heat()).then(
       (out) => {
         this.inFlight = false;
         if (!this.active) return;

@@ -187,10 +187,11 @@ class FitWorkerHost {
       s.run('adjust');
       positions = s.result();
     }
-    const field = this.bodyField(core);
-    const distance = field ? field.of(positions) : new Float32Array(positions.length / 3);
+    const field = req.heat ? this.bodyField(core) : null;
+    const distance = field ? field.of(positions) : null;
     const normals = vertexNormals({ positions, indices: this.garmentIndices });
-    transfer.push(positions.buffer, normals.buffer, distance.buffer);
+    transfer.push(positions.buffer, normals.buffer);
+    if (distance) transfer.push(distance.buffer);
     return { positions, normals, distance, distanceCap_m: DISTANCE_CAP_M, complete, worker_ms: performance.now() - t0 };
   }
 

@@ -109,8 +109,8 @@ export class FitClient {
    * A joint drag's preview of the garment on the dragged skeleton (protocol.ts 'preview'). Not
    * mirrored: the release's embedSkeleton (or a cancelled drag's setGarmentSkeleton) follows.
    */
-  preview(heads: Float64Array, tails: Float64Array, view: [number, number, number], complete: boolean): Promise<PreviewOutput> {
-    return this.send({ op: 'preview', heads, tails, view, complete });
+  preview(heads: Float64Array, tails: Float64Array, view: [number, number, number], complete: boolean, heat: boolean): Promise<PreviewOutput> {
+    return this.send({ op: 'preview', heads, tails, view, complete, heat });
   }
 
   /** Skin weights of the last fit from the body's, to rig it on the body's skeleton. */

@@ -27,9 +27,10 @@ export type FitRequestBody =
   /**
    * A joint drag's preview: the dragged skeleton embedded and the garment aligned to it exactly,
    * the last adjustment carried along (worker/adjustment_carry.ts); `complete`: adjusted too
-   * (the drag paused). Leaves the session on that skeleton (the release then sets it again).
+   * (the drag paused). `heat`: with the heat map's distances (else null: the map is not shown).
+   * Leaves the session on that skeleton (the release then sets it again).
    */
-  | { op: 'preview'; heads: Float64Array; tails: Float64Array; view: [number, number, number]; complete: boolean };
+  | { op: 'preview'; heads: Float64Array; tails: Float64Array; view: [number, number, number]; complete: boolean; heat: boolean };
 
 export type FitRequest = FitRequestBody & { id: number };
 
@@ -50,7 +51,7 @@ export interface FitOutput {
 export interface PreviewOutput {
   positions: Float64Array;
   normals: Float32Array;
-  distance: Float32Array;
+  distance: Float32Array | null;
   distanceCap_m: number;
   complete: boolean;
   worker_ms: number;
