@@ -8,8 +8,9 @@
 // fit and edit tables alone).
 // The native numbers come from build/native/bench_native.
 // `--json FILE` also writes the edit latencies for programs (issue 21): {"wasm": {case key:
-// {full_fit_ms, region_resolve_ms, first_girth_ms, girth_edit_ms}}, "joint_drag_ms"} (medians;
-// the shared cases are left out where ../shared/data is absent).
+// {full_fit_ms, region_resolve_ms, first_girth_ms, girth_edit_ms}}, "joint_drag_ms",
+// "joint_drag_preview_ms", "joint_release_after_preview_ms"} (medians; the shared cases are
+// left out where ../shared/data is absent).
 import { existsSync, readFileSync, writeFileSync } from 'node:fs';
 import { makeBodyWith } from '../../web/src/body_model/make_body';
 import { loadBodyModel } from '../../web/src/body_model/node';
@@ -67,7 +68,7 @@ const median = (xs: number[]) => [...xs].sort((a, b) => a - b)[Math.floor(xs.len
 const jsonIndex = process.argv.indexOf('--json');
 const jsonFile = jsonIndex >= 0 ? process.argv[jsonIndex + 1] : undefined;
 if (jsonIndex >= 0 && !jsonFile) throw new Error('--json needs a file name');
-const jsonOut: { wasm: Record<string, Record<string, number | null>>; joint_drag_ms?: number } = { wasm: {} };
+const jsonOut: { wasm: Record<string, Record<string, number | null>>; joint_drag_ms?: number; joint_drag_preview_ms?: number; joint_release_after_preview_ms?: number } = { wasm: {} };
 
 // Skin weights for a body without any (the bench's bodies are OBJs): each vertex wholly on its
 // nearest bone. Enough to time the transfer, whose cost is the vertices and the joints in use.
@@ -182,6 +183,7 @@ async function main() {
   console.log('| case | body joints weighted | skin weights |\n|---|---|---|');
   for (const line of skins) console.log(line);
   jsonOut.joint_drag_ms = benchJointDrag(core);
+  Object.assign(jsonOut, benchJointDragPreview(core));
   if (jsonFile) writeFileSync(jsonFile, JSON.stringify(jsonOut, null, 1) + '\n');
   // BENCH_ONLY=fit: the fit and edit tables alone (no drape, no body from measurements).
   if (process.env.BENCH_ONLY === 'fit') return;
@@ -279,6 +281,40 @@ function benchJointDrag(core: GarmentFitCore): number {
   console.log(`| ${keys.join(' | ')} |\n|${keys.map(() => '---').join('|')}|`);
   console.log(`| ${keys.map((k) => (k.startsWith('penetration') ? String(median(rows[k])) : median(rows[k]).toFixed(1))).join(' | ')} |`);
   return median(rows.total);
+}
+
+// The same drag as the app previews it (worker/fit.worker.ts 'preview'): per pointer move the
+// dragged skeleton embedded and aligned (the core's part of a preview), then the release, which
+// sets the last previewed skeleton again and adjusts (the alignment is kept).
+function benchJointDragPreview(core: GarmentFitCore): { joint_drag_preview_ms: number; joint_release_after_preview_ms: number } {
+  const { mesh, skeleton } = readGltf(new Uint8Array(readFileSync(new URL('../../public/demo/average.glb', import.meta.url))), 'average.glb');
+  const dress = makeDemoDress(mesh);
+  const s = core.createSession();
+  s.setBody(mesh);
+  s.setBodySkeleton(skeleton!);
+  s.setGarment({ positions: dress.positions, indices: dress.indices });
+  const auto = s.autoGarmentSkeleton();
+  s.run('adjust');
+  const joint = skeleton!.names.indexOf('spine03');
+  const previews: number[] = [], releases: number[] = [];
+  for (let k = 0; k < 2 * RUNS + 1; k++) {
+    const heads = Float64Array.from(auto.heads);
+    for (let m = 1; m <= 3; m++) {
+      heads[3 * joint] = auto.heads[3 * joint] + (k % 2 ? -1 : 1) * 0.007 * m;
+      const t0 = performance.now();
+      s.embedGarmentSkeleton(heads, auto.tails, [0, 0, -1]);
+      s.run('align');
+      previews.push(performance.now() - t0);
+    }
+    const t0 = performance.now();
+    s.embedGarmentSkeleton(heads, auto.tails, [0, 0, -1]);
+    s.run('adjust');
+    releases.push(performance.now() - t0);
+  }
+  s.dispose();
+  const r = { joint_drag_preview_ms: median(previews), joint_release_after_preview_ms: median(releases) };
+  console.log(`\njoint drag previewed (the core's part: per move embed + align; the release after: adjust): preview ${r.joint_drag_preview_ms.toFixed(1)} ms, release ${r.joint_release_after_preview_ms.toFixed(1)} ms (medians of ${previews.length} and ${releases.length})`);
+  return r;
 }
 
 // A body made from measurements (web/src/body_model, TypeScript under Node): the model read
