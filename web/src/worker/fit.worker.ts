@@ -171,21 +171,17 @@ class FitWorkerHost {
     let complete = true;
     if (r.stages_done >= 3) {
       positions = s.result();   // the skeleton did not change: its fit is the one in place
-    } else if (r.timings_ms.align_solve !== undefined) {
-      const aligned = s.result();
-      this.aligned = aligned;
-      complete = req.complete;
-      if (complete) {
+    } else {
+      if (r.timings_ms.align_solve !== undefined) this.aligned = s.result();
+      const aligned = this.aligned;
+      if (req.complete || !aligned) {
         s.run('adjust');
         positions = s.result();
-        this.carry.remember(aligned, positions);
+        if (aligned) this.carry.remember(aligned, positions);
       } else {
         positions = this.carry.carry(aligned);
+        complete = false;
       }
-    } else {
-      // Aligned before, not adjusted since: the alignment is not at hand to carry onto.
-      s.run('adjust');
-      positions = s.result();
     }
     const field = req.heat ? this.bodyField(core) : null;
     const distance = field ? field.of(positions) : null;
