@@ -30,15 +30,14 @@ export class PageTelemetry {
   readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], edits: [], fitWall_ms: [], longTasks: [], fitIntervals: [], dragPreview_ms: [], dragPreviewsComplete: 0, dragMovesUnshown: 0, dragShowsCompleteFit: false };
   /** When the edit waiting for its result was released (null: none waits). */
   private released: number | null = null;
+  /** Pointer moves of a joint drag not yet shown in a preview (their number and time), and the latest. */
+  private moves: { seq: number; t: number }[] = [];
+  private latestMove = -1;
 
   /** An edit was released now: its time runs until a fit is shown. */
   editReleased(): void {
     this.released = performance.now();
   }
-
-  /** Pointer moves of a joint drag not yet shown in a preview: their number and time. */
-  private moves: { seq: number; t: number }[] = [];
-  private latestMove = -1;
 
   /** A joint drag's pointer move, numbered as its preview will be. */
   dragMoved(seq: number): void {
