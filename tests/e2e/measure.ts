@@ -36,6 +36,7 @@ interface Run {
   myBodyShown_ms: number[];
   /** Joint drags: pointer move -> preview drawn (ms), complete fits among the previews, moves no preview showed. */
   dragPreview_ms: number[];
+  dragPreviewWorker_ms: number[];
   dragPreviewsComplete: number;
   dragMovesUnshown: number;
   edits: { kind: string; editToResult_ms: number; core_ms: number; metrics_ms: number; worker_ms: number; cached: boolean; timings_ms: Record<string, number> }[];
@@ -103,6 +104,7 @@ async function once(): Promise<Run> {
     return {
       myBodyShown_ms,
       dragPreview_ms: perf.dragPreview_ms,
+      dragPreviewWorker_ms: perf.dragPreviewWorker_ms,
       dragPreviewsComplete: perf.dragPreviewsComplete,
       dragMovesUnshown: perf.dragMovesUnshown,
       firstFit_ms: first.perf.firstFit_ms!,
@@ -202,7 +204,7 @@ for (const [i, r] of results.entries()) {
   console.log(`run ${i + 1}: demo fitted ${Math.round(r.firstFit_ms)} ms after navigation start (fit itself ${Math.round(r.firstFitWall_ms)} ms, core ${Math.round(r.firstFitCore.total)} ms)`);
   console.log(`  long tasks during fits: ${r.longTasksDuringFit_ms.length} (drawing a frame: ${r.longTasksDuringFitDrawing_ms.join(', ') || 'none'}; not drawing: ${r.longTasksDuringFitNotDrawing_ms.join(', ') || 'none'} ms)`);
   console.log(`  frames: ${r.frame_ms.count}, render() median ${r.frame_ms.median} ms, max ${r.frame_ms.max} ms; long tasks outside fits: ${r.longTasksOther_ms.length}, max ${Math.max(0, ...r.longTasksOther_ms)} ms`);
-  console.log(`  joint drags: ${r.dragPreview_ms.length} moves previewed (${r.dragPreviewsComplete} previews complete fits), pointer move -> preview drawn median ${quantiles(r.dragPreview_ms)?.median ?? '-'} ms, p95 ${quantiles(r.dragPreview_ms)?.p95 ?? '-'} ms; ${r.dragMovesUnshown} moves released before a preview`);
+  console.log(`  joint drags: ${r.dragPreview_ms.length} moves previewed (${r.dragPreviewsComplete} previews complete fits), pointer move -> preview drawn median ${quantiles(r.dragPreview_ms)?.median ?? '-'} ms, p95 ${quantiles(r.dragPreview_ms)?.p95 ?? '-'} ms (the worker's part median ${quantiles(r.dragPreviewWorker_ms)?.median ?? '-'} ms); ${r.dragMovesUnshown} moves released before a preview`);
   console.log(`  my body: measurement changed -> new body shown ${r.myBodyShown_ms.map((x) => Math.round(x)).join(', ')} ms`);
   for (const e of r.edits) {
     const core = e.cached ? 'kept fit shown' : `core ${Math.round(e.core_ms)} ms + metrics after ${Math.round(e.metrics_ms)} ms, worker ${Math.round(e.worker_ms)} ms`;

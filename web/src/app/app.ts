@@ -586,7 +586,7 @@ export class App {
     this.rigAngle = 0;
     this.viewer.setResult(out.positions, out.normals, out.distance, out.distanceCap_m);
     // Timed once drawn: the viewer draws in the next animation frame, before this callback.
-    requestAnimationFrame(() => this.telemetry.previewDrawn(seq, out.complete));
+    requestAnimationFrame(() => this.telemetry.previewDrawn(seq, out.complete, out.worker_ms));
   }
 
   // A drag dropped mid-way: the worker's session goes back to the skeleton of the fit on screen.

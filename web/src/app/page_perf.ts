@@ -20,6 +20,8 @@ export interface PagePerf {
   dragPreview_ms: number[];
   /** Of those previews, how many were the complete fit (the pointer had paused). */
   dragPreviewsComplete: number;
+  /** Each preview drawn: its time in the worker (ms; the rest of the latency is waiting, transfer, drawing). */
+  dragPreviewWorker_ms: number[];
   /** Moves the drag ended before any preview showed (the release's fit shows them). */
   dragMovesUnshown: number;
   /** Whether the preview drawn is the complete fit of the drag's latest move (the pointer rests). */
@@ -27,7 +29,7 @@ export interface PagePerf {
 }
 
 export class PageTelemetry {
-  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], edits: [], fitWall_ms: [], longTasks: [], fitIntervals: [], dragPreview_ms: [], dragPreviewsComplete: 0, dragMovesUnshown: 0, dragShowsCompleteFit: false };
+  readonly perf: PagePerf = { firstFit_ms: null, editToResult_ms: [], edits: [], fitWall_ms: [], longTasks: [], fitIntervals: [], dragPreview_ms: [], dragPreviewsComplete: 0, dragPreviewWorker_ms: [], dragMovesUnshown: 0, dragShowsCompleteFit: false };
   /** When the edit waiting for its result was released (null: none waits). */
   private released: number | null = null;
   /** Pointer moves of a joint drag not yet shown in a preview (their number and time), and the latest. */
@@ -47,8 +49,9 @@ export class PageTelemetry {
   }
 
   /** A preview of move `seq` was drawn now: it shows that move and every one before it. */
-  previewDrawn(seq: number, complete: boolean): void {
+  previewDrawn(seq: number, complete: boolean, worker_ms: number): void {
     const now = performance.now();
+    this.perf.dragPreviewWorker_ms.push(worker_ms);
     while (this.moves.length && this.moves[0].seq <= seq) this.perf.dragPreview_ms.push(now - this.moves.shift()!.t);
     if (complete) this.perf.dragPreviewsComplete++;
     this.perf.dragShowsCompleteFit = complete && seq === this.latestMove;
