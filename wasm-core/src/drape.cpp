@@ -15,6 +15,11 @@ namespace gf {
 
 namespace {
 
+// The kinetic energy "stops falling" when a step leaves at least this share of the last one's.
+constexpr double kStalledEnergyShare = 0.98;
+// ... and the cloth only creeps: no vertex faster than this many times the rest speed.
+constexpr double kCreepFactor = 5;
+
 using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t0) {
@@ -192,6 +197,8 @@ void Drape::start(const MatX3& x0, const MatX3& v0) {
   v_ = v0.size() ? v0 : MatX3(MatX3::Zero(n, 3));
   pin_target_ = x0;
   calm_steps_ = 0;
+  damping_now_ = opt_.damping;
+  last_kinetic_j_ = peak_kinetic_j_ = 0;
   edge_crossing_.assign(edges_.size(), 0);
   clearance_ = VecX::Zero(n);   // unknown: queried at the first step
   report_.self_crossing_edges_before = new_self_crossing_edges(x_);
@@ -380,6 +387,7 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
   std::vector<char> moved(n, 0);
   for (int i = 0; i < n; ++i) moved[i] = (x.row(i) - prev.row(i)).squaredNorm() > 0;
   int taken_back = 0;
+  bool self_phase = false;   // reverts now are the self-crossing guard's
   // Vertices changed since the last self-crossing check: only pairs of faces touching them can
   // cross differently from what that check found.
   std::vector<char> dirty(n, 0);
@@ -390,6 +398,7 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
     moved[v] = 0;
     dirty[v] = 1;
     ++taken_back;
+    if (self_phase) ++report_.moves_taken_back_self;
     changed.push_back(v);
   };
   // Edges to check: every edge with a moved end, first; then those of vertices taken back.
@@ -442,8 +451,16 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
         const double half = 0.5 * (x.row(a) - x.row(b)).norm();
         if (std::min(clearance_[a], clearance_[b]) > half + 1e-4) continue;
         if (edge_crosses_obstacle(x.row(a), x.row(b))) {
-          revert(a, changed);
-          revert(b, changed);
+          // One end taken back, where that clears the edge (the other end keeps its move: a
+          // cloth stopped whole at every touch jams and crumples), else both.
+          if (moved[a] && !edge_crosses_obstacle(prev.row(a), x.row(b))) {
+            revert(a, changed);
+          } else if (moved[b] && !edge_crosses_obstacle(x.row(a), prev.row(b))) {
+            revert(b, changed);
+          } else {
+            revert(a, changed);
+            revert(b, changed);
+          }
         }
       }
       check.clear();
@@ -457,12 +474,14 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
     if (first_check && !any_moved_face()) break;
     const std::vector<EdgeCrossing> fresh = check_self();
     changed.clear();
+    self_phase = true;
     for (const EdgeCrossing& c : fresh) {
       if (self_now_.count({c.a * n + c.b, c.triangle})) continue;
       revert(c.a, changed);
       revert(c.b, changed);
       for (int k = 0; k < 3; ++k) revert(F_(c.triangle, k), changed);
     }
+    self_phase = false;
     report_.self_guard_ms += ms_since(t_self);
     if (changed.empty()) break;
     for (const int v : changed)
@@ -494,7 +513,7 @@ bool Drape::step() {
   const double h = opt_.time_step_s;
   const int n = int(x_.rows());
   const MatX3 prev = x_;
-  v_ *= 1.0 - opt_.damping;
+  v_ *= 1.0 - damping_now_;
   MatX3 y = x_ + h * v_;
   y.col(1).array() -= h * h * opt_.gravity_m_s2;
   MatX3 x = y;
@@ -527,19 +546,31 @@ bool Drape::step() {
   report_.ms += ms;
   report_.max_step_ms = std::max(report_.max_step_ms, ms);
   calm_steps_ = vmax < opt_.rest_speed_m_s && ke < opt_.rest_kinetic_j ? calm_steps_ + 1 : 0;
+  // Energy that stops falling once the fall is over is motion the steps make themselves (contact
+  // and guards against the solve), not the fall: damp it harder.
+  peak_kinetic_j_ = std::max(peak_kinetic_j_, ke);
+  const bool stalled = ke < 0.5 * peak_kinetic_j_ && ke >= kStalledEnergyShare * last_kinetic_j_ &&
+                       vmax < kCreepFactor * opt_.rest_speed_m_s;
+  damping_now_ = stalled ? std::min(opt_.max_damping, damping_now_ + opt_.damping_growth)
+                         : std::max(opt_.damping, damping_now_ - opt_.damping_growth);
+  last_kinetic_j_ = ke;
   report_.at_rest = calm_steps_ >= opt_.rest_steps;
   return report_.at_rest;
 }
 
 const DrapeReport& Drape::run() {
-  while (report_.steps < opt_.max_steps && report_.ms < opt_.max_time_ms)
-    if (step()) break;
+  while (!done()) step();
+  finish();
+  return report_;
+}
+
+void Drape::finish() {
   report_.body_crossing_edges_after = body_crossing_edges(x_);
   report_.self_crossing_edges_after = new_self_crossing_edges(x_);
+  report_.vertices_inside_after = 0;
   if (obstacle_)
     for (int i = 0; i < x_.rows(); ++i)
       report_.vertices_inside_after += obstacle_->signed_distance(x_.row(i), nullptr, 0.05) < 0;
-  return report_;
 }
 
 double Drape::energy() const {

@@ -39,6 +39,11 @@ struct DrapeOptions {
   double pin_stiffness = 50;           // N/m per unit pin weight, times the vertex's area / mean area
   double gravity_m_s2 = 9.81;
   double damping = 0.05;               // share of the velocity removed per step (air, internal)
+  // While the kinetic energy stops falling after the fall (below half its peak: folds jittering
+  // against the body and the crossing guards instead of settling), the damping grows by this much per step, up to max_damping;
+  // it falls back as soon as the energy falls again. 0: constant damping.
+  double damping_growth = 0.05;
+  double max_damping = 0.6;
   double friction = 0.4;               // Coulomb coefficient against the obstacle
   double thickness_m = 0.002;          // the cloth keeps this far off the obstacle
   double max_step_motion_m = 0.004;    // per vertex and step (the guard against tunnelling)
@@ -64,6 +69,7 @@ struct DrapeReport {
   int self_crossing_edges_before = 0, self_crossing_edges_after = 0;   // new against the rest
   int vertices_inside_before = 0, vertices_inside_after = 0;
   int moves_taken_back = 0;            // vertex moves undone by the crossing guards, all steps
+  int moves_taken_back_self = 0;       // ... of which by the self-crossing guard
   // Where the steps' time went (ms, all steps): the local/global solve, the contact with the
   // obstacle, the body-crossing edge tests, the cloth self-crossing guard.
   double solve_ms = 0, contact_ms = 0, body_guard_ms = 0, self_guard_ms = 0;
@@ -86,8 +92,15 @@ class Drape {
   void set_pin_targets(const MatX3& targets) { pin_target_ = targets; }
   // One time step; returns true once at rest (see DrapeOptions).
   bool step();
-  // Steps until at rest, the step cap or the time cap.
+  // Steps until at rest, the step cap or the time cap, then finish().
   const DrapeReport& run();
+  // At rest, or the step or the time cap reached.
+  bool done() const {
+    return report_.at_rest || report_.steps >= opt_.max_steps || report_.ms >= opt_.max_time_ms;
+  }
+  // Counts what crosses the obstacle or the cloth and what lies inside, at the current
+  // positions (the report's *_after); for a drape stepped from outside.
+  void finish();
 
   const MatX3& positions() const { return x_; }
   const MatX3& velocities() const { return v_; }
@@ -134,6 +147,8 @@ class Drape {
   // less every move since): vertices and edges far from it skip the contact and crossing tests.
   VecX clearance_;
   int calm_steps_ = 0;
+  double damping_now_ = 0;      // the damping of the next step (adaptive: see damping_growth)
+  double last_kinetic_j_ = 0, peak_kinetic_j_ = 0;
   DrapeReport report_;
 };
 

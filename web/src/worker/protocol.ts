@@ -25,6 +25,16 @@ export type FitRequestBody =
   /** The core's weights for drawing and measuring girth curves (core/girth_sampler.ts). */
   | { op: 'girthCurveWeights'; controlPoints: number; samples: number }
   /**
+   * Drapes the fit live: sends a frame message about every `frameMs` until the garment is at
+   * rest or a cap, then keeps the drape as the result and replies with it (metrics after the
+   * drape); replies null when a drapeCancel stopped it (the fit is the result again).
+   */
+  | { op: 'drape'; frameMs: number }
+  /** Stops the drape request `drape`; answered at once, not after the requests queued before it. */
+  | { op: 'drapeCancel'; drape: number }
+  /** Drops a kept drape: the session's result is the fit again. */
+  | { op: 'drapeDiscard' }
+  /**
    * A joint drag's preview: the dragged skeleton embedded and the garment aligned to it exactly,
    * the last adjustment carried along (worker/adjustment_carry.ts); `complete`: adjusted too
    * (the drag paused). `heat`: with the heat map's distances (else null: the map is not shown).
@@ -57,6 +67,20 @@ export interface PreviewOutput {
   worker_ms: number;
 }
 
+/** One frame of a live drape: the garment now (normals for display) and where the drape stands. */
+export interface DrapeFrameMessage {
+  positions: Float64Array;
+  normals: Float32Array;
+  steps: number;
+  atRest: boolean;
+  /** The largest vertex speed now (m/s). */
+  speed_m_s: number;
+  /** The longest step so far (ms). */
+  maxStep_ms: number;
+  /** Since the drape began, in the worker (ms). */
+  elapsed_ms: number;
+}
+
 /** The value each request resolves to. */
 export interface FitReplies {
   setBody: null;
@@ -74,10 +98,14 @@ export interface FitReplies {
   run: null;
   skinWeights: SkinWeights;
   girthCurveWeights: Float64Array;
+  drape: FitOutput | null;
+  drapeCancel: null;
+  drapeDiscard: null;
   preview: PreviewOutput;
 }
 
 export type FitResponse =
   | { id: number; kind: 'ok'; value: unknown }
   | { id: number; kind: 'error'; message: string; status: string }
-  | { id: number; kind: 'progress'; stage: Stage; phase: 'start' | 'end'; ms: number };
+  | { id: number; kind: 'progress'; stage: Stage; phase: 'start' | 'end'; ms: number }
+  | { id: number; kind: 'frame'; frame: DrapeFrameMessage };
