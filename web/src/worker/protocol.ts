@@ -33,7 +33,14 @@ export type FitRequestBody =
   /** Stops the drape request `drape`; answered at once, not after the requests queued before it. */
   | { op: 'drapeCancel'; drape: number }
   /** Drops a kept drape: the session's result is the fit again. */
-  | { op: 'drapeDiscard' };
+  | { op: 'drapeDiscard' }
+  /**
+   * A joint drag's preview: the dragged skeleton embedded and the garment aligned to it exactly,
+   * the last adjustment carried along (worker/adjustment_carry.ts); `complete`: adjusted too
+   * (the drag paused). `heat`: with the heat map's distances (else null: the map is not shown).
+   * Leaves the session on that skeleton (the release then sets it again).
+   */
+  | { op: 'preview'; heads: Float64Array; tails: Float64Array; view: [number, number, number]; complete: boolean; heat: boolean };
 
 export type FitRequest = FitRequestBody & { id: number };
 
@@ -47,6 +54,16 @@ export interface FitOutput {
   distanceCap_m: number;
   report: FitReport;
   /** Wall time of this request inside the worker (ms). */
+  worker_ms: number;
+}
+
+/** What a preview returns: the garment as a fit does, and whether it is the complete fit. */
+export interface PreviewOutput {
+  positions: Float64Array;
+  normals: Float32Array;
+  distance: Float32Array | null;
+  distanceCap_m: number;
+  complete: boolean;
   worker_ms: number;
 }
 
@@ -84,6 +101,7 @@ export interface FitReplies {
   drape: FitOutput | null;
   drapeCancel: null;
   drapeDiscard: null;
+  preview: PreviewOutput;
 }
 
 export type FitResponse =
