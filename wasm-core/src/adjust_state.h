@@ -7,6 +7,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "edge_contact.h"
 #include "local_adjust.h"
 #include "self_crossing.h"
 
@@ -42,6 +43,11 @@ struct Detections {
   int outside_count = 0;
   std::vector<CrossingHit> crossing;
   int crossing_count = 0;
+  // Edges of G through the body and of the body through G (edge_contact.h), tested only in a
+  // pass whose vertex tests found nothing; edge_count counts both.
+  std::vector<EdgeContact> edge;
+  int edge_count = 0;
+  int body_edge_count = 0;
 };
 
 // Wall-clock laps into report fields (ms).
@@ -75,11 +81,13 @@ struct AdjustState {
   Eigen::Index body_rows = 0;
   double search_radius_m = 0, cover_distance_m = 0, cover_depth_m = 0, offset_m = 0;
   bool resolve_self_crossings = true;
+  bool resolve_edge_contacts = true;
   bool matches(const MatX3& s, const TriMesh& body, const AdjustOptions& o) const {
     return body_data == body.V.data() && body_rows == body.V.rows() &&
            search_radius_m == o.search_radius_m && cover_distance_m == o.cover_distance_m &&
            cover_depth_m == o.cover_depth_m && offset_m == o.offset_m &&
-           resolve_self_crossings == o.resolve_self_crossings && start.rows() == s.rows() &&
+           resolve_self_crossings == o.resolve_self_crossings &&
+           resolve_edge_contacts == o.resolve_edge_contacts && start.rows() == s.rows() &&
            start == s;
   }
 
@@ -95,6 +103,8 @@ struct AdjustState {
   std::vector<SurfaceConstraint> pen, cover, apart;   // accumulate over passes (§5.3)
   std::vector<int> pen_of, cover_of;                  // garment / body vertex -> its constraint
   std::unordered_map<long long, int> apart_of;        // CrossingHit::key -> its constraint
+  std::vector<SurfaceConstraint> edge;                // edge contacts (edge_contact.h) ...
+  std::unordered_map<long long, int> edge_of;         // ... and EdgeContact::key -> its constraint
 
   // Memory of the incremental tests: a pass tests again only what G's move can have changed.
   VecX last_sd;          // inside: signed distance of each garment vertex where last tested ...
@@ -106,6 +116,8 @@ struct AdjustState {
   MatX3 detected_at;                // G where the outside tests last ran
   std::vector<EdgeCrossing> crossings;   // G through itself ...
   MatX3 crossings_at;                    // ... and where those were found
+  std::vector<Eigen::Vector2i> garment_edges, body_edges;   // what the edge tests walk
+  std::vector<int> face_start, faces;   // faces of G around each vertex (CSR), for the final step
 
   // Scratch of the passes, sized by G and restored after use.
   std::vector<int> hit_of, seen, queue;

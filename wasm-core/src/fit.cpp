@@ -239,6 +239,9 @@ void Fitter::set_option(const std::string& name, double value) {
   } else if (name == "resolve_self_crossings") {
     options_.resolve_self_crossings = value != 0;
     invalidate(Step::plain_adjust);
+  } else if (name == "resolve_edge_contacts") {
+    options_.resolve_edge_contacts = value != 0;
+    invalidate(Step::plain_adjust);
   } else if (name == "drape" || name == "drape_steps" || name == "drape_time_ms") {
     if (name == "drape") options_.drape = value != 0;
     else if (name == "drape_steps") options_.drape_steps = std::clamp(int(value), 1, 100000);
@@ -459,6 +462,7 @@ void Fitter::adjust() {
   opts.offset_m = options_.penetration_offset_m;
   opts.cover_depth_m = options_.cover_depth_m;
   opts.resolve_self_crossings = options_.resolve_self_crossings;
+  opts.resolve_edge_contacts = options_.resolve_edge_contacts;
   if (dirty(Step::plain_adjust)) {
     plain_adjusted_ = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
                                         support_t_, opts, {}, &adjust_report_);
@@ -514,6 +518,11 @@ void Fitter::adjust() {
   counts_["penetration_converged"] = adjust_report_.converged ? 1 : 0;
   counts_["self_crossings"] = adjust_report_.self_crossings;
   counts_["apart_constraints"] = adjust_report_.apart_constraints;
+  counts_["edge_constraints"] = adjust_report_.edge_constraints;
+  counts_["edge_crossings_before_settle"] = adjust_report_.edge_crossings_before_settle;
+  counts_["edge_crossings_left"] = adjust_report_.edge_crossings_left;
+  counts_["edge_settle_rounds"] = adjust_report_.edge_settle_rounds;
+  counts_["edge_vertices_settled"] = adjust_report_.edge_vertices_settled;
   counts_["loading_constraints"] = adjust_report_.loading_constraints;
   adjusted_ = adjusted;
   built(Step::adjust);

@@ -34,6 +34,7 @@ struct FitOptions {
   int rigidity_passes = 4;            // as-rigid-as-possible passes of the alignment (0: the
                                       // paper's linear solve alone)
   bool resolve_self_crossings = AdjustOptions().resolve_self_crossings;
+  bool resolve_edge_contacts = AdjustOptions().resolve_edge_contacts;
   // Physically based drape after the fit (drape.h): off by default; step and time caps.
   bool drape = false;
   int drape_steps = DrapeOptions().max_steps;

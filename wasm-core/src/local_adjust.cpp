@@ -30,6 +30,8 @@ constexpr double kSmoothingStep = 2.0;
 constexpr int kDesignedCrossingRings = 2;
 // Passes go on for crossings of G through itself while they get fewer, or for this many more.
 constexpr int kCrossingPatience = 3;
+// ... and for edge contacts (edge_contact.h) likewise.
+constexpr int kEdgePatience = 2;
 
 // 1 up to full, smoothly down to 0 at none.
 double contact_fade(double d, double full, double none) {
@@ -43,10 +45,11 @@ double contact_fade(double d, double full, double none) {
 std::vector<RankOneTerm> constraint_weights(const std::vector<SurfaceConstraint>& fixed,
                                            const std::vector<SurfaceConstraint>& pen,
                                            const std::vector<SurfaceConstraint>& cover,
-                                           const std::vector<SurfaceConstraint>& apart) {
+                                           const std::vector<SurfaceConstraint>& apart,
+                                           const std::vector<SurfaceConstraint>& edge) {
   std::vector<RankOneTerm> w;
-  w.reserve(fixed.size() + pen.size() + cover.size() + apart.size());
-  for (const auto* list : {&fixed, &pen, &cover, &apart})
+  w.reserve(fixed.size() + pen.size() + cover.size() + apart.size() + edge.size());
+  for (const auto* list : {&fixed, &pen, &cover, &apart, &edge})
     for (const auto& c : *list)
       if (c.lambda != 0) w.push_back({c.vertex, c.weight, c.lambda});
   std::sort(w.begin(), w.end(), w_less);
@@ -303,6 +306,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   int best_count = std::numeric_limits<int>::max(), best_inside = 0, best_outside = 0;
   int best_crossings = std::numeric_limits<int>::max();
   int fewest_crossings = std::numeric_limits<int>::max(), stalled = 0;
+  int fewest_edges = std::numeric_limits<int>::max(), edges_stalled = 0;
   // Small features (a nipple, toes under coarse cloth) can take more passes than most fits;
   // where constraints pile up instead (a bent elbow) late passes fold the cloth. So passes
   // past fold_free_after go on only while they flip no more faces than it did.
@@ -316,12 +320,16 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     // Crossings of G through itself keep the passes going while they get fewer.
     if (found.crossing_count < fewest_crossings) fewest_crossings = found.crossing_count, stalled = 0;
     else ++stalled;
+    if (found.edge_count < fewest_edges) fewest_edges = found.edge_count, edges_stalled = 0;
+    else if (found.edge_count > 0) ++edges_stalled;
     if (!inherited && found.inside_count == 0 && found.outside_count == 0 &&
-        (found.crossing_count == 0 || stalled > kCrossingPatience) && (it > 0 || fixed.empty()))
+        (found.crossing_count == 0 || stalled > kCrossingPatience) &&
+        (found.edge_count == 0 || edges_stalled > kEdgePatience) && (it > 0 || fixed.empty()))
       break;
     if (inherited) {
       found.inside.clear();
       found.outside.clear();
+      found.edge.clear();
     }
     add_penetration_constraints(call, s, X);
     X = start + solve(call, s, fixed);
@@ -334,6 +342,10 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     detect_inside(call, s, X, false);
     detect_outside(call, s, X, true, true, exact);
     detect_crossings(call, s);
+    s.found.edge.clear();
+    s.found.edge_count = 0;
+    if (options.resolve_edge_contacts && found.inside_count == 0 && found.outside_count == 0)
+      detect_edge_contacts(call, s, X);
     s.detected_at = X;
     timer.lap(rep.ms_detect);
     if (it + 1 >= options.fold_free_after && it + 1 < max_iterations) {
@@ -365,6 +377,10 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     outside_count = best_outside;
     crossing_count = best_crossings;
   }
+  if (options.resolve_edge_contacts) {
+    X = settle_edge_contacts(call, s, X);
+    timer.lap(rep.ms_detect);
+  }
   rep.converged = inside_count == 0 && outside_count == 0;
   rep.garment_inside = inside_count;
   rep.body_outside = outside_count;
@@ -391,6 +407,7 @@ void LocalAdjuster::test_start(const AdjustCall& call, AdjustState& s, const Vec
   s.cover_depth_m = options.cover_depth_m;
   s.offset_m = options.offset_m;
   s.resolve_self_crossings = options.resolve_self_crossings;
+  s.resolve_edge_contacts = options.resolve_edge_contacts;
   s.last_sd = VecX::Constant(n_, -1.0);
   s.last_x = start;
   s.start_closest.assign(n_, ClosestPoint());
@@ -434,6 +451,10 @@ void LocalAdjuster::test_start(const AdjustCall& call, AdjustState& s, const Vec
     if (box.contains(Vec3(body.V.row(b).transpose()))) s.candidates.push_back(b);
   detect_outside(call, s, start, false, false, true);
   detect_crossings(call, s);
+  // Edge contacts where the vertex tests found nothing (else their fixes come first: a
+  // ruffle cutting into the body moves out as a patch).
+  if (options.resolve_edge_contacts && s.found.inside_count == 0 && s.found.outside_count == 0)
+    detect_edge_contacts(call, s, start);
   s.detected_at = start;
   s.start_found = s.found;
 }
@@ -515,7 +536,7 @@ MatX3 LocalAdjuster::solve(const AdjustCall& call, const AdjustState& s,
   const MatX3& start = call.start;
   const double beta = options.laplacian_weight;
   const double anchor = std::max(options.anchor_weight, kRegularization);
-  std::vector<RankOneTerm> weights = constraint_weights(fixed, s.pen, s.cover, s.apart);
+  std::vector<RankOneTerm> weights = constraint_weights(fixed, s.pen, s.cover, s.apart, s.edge);
   std::vector<RankOneTerm> terms;
   bool refactor = !(factored_.valid && factored_.beta == beta && factored_.anchor == anchor);
   if (!refactor) {
@@ -537,6 +558,7 @@ MatX3 LocalAdjuster::solve(const AdjustCall& call, const AdjustState& s,
     for (const auto& c : s.pen) add(c);
     for (const auto& c : s.cover) add(c);
     for (const auto& c : s.apart) add(c);
+    for (const auto& c : s.edge) add(c);
     return rhs;
   };
   MatX3 u;

@@ -29,6 +29,7 @@ namespace gf {
 
 struct AdjustCall;
 struct AdjustState;
+struct EdgeContact;
 struct InsideHit;
 struct LapTimer;
 
@@ -44,6 +45,7 @@ struct AdjustOptions {
   // 0: always factorize.
   int max_new_update_terms = 192;
   bool resolve_self_crossings = true;   // undo crossings of G through itself the fit makes
+  bool resolve_edge_contacts = true;    // move G out where it crosses the body between vertices
   double offset_m = 0.002;         // how far outside the body penetrating vertices are put
   double search_radius_m = 0.05;
   double cover_distance_m = 0.05;  // a body vertex this near G (off its boundary) is covered
@@ -78,6 +80,11 @@ struct AdjustReport {
   int self_crossings = 0;          // edges of G through its triangles, at the end (those G has
                                    // as given not counted)
   int apart_constraints = 0;       // points of G moved off another layer of G (all iterations)
+  int edge_constraints = 0;        // edge contacts constrained (edge_contact.h, all iterations)
+  int edge_crossings_before_settle = 0;   // edges of G through the body and of the body
+  int edge_crossings_left = 0;            // through G, after the last solve and at the end
+  int edge_settle_rounds = 0;      // rounds of the final step that moved G
+  int edge_vertices_settled = 0;   // vertex moves the final step made (all rounds)
   int self_crossings_start = 0;
   int garment_inside_start = 0;    // before the first solve
   int body_outside_start = 0;
@@ -129,6 +136,15 @@ class LocalAdjuster {
   void detect_crossings(const AdjustCall& call, AdjustState& s) const;
   std::vector<double> patch_shift(AdjustState& s, const std::vector<InsideHit>& hits, const MatX3& X) const;
   void add_penetration_constraints(const AdjustCall& call, AdjustState& s, const MatX3& X) const;
+  // Edge contacts (edge_contact.cpp): the edges to test, the tests of a pass, their
+  // constraints, and the final step that moves out what still crosses.
+  std::vector<char> edges_near_body(const AdjustState& s, const MatX3& X) const;
+  void prepare_edge_lists(const AdjustCall& call, AdjustState& s) const;
+  void detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X) const;
+  void add_edge_constraints(const AdjustCall& call, AdjustState& s) const;
+  MatX3 settle_edge_contacts(const AdjustCall& call, AdjustState& s, MatX3 X) const;
+  bool settle_move(const AdjustCall& call, const AdjustState& s, const EdgeContact& c, MatX3& X,
+                   std::vector<char>& moved) const;
   MatX3 solve(const AdjustCall& call, const AdjustState& s, const std::vector<SurfaceConstraint>& fixed);
   static double candidate_reach(const AdjustOptions& options);   // of a body vertex's cover test
 

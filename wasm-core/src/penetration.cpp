@@ -304,6 +304,7 @@ void LocalAdjuster::add_penetration_constraints(const AdjustCall& call, AdjustSt
       c = {h.vertex, h.weight, h.target, std::min(kGrowth * c.lambda, kMaxPenetrationWeight)};
     }
   }
+  add_edge_constraints(call, s);
 }
 
 }  // namespace gf

@@ -1,0 +1,150 @@
+// Contact by edges (edge_contact.h): body features that pass between the vertices of the cloth,
+// which the vertex tests of §5.3 do not see. The cloth here is a ribbon (every face on its
+// boundary, where the cover test does not pull), so only the edge contacts can move it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "local_adjust.h"
+#include "mesh_geometry.h"
+#include "metrics.h"
+
+namespace {
+
+using gf::MatX3;
+using gf::Vec3;
+
+// A closed cylinder of radius r along X (x in [-half, half]) with its axis at height y, outward.
+gf::TriMesh cylinder_along_x(double r, double y, double half, int rings, int segments) {
+  gf::TriMesh m;
+  const int n = (rings + 1) * segments;
+  m.V.resize(n + 2, 3);
+  for (int i = 0; i <= rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const double th = 2 * M_PI * j / segments;
+      m.V.row(i * segments + j) << -half + 2 * half * i / rings, y + r * std::cos(th), r * std::sin(th);
+    }
+  m.V.row(n) << -half, y, 0;
+  m.V.row(n + 1) << half, y, 0;
+  m.F.resize(2 * rings * segments + 2 * segments, 3);
+  int f = 0;
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const int a = i * segments + j, b = i * segments + (j + 1) % segments;
+      m.F.row(f++) << a, b, b + segments;
+      m.F.row(f++) << a, b + segments, a + segments;
+    }
+  for (int j = 0; j < segments; ++j) {
+    const int a = j, b = (j + 1) % segments, top = rings * segments;
+    m.F.row(f++) << n, b, a;
+    m.F.row(f++) << n + 1, top + a, top + b;
+  }
+  return m;
+}
+
+// A flat ribbon at height 0 facing +Y: two rows of vertices at z = -w and z = +w, columns
+// `step` apart along X, centred on x = 0.
+gf::TriMesh ribbon(int columns, double step, double w) {
+  gf::TriMesh m;
+  m.V.resize(2 * columns, 3);
+  for (int i = 0; i < columns; ++i) {
+    const double x = (i - 0.5 * (columns - 1)) * step;
+    m.V.row(i) << x, 0, w;
+    m.V.row(columns + i) << x, 0, -w;
+  }
+  m.F.resize(2 * (columns - 1), 3);
+  for (int i = 0; i + 1 < columns; ++i) {
+    m.F.row(2 * i) << i, i + 1, columns + i + 1;
+    m.F.row(2 * i + 1) << i, columns + i + 1, columns + i;
+  }
+  return m;
+}
+
+struct Body {
+  gf::TriMesh mesh;
+  gf::InsideTest inside;
+  MatX3 normals;
+  explicit Body(const gf::TriMesh& m) : mesh(m), inside(m), normals(gf::vertex_normals(m.V, m.F)) {}
+};
+
+MatX3 adjust(const gf::TriMesh& garment, const Body& body, gf::AdjustReport& report,
+             const gf::AdjustOptions& options = {}) {
+  gf::LocalAdjuster adjuster;
+  adjuster.precompute(garment);
+  return adjuster.adjust(garment.V, body.mesh, body.inside, body.normals, gf::VecX(), options, {}, &report);
+}
+
+double min_signed_distance(const MatX3& X, const Body& body) {
+  double m = 1e30;
+  for (int i = 0; i < X.rows(); ++i) m = std::min(m, body.inside.signed_distance(X.row(i)));
+  return m;
+}
+
+// A finger (r 6 mm, its top 4 mm above the cloth) lying across a ribbon 2 cm wide: the
+// ribbon's vertices are 4 mm off it, each edge across the ribbon cuts through it.
+TEST(EdgeContact, ThinCylinderBetweenTwoClothVerticesEndsUnderTheCloth) {
+  const Body body(cylinder_along_x(0.006, -0.002, 0.1, 20, 16));
+  const gf::TriMesh garment = ribbon(11, 0.01, 0.01);
+  ASSERT_GT(min_signed_distance(garment.V, body), 0.004);
+  const int before = gf::crossing_edges(garment.V, garment.F, body.inside.bvh());
+  ASSERT_GE(before, 11);
+  gf::AdjustReport report;
+  const MatX3 X = adjust(garment, body, report);
+  EXPECT_EQ(gf::crossing_edges(X, garment.F, body.inside.bvh()), 0);
+  EXPECT_GE(report.edge_constraints, 11);
+  EXPECT_EQ(report.edge_crossings_before_settle, 0);   // the passes did it, not the final step
+  EXPECT_EQ(report.edge_crossings_left, 0);
+  EXPECT_GE(min_signed_distance(X, body), 0.0);
+  // Out over the top (4 mm), not parted around the sides: the middle of each edge across
+  // the ribbon lies above the finger, by about the offset, and the ribbon keeps its faces.
+  for (int i = 0; i < 11; ++i) {
+    const Vec3 mid = 0.5 * (X.row(i) + X.row(11 + i)).transpose();
+    if (std::abs(mid.x()) > 0.09) continue;
+    EXPECT_GT(mid.y(), 0.004) << "column " << i;
+    EXPECT_LT(mid.y(), 0.012) << "column " << i;
+  }
+  EXPECT_EQ(gf::flipped_faces(garment.F, garment.V, X), 0);
+}
+
+// Without the edge contacts the same ribbon stays through the finger: the vertex tests see
+// nothing (its vertices are all outside, its faces all on its boundary).
+TEST(EdgeContact, VertexTestsAloneLeaveTheFingerThrough) {
+  const Body body(cylinder_along_x(0.006, -0.002, 0.1, 20, 16));
+  const gf::TriMesh garment = ribbon(11, 0.01, 0.01);
+  gf::AdjustOptions options;
+  options.resolve_edge_contacts = false;
+  gf::AdjustReport report;
+  const MatX3 X = adjust(garment, body, report, options);
+  EXPECT_GE(gf::crossing_edges(X, garment.F, body.inside.bvh()), 11);
+  EXPECT_EQ(report.edge_constraints, 0);
+}
+
+// A spike (a nipple) through the middle of a coarse face: no edge of the cloth touches it, the
+// body's edges cross the cloth; the face goes out over its tip.
+TEST(EdgeContact, SpikeThroughAFaceGoesUnderIt) {
+  gf::TriMesh spike;
+  spike.V.resize(5, 3);
+  // A square pyramid around (x, z) = (0.025, 0.012) (inside the ribbon's third face), its tip
+  // 4 mm above the cloth, its base 2 cm below.
+  const double cx = 0.025, cz = 0.012, h = 0.004;
+  spike.V << cx - 0.004, -0.02, cz - 0.004, cx + 0.004, -0.02, cz - 0.004, cx + 0.004, -0.02, cz + 0.004,
+      cx - 0.004, -0.02, cz + 0.004, cx, h, cz;
+  spike.F.resize(6, 3);
+  spike.F << 0, 1, 2, 0, 2, 3, 0, 4, 1, 1, 4, 2, 2, 4, 3, 3, 4, 0;
+  const Body body(spike);
+  const gf::TriMesh garment = ribbon(3, 0.04, 0.02);   // faces 4 cm by 4 cm
+  ASSERT_GT(min_signed_distance(garment.V, body), 0.004);
+  ASSERT_EQ(gf::crossing_edges(garment.V, garment.F, body.inside.bvh()), 0);
+  const gf::TriangleBvh before(garment);
+  ASSERT_GT(gf::crossing_edges(spike.V, spike.F, before), 0);
+  gf::AdjustReport report;
+  const MatX3 X = adjust(garment, body, report);
+  const gf::TriangleBvh after(gf::TriMesh{X, garment.F});
+  EXPECT_EQ(gf::crossing_edges(spike.V, spike.F, after), 0);
+  EXPECT_EQ(gf::crossing_edges(X, garment.F, body.inside.bvh()), 0);
+  EXPECT_GT(report.edge_constraints, 0);
+  EXPECT_EQ(report.edge_crossings_left, 0);
+  EXPECT_EQ(gf::flipped_faces(garment.F, garment.V, X), 0);
+}
+
+}  // namespace

@@ -1,0 +1,376 @@
+#include "edge_contact.h"
+
+#include <algorithm>
+#include <unordered_map>
+
+#include "adjust_state.h"
+#include "mesh_geometry.h"
+
+namespace gf {
+
+namespace {
+
+// A point inside the body leaves along G's outward normal (the cloth goes out over the
+// feature, as aim_along_garment sends vertices) when the body ends within twice its closest
+// depth plus this along it; else by the closest way out.
+constexpr double kNormalExitReach = 0.02;
+// A body edge whose outer end lies farther than this beyond a triangle of G is not a feature
+// poking through it (a hand beyond a cuff): left to the cover test.
+constexpr double kMaxPoke = 0.03;
+// The final step moves what still crosses, up to this many rounds (each tests only what moved).
+constexpr int kSettleRounds = 8;
+// ... and moves a point of G at most this far in one round.
+constexpr double kMaxSettleStep = 0.01;
+// A contact that persists after a solve is pulled this much harder on the next, up to the most.
+constexpr double kEdgeGrowth = 4.0;
+constexpr double kMaxEdgeWeight = 1e5;
+
+struct Crossing {
+  double t;
+  int triangle;
+};
+
+// Keeps, per key, the contact with the largest move.
+class ContactSet {
+ public:
+  explicit ContactSet(std::vector<EdgeContact>& out) : out_(out) {
+    for (size_t i = 0; i < out.size(); ++i) at_[out[i].key] = i;
+  }
+  void add(const EdgeContact& c) {
+    const auto [it, fresh] = at_.try_emplace(c.key, out_.size());
+    if (fresh) out_.push_back(c);
+    else if (c.move > out_[it->second].move) out_[it->second] = c;
+  }
+
+ private:
+  std::vector<EdgeContact>& out_;
+  std::unordered_map<long long, size_t> at_;
+};
+
+// Where m, a point of G between two crossings of the body, goes: out along G's normal ng
+// through the first exit there when that is near, else by the closest way out.
+bool exit_point(const Vec3& m, const Vec3& ng, const EdgeContactBody& body, Vec3& goal) {
+  ClosestPoint cp;
+  const double sd = body.inside.signed_distance(m, &cp);
+  if (cp.triangle < 0) return false;
+  const ClosestPoint out = sd < 0 ? body.inside.way_out(m, cp) : cp;
+  const double depth = sd < 0 ? out.distance : 0.0;
+  const MatX3i& BF = body.inside.bvh().triangles();
+  if (ng.squaredNorm() > 0.25) {
+    const RayHit h = body.inside.bvh().raycast(m, ng, 2 * depth + kNormalExitReach);
+    if (h.triangle >= 0) {
+      const Vec3 beyond = m + (h.t + body.offset) * ng;
+      if (body.inside.signed_distance(beyond) > 0) {
+        goal = beyond;
+        return true;
+      }
+    }
+  }
+  if (!(sd < 0)) {   // between two sheets of an open layer: a small push out
+    goal = m + body.offset * (ng.squaredNorm() > 0.25 ? ng : Vec3(interpolated_normal(BF, body.normals, cp.triangle, cp.bary)));
+    return true;
+  }
+  Vec3 nh = interpolated_normal(BF, body.normals, out.triangle, out.bary);
+  const Vec3 way = out.point - m;
+  if (way.norm() > 1e-6 && way.dot(nh) > 0) nh = way.normalized();
+  goal = out.point + body.offset * nh;
+  return true;
+}
+
+}  // namespace
+
+void outward_normals(const MatX3& X, const MatX3i& F, const std::vector<double>& side, MatX3& face_out,
+                     MatX3& vertex_out) {
+  face_out.setZero(F.rows(), 3);
+  vertex_out.setZero(X.rows(), 3);
+  for (int f = 0; f < F.rows(); ++f) {
+    const Vec3 a = X.row(F(f, 0)), b = X.row(F(f, 1)), c = X.row(F(f, 2));
+    const Vec3 n2 = side[size_t(f)] * (b - a).cross(c - a);
+    const double len = n2.norm();
+    if (len > 0) face_out.row(f) = (n2 / len).transpose();
+    for (int k = 0; k < 3; ++k) vertex_out.row(F(f, k)) += n2.transpose();
+  }
+  for (int i = 0; i < X.rows(); ++i) {
+    const double len = vertex_out.row(i).norm();
+    if (len > 0) vertex_out.row(i) /= len;
+  }
+}
+
+int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i>& edges,
+                               const std::vector<char>* test, const MatX3& vertex_out,
+                               const EdgeContactBody& body, std::vector<EdgeContact>& out) {
+  const TriangleBvh& bvh = body.inside.bvh();
+  const MatX3& W = bvh.positions();
+  const MatX3i& G = bvh.triangles();
+  const long long nv = X.rows();
+  ContactSet contacts(out);
+  std::vector<int> near;
+  std::vector<Crossing> cross;
+  int count = 0;
+  for (size_t e = 0; e < edges.size(); ++e) {
+    if (test && !(*test)[e]) continue;
+    const int a = edges[e][0], b = edges[e][1];
+    const Vec3 pa = X.row(a), pb = X.row(b);
+    bvh.triangles_near(0.5 * (pa + pb), 0.5 * (pb - pa).norm(), near);
+    cross.clear();
+    for (int t : near) {
+      double s;
+      if (segment_crosses_triangle(pa, pb, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s))
+        cross.push_back({s, t});
+    }
+    if (cross.empty()) continue;
+    ++count;
+    std::sort(cross.begin(), cross.end(), [](const Crossing& x, const Crossing& y) { return x.t < y.t; });
+    const double sa = body.inside.signed_distance(pa), sb = body.inside.signed_distance(pb);
+    const Vec3 ng = vertex_out.row(a) + vertex_out.row(b);
+    const Vec3 ngu = ng.norm() > 1e-9 ? Vec3(ng.normalized()) : Vec3::Zero();
+    // Inside stretches strictly between two crossings; the stretch at an end inside the body
+    // is that vertex's own test's (detect_inside).
+    for (size_t k = sa >= 0 ? 0 : 1; k + 1 < cross.size(); k += 2) {
+      const double tm = 0.5 * (cross[k].t + cross[k + 1].t);
+      const Vec3 m = (1 - tm) * pa + tm * pb;
+      Vec3 goal;
+      if (!exit_point(m, ngu, body, goal)) continue;
+      contacts.add({a * nv + b, Eigen::Vector3i(a, b, -1), Vec3(1 - tm, tm, 0), goal, (goal - m).norm()});
+    }
+    // One crossing with both ends outside by the signed distance (an open under layer): the
+    // end behind the crossed triangle comes out in front of it.
+    if (cross.size() % 2 == 1 && sa >= 0 && sb >= 0) {
+      for (const auto& [end, c] : {std::pair<int, Crossing>(b, cross.back()), {a, cross.front()}}) {
+        const Vec3 w0 = W.row(G(c.triangle, 0)), w1 = W.row(G(c.triangle, 1)), w2 = W.row(G(c.triangle, 2));
+        const Vec3 nt = (w1 - w0).cross(w2 - w0).normalized();
+        const Vec3 pe = X.row(end);
+        const double d = (pe - w0).dot(nt);
+        if (d >= 0) continue;
+        const Vec3 goal = pe + (body.offset - d) * nt;
+        contacts.add({a * nv + b, Eigen::Vector3i(end, -1, -1), Vec3(1, 0, 0), goal, body.offset - d});
+        break;
+      }
+    }
+  }
+  return count;
+}
+
+int body_edges_through_garment(const TriangleBvh& garment, const MatX3& face_out,
+                               const MatX3& body_V, const std::vector<Eigen::Vector2i>& body_edges,
+                               const std::vector<char>* moved, const EdgeContactBody& body,
+                               std::vector<EdgeContact>& out) {
+  const MatX3& X = garment.positions();
+  const MatX3i& F = garment.triangles();
+  const long long nv = X.rows();
+  ContactSet contacts(out);
+  std::vector<int> near;
+  int count = 0;
+  for (const auto& e : body_edges) {
+    const Vec3 p = body_V.row(e[0]), q = body_V.row(e[1]);
+    garment.triangles_near(0.5 * (p + q), 0.5 * (q - p).norm(), near);
+    bool crossed = false;
+    for (int f : near) {
+      if (moved && !(*moved)[F(f, 0)] && !(*moved)[F(f, 1)] && !(*moved)[F(f, 2)]) continue;
+      const Vec3 x0 = X.row(F(f, 0)), x1 = X.row(F(f, 1)), x2 = X.row(F(f, 2));
+      double t;
+      if (!segment_crosses_triangle(p, q, x0, x1, x2, t)) continue;
+      crossed = true;
+      const Vec3 nout = face_out.row(f);
+      if (!(nout.squaredNorm() > 0.5)) continue;
+      const double dp = (p - x0).dot(nout), dq = (q - x0).dot(nout);
+      const Vec3 outer = dp > dq ? p : q;
+      const double poke = std::max(dp, dq);
+      // Not a feature through G: a part of the body inside another (the cloth between them
+      // is the vertex tests'), or a limb beyond a hem.
+      if (poke > kMaxPoke || body.inside.signed_distance(outer) < -body.offset) continue;
+      Vec3 at, bary;
+      closest_point_on_triangle(p + t * (q - p), x0, x1, x2, at, bary);
+      const double need = poke + body.offset;
+      contacts.add({nv * nv + f, Eigen::Vector3i(F(f, 0), F(f, 1), F(f, 2)), bary, at + need * nout, need});
+    }
+    count += crossed;
+  }
+  return count;
+}
+
+// Edges of G that may cross the body at X: both ends within an edge length of it (a point of
+// the edge on the body is within t L of one end and (1 - t) L of the other). The signed
+// distances where detect_inside last tested bound those at X (1-Lipschitz).
+std::vector<char> LocalAdjuster::edges_near_body(const AdjustState& s, const MatX3& X) const {
+  std::vector<char> test(s.garment_edges.size(), 1);
+  if (s.last_sd.size() != n_) return test;
+  VecX lower(n_);
+  for (int i = 0; i < n_; ++i) lower[i] = s.last_sd[i] - (X.row(i) - s.last_x.row(i)).norm();
+  for (size_t e = 0; e < test.size(); ++e) {
+    const int a = s.garment_edges[e][0], b = s.garment_edges[e][1];
+    test[e] = lower[a] + lower[b] <= (X.row(a) - X.row(b)).norm() + 1e-9;
+  }
+  return test;
+}
+
+// The edge lists the edge tests walk, made once per state: G's edges, and the body's edges
+// with an end near G (the cover test's candidates).
+void LocalAdjuster::prepare_edge_lists(const AdjustCall& call, AdjustState& s) const {
+  if (!s.garment_edges.empty()) return;
+  s.garment_edges = mesh_edges(F_);
+  s.face_start.assign(size_t(n_) + 1, 0);
+  for (int f = 0; f < F_.rows(); ++f)
+    for (int k = 0; k < 3; ++k) ++s.face_start[size_t(F_(f, k)) + 1];
+  for (int i = 0; i < n_; ++i) s.face_start[size_t(i) + 1] += s.face_start[size_t(i)];
+  s.faces.resize(size_t(s.face_start[size_t(n_)]));
+  std::vector<int> fill(s.face_start.begin(), s.face_start.end() - 1);
+  for (int f = 0; f < F_.rows(); ++f)
+    for (int k = 0; k < 3; ++k) s.faces[size_t(fill[size_t(F_(f, k))]++)] = f;
+  std::vector<char> candidate(size_t(call.body.V.rows()), 0);
+  for (int b : s.candidates) candidate[size_t(b)] = 1;
+  for (const auto& e : mesh_edges(call.body.F))
+    if (candidate[size_t(e[0])] || candidate[size_t(e[1])]) s.body_edges.push_back(e);
+}
+
+// Edge contacts at X, for a pass whose vertex tests found nothing: the cloth is off the body
+// at its vertices, and what still crosses lies between them. Uses the garment BVH and face
+// normals as detect_outside left them (at X).
+void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X) const {
+  Detections& found = s.found;
+  found.edge.clear();
+  found.edge_count = 0;
+  prepare_edge_lists(call, s);
+  MatX3 face_out, vertex_out;
+  outward_normals(X, F_, s.side, face_out, vertex_out);
+  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
+  const std::vector<char> test = edges_near_body(s, X);
+  found.edge_count = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, found.edge);
+  found.body_edge_count = body_edges_through_garment(s.garment_bvh, face_out, call.body.V, s.body_edges,
+                                                     nullptr, body, found.edge);
+  found.edge_count += found.body_edge_count;
+}
+
+// Each contact a constraint, pulled harder while it persists (as penetrations are).
+void LocalAdjuster::add_edge_constraints(const AdjustCall& call, AdjustState& s) const {
+  for (const EdgeContact& c : s.found.edge) {
+    const auto [at, fresh] = s.edge_of.try_emplace(c.key, int(s.edge.size()));
+    if (fresh) {
+      s.edge.push_back({c.vertex, c.weight, c.target, call.options.penetration_weight});
+    } else {
+      SurfaceConstraint& k = s.edge[size_t(at->second)];
+      k = {c.vertex, c.weight, c.target, std::min(kEdgeGrowth * k.lambda, kMaxEdgeWeight)};
+    }
+  }
+  call.report.edge_constraints = int(s.edge.size());
+}
+
+// Whether the segment p -> q crosses a triangle of the BVH's mesh (as docs/metrics.md counts).
+static bool edge_crosses(const Vec3& p, const Vec3& q, const TriangleBvh& bvh, std::vector<int>& near) {
+  const MatX3& W = bvh.positions();
+  const MatX3i& G = bvh.triangles();
+  bvh.triangles_near(0.5 * (p + q), 0.5 * (q - p).norm(), near);
+  for (int t : near) {
+    double s;
+    if (segment_crosses_triangle(p, q, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s)) return true;
+  }
+  return false;
+}
+
+// Moves the points of G a contact names by the move it needs (all its vertices by one step, at
+// most kMaxSettleStep) unless that turns a face around them over, takes one of them into the
+// body (where two parts of the body overlap, out of one is into the other), or leaves more of
+// their edges through the body than before: the final step never makes what the vertex tests
+// and the fold counts measure worse. Marks what moved.
+bool LocalAdjuster::settle_move(const AdjustCall& call, const AdjustState& s, const EdgeContact& c, MatX3& X,
+                                std::vector<char>& moved) const {
+  Vec3 point = Vec3::Zero();
+  int group[3], count = 0;
+  for (int k = 0; k < 3; ++k)
+    if (c.vertex[k] >= 0) {
+      point += c.weight[k] * X.row(c.vertex[k]).transpose();
+      if (c.weight[k] > 0) group[count++] = c.vertex[k];
+    }
+  Vec3 step = c.target - point;
+  if (step.norm() > kMaxSettleStep) step *= kMaxSettleStep / step.norm();
+  const TriangleBvh& bvh = call.body_inside.bvh();
+  std::vector<int> near;
+  // The faces around the group, their normals, and their edges through the body, before.
+  std::vector<int> faces;
+  for (int g = 0; g < count; ++g)
+    for (int k = s.face_start[size_t(group[g])]; k < s.face_start[size_t(group[g]) + 1]; ++k)
+      faces.push_back(s.faces[size_t(k)]);
+  std::sort(faces.begin(), faces.end());
+  faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+  auto normal = [&](int f) {
+    const Vec3 a = X.row(F_(f, 0)), b = X.row(F_(f, 1)), d = X.row(F_(f, 2));
+    return Vec3((b - a).cross(d - a));
+  };
+  auto crossings = [&] {
+    int n = 0;
+    for (int f : faces)
+      for (int k = 0; k < 3; ++k)
+        n += edge_crosses(X.row(F_(f, k)), X.row(F_(f, (k + 1) % 3)), bvh, near);
+    return n;   // an inner edge twice: same weight before and after
+  };
+  std::vector<Vec3> before_normal;
+  for (int f : faces) before_normal.push_back(normal(f));
+  const int before = crossings();
+  std::vector<Vec3> from(static_cast<size_t>(count));
+  bool ok = true;
+  for (int g = 0; g < count; ++g) {
+    from[size_t(g)] = X.row(group[g]);
+    const double sd = call.body_inside.signed_distance(from[size_t(g)]);
+    ok = ok && call.body_inside.signed_distance(from[size_t(g)] + step) >= std::min(0.0, sd);
+  }
+  if (!ok) return false;
+  for (int g = 0; g < count; ++g) X.row(group[g]) += step.transpose();
+  for (size_t i = 0; i < faces.size() && ok; ++i) ok = normal(faces[i]).dot(before_normal[i]) > 0;
+  // A body edge through a face leaves no edge of G through the body: its move may keep that count.
+  const bool through_face = c.key >= (long long)n_ * n_;
+  if (ok) {
+    const int after = crossings();
+    ok = through_face ? after <= before : after < before;
+  }
+  if (!ok) {
+    for (int g = 0; g < count; ++g) X.row(group[g]) = from[size_t(g)].transpose();
+    return false;
+  }
+  for (int g = 0; g < count; ++g) moved[size_t(group[g])] = 1;
+  return true;
+}
+
+// The guaranteed step after the last solve: what still crosses is moved out directly, contact
+// by contact (settle_move), and what that touched is tested again, until nothing crosses, no
+// move helps, or kSettleRounds.
+MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s, MatX3 X) const {
+  prepare_edge_lists(call, s);
+  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
+  MatX3 face_out, vertex_out;
+  std::vector<char> test = edges_near_body(s, X), moved;
+  std::vector<EdgeContact> contacts;
+  AdjustReport& rep = call.report;
+  for (int round = 0;; ++round) {
+    outward_normals(X, F_, s.side, face_out, vertex_out);
+    s.garment_bvh.refit(X);
+    contacts.clear();
+    const int edges = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, contacts);
+    const int body_edges = body_edges_through_garment(s.garment_bvh, face_out, call.body.V, s.body_edges,
+                                                      round ? &moved : nullptr, body, contacts);
+    if (round == 0) rep.edge_crossings_before_settle = edges + body_edges;
+    if (contacts.empty() || round == kSettleRounds) break;
+    // The largest moves first: a small one next to them may no longer be needed.
+    std::sort(contacts.begin(), contacts.end(),
+              [](const EdgeContact& x, const EdgeContact& y) { return x.move > y.move; });
+    moved.assign(size_t(n_), 0);
+    int moves = 0;
+    for (const EdgeContact& c : contacts) moves += settle_move(call, s, c, X, moved);
+    if (moves == 0) break;
+    rep.edge_settle_rounds = round + 1;
+    rep.edge_vertices_settled += moves;
+    // Only edges with a moved end can newly cross the body.
+    for (size_t e = 0; e < test.size(); ++e)
+      test[e] = moved[size_t(s.garment_edges[e][0])] || moved[size_t(s.garment_edges[e][1])];
+  }
+  // What is left, over all edges.
+  s.garment_bvh.refit(X);
+  outward_normals(X, F_, s.side, face_out, vertex_out);
+  test = edges_near_body(s, X);
+  contacts.clear();
+  rep.edge_crossings_left =
+      garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, contacts) +
+      body_edges_through_garment(s.garment_bvh, face_out, call.body.V, s.body_edges, nullptr, body, contacts);
+  return X;
+}
+
+}  // namespace gf

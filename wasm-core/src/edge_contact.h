@@ -1,0 +1,55 @@
+// Contact by edges: where G and the body cross between their vertices, which the vertex tests
+// of §5.3 cannot see. An edge of G through the body with both ends outside it (a finger, an
+// ear, a nipple between two vertices of the cloth), or an edge of the body through a triangle
+// of G (a nipple through a coarse face), and where the point of G at the crossing goes: out
+// over the body feature. The adjustment turns these into constraints pass after pass
+// (penetration.cpp) and finishes by moving what still crosses (settle_edge_contacts in
+// edge_contact.cpp). Counted as docs/metrics.md counts body_crossing_edges.
+#pragma once
+#include <vector>
+
+#include "inside_test.h"
+
+namespace gf {
+
+// A point of G (a vertex, a point of an edge or of a triangle: barycentric weights on up to
+// three vertices) and where it goes. key: an edge a < b of G is a * nv + b; a triangle f of G
+// that a body edge crosses is nv * nv + f.
+struct EdgeContact {
+  long long key;
+  Eigen::Vector3i vertex;   // unused slots: -1
+  Vec3 weight;
+  Vec3 target;
+  double move;              // how far the point has to go to the target
+};
+
+// What the edge tests read of the body (or the body and its under layers).
+struct EdgeContactBody {
+  const InsideTest& inside;
+  const MatX3& normals;     // vertex normals of the body
+  double offset;            // how far outside the body the point of G is put
+};
+
+// Edges of G (positions X) through the body, among `edges`, where `test` (per edge, may be
+// null) allows. vertex_out: outward unit normals of G per vertex, at X. Appends one contact
+// per edge that can be moved out (the largest move it needs) and returns the number of edges
+// that cross the body (as docs/metrics.md counts them, over the edges tested).
+int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i>& edges,
+                               const std::vector<char>* test, const MatX3& vertex_out,
+                               const EdgeContactBody& body, std::vector<EdgeContact>& out);
+
+// Edges of the body (vertices body_V) through triangles of G, over G's BVH at its current
+// positions; face_out: G's outward unit face normals there. With `moved` (a flag per vertex of
+// G), only triangles with a moved vertex. Appends one contact per triangle of G (the largest
+// move) and returns the number of body edges that cross G.
+int body_edges_through_garment(const TriangleBvh& garment, const MatX3& face_out,
+                               const MatX3& body_V, const std::vector<Eigen::Vector2i>& body_edges,
+                               const std::vector<char>* moved, const EdgeContactBody& body,
+                               std::vector<EdgeContact>& out);
+
+// Outward unit normals of G at X per face (side: +1 along the face normal) and per vertex
+// (area-weighted).
+void outward_normals(const MatX3& X, const MatX3i& F, const std::vector<double>& side, MatX3& face_out,
+                     MatX3& vertex_out);
+
+}  // namespace gf
