@@ -119,6 +119,24 @@ TEST(EdgeContact, VertexTestsAloneLeaveTheFingerThrough) {
   EXPECT_EQ(report.edge_constraints, 0);
 }
 
+// The final step alone (no edge constraints in the passes) gets the ribbon out over the finger
+// too, moving its vertices directly, without turning a face over.
+TEST(EdgeContact, FinalStepAloneTakesTheClothOutOverTheFinger) {
+  const Body body(cylinder_along_x(0.006, -0.002, 0.1, 20, 16));
+  const gf::TriMesh garment = ribbon(11, 0.01, 0.01);
+  gf::AdjustOptions options;
+  options.edge_contact_passes = false;
+  gf::AdjustReport report;
+  const MatX3 X = adjust(garment, body, report, options);
+  EXPECT_EQ(report.edge_constraints, 0);
+  EXPECT_GE(report.edge_crossings_before_settle, 11);
+  EXPECT_GT(report.edge_vertices_settled, 0);
+  EXPECT_EQ(report.edge_crossings_left, 0);
+  EXPECT_EQ(gf::crossing_edges(X, garment.F, body.inside.bvh()), 0);
+  EXPECT_GE(min_signed_distance(X, body), 0.0);
+  EXPECT_EQ(gf::flipped_faces(garment.F, garment.V, X), 0);
+}
+
 // A spike (a nipple) through the middle of a coarse face: no edge of the cloth touches it, the
 // body's edges cross the cloth; the face goes out over its tip.
 TEST(EdgeContact, SpikeThroughAFaceGoesUnderIt) {

@@ -270,8 +270,8 @@ static bool edge_crosses(const Vec3& p, const Vec3& q, const TriangleBvh& bvh, s
 // Moves the points of G a contact names by the move it needs (all its vertices by one step, at
 // most kMaxSettleStep) unless that turns a face around them over, takes one of them into the
 // body (where two parts of the body overlap, out of one is into the other), or leaves more of
-// their edges through the body than before: the final step never makes what the vertex tests
-// and the fold counts measure worse. Marks what moved.
+// their edges through the body or through G than before: the final step never makes what the
+// vertex tests, the fold counts and the self-crossings measure worse. Marks what moved.
 bool LocalAdjuster::settle_move(const AdjustCall& call, const AdjustState& s, const EdgeContact& c, MatX3& X,
                                 std::vector<char>& moved) const {
   Vec3 point = Vec3::Zero();
@@ -303,9 +303,27 @@ bool LocalAdjuster::settle_move(const AdjustCall& call, const AdjustState& s, co
         n += edge_crosses(X.row(F_(f, k)), X.row(F_(f, (k + 1) % 3)), bvh, near);
     return n;   // an inner edge twice: same weight before and after
   };
+  // ... and through G itself (G's BVH as the round began: its boxes widened by the step).
+  const TriangleBvh& own = s.garment_bvh;
+  auto own_crossings = [&] {
+    int n = 0;
+    for (int f : faces)
+      for (int k = 0; k < 3; ++k) {
+        const int i = F_(f, k), j = F_(f, (k + 1) % 3);
+        const Vec3 p = X.row(i), q = X.row(j);
+        own.triangles_near(0.5 * (p + q), 0.5 * (q - p).norm() + 2 * kMaxSettleStep, near);
+        for (int t : near) {
+          if (F_(t, 0) == i || F_(t, 1) == i || F_(t, 2) == i || F_(t, 0) == j || F_(t, 1) == j || F_(t, 2) == j)
+            continue;
+          double u;
+          n += segment_crosses_triangle(p, q, X.row(F_(t, 0)), X.row(F_(t, 1)), X.row(F_(t, 2)), u);
+        }
+      }
+    return n;
+  };
   std::vector<Vec3> before_normal;
   for (int f : faces) before_normal.push_back(normal(f));
-  const int before = crossings();
+  const int before = crossings(), own_before = own_crossings();
   std::vector<Vec3> from(static_cast<size_t>(count));
   bool ok = true;
   for (int g = 0; g < count; ++g) {
@@ -320,7 +338,7 @@ bool LocalAdjuster::settle_move(const AdjustCall& call, const AdjustState& s, co
   const bool through_face = c.key >= (long long)n_ * n_;
   if (ok) {
     const int after = crossings();
-    ok = through_face ? after <= before : after < before;
+    ok = (through_face ? after <= before : after < before) && own_crossings() <= own_before;
   }
   if (!ok) {
     for (int g = 0; g < count; ++g) X.row(group[g]) = from[size_t(g)].transpose();

@@ -242,6 +242,9 @@ void Fitter::set_option(const std::string& name, double value) {
   } else if (name == "resolve_edge_contacts") {
     options_.resolve_edge_contacts = value != 0;
     invalidate(Step::plain_adjust);
+  } else if (name == "edge_contact_passes") {
+    options_.edge_contact_passes = value != 0;
+    invalidate(Step::plain_adjust);
   } else if (name == "drape" || name == "drape_steps" || name == "drape_time_ms") {
     if (name == "drape") options_.drape = value != 0;
     else if (name == "drape_steps") options_.drape_steps = std::clamp(int(value), 1, 100000);
@@ -463,6 +466,7 @@ void Fitter::adjust() {
   opts.cover_depth_m = options_.cover_depth_m;
   opts.resolve_self_crossings = options_.resolve_self_crossings;
   opts.resolve_edge_contacts = options_.resolve_edge_contacts;
+  opts.edge_contact_passes = options_.edge_contact_passes;
   if (dirty(Step::plain_adjust)) {
     plain_adjusted_ = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
                                         support_t_, opts, {}, &adjust_report_);

@@ -35,6 +35,7 @@ struct FitOptions {
                                       // paper's linear solve alone)
   bool resolve_self_crossings = AdjustOptions().resolve_self_crossings;
   bool resolve_edge_contacts = AdjustOptions().resolve_edge_contacts;
+  bool edge_contact_passes = AdjustOptions().edge_contact_passes;
   // Physically based drape after the fit (drape.h): off by default; step and time caps.
   bool drape = false;
   int drape_steps = DrapeOptions().max_steps;

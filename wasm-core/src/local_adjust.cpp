@@ -344,7 +344,8 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     detect_crossings(call, s);
     s.found.edge.clear();
     s.found.edge_count = 0;
-    if (options.resolve_edge_contacts && found.inside_count == 0 && found.outside_count == 0)
+    if (options.resolve_edge_contacts && options.edge_contact_passes && found.inside_count == 0 &&
+        found.outside_count == 0)
       detect_edge_contacts(call, s, X);
     s.detected_at = X;
     timer.lap(rep.ms_detect);
@@ -408,6 +409,7 @@ void LocalAdjuster::test_start(const AdjustCall& call, AdjustState& s, const Vec
   s.offset_m = options.offset_m;
   s.resolve_self_crossings = options.resolve_self_crossings;
   s.resolve_edge_contacts = options.resolve_edge_contacts;
+  s.edge_contact_passes = options.edge_contact_passes;
   s.last_sd = VecX::Constant(n_, -1.0);
   s.last_x = start;
   s.start_closest.assign(n_, ClosestPoint());
@@ -453,7 +455,8 @@ void LocalAdjuster::test_start(const AdjustCall& call, AdjustState& s, const Vec
   detect_crossings(call, s);
   // Edge contacts where the vertex tests found nothing (else their fixes come first: a
   // ruffle cutting into the body moves out as a patch).
-  if (options.resolve_edge_contacts && s.found.inside_count == 0 && s.found.outside_count == 0)
+  if (options.resolve_edge_contacts && options.edge_contact_passes && s.found.inside_count == 0 &&
+      s.found.outside_count == 0)
     detect_edge_contacts(call, s, start);
   s.detected_at = start;
   s.start_found = s.found;
