@@ -117,7 +117,8 @@ struct AdjustState {
   MatX3 detected_at;                // G where the outside tests last ran
   std::vector<EdgeCrossing> crossings;   // G through itself ...
   MatX3 crossings_at;                    // ... and where those were found
-  std::vector<Eigen::Vector2i> garment_edges, body_edges;   // what the edge tests walk
+  std::vector<Eigen::Vector2i> garment_edges;   // what the edge tests walk ...
+  double longest_body_edge = 0;                  // ... and how near the body they may cross it
   std::vector<int> face_start, faces;   // faces of G around each vertex (CSR), for the final step
 
   // Scratch of the passes, sized by G and restored after use.

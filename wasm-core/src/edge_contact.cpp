@@ -151,42 +151,45 @@ int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i
   return count;
 }
 
-int body_edges_through_garment(const TriangleBvh& garment, const MatX3& face_out,
-                               const MatX3& body_V, const std::vector<Eigen::Vector2i>& body_edges,
-                               const std::vector<char>* moved, const EdgeContactBody& body,
+int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vector<char>* test,
+                               const MatX3& face_out, const EdgeContactBody& body,
                                std::vector<EdgeContact>& out) {
-  const MatX3& X = garment.positions();
-  const MatX3i& F = garment.triangles();
+  const TriangleBvh& bvh = body.inside.bvh();
+  const MatX3& W = bvh.positions();
+  const MatX3i& G = bvh.triangles();
   const long long nv = X.rows();
   ContactSet contacts(out);
   std::vector<int> near;
-  int count = 0;
-  for (const auto& e : body_edges) {
-    const Vec3 p = body_V.row(e[0]), q = body_V.row(e[1]);
-    garment.triangles_near(0.5 * (p + q), 0.5 * (q - p).norm(), near);
-    bool crossed = false;
-    for (int f : near) {
-      if (moved && !(*moved)[F(f, 0)] && !(*moved)[F(f, 1)] && !(*moved)[F(f, 2)]) continue;
-      const Vec3 x0 = X.row(F(f, 0)), x1 = X.row(F(f, 1)), x2 = X.row(F(f, 2));
-      double t;
-      if (!segment_crosses_triangle(p, q, x0, x1, x2, t)) continue;
-      crossed = true;
-      const Vec3 nout = face_out.row(f);
-      if (!(nout.squaredNorm() > 0.5)) continue;
-      const double dp = (p - x0).dot(nout), dq = (q - x0).dot(nout);
-      const Vec3 outer = dp > dq ? p : q;
-      const double poke = std::max(dp, dq);
-      // Not a feature through G: a part of the body inside another (the cloth between them
-      // is the vertex tests'), or a limb beyond a hem.
-      if (poke > kMaxPoke || body.inside.signed_distance(outer) < -body.offset) continue;
-      Vec3 at, bary;
-      closest_point_on_triangle(p + t * (q - p), x0, x1, x2, at, bary);
-      const double need = poke + body.offset;
-      contacts.add({nv * nv + f, Eigen::Vector3i(F(f, 0), F(f, 1), F(f, 2)), bary, at + need * nout, need});
-    }
-    count += crossed;
+  std::vector<std::pair<int, int>> crossed;
+  for (int f = 0; f < F.rows(); ++f) {
+    if (test && !(*test)[size_t(f)]) continue;
+    const Vec3 x0 = X.row(F(f, 0)), x1 = X.row(F(f, 1)), x2 = X.row(F(f, 2));
+    const Vec3 centre = (x0 + x1 + x2) / 3.0;
+    const double radius = std::max({(x0 - centre).norm(), (x1 - centre).norm(), (x2 - centre).norm()});
+    bvh.triangles_near(centre, radius, near);
+    const Vec3 nout = face_out.row(f);
+    for (int t : near)
+      for (int k = 0; k < 3; ++k) {
+        const int i = std::min(G(t, k), G(t, (k + 1) % 3)), j = std::max(G(t, k), G(t, (k + 1) % 3));
+        const Vec3 p = W.row(i), q = W.row(j);
+        double u;
+        if (!segment_crosses_triangle(p, q, x0, x1, x2, u)) continue;
+        crossed.push_back({i, j});
+        if (!(nout.squaredNorm() > 0.5)) continue;
+        const double dp = (p - x0).dot(nout), dq = (q - x0).dot(nout);
+        const Vec3 outer = dp > dq ? p : q;
+        const double poke = std::max(dp, dq);
+        // Not a feature through G: a part of the body inside another (the cloth between them
+        // is the vertex tests'), or a limb beyond a hem.
+        if (poke > kMaxPoke || body.inside.signed_distance(outer) < -body.offset) continue;
+        Vec3 at, bary;
+        closest_point_on_triangle(p + u * (q - p), x0, x1, x2, at, bary);
+        const double need = poke + body.offset;
+        contacts.add({nv * nv + f, Eigen::Vector3i(F(f, 0), F(f, 1), F(f, 2)), bary, at + need * nout, need});
+      }
   }
-  return count;
+  std::sort(crossed.begin(), crossed.end());
+  return int(std::unique(crossed.begin(), crossed.end()) - crossed.begin());
 }
 
 // Edges of G that may cross the body at X: both ends within an edge length of it (a point of
@@ -204,11 +207,34 @@ std::vector<char> LocalAdjuster::edges_near_body(const AdjustState& s, const Mat
   return test;
 }
 
-// The edge lists the edge tests walk, made once per state: G's edges, and the body's edges
-// with an end near G (the cover test's candidates).
+// Faces of G that a body edge may cross at X: a point of a body edge lies within half the
+// edge of the body's surface, a point of a face within its longest side of a vertex.
+std::vector<char> LocalAdjuster::faces_near_body(const AdjustState& s, const MatX3& X) const {
+  std::vector<char> test(size_t(F_.rows()), 1);
+  if (s.last_sd.size() != n_) return test;
+  VecX lower(n_);
+  for (int i = 0; i < n_; ++i) lower[i] = s.last_sd[i] - (X.row(i) - s.last_x.row(i)).norm();
+  for (int f = 0; f < F_.rows(); ++f) {
+    double side = 0, sd = lower[F_(f, 0)];
+    for (int k = 0; k < 3; ++k) {
+      side = std::max(side, (X.row(F_(f, k)) - X.row(F_(f, (k + 1) % 3))).norm());
+      sd = std::min(sd, lower[F_(f, k)]);
+    }
+    test[size_t(f)] = sd - side <= 0.5 * s.longest_body_edge + 1e-9;
+  }
+  return test;
+}
+
+// What the edge tests walk, made once per state: G's edges and faces around each vertex, the
+// body's longest edge.
 void LocalAdjuster::prepare_edge_lists(const AdjustCall& call, AdjustState& s) const {
   if (!s.garment_edges.empty()) return;
   s.garment_edges = mesh_edges(F_);
+  const MatX3i& BF = call.body.F;
+  for (int t = 0; t < BF.rows(); ++t)
+    for (int k = 0; k < 3; ++k)
+      s.longest_body_edge =
+          std::max(s.longest_body_edge, (call.body.V.row(BF(t, k)) - call.body.V.row(BF(t, (k + 1) % 3))).norm());
   s.face_start.assign(size_t(n_) + 1, 0);
   for (int f = 0; f < F_.rows(); ++f)
     for (int k = 0; k < 3; ++k) ++s.face_start[size_t(F_(f, k)) + 1];
@@ -217,10 +243,6 @@ void LocalAdjuster::prepare_edge_lists(const AdjustCall& call, AdjustState& s) c
   std::vector<int> fill(s.face_start.begin(), s.face_start.end() - 1);
   for (int f = 0; f < F_.rows(); ++f)
     for (int k = 0; k < 3; ++k) s.faces[size_t(fill[size_t(F_(f, k))]++)] = f;
-  std::vector<char> candidate(size_t(call.body.V.rows()), 0);
-  for (int b : s.candidates) candidate[size_t(b)] = 1;
-  for (const auto& e : mesh_edges(call.body.F))
-    if (candidate[size_t(e[0])] || candidate[size_t(e[1])]) s.body_edges.push_back(e);
 }
 
 // Edge contacts at X, for a pass whose vertex tests found nothing: the cloth is off the body
@@ -236,8 +258,8 @@ void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s,
   const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
   const std::vector<char> test = edges_near_body(s, X);
   found.edge_count = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, found.edge);
-  found.body_edge_count = body_edges_through_garment(s.garment_bvh, face_out, call.body.V, s.body_edges,
-                                                     nullptr, body, found.edge);
+  const std::vector<char> faces = faces_near_body(s, X);
+  found.body_edge_count = body_edges_through_garment(X, F_, &faces, face_out, body, found.edge);
   found.edge_count += found.body_edge_count;
 }
 
@@ -355,7 +377,7 @@ MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s
   prepare_edge_lists(call, s);
   const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
   MatX3 face_out, vertex_out;
-  std::vector<char> test = edges_near_body(s, X), moved;
+  std::vector<char> test = edges_near_body(s, X), faces = faces_near_body(s, X), moved;
   std::vector<EdgeContact> contacts;
   AdjustReport& rep = call.report;
   for (int round = 0;; ++round) {
@@ -363,8 +385,7 @@ MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s
     s.garment_bvh.refit(X);
     contacts.clear();
     const int edges = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, contacts);
-    const int body_edges = body_edges_through_garment(s.garment_bvh, face_out, call.body.V, s.body_edges,
-                                                      round ? &moved : nullptr, body, contacts);
+    const int body_edges = body_edges_through_garment(X, F_, &faces, face_out, body, contacts);
     if (round == 0) rep.edge_crossings_before_settle = edges + body_edges;
     if (contacts.empty() || round == kSettleRounds) break;
     // The largest moves first: a small one next to them may no longer be needed.
@@ -376,18 +397,23 @@ MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s
     if (moves == 0) break;
     rep.edge_settle_rounds = round + 1;
     rep.edge_vertices_settled += moves;
-    // Only edges with a moved end can newly cross the body.
+    // Only edges with a moved end can newly cross the body, and faces with a moved corner.
     for (size_t e = 0; e < test.size(); ++e)
       test[e] = moved[size_t(s.garment_edges[e][0])] || moved[size_t(s.garment_edges[e][1])];
+    for (int f = 0; f < F_.rows(); ++f)
+      faces[size_t(f)] = moved[size_t(F_(f, 0))] || moved[size_t(F_(f, 1))] || moved[size_t(F_(f, 2))];
   }
-  // What is left, over all edges.
-  s.garment_bvh.refit(X);
+  // What is left, over all edges, where anything moved.
+  if (rep.edge_settle_rounds == 0) {
+    rep.edge_crossings_left = rep.edge_crossings_before_settle;
+    return X;
+  }
   outward_normals(X, F_, s.side, face_out, vertex_out);
   test = edges_near_body(s, X);
+  faces = faces_near_body(s, X);
   contacts.clear();
-  rep.edge_crossings_left =
-      garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, contacts) +
-      body_edges_through_garment(s.garment_bvh, face_out, call.body.V, s.body_edges, nullptr, body, contacts);
+  rep.edge_crossings_left = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, contacts) +
+                            body_edges_through_garment(X, F_, &faces, face_out, body, contacts);
   return X;
 }
 

@@ -38,13 +38,12 @@ int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i
                                const std::vector<char>* test, const MatX3& vertex_out,
                                const EdgeContactBody& body, std::vector<EdgeContact>& out);
 
-// Edges of the body (vertices body_V) through triangles of G, over G's BVH at its current
-// positions; face_out: G's outward unit face normals there. With `moved` (a flag per vertex of
-// G), only triangles with a moved vertex. Appends one contact per triangle of G (the largest
-// move) and returns the number of body edges that cross G.
-int body_edges_through_garment(const TriangleBvh& garment, const MatX3& face_out,
-                               const MatX3& body_V, const std::vector<Eigen::Vector2i>& body_edges,
-                               const std::vector<char>* moved, const EdgeContactBody& body,
+// Edges of the body through triangles of G (positions X, faces F), among the faces `test` (per
+// face, may be null) allows; face_out: G's outward unit face normals at X. Appends one contact
+// per face of G (the largest move: its point at the crossing out over the body edge's outer
+// end) and returns the number of body edges that cross G.
+int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vector<char>* test,
+                               const MatX3& face_out, const EdgeContactBody& body,
                                std::vector<EdgeContact>& out);
 
 // Outward unit normals of G at X per face (side: +1 along the face normal) and per vertex
