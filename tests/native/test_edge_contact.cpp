@@ -81,15 +81,18 @@ double min_signed_distance(const MatX3& X, const Body& body) {
 }
 
 // A finger (r 6 mm, its top 4 mm above the cloth) lying across a ribbon 2 cm wide: the
-// ribbon's vertices are 4 mm off it, each edge across the ribbon cuts through it.
+// ribbon's vertices are 4 mm off it, each edge across the ribbon cuts through it. With the edge
+// constraints in the passes (AdjustOptions::edge_contact_passes).
 TEST(EdgeContact, ThinCylinderBetweenTwoClothVerticesEndsUnderTheCloth) {
   const Body body(cylinder_along_x(0.006, -0.002, 0.1, 20, 16));
   const gf::TriMesh garment = ribbon(11, 0.01, 0.01);
   ASSERT_GT(min_signed_distance(garment.V, body), 0.004);
   const int before = gf::crossing_edges(garment.V, garment.F, body.inside.bvh());
   ASSERT_GE(before, 11);
+  gf::AdjustOptions options;
+  options.edge_contact_passes = true;
   gf::AdjustReport report;
-  const MatX3 X = adjust(garment, body, report);
+  const MatX3 X = adjust(garment, body, report, options);
   EXPECT_EQ(gf::crossing_edges(X, garment.F, body.inside.bvh()), 0);
   EXPECT_GE(report.edge_constraints, 11);
   EXPECT_EQ(report.edge_crossings_before_settle, 0);   // the passes did it, not the final step
@@ -155,8 +158,10 @@ TEST(EdgeContact, SpikeThroughAFaceGoesUnderIt) {
   ASSERT_EQ(gf::crossing_edges(garment.V, garment.F, body.inside.bvh()), 0);
   const gf::TriangleBvh before(garment);
   ASSERT_GT(gf::crossing_edges(spike.V, spike.F, before), 0);
+  gf::AdjustOptions options;
+  options.edge_contact_passes = true;
   gf::AdjustReport report;
-  const MatX3 X = adjust(garment, body, report);
+  const MatX3 X = adjust(garment, body, report, options);
   const gf::TriangleBvh after(gf::TriMesh{X, garment.F});
   EXPECT_EQ(gf::crossing_edges(spike.V, spike.F, after), 0);
   EXPECT_EQ(gf::crossing_edges(X, garment.F, body.inside.bvh()), 0);

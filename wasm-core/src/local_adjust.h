@@ -46,8 +46,9 @@ struct AdjustOptions {
   int max_new_update_terms = 192;
   bool resolve_self_crossings = true;   // undo crossings of G through itself the fit makes
   bool resolve_edge_contacts = true;    // move G out where it crosses the body between vertices
-  bool edge_contact_passes = true;      // ... as constraints in the passes too (else only the
-                                        // final step moves it)
+  bool edge_contact_passes = true;      // ... as constraints in the passes too, not only by the
+                                        // final step (off: faster edits, but a warm start may
+                                        // then settle differently from a cold one)
   double offset_m = 0.002;         // how far outside the body penetrating vertices are put
   double search_radius_m = 0.05;
   double cover_distance_m = 0.05;  // a body vertex this near G (off its boundary) is covered
