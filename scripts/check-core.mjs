@@ -26,7 +26,7 @@ const INCLUDERS_OF = {
   'fit.h': new Set(['boundary.cpp', 'fit.cpp', 'report.cpp']),
   'report.h': new Set(['fit.h', 'fit.cpp', 'report.cpp']),
   'local_adjust.h': new Set(['fit.h', 'local_adjust.cpp', 'adjust_state.h']),
-  'adjust_state.h': new Set(['local_adjust.cpp', 'penetration.cpp']),
+  'adjust_state.h': new Set(['local_adjust.cpp', 'penetration.cpp', 'edge_contact.cpp']),
   'triangle_geometry.h': new Set(['bvh.cpp', 'inside_test.cpp']),   // the BVH's leaf tests, inlined
 };
 const BOUNDARY_ONLY = [/^emscripten\//];   // system headers only the boundary may include
