@@ -90,6 +90,7 @@ TEST(EdgeContact, ThinCylinderBetweenTwoClothVerticesEndsUnderTheCloth) {
   const int before = gf::crossing_edges(garment.V, garment.F, body.inside.bvh());
   ASSERT_GE(before, 11);
   gf::AdjustOptions options;
+  options.resolve_edge_contacts = true;
   options.edge_contact_passes = true;
   gf::AdjustReport report;
   const MatX3 X = adjust(garment, body, report, options);
@@ -128,6 +129,7 @@ TEST(EdgeContact, FinalStepAloneTakesTheClothOutOverTheFinger) {
   const Body body(cylinder_along_x(0.006, -0.002, 0.1, 20, 16));
   const gf::TriMesh garment = ribbon(11, 0.01, 0.01);
   gf::AdjustOptions options;
+  options.resolve_edge_contacts = true;
   options.edge_contact_passes = false;
   gf::AdjustReport report;
   const MatX3 X = adjust(garment, body, report, options);
@@ -159,6 +161,7 @@ TEST(EdgeContact, SpikeThroughAFaceGoesUnderIt) {
   const gf::TriangleBvh before(garment);
   ASSERT_GT(gf::crossing_edges(spike.V, spike.F, before), 0);
   gf::AdjustOptions options;
+  options.resolve_edge_contacts = true;
   options.edge_contact_passes = true;
   gf::AdjustReport report;
   const MatX3 X = adjust(garment, body, report, options);

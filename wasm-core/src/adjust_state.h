@@ -81,7 +81,7 @@ struct AdjustState {
   Eigen::Index body_rows = 0;
   double search_radius_m = 0, cover_distance_m = 0, cover_depth_m = 0, offset_m = 0;
   bool resolve_self_crossings = true;
-  bool resolve_edge_contacts = true, edge_contact_passes = true;
+  bool resolve_edge_contacts = false, edge_contact_passes = true;
   bool matches(const MatX3& s, const TriMesh& body, const AdjustOptions& o) const {
     return body_data == body.V.data() && body_rows == body.V.rows() &&
            search_radius_m == o.search_radius_m && cover_distance_m == o.cover_distance_m &&

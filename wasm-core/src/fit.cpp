@@ -530,6 +530,7 @@ void Fitter::adjust() {
   counts_["penetration_converged"] = adjust_report_.converged ? 1 : 0;
   counts_["self_crossings"] = adjust_report_.self_crossings;
   counts_["apart_constraints"] = adjust_report_.apart_constraints;
+  counts_["edge_contact"] = options_.resolve_edge_contacts ? 1 : 0;
   counts_["edge_constraints"] = adjust_report_.edge_constraints;
   counts_["edge_crossings_before_settle"] = adjust_report_.edge_crossings_before_settle;
   counts_["edge_crossings_left"] = adjust_report_.edge_crossings_left;

@@ -32,6 +32,8 @@ export interface FitJob {
   noRig?: boolean;
   /** Drape the fitted garment (and the caps of the drape). */
   drape?: DrapeOptions;
+  /** Also move the cloth out where its edges cross the body between vertices (slower). */
+  edgeContact?: boolean;
 }
 
 const MESH_EXTENSIONS = ['.obj', '.glb', '.gltf'];
@@ -112,7 +114,11 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     garment: { mesh: garment.mesh, name: `garment ${basename(job.garment)}` },
     garmentSkeleton, regions, girths, under,
     stages: job.stages,
-    coreOptions: { ...(job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {}), ...drapeCoreOptions(job.drape) },
+    coreOptions: {
+      ...(job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {}),
+      ...(job.edgeContact ? { resolve_edge_contacts: 1 } : {}),
+      ...drapeCoreOptions(job.drape),
+    },
     ...(skin && { bodySkin: skin.weights }),
   }, log);
   const { fitted, report } = fit;
