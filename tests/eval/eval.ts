@@ -25,6 +25,7 @@ import { readGltf, type BindPose } from '../../web/src/io/gltf';
 import { parseObj, writeObj } from '../../web/src/io/obj';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
 import { matchSkeletons, parseSkeletonJson } from '../../web/src/io/skeleton';
+import { ONE_FIT_CORE_OPTIONS } from '../../web/src/lib/fit_meshes';
 import { evalReferenceSets } from './eval_reference';
 
 const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
@@ -116,6 +117,8 @@ async function main() {
         session.setGarment(garment);
         if (process.argv.includes('--auto-skeleton')) session.autoGarmentSkeleton();
         else session.setGarmentSkeleton(garmentSkeleton.heads, garmentSkeleton.tails);
+        // As the CLI fits (lib/fit_meshes.ts), unless an --option says otherwise.
+        for (const [name, value] of Object.entries(ONE_FIT_CORE_OPTIONS)) session.setOption(name, value);
         const options = process.argv.filter((a) => a.startsWith('--option=')).map((o) => o.slice('--option='.length).split('='));
         // With the drape on, the fit is also kept as it was before the drape (the drape re-runs alone).
         const draping = options.some(([name, value]) => name === 'drape' && Number(value) !== 0);

@@ -19,6 +19,7 @@ import { loadCoreNode } from '../../web/src/core/node';
 import { parseObj } from '../../web/src/io/obj';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
 import { matchSkeletons, parseSkeletonJson } from '../../web/src/io/skeleton';
+import { ONE_FIT_CORE_OPTIONS } from '../../web/src/lib/fit_meshes';
 
 const SHAPES = ['female_average', 'female_heavy', 'female_older', 'female_short', 'male_average', 'male_muscular', 'male_slim_tall'];
 const POSES = ['base_arms_up40', 'base_arms_down35', 'base_walk', 'base_sit', 'female_heavy_walk'];
@@ -112,6 +113,8 @@ export async function evalReferenceSets(data: string, garments: string[], option
     const session = core.createSession();
     session.setBody(readMesh(join(data, `bodies/${target}.obj`)));
     session.setBodySkeleton(skeleton);
+    // As the CLI fits (lib/fit_meshes.ts).
+    for (const [name, value] of Object.entries(ONE_FIT_CORE_OPTIONS)) session.setOption(name, value);
     for (const g of garments) {
       // The same garment fitted from the base body, with the base body's skeleton.
       let baseFit: Float64Array | undefined;

@@ -52,15 +52,15 @@ describe('garment-fit fit', () => {
     expect(vLines.length).toBe(rep.counts.garment_vertices);
   });
 
-  it('resolves edge contacts only with --edge-contact', () => {
+  it('resolves edge contacts unless --no-edge-contact', () => {
     const counts = (...extra: string[]) => {
       const report = join(dir, 'edge.json');
       const r = run(...base(), '--garment', join(dir, 'garment.obj'), '--out', join(dir, 'edge.obj'), '--report', report, ...extra);
       expect(r.code).toBe(0);
       return JSON.parse(readFileSync(report, 'utf8')).counts;
     };
-    expect(counts().edge_contact).toBe(0);
-    const on = counts('--edge-contact');
+    expect(counts('--no-edge-contact').edge_contact).toBe(0);
+    const on = counts();
     expect(on.edge_contact).toBe(1);
     expect(on.edge_crossings_left).toBe(0);
   });

@@ -32,7 +32,7 @@ export interface FitJob {
   noRig?: boolean;
   /** Drape the fitted garment (and the caps of the drape). */
   drape?: DrapeOptions;
-  /** Also move the cloth out where its edges cross the body between vertices (slower). */
+  /** false: leave cloth edges that cross the body between vertices (faster; on by default). */
   edgeContact?: boolean;
 }
 
@@ -116,7 +116,7 @@ export async function runFitJob(job: FitJob, log: (line: string) => void): Promi
     stages: job.stages,
     coreOptions: {
       ...(job.voxelSize !== undefined ? { voxel_size_m: job.voxelSize } : {}),
-      ...(job.edgeContact ? { resolve_edge_contacts: 1 } : {}),
+      ...(job.edgeContact === false ? { resolve_edge_contacts: 0 } : {}),
       ...drapeCoreOptions(job.drape),
     },
     ...(skin && { bodySkin: skin.weights }),

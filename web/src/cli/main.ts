@@ -8,7 +8,7 @@ import { version } from '../version';
 const USAGE = `usage: garment-fit fit --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json]
          [--garment-skeleton S.json | --auto-skeleton] [--regions R.json] [--ease E.json]
          [--under FITTED.obj ...] [--stages align|all] [--voxel-size M] [--no-rig] --out OUT.(obj|glb)
-         [--report REPORT.json] [--edge-contact] [--drape [--drape-steps N] [--drape-time-ms MS]]
+         [--report REPORT.json] [--no-edge-contact] [--drape [--drape-steps N] [--drape-time-ms MS]]
        garment-fit batch --garments DIR --bodies DIR --out DIR [--garment-skeleton S.json | --auto-skeleton]
          [--format obj|glb] [--jobs N] [--shard K/N]
        garment-fit skeleton --garment G.(obj|glb|gltf) --body B.(obj|glb|gltf) [--body-skeleton S.json] --out S.json
@@ -48,7 +48,7 @@ async function fitCommand(argv: string[]): Promise<void> {
     argv,
     ['garment', 'body', 'body-skeleton', 'garment-skeleton', 'regions', 'ease', 'under', 'out', 'report', 'stages', 'voxel-size',
       'drape-steps', 'drape-time-ms'],
-    ['auto-skeleton', 'no-rig', 'drape', 'edge-contact'],
+    ['auto-skeleton', 'no-rig', 'drape', 'no-edge-contact'],
   );
   const garment = one(args, 'garment'), body = one(args, 'body'), out = one(args, 'out');
   if (!garment) throw new UsageError('--garment is required');
@@ -74,7 +74,7 @@ async function fitCommand(argv: string[]): Promise<void> {
     under: args.values.get('under') ?? [],
     report: one(args, 'report'),
     noRig: args.flags.has('no-rig'),
-    edgeContact: args.flags.has('edge-contact'),
+    edgeContact: !args.flags.has('no-edge-contact'),
     drape: args.flags.has('drape') ? { steps: drapeSteps, timeMs: drapeTimeMs } : undefined,
   }, (line) => console.error(`garment-fit: ${line}`));
 }

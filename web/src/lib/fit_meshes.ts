@@ -33,7 +33,7 @@ export interface FitMeshesInput {
   under?: NamedMesh[];
   /** 'align' stops after global alignment; 'skeleton' after the garment skeleton (nothing fitted). */
   stages?: 'align' | 'all' | 'skeleton';
-  /** Core options by name (e.g. voxel_size_m). */
+  /** Core options by name (e.g. voxel_size_m), over ONE_FIT_CORE_OPTIONS. */
   coreOptions?: Record<string, number>;
   /** The body's skin weights (4 per vertex, joints index bodySkeleton): the output then has the
    *  fitted garment's, to rig it on the body's skeleton. */
@@ -73,6 +73,13 @@ export type { StageListener };
  * Fits `input.garment` onto `input.body`; `log` gets unit notes and core warnings, one line each.
  * With `onStage`, stages run one at a time and the report's timings are their sum.
  */
+/**
+ * The core options of a fit that no edit follows (library, CLI, batch, shop element): the
+ * cloth's edges are also taken out of the body (wasm-core/src/edge_contact.h). The app, which
+ * re-fits on every edit, keeps the core's default (off): it makes edits 2-24x slower.
+ */
+export const ONE_FIT_CORE_OPTIONS: Readonly<Record<string, number>> = { resolve_edge_contacts: 1 };
+
 export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (line: string) => void, onStage?: StageListener): FitMeshesOutput {
   checkMesh(input.body.mesh, input.body.name);
   checkMesh(input.garment.mesh, input.garment.name);
@@ -110,7 +117,7 @@ export function fitMeshes(core: GarmentFitCore, input: FitMeshesInput, log: (lin
     session.setBodySkeleton(bodySkeleton);
     if (bind) session.setBodyBindPose(bind);
     session.setGarment(garmentUnits.mesh);
-    for (const [name, value] of Object.entries(input.coreOptions ?? {})) session.setOption(name, value);
+    for (const [name, value] of Object.entries({ ...ONE_FIT_CORE_OPTIONS, ...input.coreOptions })) session.setOption(name, value);
     for (const u of under) session.addUnderLayer(u.mesh);
     if (input.regions) session.setRegions(input.regions);
     if (input.girths?.length) session.setGirths(input.girths);
