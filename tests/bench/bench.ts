@@ -258,10 +258,8 @@ function benchGarmentSkeleton(core: GarmentFitCore): void {
   s.dispose();
 }
 
-// The app's slowest edit: a dragged garment-skeleton joint on the demo (the dress on the
-// average body) is embedded again, aligned and adjusted from cold. spine03 moved 2 cm sideways,
-// alternately left and right, as the e2e measurement drags it.
-function benchJointDrag(core: GarmentFitCore): number {
+// The demo (the dress on the average body) fitted, and the joint the drags move (spine03).
+function demoDragSession(core: GarmentFitCore) {
   const { mesh, skeleton } = readGltf(new Uint8Array(readFileSync(new URL('../../public/demo/average.glb', import.meta.url))), 'average.glb');
   const dress = makeDemoDress(mesh);
   const s = core.createSession();
@@ -271,6 +269,14 @@ function benchJointDrag(core: GarmentFitCore): number {
   const auto = s.autoGarmentSkeleton();
   s.run('adjust');
   const joint = skeleton!.names.indexOf('spine03');
+  return { s, auto, joint, dressVertices: dress.positions.length / 3, bodyVertices: mesh.positions.length / 3 };
+}
+
+// The app's slowest edit: a dragged garment-skeleton joint on the demo (the dress on the
+// average body) is embedded again, aligned and adjusted from cold. spine03 moved 2 cm sideways,
+// alternately left and right, as the e2e measurement drags it.
+function benchJointDrag(core: GarmentFitCore): number {
+  const { s, auto, joint, dressVertices, bodyVertices } = demoDragSession(core);
   const rows: Record<string, number[]> = {};
   for (let k = 0; k < 2 * RUNS + 1; k++) {
     const heads = Float64Array.from(auto.heads);
@@ -285,7 +291,7 @@ function benchJointDrag(core: GarmentFitCore): number {
   }
   s.dispose();
   const keys = Object.keys(rows);
-  console.log(`\njoint drag on the demo (${dress.positions.length / 3}-vertex dress, ${mesh.positions.length / 3}-vertex body; ms, median of ${2 * RUNS + 1})\n`);
+  console.log(`\njoint drag on the demo (${dressVertices}-vertex dress, ${bodyVertices}-vertex body; ms, median of ${2 * RUNS + 1})\n`);
   console.log(`| ${keys.join(' | ')} |\n|${keys.map(() => '---').join('|')}|`);
   console.log(`| ${keys.map((k) => (k.startsWith('penetration') ? String(median(rows[k])) : median(rows[k]).toFixed(1))).join(' | ')} |`);
   return median(rows.total);
@@ -295,15 +301,7 @@ function benchJointDrag(core: GarmentFitCore): number {
 // dragged skeleton embedded and aligned (the core's part of a preview), then the release, which
 // sets the last previewed skeleton again and adjusts (the alignment is kept).
 function benchJointDragPreview(core: GarmentFitCore): { joint_drag_preview_ms: number; joint_release_after_preview_ms: number } {
-  const { mesh, skeleton } = readGltf(new Uint8Array(readFileSync(new URL('../../public/demo/average.glb', import.meta.url))), 'average.glb');
-  const dress = makeDemoDress(mesh);
-  const s = core.createSession();
-  s.setBody(mesh);
-  s.setBodySkeleton(skeleton!);
-  s.setGarment({ positions: dress.positions, indices: dress.indices });
-  const auto = s.autoGarmentSkeleton();
-  s.run('adjust');
-  const joint = skeleton!.names.indexOf('spine03');
+  const { s, auto, joint } = demoDragSession(core);
   const previews: number[] = [], releases: number[] = [];
   for (let k = 0; k < 2 * RUNS + 1; k++) {
     const heads = Float64Array.from(auto.heads);
