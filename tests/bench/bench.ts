@@ -6,6 +6,8 @@
 // (BENCH_ONLY=drape for that table alone; BENCH_ONLY=body for the body from measurements;
 // BENCH_ONLY=skeleton for the garment's own skeleton found automatically; BENCH_ONLY=fit for the
 // fit and edit tables alone).
+// BENCH_OPTIONS=name=value,... sets core options on every fit of the tables (e.g.
+// resolve_edge_contacts=1: the one-fit paths' setting, lib/fit_meshes.ts; the default is the app's).
 // The native numbers come from build/native/bench_native.
 // `--json FILE` also writes the edit latencies for programs (issue 21): {"wasm": {case key:
 // {full_fit_ms, region_resolve_ms, first_girth_ms, girth_edit_ms}}, "joint_drag_ms",
@@ -90,8 +92,15 @@ function nearestBoneWeights(body: MeshData, s: SkeletonData): { joints: Uint16Ar
   return { joints, weights };
 }
 
+const BENCH_OPTIONS = (process.env.BENCH_OPTIONS ?? '').split(',').filter(Boolean).map((o) => {
+  const [name, value] = o.split('=');
+  if (!name || !Number.isFinite(Number(value))) throw new Error(`BENCH_OPTIONS: '${o}' is not name=number`);
+  return [name, Number(value)] as const;
+});
+
 function fresh(core: GarmentFitCore, c: Case): FitSession {
   const s = core.createSession();
+  for (const [name, value] of BENCH_OPTIONS) s.setOption(name, value);
   s.setBody(c.body);
   s.setBodySkeleton(c.skeleton);
   s.setGarment(c.garment);
