@@ -48,6 +48,7 @@ struct Detections {
   std::vector<EdgeContact> edge;
   int edge_count = 0;
   int body_edge_count = 0;
+  bool edges_tested = false;   // whether the counts above are of the positions last detected at
 };
 
 // Wall-clock laps into report fields (ms).

@@ -261,6 +261,7 @@ void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s,
   const std::vector<char> faces = faces_near_body(s, X);
   found.body_edge_count = body_edges_through_garment(X, F_, &faces, face_out, body, found.edge);
   found.edge_count += found.body_edge_count;
+  found.edges_tested = true;
 }
 
 // Each contact a constraint, pulled harder while it persists (as penetrations are).
@@ -374,6 +375,10 @@ bool LocalAdjuster::settle_move(const AdjustCall& call, const AdjustState& s, co
 // by contact (settle_move), and what that touched is tested again, until nothing crosses, no
 // move helps, or kSettleRounds.
 MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s, MatX3 X) const {
+  // The last pass tested these very positions and nothing crossed: the same test again would
+  // find nothing (most fits and edits end so).
+  if (s.found.edges_tested && s.found.edge_count == 0 && s.detected_at.rows() == X.rows() && s.detected_at == X)
+    return X;
   prepare_edge_lists(call, s);
   const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
   MatX3 face_out, vertex_out;

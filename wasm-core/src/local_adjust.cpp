@@ -330,6 +330,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
       found.inside.clear();
       found.outside.clear();
       found.edge.clear();
+      found.edges_tested = false;
     }
     add_penetration_constraints(call, s, X);
     X = start + solve(call, s, fixed);
@@ -344,6 +345,7 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     detect_crossings(call, s);
     s.found.edge.clear();
     s.found.edge_count = 0;
+    s.found.edges_tested = false;
     if (options.resolve_edge_contacts && options.edge_contact_passes && found.inside_count == 0 &&
         found.outside_count == 0)
       detect_edge_contacts(call, s, X);
