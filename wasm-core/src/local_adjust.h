@@ -47,7 +47,7 @@ struct AdjustOptions {
   bool resolve_self_crossings = true;   // undo crossings of G through itself the fit makes
   // Move G out where it crosses the body between vertices (edge_contact.h). Off here, on in
   // every one-fit path (web/src/lib/fit_meshes.ts ONE_FIT_CORE_OPTIONS): it takes most fits to
-  // 0 cloth edges through the body but makes edits 2-24x slower (detection in every pass).
+  // 0 cloth edges through the body but makes edits 2-14x slower (detection in every pass).
   bool resolve_edge_contacts = false;
   bool edge_contact_passes = true;      // ... as constraints in the passes too, not only by the
                                         // final step (off: faster edits, but a warm start may

@@ -76,7 +76,7 @@ export type { StageListener };
 /**
  * The core options of a fit that no edit follows (library, CLI, batch, shop element): the
  * cloth's edges are also taken out of the body (wasm-core/src/edge_contact.h). The app, which
- * re-fits on every edit, keeps the core's default (off): it makes edits 2-24x slower.
+ * re-fits on every edit, keeps the core's default (off): it makes edits 2-14x slower.
  */
 export const ONE_FIT_CORE_OPTIONS: Readonly<Record<string, number>> = { resolve_edge_contacts: 1 };
 
