@@ -192,37 +192,30 @@ int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vecto
   return int(std::unique(crossed.begin(), crossed.end()) - crossed.begin());
 }
 
-// Edges of G that may cross the body at X: both ends within an edge length of it (a point of
-// the edge on the body is within t L of one end and (1 - t) L of the other). The signed
-// distances where detect_inside last tested bound those at X (1-Lipschitz).
-std::vector<char> LocalAdjuster::edges_near_body(const AdjustState& s, const MatX3& X) const {
-  std::vector<char> test(s.garment_edges.size(), 1);
-  if (s.last_sd.size() != n_) return test;
+// What may cross at X, from the signed distances where detect_inside last tested (they bound
+// those at X: 1-Lipschitz). Edges of G: both ends within an edge length of the body (a point of
+// the edge on it is within t L of one end and (1 - t) L of the other). Faces of G that a body
+// edge may cross: a point of a body edge lies within half the edge of the body's surface, a
+// point of a face within its longest side of a vertex.
+void LocalAdjuster::near_body(const AdjustState& s, const MatX3& X, std::vector<char>& edges,
+                              std::vector<char>& faces) const {
+  edges.assign(s.garment_edges.size(), 1);
+  faces.assign(size_t(F_.rows()), 1);
+  if (s.last_sd.size() != n_) return;
   VecX lower(n_);
   for (int i = 0; i < n_; ++i) lower[i] = s.last_sd[i] - (X.row(i) - s.last_x.row(i)).norm();
-  for (size_t e = 0; e < test.size(); ++e) {
+  for (size_t e = 0; e < edges.size(); ++e) {
     const int a = s.garment_edges[e][0], b = s.garment_edges[e][1];
-    test[e] = lower[a] + lower[b] <= (X.row(a) - X.row(b)).norm() + 1e-9;
+    edges[e] = lower[a] + lower[b] <= (X.row(a) - X.row(b)).norm() + 1e-9;
   }
-  return test;
-}
-
-// Faces of G that a body edge may cross at X: a point of a body edge lies within half the
-// edge of the body's surface, a point of a face within its longest side of a vertex.
-std::vector<char> LocalAdjuster::faces_near_body(const AdjustState& s, const MatX3& X) const {
-  std::vector<char> test(size_t(F_.rows()), 1);
-  if (s.last_sd.size() != n_) return test;
-  VecX lower(n_);
-  for (int i = 0; i < n_; ++i) lower[i] = s.last_sd[i] - (X.row(i) - s.last_x.row(i)).norm();
   for (int f = 0; f < F_.rows(); ++f) {
     double side = 0, sd = lower[F_(f, 0)];
     for (int k = 0; k < 3; ++k) {
       side = std::max(side, (X.row(F_(f, k)) - X.row(F_(f, (k + 1) % 3))).norm());
       sd = std::min(sd, lower[F_(f, k)]);
     }
-    test[size_t(f)] = sd - side <= 0.5 * s.longest_body_edge + 1e-9;
+    faces[size_t(f)] = sd - side <= 0.5 * s.longest_body_edge + 1e-9;
   }
-  return test;
 }
 
 // What the edge tests walk, made once per state: G's edges and faces around each vertex, the
@@ -256,9 +249,9 @@ void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s,
   MatX3 face_out, vertex_out;
   outward_normals(X, F_, s.side, face_out, vertex_out);
   const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
-  const std::vector<char> test = edges_near_body(s, X);
+  std::vector<char> test, faces;
+  near_body(s, X, test, faces);
   found.edge_count = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, found.edge);
-  const std::vector<char> faces = faces_near_body(s, X);
   found.body_edge_count = body_edges_through_garment(X, F_, &faces, face_out, body, found.edge);
   found.edge_count += found.body_edge_count;
   found.edges_tested = true;
@@ -382,7 +375,8 @@ MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s
   prepare_edge_lists(call, s);
   const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
   MatX3 face_out, vertex_out;
-  std::vector<char> test = edges_near_body(s, X), faces = faces_near_body(s, X), moved;
+  std::vector<char> test, faces, moved;
+  near_body(s, X, test, faces);
   std::vector<EdgeContact> contacts;
   AdjustReport& rep = call.report;
   for (int round = 0;; ++round) {
@@ -414,8 +408,7 @@ MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s
     return X;
   }
   outward_normals(X, F_, s.side, face_out, vertex_out);
-  test = edges_near_body(s, X);
-  faces = faces_near_body(s, X);
+  near_body(s, X, test, faces);
   contacts.clear();
   rep.edge_crossings_left = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, contacts) +
                             body_edges_through_garment(X, F_, &faces, face_out, body, contacts);

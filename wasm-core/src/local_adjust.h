@@ -144,8 +144,7 @@ class LocalAdjuster {
   void add_penetration_constraints(const AdjustCall& call, AdjustState& s, const MatX3& X) const;
   // Edge contacts (edge_contact.cpp): the edges to test, the tests of a pass, their
   // constraints, and the final step that moves out what still crosses.
-  std::vector<char> edges_near_body(const AdjustState& s, const MatX3& X) const;
-  std::vector<char> faces_near_body(const AdjustState& s, const MatX3& X) const;
+  void near_body(const AdjustState& s, const MatX3& X, std::vector<char>& edges, std::vector<char>& faces) const;
   void prepare_edge_lists(const AdjustCall& call, AdjustState& s) const;
   void detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X) const;
   void add_edge_constraints(const AdjustCall& call, AdjustState& s) const;
