@@ -3,7 +3,8 @@
 // 7k-26k), plus the named real cases of ../shared/data when it is present, and the re-solve
 // after an edit (a region, a first girth target, that target edited again), the skin weights of a
 // rigged export, the demo's joint drag (the app's slowest edit), and the drape after the fit
-// (BENCH_ONLY=drape for that table alone; BENCH_ONLY=body for the body from measurements;
+// (BENCH_ONLY=drape for that table alone, with Blender's cloth beside it where Blender is
+// installed: BENCH_ONLY=blender for that comparison alone; BENCH_ONLY=body for the body from measurements;
 // BENCH_ONLY=skeleton for the garment's own skeleton found automatically; BENCH_ONLY=fit for the
 // fit and edit tables alone).
 // BENCH_OPTIONS=name=value,... sets core options on every fit of the tables (e.g.
@@ -26,6 +27,7 @@ import { parseObj } from '../../web/src/io/obj';
 import { parseSkeletonJson } from '../../web/src/io/skeleton';
 import type { MeshData, SkeletonData } from '../../web/src/io/types';
 import { cylinderGarment, line, tube } from '../wasm/fixtures';
+import { blenderCloth, blenderVersion } from './blender_cloth';
 
 const RUNS = Number(process.env.BENCH_RUNS ?? 5);
 const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
@@ -51,6 +53,14 @@ function proceduralCase(garmentVertices: number, bodyVertices: number): Case {
     return { names: ['spine01', 'spine02'], parents: Int32Array.from([-1, 0]), heads: Float64Array.from([0, 0.05, 0, ...mid]), tails: Float64Array.from([...mid, ...top]) };
   };
   return { name: `procedural G${(garmentVertices / 1000).toFixed(1)}k / H${Math.round(bodyVertices / 1000)}k`, key: `g${(garmentVertices / 1000).toFixed(1)}k_h${Math.round(bodyVertices / 1000)}k`, body, skeleton: sk(0), garment, garmentSkeleton: sk(0.05) };
+}
+
+// The procedural body's loading region for the drape: a band under the top (its skeleton has
+// no landmarks for the default regions).
+function bandRegions(body: MeshData): Float64Array {
+  const t = new Float64Array(body.positions.length / 3);
+  for (let i = 0; i < t.length; i++) t[i] = Math.max(0, 1 - Math.abs(body.positions[3 * i + 1] - 0.95) / 0.06);
+  return t;
 }
 
 function dataCase(garment: string, body: string): Case | undefined {
@@ -115,7 +125,9 @@ async function main() {
     ...[dataCase('tshirt', 'base'), dataCase('suit_jacket', 'base_25k'), dataCase('outfit_shirt_jeans_onepiece', 'base_walk')].filter((c): c is Case => !!c),
   ];
   // BENCH_ONLY=drape: the drape table alone.
-  if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases);
+  if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases), benchBlenderCloth(core, cases);
+  // BENCH_ONLY=blender: our drape beside Blender's cloth alone.
+  if (process.env.BENCH_ONLY === 'blender') return benchBlenderCloth(core, cases);
   // BENCH_ONLY=body: the body from measurements alone.
   if (process.env.BENCH_ONLY === 'body') return benchMakeBody();
   // BENCH_ONLY=skeleton: the automatic garment skeleton alone.
@@ -197,6 +209,7 @@ async function main() {
   // BENCH_ONLY=fit: the fit and edit tables alone (no drape, no body from measurements).
   if (process.env.BENCH_ONLY === 'fit') return;
   benchDrape(core, cases);
+  benchBlenderCloth(core, cases);
   benchMakeBody();
 }
 
@@ -211,11 +224,7 @@ function benchDrape(core: GarmentFitCore, cases: Case[]): void {
   console.log('|---|---|---|---|---|---|---|---|---|---|---|---|');
   for (const c of cases.filter((k) => k.name.startsWith('procedural G4.4k') || !k.name.startsWith('procedural'))) {
     const s = fresh(core, c);
-    if (c.name.startsWith('procedural')) {
-      const t = new Float64Array(c.body.positions.length / 3);
-      for (let i = 0; i < t.length; i++) t[i] = Math.max(0, 1 - Math.abs(c.body.positions[3 * i + 1] - 0.95) / 0.06);
-      s.setRegions(t);
-    }
+    if (c.name.startsWith('procedural')) s.setRegions(bandRegions(c.body));
     s.run('adjust');
     // Stepped as the app's live drape does (worker/drape_stream.ts): slices of 40 ms, a frame
     // of positions read after each; then kept, as option `drape` would.
@@ -231,6 +240,39 @@ function benchDrape(core: GarmentFitCore, cases: Case[]): void {
     const phases = [d.solve_ms, d.contact_ms, d.body_guard_ms, d.self_guard_ms].map((v) => (v ?? 0).toFixed(0)).join(' / ');
     console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${(d.ms / Math.max(1, d.steps)).toFixed(1)} | ${d.precompute_ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${phases} | ` +
       `${d.residual_speed_m_s.toFixed(4)} | ${d.body_crossing_edges_before} → ${d.body_crossing_edges_after} | ${d.self_crossing_edges_before} → ${d.self_crossing_edges_after} | ${fps.toFixed(1)} |`);
+  }
+}
+
+// Our drape beside Blender's cloth (blender_cloth.ts) on the same fitted garments: the 4.4k
+// procedural case (carried by the same band) and tshirt on base. One run each. Blender takes
+// seconds a frame here, so it simulates BENCH_BLENDER_FRAMES frames (default 48: 2 s of cloth
+// time; ours steps 1/30 s to rest or its caps).
+function benchBlenderCloth(core: GarmentFitCore, cases: Case[]): void {
+  const version = blenderVersion();
+  if (!version) return console.log('\nBlender beside the drape: `blender` is not installed (apt install blender) — skipped');
+  console.log(`\nour drape beside Blender ${version}'s cloth (quality 5, self-collision on, 24 frames/s), same fitted garment, one run each\n`);
+  const frames = Number(process.env.BENCH_BLENDER_FRAMES ?? 48);
+  const stepS = 1 / 30;   // DrapeOptions::time_step_s (drape.h)
+  console.log('| case | ours: steps (cloth s) | at rest | ms | max step ms | edges through body / new self | Blender: frames (cloth s) | at rest | ms | median / max frame ms | edges through body / new self | local flips ours / Blender |');
+  console.log('|---|---|---|---|---|---|---|---|---|---|---|---|');
+  for (const c of cases.filter((k) => k.name.startsWith('procedural G4.4k') || k.key === 'tshirt@base')) {
+    const s = fresh(core, c);
+    if (c.name.startsWith('procedural')) s.setRegions(bandRegions(c.body));
+    s.run('adjust');
+    const theirs = blenderCloth(s, c.body, c.garment, frames);
+    s.drapeStart();
+    for (let done = false; !done; ) done = s.drapeStep(1000, 1000).done;
+    s.drapeFinish();
+    s.run('metrics');
+    const d = s.report().drape!, m = s.report().metrics!;
+    s.dispose();
+    if (typeof theirs === 'string') {
+      console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${m.body_crossing_edges} / ${m.self_crossing_edges_new} | ${theirs} | | | | | |`);
+      continue;
+    }
+    console.log(`| ${c.name} | ${d.steps} (${(d.steps * stepS).toFixed(1)}) | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${m.body_crossing_edges} / ${m.self_crossing_edges_new} | ` +
+      `${theirs.frames} (${theirs.simulated_s.toFixed(1)}) | ${theirs.at_rest ? 'yes' : 'no'} | ${theirs.ms.toFixed(0)} | ${theirs.median_frame_ms.toFixed(0)} / ${theirs.max_frame_ms.toFixed(0)} | ` +
+      `${theirs.body_crossing_edges} / ${theirs.self_crossing_edges_new} | ${m.flipped_faces_local} / ${theirs.flipped_faces_local} |`);
   }
 }
 
