@@ -1,6 +1,8 @@
 // The app's Drape action in headless Chromium, on the built dist/: the demo's fit drapes live
 // (frames drawn as they come), Cancel brings the fit back, a drape to the end is kept (the
-// export takes it) and Undo returns to the fit. Screenshots of the fit and the kept drape in out/e2e/drape-*.png.
+// export takes it), Undo returns to the fit and Redo drapes it again, and a kept drape is in
+// the autosaved work (a reload drapes the restored fit again). Screenshots of the fit and the
+// kept drape in out/e2e/drape-*.png.
 import { writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
@@ -78,6 +80,37 @@ describe('the Drape action', () => {
     // The export is of the fit again.
     const back = await hook(h.page, (g) => g.exportFile('obj'));
     expect(maxDifference(parseObj(Buffer.from(back.base64, 'base64'), back.name).positions, fit)).toBeLessThan(1e-5);
+    // Redo drapes the same fit again: the same drape (it is made from the fit alone).
+    expect(await h.page.locator('#redo').getAttribute('title')).toMatch(/Redo: Drape/);
+    await h.page.locator('#redo').click();
+    await h.page.waitForFunction(() => window.__garmentFit.state().drape.state === 'draped', null, { timeout: 90_000 });
+    await idle(h.page);
+    expect(maxDifference((await hook(h.page, (g) => g.result()))!, draped)).toBeLessThan(1e-6);
+    expect(await h.page.locator('#redo').isDisabled()).toBe(true);
     expect(h.consoleErrors).toEqual([]);
   }, 150_000);
+
+  it('a kept drape is saved with the work: a reload drapes the restored fit again', async () => {
+    const draped = (await hook(h.page, (g) => g.result()))!;
+    expect((await state()).drape.state).toBe('draped');
+    // The kept drape was autosaved (a save scheduled when it was kept); let the debounced one land.
+    await h.page.waitForTimeout(800);
+    await h.page.reload();
+    expect(await waitForStatus(h.page, ['done', 'error'], 90_000)).toBe('done');
+    await h.page.waitForFunction(() => window.__garmentFit.state().drape.state === 'draped', null, { timeout: 90_000 });
+    await idle(h.page);
+    expect(maxDifference((await hook(h.page, (g) => g.result()))!, draped)).toBeLessThan(1e-6);
+    // Undone, the work is saved without it: the next reload shows the fit.
+    await h.page.locator('#undo').click();
+    await idle(h.page);
+    const fit = (await hook(h.page, (g) => g.result()))!;
+    expect(maxDifference(fit, draped)).toBeGreaterThan(1e-4);
+    await h.page.waitForTimeout(800);
+    await h.page.reload();
+    expect(await waitForStatus(h.page, ['done', 'error'], 90_000)).toBe('done');
+    await idle(h.page);
+    expect((await state()).drape.state).toBe('idle');
+    expect(maxDifference((await hook(h.page, (g) => g.result()))!, fit)).toBeLessThan(1e-6);
+    expect(h.consoleErrors).toEqual([]);
+  }, 240_000);
 });

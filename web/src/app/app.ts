@@ -161,6 +161,11 @@ export class App {
       status: (line) => this.setStatus(this.status, line),
       error: (message) => this.showError(message),
       changed: () => this.changed(),
+      kept: (draped) => {
+        if (!!this.work.draped === draped) return;
+        this.work.draped = draped;
+        this.scheduleAutosave();
+      },
     });
     // Asked now, so that the worker answers as soon as the core is loaded.
     this.girths.loadCurves().catch(() => undefined);
@@ -242,6 +247,8 @@ export class App {
     const outcome = await this.refitAndWait();
     if (outcome === 'failed') await this.revert(prev, `${capitalize(what)} could not be fitted: ${sentence(this.lastFailure)}`);
     else this.previousNotes = { ...this.notes };
+    // Work saved with its drape kept: the fit is draped again (the first fit dropped the flag).
+    if (w.draped && outcome !== 'failed' && this.lastFit) await this.drape.start();
   }
 
   private currentWork(): LoadedWork {
@@ -359,6 +366,7 @@ export class App {
   }
 
   redo(): void {
+    if (this.drape.redo()) return;
     const cmd = this.history.redo();
     if (cmd) {
       this.telemetry.editReleased();

@@ -1,7 +1,8 @@
 // The app's "Drape" action: the fitted garment settles under gravity, drawn live from the
 // frames the worker streams (worker/drape_stream.ts), with progress and Cancel. The kept drape
 // becomes the result on screen and in the core (the export takes it); Undo brings the fit
-// back. Any new fit (an edit, Fit) drops the drape: it was of the fit before.
+// back, and Redo drapes it again (the drape is made from the fit: the same fit drapes the same
+// way). Any new fit (an edit, Fit) drops the drape: it was of the fit before.
 import { CancelledError, type FitClient } from '../worker/fit_client';
 import type { DrapeFrameMessage, FitOutput } from '../worker/protocol';
 
@@ -20,6 +21,8 @@ export interface DrapeHost {
   status(line: string): void;
   error(message: string): void;
   changed(): void;
+  /** Whether the result is now a kept drape (the work records it: Work.draped). */
+  kept(draped: boolean): void;
 }
 
 export type DrapeState = 'idle' | 'running' | 'draped';
@@ -33,6 +36,8 @@ export class DrapeAction {
   private fitBefore: FitOutput | null = null;
   private request = 0;
   private startedAt = 0;
+  /** A kept drape was undone and nothing was fitted since: Redo drapes the fit again. */
+  private undone = false;
 
   constructor(private readonly host: DrapeHost) {}
 
@@ -50,6 +55,11 @@ export class DrapeAction {
     return this.state === 'draped';
   }
 
+  /** True after Undo took a drape back, until the next fit or drape. */
+  get canRedo(): boolean {
+    return this.undone && this.state === 'idle';
+  }
+
   /** Drapes the fit on screen; resolves when it is kept, cancelled or failed. */
   async start(): Promise<void> {
     const fit = this.host.fit();
@@ -57,6 +67,7 @@ export class DrapeAction {
     // A drape of a kept drape starts from the fit again (the core drapes its fit).
     if (this.state === 'idle') this.fitBefore = fit;
     this.state = 'running';
+    this.undone = false;
     this.frames = 0;
     this.startedAt = performance.now();
     this.host.progress('Draping: the garment settles under gravity…', 0);
@@ -72,6 +83,7 @@ export class DrapeAction {
       }
       this.state = 'draped';
       this.host.showResult(out, performance.now() - this.startedAt);
+      this.host.kept(true);
       const d = out.report.drape;
       this.host.status(d ? `Draped in ${d.steps} steps (${(d.ms / 1000).toFixed(1)} s, ${this.fps.toFixed(0)} frames/s)${d.at_rest ? ', at rest' : `, stopped at a cap (still moving ${(100 * d.residual_speed_m_s).toFixed(1)} cm/s)`}. Undo returns to the fit.` : 'Draped.');
     } catch (e) {
@@ -101,6 +113,15 @@ export class DrapeAction {
     if (this.state !== 'draped') return false;
     void this.host.client.discardDrape().catch((e: Error) => this.host.error(`The drape could not be undone: ${e.message}`));
     this.back('Undid: Drape. The fit is back.');
+    this.undone = true;
+    this.host.changed();
+    return true;
+  }
+
+  /** Drapes the fit again after Undo took the drape back; false when there is nothing to redo. */
+  redo(): boolean {
+    if (!this.canRedo) return false;
+    void this.start();
     return true;
   }
 
@@ -110,7 +131,9 @@ export class DrapeAction {
     this.request = 0;
     this.state = 'idle';
     this.fitBefore = null;
+    this.undone = false;
     this.host.progress(null, 0);
+    this.host.kept(false);
   }
 
   private frame(id: number, f: DrapeFrameMessage): void {
@@ -128,6 +151,7 @@ export class DrapeAction {
   // The fit before the drape back on screen.
   private back(line: string | null): void {
     this.state = 'idle';
+    this.host.kept(false);
     if (this.fitBefore) this.host.showResult(this.fitBefore, null);
     this.fitBefore = null;
     if (line) this.host.status(line);

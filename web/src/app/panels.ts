@@ -378,9 +378,10 @@ function refresh(app: App): void {
   const undo = byId<HTMLButtonElement>('undo'), redo = byId<HTMLButtonElement>('redo');
   const undoLabel = app.drape.canUndo ? 'Drape' : app.history.undoLabel;
   undo.disabled = !undoLabel;
-  redo.disabled = !app.history.canRedo;
+  const redoLabel = app.drape.canRedo ? 'Drape' : app.history.redoLabel;
+  redo.disabled = !redoLabel;
   undo.title = undoLabel ? `Undo: ${undoLabel} (Ctrl+Z)` : 'Nothing to undo';
-  redo.title = app.history.redoLabel ? `Redo: ${app.history.redoLabel} (Ctrl+Shift+Z)` : 'Nothing to redo';
+  redo.title = redoLabel ? `Redo: ${redoLabel} (Ctrl+Shift+Z)` : 'Nothing to redo';
   const ready = !!app.work.body && !!app.work.garment;
   byId<HTMLButtonElement>('fit').disabled = !ready || app.runner.busy;
   byId<HTMLButtonElement>('cancel').disabled = !app.runner.busy && !app.drape.running;

@@ -22,6 +22,8 @@ interface Snapshot<A> {
   garmentSkeleton: { heads: A; tails: A; constrained: A } | null;
   regions: A | null;
   girths: { id: number; point: number[]; normal: number[]; tilt_deg: [number, number]; target: A | null }[];
+  /** The fit was draped and the drape kept (Work.draped). */
+  draped?: boolean;
 }
 interface MeshOf<A> {
   positions: A;
@@ -59,6 +61,7 @@ export function snapshot(w: Work): WorkSnapshot | null {
     garmentSkeleton: w.garmentSkeleton ? { heads: w.garmentSkeleton.heads, tails: w.garmentSkeleton.tails, constrained: w.garmentSkeleton.constrained } : null,
     regions: w.regions,
     girths: w.girths.map((g) => ({ id: g.id, point: [...g.plane.point], normal: [...g.plane.normal], tilt_deg: g.tilt_deg, target: g.target })),
+    ...(w.draped && { draped: true }),
   };
 }
 
@@ -100,6 +103,7 @@ export function restore(s: WorkSnapshot, what = 'the saved work'): LoadedWork {
     garmentSkeleton,
     regions: s.regions ? f64(s.regions, nb, 'regions') : null,
     girths,
+    draped: s.draped === true,
   };
 }
 

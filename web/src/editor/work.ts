@@ -57,6 +57,11 @@ export type EditSlice = keyof Edits;
 export interface Work extends Edits {
   body: BodyInput | null;
   garment: GarmentInput | null;
+  /**
+   * The result is the fit draped (the app's Drape, kept). Not an edit: the drape is made from
+   * the fit, so opening the work again drapes its fit again.
+   */
+  draped?: boolean;
 }
 
 /** What the girth editor last measured for a girth (from the core, on the current result). */
