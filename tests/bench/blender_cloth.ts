@@ -23,7 +23,9 @@ export interface BlenderCloth {
   residual_speed_m_s: number;
   simulated_s: number;
   pins: number;
-  /** The core's metrics of Blender's last positions. */
+  /** Blender's last positions of the garment (#V x 3, the garment's vertex order). */
+  positions: Float64Array;
+  /** The core's metrics of them. */
   body_crossing_edges: number;
   self_crossing_edges_new: number;
   flipped_faces_local: number;
@@ -83,7 +85,7 @@ export function blenderCloth(s: FitSession, body: MeshData, garment: MeshData, m
     const bytes = readFileSync(output);
     const last = new Float64Array(new Float32Array(bytes.buffer, bytes.byteOffset, bytes.byteLength / 4));
     const m = s.measure(last);
-    return { ...run, body_crossing_edges: m.body_crossing_edges, self_crossing_edges_new: m.self_crossing_edges_new, flipped_faces_local: m.flipped_faces_local, garment_inside_body: m.garment_inside_body };
+    return { ...run, positions: last, body_crossing_edges: m.body_crossing_edges, self_crossing_edges_new: m.self_crossing_edges_new, flipped_faces_local: m.flipped_faces_local, garment_inside_body: m.garment_inside_body };
   } finally {
     rmSync(dir, { recursive: true, force: true });
   }
