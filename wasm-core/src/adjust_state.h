@@ -71,7 +71,11 @@ struct AdjustCall {
   AdjustReport& report;
   double margin;   // near misses within this (half the offset) are constrained too
   double cell;     // cell of the movement grid (see MovementGrid in penetration.cpp)
+  const BodyOuterSurface* outer;   // may be null: nothing buried
   const TriangleBvh& body_bvh() const { return body_inside.bvh(); }
+  bool buried_vertex(int v) const { return outer && outer->vertex_buried(v); }
+  // Buried body triangles (flags), which the edge tests skip; null when none.
+  const char* buried_triangles() const { return outer ? outer->triangle_skip() : nullptr; }
 };
 
 struct AdjustState {
@@ -83,6 +87,7 @@ struct AdjustState {
   double search_radius_m = 0, cover_distance_m = 0, cover_depth_m = 0, offset_m = 0;
   bool resolve_self_crossings = true;
   bool resolve_edge_contacts = false, edge_contact_passes = true;
+  const BodyOuterSurface* outer = nullptr;   // the call's (AdjustCall::outer)
   bool matches(const MatX3& s, const TriMesh& body, const AdjustOptions& o) const {
     return body_data == body.V.data() && body_rows == body.V.rows() &&
            search_radius_m == o.search_radius_m && cover_distance_m == o.cover_distance_m &&

@@ -115,7 +115,7 @@ int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i
     cross.clear();
     for (int t : near) {
       double s;
-      if (segment_crosses_triangle(pa, pb, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s))
+      if (body.tested(t) && segment_crosses_triangle(pa, pb, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s))
         cross.push_back({s, t});
     }
     if (cross.empty()) continue;
@@ -169,7 +169,7 @@ int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vecto
     bvh.triangles_near(centre, radius, near);
     const Vec3 nout = face_out.row(f);
     for (int t : near)
-      for (int k = 0; k < 3; ++k) {
+      for (int k = 0; k < 3 && body.tested(t); ++k) {
         const int i = std::min(G(t, k), G(t, (k + 1) % 3)), j = std::max(G(t, k), G(t, (k + 1) % 3));
         const Vec3 p = W.row(i), q = W.row(j);
         double u;
@@ -248,7 +248,7 @@ void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s,
   prepare_edge_lists(call, s);
   MatX3 face_out, vertex_out;
   outward_normals(X, F_, s.side, face_out, vertex_out);
-  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
+  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m, call.buried_triangles()};
   std::vector<char> test, faces;
   near_body(s, X, test, faces);
   found.edge_count = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, found.edge);
@@ -272,13 +272,15 @@ void LocalAdjuster::add_edge_constraints(const AdjustCall& call, AdjustState& s)
 }
 
 // Whether the segment p -> q crosses a triangle of the BVH's mesh (as docs/metrics.md counts).
-static bool edge_crosses(const Vec3& p, const Vec3& q, const TriangleBvh& bvh, std::vector<int>& near) {
+static bool edge_crosses(const Vec3& p, const Vec3& q, const TriangleBvh& bvh, const char* skip,
+                         std::vector<int>& near) {
   const MatX3& W = bvh.positions();
   const MatX3i& G = bvh.triangles();
   bvh.triangles_near(0.5 * (p + q), 0.5 * (q - p).norm(), near);
   for (int t : near) {
     double s;
-    if (segment_crosses_triangle(p, q, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s)) return true;
+    if ((!skip || !skip[t]) && segment_crosses_triangle(p, q, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s))
+      return true;
   }
   return false;
 }
@@ -316,7 +318,7 @@ bool LocalAdjuster::settle_move(const AdjustCall& call, const AdjustState& s, co
     int n = 0;
     for (int f : faces)
       for (int k = 0; k < 3; ++k)
-        n += edge_crosses(X.row(F_(f, k)), X.row(F_(f, (k + 1) % 3)), bvh, near);
+        n += edge_crosses(X.row(F_(f, k)), X.row(F_(f, (k + 1) % 3)), bvh, call.buried_triangles(), near);
     return n;   // an inner edge twice: same weight before and after
   };
   // ... and through G itself (G's BVH as the round began: its boxes widened by the step).
@@ -373,7 +375,7 @@ MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s
   if (s.found.edges_tested && s.found.edge_count == 0 && s.detected_at.rows() == X.rows() && s.detected_at == X)
     return X;
   prepare_edge_lists(call, s);
-  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
+  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m, call.buried_triangles()};
   MatX3 face_out, vertex_out;
   std::vector<char> test, faces, moved;
   near_body(s, X, test, faces);

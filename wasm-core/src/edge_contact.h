@@ -28,6 +28,10 @@ struct EdgeContactBody {
   const InsideTest& inside;
   const MatX3& normals;     // vertex normals of the body
   double offset;            // how far outside the body the point of G is put
+  // Per body triangle, those not to test (buried inside another part: body_outer_surface.h);
+  // null: all.
+  const char* skip = nullptr;
+  bool tested(int triangle) const { return !skip || !skip[triangle]; }
 };
 
 // Edges of G (positions X) through the body, among `edges`, where `test` (per edge, may be

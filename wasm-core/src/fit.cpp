@@ -249,8 +249,9 @@ void Fitter::set_option(const std::string& name, double value) {
   } else if (name == "resolve_edge_contacts") {
     options_.resolve_edge_contacts = value != 0;
     invalidate(Step::plain_adjust);
-  } else if (name == "edge_contact_passes") {
-    options_.edge_contact_passes = value != 0;
+  } else if (name == "edge_contact_passes" || name == "fit_outer_surface") {
+    (name == "fit_outer_surface" ? options_.fit_outer_surface : options_.edge_contact_passes) = value != 0;
+    invalidate(Step::support_regions);
     invalidate(Step::plain_adjust);
   } else if (name == "drape" || name == "drape_steps" || name == "drape_time_ms") {
     if (name == "drape") options_.drape = value != 0;
@@ -373,11 +374,15 @@ const TriMesh& Fitter::support() {
     // Built once per body and layers: region edits do not touch these.
     support_inside_ = std::make_unique<InsideTest>(support_);
     support_normals_ = vertex_normals(support_.V, support_.F);
+    const auto t1 = Clock::now();
+    support_outer_ = body_outer_surface(support_, *support_inside_, support_normals_);
+    timings_ms_["body_outer_surface"] = ms_since(t1);
     built(Step::support);
-    timings_ms_["body_bvh"] = ms_since(t0);   // and its inside test, once per body and layers
+    timings_ms_["body_bvh"] = ms_since(t0);   // its inside test and outer surface, once per body and layers
     int buried = 0;
     for (int f = 0; f < body_.F.rows(); ++f) buried += support_inside_->buried(f);
     counts_["body_buried_triangles"] = buried;
+    counts_["body_buried_vertices"] = support_outer_.buried_vertices;
   }
   if (dirty(Step::support_regions)) {
     const VecX& t = region_t();
@@ -390,6 +395,9 @@ const TriMesh& Fitter::support() {
         for (int k = 0; k < 3; ++k) ti += c.bary[k] * t[body_.F(c.triangle, k)];
       support_t_[body_.V.rows() + Eigen::Index(i)] = ti;
     }
+    // Buried skin is no place to load the cloth onto: a match there would pull it inside.
+    for (int v = 0; v < support_t_.size(); ++v)
+      if (options_.fit_outer_surface && support_outer_.vertex_buried(v)) support_t_[v] = 0;
     built(Step::support_regions);
   }
   return support_;
@@ -475,9 +483,10 @@ void Fitter::adjust() {
   opts.resolve_self_crossings = options_.resolve_self_crossings;
   opts.resolve_edge_contacts = options_.resolve_edge_contacts;
   opts.edge_contact_passes = options_.edge_contact_passes;
+  const BodyOuterSurface* outer = options_.fit_outer_surface ? &support_outer_ : nullptr;
   if (dirty(Step::plain_adjust)) {
     plain_adjusted_ = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
-                                        support_t_, opts, {}, &adjust_report_);
+                                        support_t_, opts, {}, &adjust_report_, outer);
     built(Step::plain_adjust);
     plain_report_ = adjust_report_;
     timings_ms_["adjust"] = ms_since(t0);
@@ -514,7 +523,7 @@ void Fitter::adjust() {
       girth_reports_.push_back(r);
     }
     adjusted = adjuster_->adjust(aligned_, support_mesh, *support_inside_, support_normals_,
-                                 support_t_, opts, extra, &adjust_report_);
+                                 support_t_, opts, extra, &adjust_report_, outer);
     const TriMesh after{adjusted, welded_.mesh.F};
     for (size_t i = 0; i < girths_.size(); ++i) {
       const auto section = garment_section(after, girths_[i].plane);
@@ -598,7 +607,8 @@ void Fitter::measure() {
   const auto t0 = Clock::now();
   // Measured against what the garment must stay outside of: the body and its under layers.
   const MatX3 fitted = result();
-  metrics_ = measure_fit(garment_, fitted, support_, *support_inside_, support_t_, &designed_garment());
+  metrics_ = measure_fit(garment_, fitted, support_, *support_inside_, support_t_, &designed_garment(),
+                         &support_outer_);
   // Where the body cuts into itself under the garment (arms posed into the torso), cloth
   // between the two parts is inside one of them whatever the fit does: say so when the numbers
   // show penetrations, so that the user fixes the pose rather than the garment.
@@ -626,8 +636,8 @@ void Fitter::run(Stage last) {
   require_inputs();
   const auto t0 = Clock::now();
   for (const auto key : {"weld", "tet_volume", "garment_bvh", "align_precompute", "align_solve",
-                         "regions", "body_bvh", "adjust_precompute", "adjust", "adjust_match",
-                         "adjust_detect", "adjust_solve", "ease", "ease_detect", "ease_solve",
+                         "regions", "body_bvh", "body_outer_surface", "adjust_precompute", "adjust",
+                         "adjust_match", "adjust_detect", "adjust_solve", "ease", "ease_detect", "ease_solve",
                          "metrics", "drape"})
     timings_ms_.erase(key);
   if (dirty(Step::prepare)) prepare();
@@ -660,7 +670,8 @@ std::string Fitter::measure_json(const MatX3& positions) {
   if (!positions.allFinite())
     throw Error(Status::invalid_argument, "the positions to measure are not finite");
   support();
-  return metrics_json(measure_fit(garment_, positions, support_, *support_inside_, support_t_, &designed_garment()));
+  return metrics_json(measure_fit(garment_, positions, support_, *support_inside_, support_t_, &designed_garment(),
+                                  &support_outer_));
 }
 
 std::string Fitter::report_json() const {

@@ -36,6 +36,8 @@ struct FitOptions {
   bool resolve_self_crossings = AdjustOptions().resolve_self_crossings;
   bool resolve_edge_contacts = AdjustOptions().resolve_edge_contacts;
   bool edge_contact_passes = AdjustOptions().edge_contact_passes;
+  // Fit against the body's outer surface (body_outer_surface.h); off: against all of it.
+  bool fit_outer_surface = true;
   // Physically based drape after the fit (drape.h): off by default; step and time caps.
   bool drape = false;
   int drape_steps = DrapeOptions().max_steps;
@@ -160,6 +162,7 @@ class Fitter {
   TriMesh support_;
   std::vector<ClosestPoint> layer_anchor_;  // body point under each layer vertex
   std::unique_ptr<InsideTest> support_inside_;
+  BodyOuterSurface support_outer_;   // what of the support no other part of it buries
   MatX3 support_normals_;
   VecX support_t_;
   Embedding embedding_;

@@ -37,7 +37,7 @@ void Fitter::keep_drape(const Drape& d) {
   drape_report_ = d.report();
   draped_ = d.positions();
   drape_metrics_before_ = measure_fit(garment_, unweld(welded_, adjusted_), support_, *support_inside_,
-                                      support_t_, &designed_garment());
+                                      support_t_, &designed_garment(), &support_outer_);
   built(Step::drape);
 }
 

@@ -263,7 +263,8 @@ void check_adjust_inputs(int n, const MatX3& start, const TriMesh& body, const I
 MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const InsideTest& body_inside,
                             const MatX3& body_normals, const VecX& region_t,
                             const AdjustOptions& options,
-                            const std::vector<SurfaceConstraint>& extra, AdjustReport* report) {
+                            const std::vector<SurfaceConstraint>& extra, AdjustReport* report,
+                            const BodyOuterSurface* outer) {
   if (!ready_) throw Error(Status::not_ready, "local adjustment was run before precompute");
   check_adjust_inputs(n_, start, body, body_inside, body_normals, region_t, options, extra);
   AdjustReport local_report;
@@ -277,11 +278,14 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   for (int f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k)
       longest_edge = std::max(longest_edge, (start.row(F_(f, k)) - start.row(F_(f, (k + 1) % 3))).norm());
+  if (outer && (int(outer->buried_vertex.size()) != body.V.rows() ||
+                int(outer->buried_triangle.size()) != body.F.rows()))
+    throw Error(Status::invalid_argument, "the body's outer surface is of another mesh");
   const AdjustCall call{start, body, body_inside, body_normals, options, rep, 0.5 * options.offset_m,
-                        candidate_reach(options) + 1.5 * longest_edge};
+                        candidate_reach(options) + 1.5 * longest_edge, outer};
 
   // An edit of the loading regions or girths starts where the last call left off: its state.
-  const bool warm = warm_ && warm_->matches(start, body, options);
+  const bool warm = warm_ && warm_->matches(start, body, options) && warm_->outer == outer;
   rep.warm_start = warm;
   std::unique_ptr<AdjustState> state = warm ? std::move(warm_) : std::make_unique<AdjustState>();
   warm_.reset();   // a call that fails leaves no state to start from
@@ -412,6 +416,7 @@ void LocalAdjuster::test_start(const AdjustCall& call, AdjustState& s, const Vec
   s.resolve_self_crossings = options.resolve_self_crossings;
   s.resolve_edge_contacts = options.resolve_edge_contacts;
   s.edge_contact_passes = options.edge_contact_passes;
+  s.outer = call.outer;
   s.last_sd = VecX::Constant(n_, -1.0);
   s.last_x = start;
   s.start_closest.assign(n_, ClosestPoint());
@@ -451,8 +456,9 @@ void LocalAdjuster::test_start(const AdjustCall& call, AdjustState& s, const Vec
   const double reach = candidate_reach(options);
   box.min().array() -= reach;
   box.max().array() += reach;
+  // Skin buried inside another part of the body is not to be covered (body_outer_surface.h).
   for (int b = 0; b < nb; ++b)
-    if (box.contains(Vec3(body.V.row(b).transpose()))) s.candidates.push_back(b);
+    if (box.contains(Vec3(body.V.row(b).transpose())) && !call.buried_vertex(b)) s.candidates.push_back(b);
   detect_outside(call, s, start, false, false, true);
   detect_crossings(call, s);
   // Edge contacts where the vertex tests found nothing (else their fixes come first: a

@@ -19,6 +19,7 @@
 #pragma once
 #include <Eigen/SparseCholesky>
 #include <memory>
+#include "body_outer_surface.h"
 #include "inside_test.h"
 #include "laplacian.h"
 #include "low_rank_update.h"
@@ -116,9 +117,12 @@ class LocalAdjuster {
   // options.laplacian_weight here. region_t may be empty (no loading regions).
   // \note Throws not_ready before precompute, invalid_argument for mismatched sizes, NaN or
   //       a constraint whose vertices share no face of G, solver_failed if a solve fails.
+  // `outer` (may be null: every part of the body exposed): the body's outer surface
+  // (body_outer_surface.h); buried skin is not covered and buried triangles are not crossed.
   MatX3 adjust(const MatX3& start, const TriMesh& body, const InsideTest& body_inside,
                const MatX3& body_normals, const VecX& region_t, const AdjustOptions& options,
-               const std::vector<SurfaceConstraint>& extra, AdjustReport* report);
+               const std::vector<SurfaceConstraint>& extra, AdjustReport* report,
+               const BodyOuterSurface* outer = nullptr);
 
   int vertex_count() const { return n_; }
 

@@ -156,7 +156,7 @@ double percentile(std::vector<double>& x, double q) {
 
 FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& body,
                        const InsideTest& body_inside, const VecX& region_t,
-                       const RestGarment* designed) {
+                       const RestGarment* designed, const BodyOuterSurface* outer) {
   const int nv = int(rest.V.rows()), nf = int(rest.F.rows());
   if (nv == 0 || nf == 0)
     throw Error(Status::invalid_argument, "The garment has no vertices or no faces.");
@@ -168,6 +168,9 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
     throw Error(Status::invalid_argument, "The body has no faces.");
   if (region_t.size() != 0 && region_t.size() != body.V.rows())
     throw Error(Status::invalid_argument, "region_t must have one value per body vertex (or be empty).");
+  if (outer && (int(outer->buried_vertex.size()) != body.V.rows() ||
+                int(outer->buried_triangle.size()) != body.F.rows()))
+    throw Error(Status::invalid_argument, "The body's outer surface is of another mesh.");
   const MatX3i& F = rest.F;
   const MatX3i& body_F = body_inside.bvh().triangles();
   FitMetrics m;
@@ -225,6 +228,11 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
   std::vector<int> around;
   int covered = 0, through = 0, poking = 0;
   for (int v = 0; v < body.V.rows(); ++v) {
+    // Skin inside another part of the body (an arm pressed into the torso) is no skin to cover.
+    if (outer && outer->vertex_buried(v)) {
+      ++m.body_buried_vertices;
+      continue;
+    }
     const Vec3 p = body.V.row(v);
     const ClosestPoint cp = garment_inside.bvh().closest(p, kCoverRadius_m);
     if (cp.triangle < 0 || !(cp.distance < kCoverRadius_m)) continue;
@@ -262,7 +270,10 @@ FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& 
   const RestGarment own = designed ? RestGarment() : rest_garment(rest);
   const RestGarment& d = designed ? *designed : own;
   m.flipped_faces_local = flipped_faces_local(F, rest.V, fitted, d);
-  m.body_crossing_edges = crossing_edges(fitted, F, body_inside.bvh());
+  // Against the outer surface: an edge through buried triangles alone lies inside the body
+  // (its ends count as inside above), counted apart.
+  m.body_crossing_edges = crossing_edges(fitted, F, body_inside.bvh(), outer ? outer->triangle_skip() : nullptr,
+                                         &m.body_crossing_edges_buried);
   m.self_crossing_edges_new = new_self_crossing_edges(garment_inside.bvh(), d);
   return m;
 }
@@ -410,23 +421,29 @@ int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after
   return count;
 }
 
-int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other) {
+int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other, const char* skip,
+                   int* skipped_only) {
   const std::vector<Eigen::Vector2i> edges = mesh_edges(F);
   const MatX3& W = other.positions();
   const MatX3i& G = other.triangles();
   std::vector<int> near;
-  int count = 0;
+  int count = 0, only = 0;
   for (const auto& e : edges) {
     const Vec3 p = V.row(e[0]), q = V.row(e[1]);
     other.triangles_near(0.5 * (p + q), 0.5 * (q - p).norm(), near);
+    bool crosses = false, crosses_skipped = false;
     for (int t : near) {
+      const bool skipped = skip && skip[t];
+      if (crosses || (skipped && crosses_skipped)) continue;
       double s;
-      if (segment_crosses_triangle(p, q, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s)) {
-        ++count;
-        break;
-      }
+      if (!segment_crosses_triangle(p, q, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s)) continue;
+      crosses |= !skipped;
+      crosses_skipped |= skipped;
     }
+    count += crosses;
+    only += crosses_skipped && !crosses;
   }
+  if (skipped_only) *skipped_only = only;
   return count;
 }
 

@@ -1,5 +1,6 @@
 // Fit-quality metrics (docs/metrics.md), computed on the final garment.
 #pragma once
+#include "body_outer_surface.h"
 #include "inside_test.h"
 #include "types.h"
 
@@ -16,7 +17,9 @@ struct FitMetrics {
   double edge_strain_p95 = 0;
   int flipped_faces = 0;             // faces whose normal turned by 90 degrees or more
   int flipped_faces_local = 0;       // faces turned over against the cloth around them
-  int body_crossing_edges = 0;       // garment edges through a body triangle
+  int body_crossing_edges = 0;       // garment edges through an outer body triangle
+  int body_crossing_edges_buried = 0;   // ... through buried body triangles only (inside the body)
+  int body_buried_vertices = 0;      // body vertices inside another part: not counted as covered
   int self_crossing_edges_new = 0;   // garment edges through a garment triangle, not so as designed
   double gap_median_mm = 0;          // median |signed distance| of garment vertices
   double loading_contact_mm = 0;     // mean |distance| of vertices matched into loading regions
@@ -36,9 +39,12 @@ RestGarment rest_garment(const TriMesh& rest, int k = 24);
 // @param[in] fitted    same topology, fitted positions
 // @param[in] region_t  per body vertex loading coefficient (may be empty)
 // @param[in] designed  rest_garment(rest), kept between fits of one garment (null: computed)
+// @param[in] outer     the body's outer surface (body_outer_surface.h; null: all of it outer):
+//                      buried skin is not covered, edges through buried triangles alone are
+//                      counted apart from body_crossing_edges
 FitMetrics measure_fit(const TriMesh& rest, const MatX3& fitted, const TriMesh& body,
                        const InsideTest& body_inside, const VecX& region_t,
-                       const RestGarment* designed = nullptr);
+                       const RestGarment* designed = nullptr, const BodyOuterSurface* outer = nullptr);
 
 // Faces of F whose normal turned by 90 degrees or more from `before` to `after`.
 int flipped_faces(const MatX3i& F, const MatX3& before, const MatX3& after);
@@ -51,8 +57,11 @@ int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after
 // The same with the neighbourhoods of rest_garment(before).
 int flipped_faces_local(const MatX3i& F, const MatX3& before, const MatX3& after, const RestGarment& designed);
 
-// Edges of (V, F), each counted once, that cross a triangle of `other` (exact segment tests).
-int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other);
+// Edges of (V, F), each counted once, that cross a triangle of `other` (exact segment tests),
+// of those `skip` (a flag per triangle of `other`, may be null) does not flag; skipped_only
+// (may be null) gets the number of edges that cross flagged triangles alone.
+int crossing_edges(const MatX3& V, const MatX3i& F, const TriangleBvh& other, const char* skip = nullptr,
+                   int* skipped_only = nullptr);
 
 // Edges of F that cross a triangle of their own mesh (sharing no vertex with them) in `after`
 // and did not in `before`.

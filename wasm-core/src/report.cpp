@@ -16,6 +16,8 @@ void append_metrics_json(std::ostream& out, const FitMetrics& m) {
       << ",\"edge_strain_p95\":" << m.edge_strain_p95
       << ",\"flipped_faces\":" << m.flipped_faces << ",\"flipped_faces_local\":" << m.flipped_faces_local
       << ",\"body_crossing_edges\":" << m.body_crossing_edges
+      << ",\"body_crossing_edges_buried\":" << m.body_crossing_edges_buried
+      << ",\"body_buried_vertices\":" << m.body_buried_vertices
       << ",\"self_crossing_edges_new\":" << m.self_crossing_edges_new << ",\"gap_median_mm\":" << m.gap_median_mm
       << ",\"loading_contact_mm\":" << m.loading_contact_mm
       << ",\"loading_vertices\":" << m.loading_vertices << "}";

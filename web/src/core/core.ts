@@ -50,8 +50,14 @@ export interface FitReport {
     flipped_faces: number;
     /** Faces turned over against the cloth around them: folds, spikes, inverted patches. */
     flipped_faces_local: number;
-    /** Garment edges through a body triangle (an under layer counts as body). */
+    /** Garment edges through a body triangle (an under layer counts as body) of its outer
+     *  surface: skin buried inside another part of the body (an arm pressed into the torso)
+     *  is not tested. */
     body_crossing_edges: number;
+    /** Garment edges through buried body triangles only (they lie inside the body). */
+    body_crossing_edges_buried: number;
+    /** Body vertices inside another part of the body: not counted as covered skin. */
+    body_buried_vertices: number;
     /** Garment edges through a garment triangle that the garment as designed did not cross. */
     self_crossing_edges_new: number;
     gap_median_mm: number;
