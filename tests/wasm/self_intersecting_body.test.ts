@@ -1,5 +1,6 @@
-// A body that cuts into itself (an arm posed into the torso) leaves cloth between the two parts
-// inside one of them whatever the fit does: the report says so, and only then.
+// A body that cuts into itself (an arm posed into the torso): the fit is made against the outer
+// surface of the union (no cloth vertex inside, buried skin not counted), but a sleeve round an
+// arm fused into the torso cannot leave the torso: the report says so, and only then.
 import { beforeAll, describe, expect, it } from 'vitest';
 import type { GarmentFitCore } from '../../web/src/core/core';
 import { loadCoreNode } from '../../web/src/core/node';
@@ -37,10 +38,12 @@ function fit(armX: number) {
 }
 
 describe('a body that cuts into itself', () => {
-  it('gets a warning when the fit is left penetrating there', () => {
+  it('is fitted outside the union, with a warning where the sleeve still crosses the torso', () => {
     const report = fit(0.17);   // the arm 3 cm into the torso
     const m = report.metrics!;
-    expect(Math.max(m.garment_inside_body, m.body_poking_through)).toBeGreaterThan(0.005);
+    expect(Math.max(m.garment_inside_body, m.body_poking_through)).toBeLessThanOrEqual(0.005);
+    expect(m.body_buried_vertices).toBeGreaterThan(100);   // the skin of each part inside the other
+    expect(m.body_crossing_edges).toBeGreaterThan(3);
     expect(report.warnings.join('\n')).toMatch(/the body cuts into itself under the garment \(\d+ of its triangles/);
   });
 
@@ -48,6 +51,7 @@ describe('a body that cuts into itself', () => {
     const report = fit(0.3);
     const m = report.metrics!;
     expect(Math.max(m.garment_inside_body, m.body_poking_through)).toBeLessThanOrEqual(0.005);
+    expect(m.body_buried_vertices).toBe(0);
     expect(report.warnings.join('\n')).not.toMatch(/cuts into itself/);
   });
 });

@@ -20,10 +20,11 @@ using Clock = std::chrono::steady_clock;
 // 40 meets +2/+4/+8 cm targets within 0.4 mm on the procedural cylinder, while still bowing to penetration fixes.
 constexpr double kGirthLambda = 40.0;
 
-// The fit warns that the body cuts into itself when penetrations exceed this share (the bound
-// of docs/metrics.md) and at least kCutTriangles buried body triangles lie within kCutReach_m
-// of the garment (a few buried ones, between touching fingers, are common and harmless).
+// The fit warns that the body cuts into itself when penetrations or cloth edges across the body
+// exceed these (the bounds of docs/metrics.md) and at least kCutTriangles buried body triangles
+// lie within kCutReach_m of the garment (a few, between touching fingers, are harmless).
 constexpr double kPenetrationNote = 0.005;
+constexpr int kCrossingNote = 3;
 constexpr int kCutTriangles = 20;
 constexpr double kCutReach_m = 0.02;
 
@@ -374,9 +375,9 @@ const TriMesh& Fitter::support() {
     // Built once per body and layers: region edits do not touch these.
     support_inside_ = std::make_unique<InsideTest>(support_);
     support_normals_ = vertex_normals(support_.V, support_.F);
-    const auto t1 = Clock::now();
+    const auto t_outer = Clock::now();
     support_outer_ = body_outer_surface(support_, *support_inside_, support_normals_);
-    timings_ms_["body_outer_surface"] = ms_since(t1);
+    timings_ms_["body_outer_surface"] = ms_since(t_outer);
     built(Step::support);
     timings_ms_["body_bvh"] = ms_since(t0);   // its inside test and outer surface, once per body and layers
     int buried = 0;
@@ -609,11 +610,12 @@ void Fitter::measure() {
   const MatX3 fitted = result();
   metrics_ = measure_fit(garment_, fitted, support_, *support_inside_, support_t_, &designed_garment(),
                          &support_outer_);
-  // Where the body cuts into itself under the garment (arms posed into the torso), cloth
-  // between the two parts is inside one of them whatever the fit does: say so when the numbers
-  // show penetrations, so that the user fixes the pose rather than the garment.
+  // Where the body cuts into itself under the garment (an arm fused into the torso), cloth
+  // between the two parts cannot leave both (a sleeve round the arm crosses the torso): say so
+  // when the numbers show it, so that the user fixes the pose rather than the garment.
   fit_warnings_.clear();
-  if (metrics_.garment_inside_body > kPenetrationNote || metrics_.body_poking_through > kPenetrationNote) {
+  if (metrics_.garment_inside_body > kPenetrationNote || metrics_.body_poking_through > kPenetrationNote ||
+      metrics_.body_crossing_edges > kCrossingNote) {
     const TriangleBvh fitted_bvh(TriMesh{fitted, garment_.F});
     int cut = 0;
     for (int f = 0; f < body_.F.rows(); ++f) {
@@ -625,8 +627,8 @@ void Fitter::measure() {
       fit_warnings_.push_back(
           "the body cuts into itself under the garment (" + std::to_string(cut) +
           " of its triangles lie inside another part of it: an arm posed into the torso, a thigh "
-          "into the belly); cloth between the two parts stays inside one of them. Pose them "
-          "apart for a clean fit");
+          "into the belly); cloth between the two parts stays inside one of them or crosses it. "
+          "Pose them apart for a clean fit");
   }
   timings_ms_["metrics"] = ms_since(t0);
   built(Step::metrics);
