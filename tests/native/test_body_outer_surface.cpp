@@ -155,6 +155,17 @@ TEST(BodyOuterSurface, BuriedSkinIsWhatLiesInsideTheOtherPart) {
   EXPECT_EQ(Body(gf::test::concat(torso, apart)).outer.buried_vertices, 0);
 }
 
+// Fitted as a tight garment is: loading regions over the whole body (t = 1 at every vertex).
+MatX3 fit_on(const Body& body, const gf::TriMesh& garment, const gf::BodyOuterSurface* outer) {
+  gf::AdjustOptions options;
+  options.resolve_edge_contacts = true;
+  gf::LocalAdjuster adjuster;
+  adjuster.precompute(garment);
+  gf::AdjustReport report;
+  return adjuster.adjust(garment.V, body.mesh, body.inside, body.normals, gf::VecX::Ones(body.mesh.V.rows()),
+                         options, {}, &report, outer);
+}
+
 TEST(BodyOuterSurface, ClothFittedOnTwoBoxesLiesOutsideTheirUnion) {
   const gf::TriMesh torso = torso_mesh(), arm = arm_mesh();
   const Body body(gf::test::concat(torso, arm));
@@ -162,13 +173,7 @@ TEST(BodyOuterSurface, ClothFittedOnTwoBoxesLiesOutsideTheirUnion) {
   const gf::InsideTest torso_inside(torso), arm_inside(arm);
   ASSERT_LT(min_signed_distance(garment.V, torso_inside), -0.003);
   ASSERT_LT(min_signed_distance(garment.V, arm_inside), -0.01);
-  gf::AdjustOptions options;
-  options.resolve_edge_contacts = true;
-  gf::LocalAdjuster adjuster;
-  adjuster.precompute(garment);
-  gf::AdjustReport report;
-  const MatX3 X = adjuster.adjust(garment.V, body.mesh, body.inside, body.normals, gf::VecX(), options, {}, &report,
-                                  &body.outer);
+  const MatX3 X = fit_on(body, garment, &body.outer);
   // No cloth vertex inside either box ...
   EXPECT_GE(min_signed_distance(X, torso_inside), -0.001);
   EXPECT_GE(min_signed_distance(X, arm_inside), -0.001);
@@ -183,6 +188,12 @@ TEST(BodyOuterSurface, ClothFittedOnTwoBoxesLiesOutsideTheirUnion) {
   EXPECT_EQ(m.body_crossing_edges, 0);
   EXPECT_EQ(m.body_poking_through, 0.0);
   EXPECT_EQ(m.body_buried_vertices, body.outer.buried_vertices);
+
+  // Fitted against every triangle, the cloth matched onto the torso's side inside the arm is
+  // held there: it stays in the arm and crosses its faces.
+  const MatX3 plain = fit_on(body, garment, nullptr);
+  EXPECT_LT(min_signed_distance(plain, arm_inside), -0.01);
+  EXPECT_GT(gf::crossing_edges(plain, garment.F, outer_faces(arm, kTorso)), 10);
 }
 
 TEST(BodyOuterSurface, MetricsSkipBuriedSkinAndCountEdgesThroughItApart) {

@@ -252,7 +252,6 @@ void Fitter::set_option(const std::string& name, double value) {
     invalidate(Step::plain_adjust);
   } else if (name == "edge_contact_passes" || name == "fit_outer_surface") {
     (name == "fit_outer_surface" ? options_.fit_outer_surface : options_.edge_contact_passes) = value != 0;
-    invalidate(Step::support_regions);
     invalidate(Step::plain_adjust);
   } else if (name == "drape" || name == "drape_steps" || name == "drape_time_ms") {
     if (name == "drape") options_.drape = value != 0;
@@ -396,9 +395,6 @@ const TriMesh& Fitter::support() {
         for (int k = 0; k < 3; ++k) ti += c.bary[k] * t[body_.F(c.triangle, k)];
       support_t_[body_.V.rows() + Eigen::Index(i)] = ti;
     }
-    // Buried skin is no place to load the cloth onto: a match there would pull it inside.
-    for (int v = 0; v < support_t_.size(); ++v)
-      if (options_.fit_outer_surface && support_outer_.vertex_buried(v)) support_t_[v] = 0;
     built(Step::support_regions);
   }
   return support_;

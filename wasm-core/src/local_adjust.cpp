@@ -283,6 +283,14 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
     throw Error(Status::invalid_argument, "the body's outer surface is of another mesh");
   const AdjustCall call{start, body, body_inside, body_normals, options, rep, 0.5 * options.offset_m,
                         candidate_reach(options) + 1.5 * longest_edge, outer};
+  // Buried skin is no place to load the cloth onto: a match there pulls it into the part that
+  // buries that skin.
+  VecX outer_t;
+  if (outer && outer->any() && region_t.size() == body.V.rows()) {
+    outer_t = region_t;
+    for (int v = 0; v < outer_t.size(); ++v)
+      if (outer->vertex_buried(v)) outer_t[v] = 0;
+  }
 
   // An edit of the loading regions or girths starts where the last call left off: its state.
   const bool warm = warm_ && warm_->matches(start, body, options) && warm_->outer == outer;
@@ -293,9 +301,9 @@ MatX3 LocalAdjuster::adjust(const MatX3& start, const TriMesh& body, const Insid
   if (warm) {
     s.found = s.start_found;
     s.found.crossing_count = int(s.found.crossing.size());
-    set_loading_weights(s.pairs, body, region_t);
+    set_loading_weights(s.pairs, body, outer_t.size() ? outer_t : region_t);
   } else {
-    test_start(call, s, region_t, timer);
+    test_start(call, s, outer_t.size() ? outer_t : region_t, timer);
   }
   rep.garment_inside_start = s.found.inside_count;
   rep.body_outside_start = s.found.outside_count;
