@@ -50,6 +50,8 @@ export function renderMetrics(table: HTMLTableElement, report: FitReport | null,
     row('Faces folded over', String(m.flipped_faces_local), 'Triangles turned over against the cloth around them (folds, spikes)', m.flipped_faces_local > 5);
     row('Cloth edges through the body', String(m.body_crossing_edges), 'Garment edges that cross a body triangle (fingers, ears between two cloth vertices)', m.body_crossing_edges > 3);
     row('Cloth edges through the cloth', String(m.self_crossing_edges_new), 'Garment edges that cross the garment where it did not as designed', m.self_crossing_edges_new > 0);
+    // Only where the pose drives one part of the body into another (docs/metrics.md, the outer surface).
+    if (m.body_buried_vertices > 0) row('Skin buried in the body', String(m.body_buried_vertices), 'Body vertices inside another part of the body (an arm pressed into the torso): the fit lies outside both parts and does not count this skin as uncovered');
   }
   if (report.warnings?.length) {
     section('Warnings');
