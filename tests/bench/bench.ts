@@ -66,6 +66,10 @@ function dataCase(garment: string, body: string): Case | undefined {
   };
 }
 
+// BENCH_CLOCK=cpu: the edits and the full fit in this process's CPU time instead of wall time
+// (on a machine shared with other work, wall time measures the others too).
+const CPU_CLOCK = process.env.BENCH_CLOCK === 'cpu';
+const now = () => (CPU_CLOCK ? (({ user, system }) => (user + system) / 1000)(process.cpuUsage()) : performance.now());
 const median = (xs: number[]) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 const jsonIndex = process.argv.indexOf('--json');
 const jsonFile = jsonIndex >= 0 ? process.argv[jsonIndex + 1] : undefined;
@@ -110,10 +114,13 @@ function fresh(core: GarmentFitCore, c: Case): FitSession {
 
 async function main() {
   const core = await loadCoreNode();
+  // BENCH_CASES=key,...: only these cases (keys as in --json, e.g. g4.4k_h26k,suit_jacket@base_25k).
+  const only = (process.env.BENCH_CASES ?? '').split(',').filter(Boolean);
   const cases: Case[] = [
     proceduralCase(2000, 7000), proceduralCase(3000, 13000), proceduralCase(4400, 26000),
     ...[dataCase('tshirt', 'base'), dataCase('suit_jacket', 'base_25k'), dataCase('outfit_shirt_jeans_onepiece', 'base_walk')].filter((c): c is Case => !!c),
-  ];
+  ].filter((c) => only.length === 0 || only.includes(c.key));
+  if (cases.length === 0) throw new Error(`BENCH_CASES: no case is named ${only.join(', ')}`);
   // BENCH_ONLY=drape: the drape table alone.
   if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases);
   // BENCH_ONLY=body: the body from measurements alone.
@@ -139,38 +146,40 @@ async function main() {
       alignTotals.push(sa.report().timings_ms.total);
       sa.dispose();
       const s = fresh(core, c);
+      const fitStart = now();
       s.run('metrics');
+      const fitTime = now() - fitStart;
       const rep = s.report();
       counts = rep.counts;
-      for (const k of stageKeys) (t[k] ??= []).push(rep.timings_ms[k] ?? 0);
+      for (const k of stageKeys) (t[k] ??= []).push((CPU_CLOCK && k === 'total' ? fitTime : rep.timings_ms[k]) ?? 0);
       // A rigged export's skin weights, after the fit.
-      const t1 = performance.now();
+      const t1 = now();
       s.skinWeights(bodyWeights);
-      skinTimes.push(performance.now() - t1);
+      skinTimes.push(now() - t1);
       // Edits: a painted region (new t values), then a girth target, each re-solved.
       const regions = s.regions();
       for (let i = 0; i < regions.length; i += 7) regions[i] = Math.min(1, regions[i] + 0.2);
-      let t0 = performance.now();
+      let t0 = now();
       s.setRegions(regions);
       s.run('adjust');
-      regionEdits.push(performance.now() - t0);
+      regionEdits.push(now() - t0);
       const edit = s.report();
-      for (const k of ['adjust_detect', 'adjust_solve']) (regionSplit[k] ??= []).push(edit.timings_ms[k] ?? 0);
+      for (const k of ['adjust_detect', 'adjust_edge', 'adjust_solve']) (regionSplit[k] ??= []).push(edit.timings_ms[k] ?? 0);
       (regionSplit.iterations ??= []).push(edit.counts.penetration_iterations ?? 0);
       const box = bbox(c.garment.positions);
-      t0 = performance.now();
+      t0 = now();
       s.setGirths([{ plane: { point: [box.cx, box.y0 + 0.6 * (box.y1 - box.y0), box.cz], normal: [0, 1, 0] }, kind: 'ease', value_m: 0.04 }]);
       try {
         s.run('adjust');
-        girthEdits.push(performance.now() - t0);
+        girthEdits.push(now() - t0);
         const g = s.report();
-        for (const k of ['ease_detect', 'ease_solve', 'ease']) (girthSplit[k] ??= []).push(g.timings_ms[k] ?? 0);
+        for (const k of ['ease_detect', 'ease_edge', 'ease_solve', 'ease']) (girthSplit[k] ??= []).push(g.timings_ms[k] ?? 0);
         (girthSplit.iterations ??= []).push(g.counts.penetration_iterations ?? 0);
         // The same girth's target edited again (the app's drag of a girth's ease or points).
-        t0 = performance.now();
+        t0 = now();
         s.setGirths([{ plane: { point: [box.cx, box.y0 + 0.6 * (box.y1 - box.y0), box.cz], normal: [0, 1, 0] }, kind: 'ease', value_m: 0.05 }]);
         s.run('adjust');
-        girthAgain.push(performance.now() - t0);
+        girthAgain.push(now() - t0);
       } catch {
         girthEdits.push(NaN);
         girthAgain.push(NaN);
@@ -179,20 +188,22 @@ async function main() {
     }
     const f = (x: number) => (Number.isFinite(x) ? x.toFixed(1) : '—');
     skins.push(`| ${c.name} | ${new Set(bodyWeights.joints.filter((_, i) => i % 4 === 0)).size} | ${f(median(skinTimes))} |`);
-    splits.push(`| ${c.name} | ${f(median(regionSplit.adjust_detect))} | ${f(median(regionSplit.adjust_solve))} | ${median(regionSplit.iterations)} | ` +
-      `${f(median(girthSplit.ease ?? [NaN]))} | ${f(median(girthSplit.ease_detect ?? [NaN]))} | ${f(median(girthSplit.ease_solve ?? [NaN]))} | ${median(girthSplit.iterations ?? [NaN])} |`);
+    splits.push(`| ${c.name} | ${f(median(regionSplit.adjust_detect))} | ${f(median(regionSplit.adjust_edge))} | ${f(median(regionSplit.adjust_solve))} | ${median(regionSplit.iterations)} | ` +
+      `${f(median(girthSplit.ease ?? [NaN]))} | ${f(median(girthSplit.ease_detect ?? [NaN]))} | ${f(median(girthSplit.ease_edge ?? [NaN]))} | ${f(median(girthSplit.ease_solve ?? [NaN]))} | ${median(girthSplit.iterations ?? [NaN])} |`);
     const finite = (x: number) => (Number.isFinite(x) ? x : null);
     jsonOut.wasm[c.key] = { full_fit_ms: finite(median(t.total)), region_resolve_ms: finite(median(regionEdits)), first_girth_ms: finite(median(girthEdits)), girth_edit_ms: finite(median(girthAgain)) };
     console.log(`| ${c.name} | ${c.garment.positions.length / 3} | ${c.body.positions.length / 3} | ${counts.tet_vertices} | ${stageKeys.map((k) => f(median(t[k]))).join(' | ')} | ${f(median(alignTotals))} | ${f(median(regionEdits))} | ${f(median(girthEdits))} | ${f(median(girthAgain))} |`);
   }
   console.log('\nre-solves after an edit, their parts (ms; median)\n');
-  console.log('| case | region: penetration tests | solves | iterations | girth: ease pass | penetration tests | solves | iterations |\n|---|---|---|---|---|---|---|---|');
+  console.log('| case | region: penetration tests | of them edge contact | solves | iterations | girth: ease pass | penetration tests | of them edge contact | solves | iterations |\n|---|---|---|---|---|---|---|---|---|---|');
   for (const line of splits) console.log(line);
   console.log('\nrigged export: skin weights of the fitted garment from the body\'s (ms; median)\n');
   console.log('| case | body joints weighted | skin weights |\n|---|---|---|');
   for (const line of skins) console.log(line);
-  jsonOut.joint_drag_ms = benchJointDrag(core);
-  Object.assign(jsonOut, benchJointDragPreview(core));
+  if (only.length === 0 || only.includes('drag')) {   // BENCH_CASES=...,drag: the joint drag too
+    jsonOut.joint_drag_ms = benchJointDrag(core);
+    Object.assign(jsonOut, benchJointDragPreview(core));
+  }
   if (jsonFile) writeFileSync(jsonFile, JSON.stringify(jsonOut, null, 1) + '\n');
   // BENCH_ONLY=fit: the fit and edit tables alone (no drape, no body from measurements).
   if (process.env.BENCH_ONLY === 'fit') return;

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
+#include "edge_contact.h"
 #include "local_adjust.h"
 #include "mesh_geometry.h"
 #include "metrics.h"
@@ -171,6 +173,42 @@ TEST(EdgeContact, SpikeThroughAFaceGoesUnderIt) {
   EXPECT_GT(report.edge_constraints, 0);
   EXPECT_EQ(report.edge_crossings_left, 0);
   EXPECT_EQ(gf::flipped_faces(garment.F, garment.V, X), 0);
+}
+
+// The clearance that lets a pass skip an edge (edge_contact.h) is the distance between the
+// segment and the triangle: never more (an edge skipped could then cross), and here, where the
+// sampled distance is below the cap, no less than it by more than the sampling step.
+TEST(EdgeContact, SegmentTriangleClearanceIsTheirDistance) {
+  const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+  // Above the triangle, parallel to it; beside it; through it; in its plane across it.
+  EXPECT_NEAR(gf::segment_triangle_clearance(Vec3(0.1, 0.1, 0.2), Vec3(0.3, 0.2, 0.2), a, b, c, 1.0), 0.2, 1e-9);
+  EXPECT_NEAR(gf::segment_triangle_clearance(Vec3(-0.5, -1, 0), Vec3(-0.5, 2, 0), a, b, c, 1.0), 0.5, 1e-9);
+  EXPECT_EQ(gf::segment_triangle_clearance(Vec3(0.2, 0.2, -1), Vec3(0.2, 0.2, 1), a, b, c, 1.0), 0.0);
+  EXPECT_EQ(gf::segment_triangle_clearance(Vec3(-1, 0.2, 0), Vec3(2, 0.2, 0), a, b, c, 1.0), 0.0);
+  EXPECT_EQ(gf::segment_triangle_clearance(Vec3(0.1, 0.1, 0.5), Vec3(0.3, 0.2, 0.6), a, b, c, 0.01), 0.01);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto point = [&] { return Vec3(u(rng), u(rng), 0.3 * u(rng)); };
+  int near = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3 p = point(), q = point(), ta = point(), tb = point(), tc = point();
+    const double cap = 0.5, bound = gf::segment_triangle_clearance(p, q, ta, tb, tc, cap);
+    double sampled = 1e30;
+    constexpr int kSamples = 400;
+    for (int i = 0; i <= kSamples; ++i) {
+      Vec3 at, bary;
+      const Vec3 x = p + (q - p) * (double(i) / kSamples);
+      sampled = std::min(sampled, std::sqrt(gf::closest_point_on_triangle(x, ta, tb, tc, at, bary)));
+    }
+    ASSERT_GE(bound, 0.0);
+    ASSERT_LE(bound, cap);
+    ASSERT_LE(bound, sampled + 1e-12) << "case " << k;
+    if (sampled < cap - 0.01) {
+      EXPECT_GE(bound, sampled - (q - p).norm() / kSamples - 1e-9) << "case " << k;
+      ++near;
+    }
+  }
+  EXPECT_GT(near, 500);
 }
 
 }  // namespace

@@ -121,6 +121,10 @@ struct AdjustState {
   std::vector<Eigen::Vector2i> garment_edges;   // what the edge tests walk ...
   double longest_body_edge = 0;                  // ... and how near the body they may cross it
   std::vector<int> face_start, faces;   // faces of G around each vertex (CSR), for the final step
+  // Edges and faces of G that the edge tests found apart from the body by a clearance
+  // (edge_contact.h), less how far their vertices have moved since (clearance_at: G then).
+  std::vector<double> edge_clearance, face_clearance;
+  MatX3 clearance_at;
 
   // Scratch of the passes, sized by G and restored after use.
   std::vector<int> hit_of, seen, queue;

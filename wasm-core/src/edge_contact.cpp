@@ -77,7 +77,55 @@ bool exit_point(const Vec3& m, const Vec3& ng, const EdgeContactBody& body, Vec3
   return true;
 }
 
+// Distance between the segments p0 - p1 and q0 - q1: the closest pair of their parameters,
+// each clamped to [0, 1] in turn.
+double segment_distance(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
+  const Vec3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  constexpr double kTiny = 1e-30;
+  double s = 0, t = 0;
+  if (a <= kTiny) {
+    t = e <= kTiny ? 0.0 : std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= kTiny) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      s = denom > 0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) t = 0, s = std::clamp(-c / a, 0.0, 1.0);
+      else if (t > 1) t = 1, s = std::clamp((b - c) / a, 0.0, 1.0);
+    }
+  }
+  return (p0 + s * d1 - q0 - t * d2).norm();
+}
+
 }  // namespace
+
+// Without a crossing, the closest pair of a segment and a triangle has an end of the segment
+// or a side of the triangle in it; a segment through the plane inside the triangle touches it.
+double segment_triangle_clearance(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                                  const Vec3& c, double cap) {
+  const Vec3 n = (b - a).cross(c - a);
+  const double len = n.norm();
+  Vec3 point, bary;
+  if (len > 0) {
+    const double dp = (p - a).dot(n) / len, dq = (q - a).dot(n) / len;
+    if (dp * dq > 0 && std::min(std::abs(dp), std::abs(dq)) >= cap) return cap;
+    if (!(dp * dq > 0)) {
+      if (dp == dq) return 0.0;   // in the plane: may lie on the triangle
+      const Vec3 x = p + dp / (dp - dq) * (q - p);
+      if (closest_point_on_triangle(x, a, b, c, point, bary) <= 1e-18) return 0.0;
+    }
+  }
+  double d2 = std::min(closest_point_on_triangle(p, a, b, c, point, bary),
+                       closest_point_on_triangle(q, a, b, c, point, bary));
+  double d = std::sqrt(d2);
+  d = std::min({d, segment_distance(p, q, a, b), segment_distance(p, q, b, c), segment_distance(p, q, c, a)});
+  // Rounding must not make an edge look farther than it is.
+  return std::clamp(d * (1 - 1e-9) - 1e-12, 0.0, cap);
+}
 
 void outward_normals(const MatX3& X, const MatX3i& F, const std::vector<double>& side, MatX3& face_out,
                      MatX3& vertex_out) {
@@ -98,7 +146,8 @@ void outward_normals(const MatX3& X, const MatX3i& F, const std::vector<double>&
 
 int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i>& edges,
                                const std::vector<char>* test, const MatX3& vertex_out,
-                               const EdgeContactBody& body, std::vector<EdgeContact>& out) {
+                               const EdgeContactBody& body, std::vector<EdgeContact>& out,
+                               std::vector<double>* clearance) {
   const TriangleBvh& bvh = body.inside.bvh();
   const MatX3& W = bvh.positions();
   const MatX3i& G = bvh.triangles();
@@ -111,13 +160,18 @@ int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i
     if (test && !(*test)[e]) continue;
     const int a = edges[e][0], b = edges[e][1];
     const Vec3 pa = X.row(a), pb = X.row(b);
-    bvh.triangles_near(0.5 * (pa + pb), 0.5 * (pb - pa).norm(), near);
+    // A triangle beyond the reach around the edge's ball is farther from the edge than that.
+    const double reach = clearance ? kClearanceReach : 0.0;
+    bvh.triangles_near(0.5 * (pa + pb), 0.5 * (pb - pa).norm() + reach, near);
     cross.clear();
+    double clear = reach;
     for (int t : near) {
+      const Vec3 w0 = W.row(G(t, 0)), w1 = W.row(G(t, 1)), w2 = W.row(G(t, 2));
       double s;
-      if (segment_crosses_triangle(pa, pb, W.row(G(t, 0)), W.row(G(t, 1)), W.row(G(t, 2)), s))
-        cross.push_back({s, t});
+      if (segment_crosses_triangle(pa, pb, w0, w1, w2, s)) cross.push_back({s, t});
+      else if (clearance && cross.empty() && clear > 0) clear = segment_triangle_clearance(pa, pb, w0, w1, w2, clear);
     }
+    if (clearance) (*clearance)[e] = cross.empty() ? clear : 0.0;
     if (cross.empty()) continue;
     ++count;
     std::sort(cross.begin(), cross.end(), [](const Crossing& x, const Crossing& y) { return x.t < y.t; });
@@ -153,7 +207,7 @@ int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i
 
 int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vector<char>* test,
                                const MatX3& face_out, const EdgeContactBody& body,
-                               std::vector<EdgeContact>& out) {
+                               std::vector<EdgeContact>& out, std::vector<double>* clearance) {
   const TriangleBvh& bvh = body.inside.bvh();
   const MatX3& W = bvh.positions();
   const MatX3i& G = bvh.triangles();
@@ -166,14 +220,21 @@ int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vecto
     const Vec3 x0 = X.row(F(f, 0)), x1 = X.row(F(f, 1)), x2 = X.row(F(f, 2));
     const Vec3 centre = (x0 + x1 + x2) / 3.0;
     const double radius = std::max({(x0 - centre).norm(), (x1 - centre).norm(), (x2 - centre).norm()});
-    bvh.triangles_near(centre, radius, near);
+    const double reach = clearance ? kClearanceReach : 0.0;
+    bvh.triangles_near(centre, radius + reach, near);
     const Vec3 nout = face_out.row(f);
+    double clear = reach;
+    bool crossed_here = false;
     for (int t : near)
       for (int k = 0; k < 3; ++k) {
         const int i = std::min(G(t, k), G(t, (k + 1) % 3)), j = std::max(G(t, k), G(t, (k + 1) % 3));
         const Vec3 p = W.row(i), q = W.row(j);
         double u;
-        if (!segment_crosses_triangle(p, q, x0, x1, x2, u)) continue;
+        if (!segment_crosses_triangle(p, q, x0, x1, x2, u)) {
+          if (clearance && !crossed_here && clear > 0) clear = segment_triangle_clearance(p, q, x0, x1, x2, clear);
+          continue;
+        }
+        crossed_here = true;
         crossed.push_back({i, j});
         if (!(nout.squaredNorm() > 0.5)) continue;
         const double dp = (p - x0).dot(nout), dq = (q - x0).dot(nout);
@@ -187,6 +248,7 @@ int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vecto
         const double need = poke + body.offset;
         contacts.add({nv * nv + f, Eigen::Vector3i(F(f, 0), F(f, 1), F(f, 2)), bary, at + need * nout, need});
       }
+    if (clearance) (*clearance)[size_t(f)] = crossed_here ? 0.0 : clear;
   }
   std::sort(crossed.begin(), crossed.end());
   return int(std::unique(crossed.begin(), crossed.end()) - crossed.begin());
@@ -218,6 +280,45 @@ void LocalAdjuster::near_body(const AdjustState& s, const MatX3& X, std::vector<
   }
 }
 
+// Of the edges and faces flagged, those that G's move since the last edge tests cannot have
+// taken across the body: their clearance less the farthest move of their vertices is left.
+void LocalAdjuster::skip_apart(AdjustState& s, const MatX3& X, std::vector<char>& edges,
+                               std::vector<char>& faces) const {
+  if (s.edge_clearance.size() != s.garment_edges.size() || s.clearance_at.rows() != n_) {
+    s.edge_clearance.assign(s.garment_edges.size(), 0.0);
+    s.face_clearance.assign(size_t(F_.rows()), 0.0);
+    s.clearance_at = X;
+    return;
+  }
+  VecX step(n_);
+  for (int i = 0; i < n_; ++i) step[i] = (X.row(i) - s.clearance_at.row(i)).norm();
+  s.clearance_at = X;
+  for (size_t e = 0; e < edges.size(); ++e) {
+    double& c = s.edge_clearance[e];
+    c -= std::max(step[s.garment_edges[e][0]], step[s.garment_edges[e][1]]);
+    if (c > 0) edges[e] = 0;
+  }
+  for (int f = 0; f < F_.rows(); ++f) {
+    double& c = s.face_clearance[size_t(f)];
+    c -= std::max({step[F_(f, 0)], step[F_(f, 1)], step[F_(f, 2)]});
+    if (c > 0) faces[size_t(f)] = 0;
+  }
+}
+
+// Both edge tests at X over the edges and faces flagged (skip_apart's), their clearances kept.
+// Returns the crossings of both kinds, body_edges those of the body's edges.
+int LocalAdjuster::edges_through_body(const AdjustCall& call, AdjustState& s, const MatX3& X,
+                                      const std::vector<char>& edges, const std::vector<char>& faces,
+                                      std::vector<EdgeContact>& out, int* body_edges) const {
+  MatX3 face_out, vertex_out;
+  outward_normals(X, F_, s.side, face_out, vertex_out);
+  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
+  const int through = garment_edges_through_body(X, s.garment_edges, &edges, vertex_out, body, out, &s.edge_clearance);
+  const int by_body = body_edges_through_garment(X, F_, &faces, face_out, body, out, &s.face_clearance);
+  if (body_edges) *body_edges = by_body;
+  return through + by_body;
+}
+
 // What the edge tests walk, made once per state: G's edges and faces around each vertex, the
 // body's longest edge.
 void LocalAdjuster::prepare_edge_lists(const AdjustCall& call, AdjustState& s) const {
@@ -242,19 +343,17 @@ void LocalAdjuster::prepare_edge_lists(const AdjustCall& call, AdjustState& s) c
 // at its vertices, and what still crosses lies between them. Uses the garment BVH and face
 // normals as detect_outside left them (at X).
 void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X) const {
+  LapTimer timer;
   Detections& found = s.found;
   found.edge.clear();
   found.edge_count = 0;
   prepare_edge_lists(call, s);
-  MatX3 face_out, vertex_out;
-  outward_normals(X, F_, s.side, face_out, vertex_out);
-  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
   std::vector<char> test, faces;
   near_body(s, X, test, faces);
-  found.edge_count = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, found.edge);
-  found.body_edge_count = body_edges_through_garment(X, F_, &faces, face_out, body, found.edge);
-  found.edge_count += found.body_edge_count;
+  skip_apart(s, X, test, faces);
+  found.edge_count = edges_through_body(call, s, X, test, faces, found.edge, &found.body_edge_count);
   found.edges_tested = true;
+  timer.lap(call.report.ms_edge);
 }
 
 // Each contact a constraint, pulled harder while it persists (as penetrations are).
@@ -372,20 +471,18 @@ MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s
   // find nothing (most fits and edits end so).
   if (s.found.edges_tested && s.found.edge_count == 0 && s.detected_at.rows() == X.rows() && s.detected_at == X)
     return X;
+  LapTimer timer;
   prepare_edge_lists(call, s);
-  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
-  MatX3 face_out, vertex_out;
   std::vector<char> test, faces, moved;
   near_body(s, X, test, faces);
   std::vector<EdgeContact> contacts;
   AdjustReport& rep = call.report;
   for (int round = 0;; ++round) {
-    outward_normals(X, F_, s.side, face_out, vertex_out);
     s.garment_bvh.refit(X);
     contacts.clear();
-    const int edges = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, contacts);
-    const int body_edges = body_edges_through_garment(X, F_, &faces, face_out, body, contacts);
-    if (round == 0) rep.edge_crossings_before_settle = edges + body_edges;
+    skip_apart(s, X, test, faces);
+    const int crossings = edges_through_body(call, s, X, test, faces, contacts, nullptr);
+    if (round == 0) rep.edge_crossings_before_settle = crossings;
     if (contacts.empty() || round == kSettleRounds) break;
     // The largest moves first: a small one next to them may no longer be needed.
     std::sort(contacts.begin(), contacts.end(),
@@ -405,13 +502,14 @@ MatX3 LocalAdjuster::settle_edge_contacts(const AdjustCall& call, AdjustState& s
   // What is left, over all edges, where anything moved.
   if (rep.edge_settle_rounds == 0) {
     rep.edge_crossings_left = rep.edge_crossings_before_settle;
+    timer.lap(rep.ms_edge);
     return X;
   }
-  outward_normals(X, F_, s.side, face_out, vertex_out);
   near_body(s, X, test, faces);
+  skip_apart(s, X, test, faces);
   contacts.clear();
-  rep.edge_crossings_left = garment_edges_through_body(X, s.garment_edges, &test, vertex_out, body, contacts) +
-                            body_edges_through_garment(X, F_, &faces, face_out, body, contacts);
+  rep.edge_crossings_left = edges_through_body(call, s, X, test, faces, contacts, nullptr);
+  timer.lap(rep.ms_edge);
   return X;
 }
 

@@ -30,21 +30,36 @@ struct EdgeContactBody {
   double offset;            // how far outside the body the point of G is put
 };
 
+// How far apart an edge or a face of G and the body are at least, as far as the tests below
+// report it (clearance): one that crosses nothing keeps crossing nothing until one of its
+// vertices has moved that far, so the next pass need not test it again.
+constexpr double kClearanceReach = 0.003;
+
 // Edges of G (positions X) through the body, among `edges`, where `test` (per edge, may be
 // null) allows. vertex_out: outward unit normals of G per vertex, at X. Appends one contact
 // per edge that can be moved out (the largest move it needs) and returns the number of edges
-// that cross the body (as docs/metrics.md counts them, over the edges tested).
+// that cross the body (as docs/metrics.md counts them, over the edges tested). With
+// `clearance` (per edge), writes each tested edge's distance to the body, at most
+// kClearanceReach (0 where it crosses; a lower bound).
 int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i>& edges,
                                const std::vector<char>* test, const MatX3& vertex_out,
-                               const EdgeContactBody& body, std::vector<EdgeContact>& out);
+                               const EdgeContactBody& body, std::vector<EdgeContact>& out,
+                               std::vector<double>* clearance = nullptr);
 
 // Edges of the body through triangles of G (positions X, faces F), among the faces `test` (per
 // face, may be null) allows; face_out: G's outward unit face normals at X. Appends one contact
 // per face of G (the largest move: its point at the crossing out over the body edge's outer
-// end) and returns the number of body edges that cross G.
+// end) and returns the number of body edges that cross G. With `clearance` (per face), writes
+// each tested face's distance to the body's edges, at most kClearanceReach (0 where one crosses
+// it; a lower bound).
 int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vector<char>* test,
                                const MatX3& face_out, const EdgeContactBody& body,
-                               std::vector<EdgeContact>& out);
+                               std::vector<EdgeContact>& out, std::vector<double>* clearance = nullptr);
+
+// Distance between the segment p - q and the triangle (a, b, c), 0 where the segment touches
+// or crosses it, at most `cap` (returned as soon as the triangle's plane shows it is that far).
+double segment_triangle_clearance(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                                  const Vec3& c, double cap);
 
 // Outward unit normals of G at X per face (side: +1 along the face normal) and per vertex
 // (area-weighted).

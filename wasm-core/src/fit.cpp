@@ -484,6 +484,7 @@ void Fitter::adjust() {
     timings_ms_["adjust_match"] = adjust_report_.ms_match;
     timings_ms_["adjust_detect"] = adjust_report_.ms_detect;
     timings_ms_["adjust_solve"] = adjust_report_.ms_solve;
+    timings_ms_["adjust_edge"] = adjust_report_.ms_edge;
   }
   MatX3 adjusted = plain_adjusted_;
   adjust_report_ = plain_report_;
@@ -523,6 +524,7 @@ void Fitter::adjust() {
     timings_ms_["ease"] = ms_since(t0);
     timings_ms_["ease_detect"] = adjust_report_.ms_detect;
     timings_ms_["ease_solve"] = adjust_report_.ms_solve;
+    timings_ms_["ease_edge"] = adjust_report_.ms_edge;
   }
   counts_["penetration_iterations"] = adjust_report_.iterations;
   counts_["penetration_factorizations"] = adjust_report_.factorizations;

@@ -97,6 +97,7 @@ struct AdjustReport {
   double ms_match = 0;             // smoothed normals, matching pairs, loading constraints
   double ms_detect = 0;            // penetration tests, both directions, all iterations
   double ms_solve = 0;             // assembly, numeric factorization and solves
+  double ms_edge = 0;              // of ms_detect: the edge contact tests and the final step
   bool warm_start = false;         // started from the last call's state (same start and body)
 };
 
@@ -145,6 +146,9 @@ class LocalAdjuster {
   // Edge contacts (edge_contact.cpp): the edges to test, the tests of a pass, their
   // constraints, and the final step that moves out what still crosses.
   void near_body(const AdjustState& s, const MatX3& X, std::vector<char>& edges, std::vector<char>& faces) const;
+  void skip_apart(AdjustState& s, const MatX3& X, std::vector<char>& edges, std::vector<char>& faces) const;
+  int edges_through_body(const AdjustCall& call, AdjustState& s, const MatX3& X, const std::vector<char>& edges,
+                         const std::vector<char>& faces, std::vector<EdgeContact>& out, int* body_edges) const;
   void prepare_edge_lists(const AdjustCall& call, AdjustState& s) const;
   void detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X) const;
   void add_edge_constraints(const AdjustCall& call, AdjustState& s) const;
