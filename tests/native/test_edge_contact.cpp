@@ -180,9 +180,10 @@ TEST(EdgeContact, SpikeThroughAFaceGoesUnderIt) {
 // sampled distance is below the cap, no less than it by more than the sampling step.
 TEST(EdgeContact, SegmentTriangleClearanceIsTheirDistance) {
   const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
-  // Above the triangle, parallel to it; beside it; through it; in its plane across it.
+  // Above the triangle, parallel to it; beside it, above its plane; through it; in its plane
+  // (taken as touching); the cap.
   EXPECT_NEAR(gf::segment_triangle_clearance(Vec3(0.1, 0.1, 0.2), Vec3(0.3, 0.2, 0.2), a, b, c, 1.0), 0.2, 1e-9);
-  EXPECT_NEAR(gf::segment_triangle_clearance(Vec3(-0.5, -1, 0), Vec3(-0.5, 2, 0), a, b, c, 1.0), 0.5, 1e-9);
+  EXPECT_NEAR(gf::segment_triangle_clearance(Vec3(-0.5, -1, 0.1), Vec3(-0.5, 2, 0.1), a, b, c, 1.0), std::sqrt(0.26), 1e-9);
   EXPECT_EQ(gf::segment_triangle_clearance(Vec3(0.2, 0.2, -1), Vec3(0.2, 0.2, 1), a, b, c, 1.0), 0.0);
   EXPECT_EQ(gf::segment_triangle_clearance(Vec3(-1, 0.2, 0), Vec3(2, 0.2, 0), a, b, c, 1.0), 0.0);
   EXPECT_EQ(gf::segment_triangle_clearance(Vec3(0.1, 0.1, 0.5), Vec3(0.3, 0.2, 0.6), a, b, c, 0.01), 0.01);

@@ -120,6 +120,7 @@ struct AdjustState {
   MatX3 crossings_at;                    // ... and where those were found
   std::vector<Eigen::Vector2i> garment_edges;   // what the edge tests walk ...
   double longest_body_edge = 0;                  // ... and how near the body they may cross it
+  std::vector<int> body_side_edge;               // ... and the body's edges (side_edge_ids)
   std::vector<int> face_start, faces;   // faces of G around each vertex (CSR), for the final step
   // Edges and faces of G that the edge tests found apart from the body by a clearance
   // (edge_contact.h), less how far their vertices have moved since (clearance_at: G then).

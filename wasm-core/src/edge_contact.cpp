@@ -77,6 +77,28 @@ bool exit_point(const Vec3& m, const Vec3& ng, const EdgeContactBody& body, Vec3
   return true;
 }
 
+}  // namespace
+
+std::vector<int> side_edge_ids(const MatX3i& F) {
+  std::vector<std::pair<std::pair<int, int>, int>> sides;   // (edge a < b, side 3 t + k)
+  sides.reserve(3 * size_t(F.rows()));
+  for (int t = 0; t < F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(t, k), b = F(t, (k + 1) % 3);
+      sides.push_back({{std::min(a, b), std::max(a, b)}, 3 * t + k});
+    }
+  std::sort(sides.begin(), sides.end());
+  std::vector<int> id(sides.size());
+  int edges = -1;
+  for (size_t i = 0; i < sides.size(); ++i) {
+    if (i == 0 || sides[i].first != sides[i - 1].first) ++edges;
+    id[size_t(sides[i].second)] = edges;
+  }
+  return id;
+}
+
+namespace {
+
 // Distance between the segments p0 - p1 and q0 - q1: the closest pair of their parameters,
 // each clamped to [0, 1] in turn.
 double segment_distance(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
@@ -215,6 +237,8 @@ int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vecto
   ContactSet contacts(out);
   std::vector<int> near;
   std::vector<std::pair<int, int>> crossed;
+  std::vector<int> tested_for;   // per body edge (side_edge), the face of G it was last tested with
+  if (body.side_edge) tested_for.assign(body.side_edge->size(), -1);
   for (int f = 0; f < F.rows(); ++f) {
     if (test && !(*test)[size_t(f)]) continue;
     const Vec3 x0 = X.row(F(f, 0)), x1 = X.row(F(f, 1)), x2 = X.row(F(f, 2));
@@ -227,6 +251,11 @@ int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vecto
     bool crossed_here = false;
     for (int t : near)
       for (int k = 0; k < 3; ++k) {
+        if (body.side_edge) {
+          int& last = tested_for[size_t((*body.side_edge)[3 * size_t(t) + k])];
+          if (last == f) continue;
+          last = f;
+        }
         const int i = std::min(G(t, k), G(t, (k + 1) % 3)), j = std::max(G(t, k), G(t, (k + 1) % 3));
         const Vec3 p = W.row(i), q = W.row(j);
         double u;
@@ -312,7 +341,7 @@ int LocalAdjuster::edges_through_body(const AdjustCall& call, AdjustState& s, co
                                       std::vector<EdgeContact>& out, int* body_edges) const {
   MatX3 face_out, vertex_out;
   outward_normals(X, F_, s.side, face_out, vertex_out);
-  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m};
+  const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m, &s.body_side_edge};
   const int through = garment_edges_through_body(X, s.garment_edges, &edges, vertex_out, body, out, &s.edge_clearance);
   const int by_body = body_edges_through_garment(X, F_, &faces, face_out, body, out, &s.face_clearance);
   if (body_edges) *body_edges = by_body;
@@ -325,6 +354,7 @@ void LocalAdjuster::prepare_edge_lists(const AdjustCall& call, AdjustState& s) c
   if (!s.garment_edges.empty()) return;
   s.garment_edges = mesh_edges(F_);
   const MatX3i& BF = call.body.F;
+  s.body_side_edge = side_edge_ids(call.body_inside.bvh().triangles());   // as the tests index them
   for (int t = 0; t < BF.rows(); ++t)
     for (int k = 0; k < 3; ++k)
       s.longest_body_edge =

@@ -28,7 +28,13 @@ struct EdgeContactBody {
   const InsideTest& inside;
   const MatX3& normals;     // vertex normals of the body
   double offset;            // how far outside the body the point of G is put
+  // Optional: an id per side of each body triangle (3 t + k), one per edge, so that an edge
+  // shared by two triangles is tested once per face of G.
+  const std::vector<int>* side_edge = nullptr;
 };
+
+// The ids of EdgeContactBody::side_edge for a mesh's triangles.
+std::vector<int> side_edge_ids(const MatX3i& F);
 
 // How far apart an edge or a face of G and the body are at least, as far as the tests below
 // report it (clearance): one that crosses nothing keeps crossing nothing until one of its

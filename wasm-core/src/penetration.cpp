@@ -36,25 +36,31 @@ constexpr double kApartWeight = 0.1;
 class MovementGrid {
  public:
   MovementGrid(const MatX3& before, const MatX3& after, double cell) : cell_(cell) {
+    std::unordered_map<long long, std::pair<Eigen::Vector3i, double>> own;
     for (int i = 0; i < before.rows(); ++i) {
       const double step = (after.row(i) - before.row(i)).norm();
       if (!(step > 0)) continue;
       for (const Vec3 p : {Vec3(before.row(i).transpose()), Vec3(after.row(i).transpose())}) {
-        double& m = max_[key(cell_of(p, 0), cell_of(p, 1), cell_of(p, 2))];
+        const Eigen::Vector3i c(cell_of(p, 0), cell_of(p, 1), cell_of(p, 2));
+        auto& m = own.try_emplace(key(c[0], c[1], c[2]), c, 0.0).first->second.second;
         m = std::max(m, step);
       }
     }
+    // Each cell's largest step spread over the 27 cells around it, so that near() reads one
+    // cell (it runs for every candidate body vertex, every pass).
+    for (const auto& entry : own) {
+      const auto& [c, step] = entry.second;
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            double& m = max_[key(c[0] + dx, c[1] + dy, c[2] + dz)];
+            m = std::max(m, step);
+          }
+    }
   }
   double near(const Vec3& p) const {
-    double m = 0;
-    const int x = cell_of(p, 0), y = cell_of(p, 1), z = cell_of(p, 2);
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          const auto it = max_.find(key(x + dx, y + dy, z + dz));
-          if (it != max_.end()) m = std::max(m, it->second);
-        }
-    return m;
+    const auto it = max_.find(key(cell_of(p, 0), cell_of(p, 1), cell_of(p, 2)));
+    return it != max_.end() ? it->second : 0.0;
   }
 
  private:
