@@ -212,4 +212,40 @@ TEST(EdgeContact, SegmentTriangleClearanceIsTheirDistance) {
   EXPECT_GT(near, 500);
 }
 
+// An edit (here a constraint added, as a girth target is) starts from the last call's state,
+// the clearances of its edge tests included, and ends near where a fresh adjuster ends: within
+// 0.1 mm without edge contact; with it, the edge constraints the first call made stay in the
+// edit (as penetration constraints do) and hold the cloth over the finger a little differently.
+TEST(EdgeContact, AnEditWithEdgeContactEndsNearAFitFromScratch) {
+  const Body body(cylinder_along_x(0.006, -0.002, 0.1, 20, 16));
+  const gf::TriMesh garment = ribbon(11, 0.01, 0.01);
+  // The middle column's near vertex pulled 5 mm up.
+  const std::vector<gf::SurfaceConstraint> lift{
+      {Eigen::Vector3i(5, -1, -1), Vec3(1, 0, 0), Vec3(garment.V.row(5)) + Vec3(0, 0.005, 0), 1.0}};
+  for (const bool edges : {false, true}) {
+    gf::AdjustOptions options;
+    options.resolve_edge_contacts = edges;
+    gf::LocalAdjuster edited;
+    edited.precompute(garment);
+    gf::AdjustReport first, warm, cold;
+    edited.adjust(garment.V, body.mesh, body.inside, body.normals, gf::VecX(), options, {}, &first);
+    const MatX3 X = edited.adjust(garment.V, body.mesh, body.inside, body.normals, gf::VecX(), options, lift, &warm);
+    gf::LocalAdjuster fresh;
+    fresh.precompute(garment);
+    const MatX3 Y = fresh.adjust(garment.V, body.mesh, body.inside, body.normals, gf::VecX(), options, lift, &cold);
+    EXPECT_TRUE(warm.warm_start);
+    EXPECT_FALSE(cold.warm_start);
+    EXPECT_GT((X.row(5) - garment.V.row(5)).y(), 0.004);
+    const double apart = (X - Y).rowwise().norm().maxCoeff();
+    if (!edges) {
+      EXPECT_LT(apart, 1e-4);
+      continue;
+    }
+    EXPECT_GT(first.edge_constraints, 0);
+    EXPECT_EQ(gf::crossing_edges(X, garment.F, body.inside.bvh()), 0);
+    EXPECT_EQ(gf::crossing_edges(Y, garment.F, body.inside.bvh()), 0);
+    EXPECT_LT(apart, 0.003);
+  }
+}
+
 }  // namespace

@@ -149,6 +149,34 @@ double segment_triangle_clearance(const Vec3& p, const Vec3& q, const Vec3& a, c
   return std::clamp(d * (1 - 1e-9) - 1e-12, 0.0, cap);
 }
 
+namespace {
+
+// Ends this far on one side of a triangle's plane are taken as not crossing it without the
+// exact test (which would say the same: its t lies outside the segment by far more than it
+// rounds).
+constexpr double kOneSide_m = 1e-9;
+
+// Whether p - q crosses triangle (a, b, c) (segment_crosses_triangle, t along p -> q); where not
+// and with `clear`, lowers *clear to their distance.
+bool crossing_or_clearance(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c,
+                           double& t, double* clear) {
+  const Vec3 n = (b - a).cross(c - a);
+  const double len = n.norm();
+  if (len > 0) {
+    const double dp = (p - a).dot(n) / len, dq = (q - a).dot(n) / len;
+    const double nearer = std::min(std::abs(dp), std::abs(dq));
+    if (dp * dq > 0 && nearer > kOneSide_m) {
+      if (clear && nearer < *clear) *clear = segment_triangle_clearance(p, q, a, b, c, *clear);
+      return false;
+    }
+  }
+  if (segment_crosses_triangle(p, q, a, b, c, t)) return true;
+  if (clear && *clear > 0) *clear = segment_triangle_clearance(p, q, a, b, c, *clear);
+  return false;
+}
+
+}  // namespace
+
 void outward_normals(const MatX3& X, const MatX3i& F, const std::vector<double>& side, MatX3& face_out,
                      MatX3& vertex_out) {
   face_out.setZero(F.rows(), 3);
@@ -190,8 +218,8 @@ int garment_edges_through_body(const MatX3& X, const std::vector<Eigen::Vector2i
     for (int t : near) {
       const Vec3 w0 = W.row(G(t, 0)), w1 = W.row(G(t, 1)), w2 = W.row(G(t, 2));
       double s;
-      if (segment_crosses_triangle(pa, pb, w0, w1, w2, s)) cross.push_back({s, t});
-      else if (clearance && cross.empty() && clear > 0) clear = segment_triangle_clearance(pa, pb, w0, w1, w2, clear);
+      if (crossing_or_clearance(pa, pb, w0, w1, w2, s, clearance && cross.empty() ? &clear : nullptr))
+        cross.push_back({s, t});
     }
     if (clearance) (*clearance)[e] = cross.empty() ? clear : 0.0;
     if (cross.empty()) continue;
@@ -259,10 +287,7 @@ int body_edges_through_garment(const MatX3& X, const MatX3i& F, const std::vecto
         const int i = std::min(G(t, k), G(t, (k + 1) % 3)), j = std::max(G(t, k), G(t, (k + 1) % 3));
         const Vec3 p = W.row(i), q = W.row(j);
         double u;
-        if (!segment_crosses_triangle(p, q, x0, x1, x2, u)) {
-          if (clearance && !crossed_here && clear > 0) clear = segment_triangle_clearance(p, q, x0, x1, x2, clear);
-          continue;
-        }
+        if (!crossing_or_clearance(p, q, x0, x1, x2, u, clearance && !crossed_here ? &clear : nullptr)) continue;
         crossed_here = true;
         crossed.push_back({i, j});
         if (!(nout.squaredNorm() > 0.5)) continue;
@@ -334,16 +359,19 @@ void LocalAdjuster::skip_apart(AdjustState& s, const MatX3& X, std::vector<char>
   }
 }
 
-// Both edge tests at X over the edges and faces flagged (skip_apart's), their clearances kept.
-// Returns the crossings of both kinds, body_edges those of the body's edges.
+// Both edge tests at X over the edges and faces flagged (skip_apart's), their clearances kept
+// unless !keep_clearance (then those tested are tested again next time). Returns the crossings
+// of both kinds, body_edges those of the body's edges.
 int LocalAdjuster::edges_through_body(const AdjustCall& call, AdjustState& s, const MatX3& X,
                                       const std::vector<char>& edges, const std::vector<char>& faces,
-                                      std::vector<EdgeContact>& out, int* body_edges) const {
+                                      std::vector<EdgeContact>& out, int* body_edges, bool keep_clearance) const {
   MatX3 face_out, vertex_out;
   outward_normals(X, F_, s.side, face_out, vertex_out);
   const EdgeContactBody body{call.body_inside, call.body_normals, call.options.offset_m, &s.body_side_edge};
-  const int through = garment_edges_through_body(X, s.garment_edges, &edges, vertex_out, body, out, &s.edge_clearance);
-  const int by_body = body_edges_through_garment(X, F_, &faces, face_out, body, out, &s.face_clearance);
+  const int through = garment_edges_through_body(X, s.garment_edges, &edges, vertex_out, body, out,
+                                                 keep_clearance ? &s.edge_clearance : nullptr);
+  const int by_body = body_edges_through_garment(X, F_, &faces, face_out, body, out,
+                                                 keep_clearance ? &s.face_clearance : nullptr);
   if (body_edges) *body_edges = by_body;
   return through + by_body;
 }
@@ -371,8 +399,9 @@ void LocalAdjuster::prepare_edge_lists(const AdjustCall& call, AdjustState& s) c
 
 // Edge contacts at X, for a pass whose vertex tests found nothing: the cloth is off the body
 // at its vertices, and what still crosses lies between them. Uses the garment BVH and face
-// normals as detect_outside left them (at X).
-void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X) const {
+// normals as detect_outside left them (at X). keep_clearance: see edges_through_body.
+void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X,
+                                         bool keep_clearance) const {
   LapTimer timer;
   Detections& found = s.found;
   found.edge.clear();
@@ -381,7 +410,7 @@ void LocalAdjuster::detect_edge_contacts(const AdjustCall& call, AdjustState& s,
   std::vector<char> test, faces;
   near_body(s, X, test, faces);
   skip_apart(s, X, test, faces);
-  found.edge_count = edges_through_body(call, s, X, test, faces, found.edge, &found.body_edge_count);
+  found.edge_count = edges_through_body(call, s, X, test, faces, found.edge, &found.body_edge_count, keep_clearance);
   found.edges_tested = true;
   timer.lap(call.report.ms_edge);
 }

@@ -459,7 +459,7 @@ void LocalAdjuster::test_start(const AdjustCall& call, AdjustState& s, const Vec
   // ruffle cutting into the body moves out as a patch).
   if (options.resolve_edge_contacts && options.edge_contact_passes && s.found.inside_count == 0 &&
       s.found.outside_count == 0)
-    detect_edge_contacts(call, s, start);
+    detect_edge_contacts(call, s, start, false);   // no clearances: the first solve moves most of G farther
   s.detected_at = start;
   s.start_found = s.found;
 }

@@ -47,7 +47,9 @@ struct AdjustOptions {
   bool resolve_self_crossings = true;   // undo crossings of G through itself the fit makes
   // Move G out where it crosses the body between vertices (edge_contact.h). Off here, on in
   // every one-fit path (web/src/lib/fit_meshes.ts ONE_FIT_CORE_OPTIONS): it takes most fits to
-  // 0 cloth edges through the body but makes edits 2-14x slower (detection in every pass).
+  // 0 cloth edges through the body; a pass tests again only the edges and faces of G that moved
+  // farther than their clearance, but edits still take 1-1.4x as long (more passes) and a warm
+  // start ends farther from a fit from scratch (mm, up to 16 on the shared t-shirt).
   bool resolve_edge_contacts = false;
   bool edge_contact_passes = true;      // ... as constraints in the passes too, not only by the
                                         // final step (off: faster edits, but a warm start may
@@ -148,9 +150,10 @@ class LocalAdjuster {
   void near_body(const AdjustState& s, const MatX3& X, std::vector<char>& edges, std::vector<char>& faces) const;
   void skip_apart(AdjustState& s, const MatX3& X, std::vector<char>& edges, std::vector<char>& faces) const;
   int edges_through_body(const AdjustCall& call, AdjustState& s, const MatX3& X, const std::vector<char>& edges,
-                         const std::vector<char>& faces, std::vector<EdgeContact>& out, int* body_edges) const;
+                         const std::vector<char>& faces, std::vector<EdgeContact>& out, int* body_edges,
+                         bool keep_clearance = true) const;
   void prepare_edge_lists(const AdjustCall& call, AdjustState& s) const;
-  void detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X) const;
+  void detect_edge_contacts(const AdjustCall& call, AdjustState& s, const MatX3& X, bool keep_clearance = true) const;
   void add_edge_constraints(const AdjustCall& call, AdjustState& s) const;
   MatX3 settle_edge_contacts(const AdjustCall& call, AdjustState& s, MatX3 X) const;
   bool settle_move(const AdjustCall& call, const AdjustState& s, const EdgeContact& c, MatX3& X,
