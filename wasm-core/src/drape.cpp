@@ -15,9 +15,8 @@ namespace gf {
 
 namespace {
 
-// The kinetic energy "stops falling" when a step leaves at least this share of the last one's.
-constexpr double kStalledEnergyShare = 0.98;
-// ... and the cloth only creeps: no vertex faster than this many times the rest speed.
+// After the fall, the cloth only creeps when no vertex is faster than this many times the rest
+// speed.
 constexpr double kCreepFactor = 5;
 
 using Clock = std::chrono::steady_clock;
@@ -198,7 +197,7 @@ void Drape::start(const MatX3& x0, const MatX3& v0) {
   pin_target_ = x0;
   calm_steps_ = 0;
   damping_now_ = opt_.damping;
-  last_kinetic_j_ = peak_kinetic_j_ = 0;
+  peak_kinetic_j_ = 0;
   edge_crossing_.assign(edges_.size(), 0);
   clearance_ = VecX::Zero(n);   // unknown: queried at the first step
   report_.self_crossing_edges_before = new_self_crossing_edges(x_);
@@ -546,14 +545,14 @@ bool Drape::step() {
   report_.ms += ms;
   report_.max_step_ms = std::max(report_.max_step_ms, ms);
   calm_steps_ = vmax < opt_.rest_speed_m_s && ke < opt_.rest_kinetic_j ? calm_steps_ + 1 : 0;
-  // Energy that stops falling once the fall is over is motion the steps make themselves (contact
-  // and guards against the solve), not the fall: damp it harder.
+  // Once the fall is over, what still creeps is free folds drifting along near-neutral modes
+  // (bending is weak) and the contact and guards against the solve, not the fall: damp it harder.
+  // (Measured on the bench's 4.4k garment: waiting for the energy to stall as well, the damping
+  // flipped up and down every other step and the creep went on for 120 more steps.)
   peak_kinetic_j_ = std::max(peak_kinetic_j_, ke);
-  const bool stalled = ke < 0.5 * peak_kinetic_j_ && ke >= kStalledEnergyShare * last_kinetic_j_ &&
-                       vmax < kCreepFactor * opt_.rest_speed_m_s;
+  const bool stalled = ke < 0.5 * peak_kinetic_j_ && vmax < kCreepFactor * opt_.rest_speed_m_s;
   damping_now_ = stalled ? std::min(opt_.max_damping, damping_now_ + opt_.damping_growth)
                          : std::max(opt_.damping, damping_now_ - opt_.damping_growth);
-  last_kinetic_j_ = ke;
   report_.at_rest = calm_steps_ >= opt_.rest_steps;
   return report_.at_rest;
 }

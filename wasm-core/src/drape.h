@@ -29,6 +29,8 @@
 namespace gf {
 
 struct DrapeOptions {
+  // 1/30 s: at 1/20 or 1/25 s the bench's 4.4k garment rests in fewer steps (91, 120 against 128)
+  // but the square cloth dropped on a sphere slides to one side (corners 50-60 mm apart, not 20).
   double time_step_s = 1.0 / 30.0;
   int iterations = 4;                  // local/global iterations per step
   int max_steps = 300;                 // step cap
@@ -39,9 +41,10 @@ struct DrapeOptions {
   double pin_stiffness = 50;           // N/m per unit pin weight, times the vertex's area / mean area
   double gravity_m_s2 = 9.81;
   double damping = 0.05;               // share of the velocity removed per step (air, internal)
-  // While the kinetic energy stops falling after the fall (below half its peak: folds jittering
-  // against the body and the crossing guards instead of settling), the damping grows by this much per step, up to max_damping;
-  // it falls back as soon as the energy falls again. 0: constant damping.
+  // While the cloth only creeps after the fall (kinetic energy below half its peak, no vertex
+  // faster than 5 rest speeds: free folds drifting, contact and guards against the solve), the
+  // damping grows by this much per step, up to max_damping; it falls back as soon as the cloth
+  // moves faster again. 0: constant damping.
   double damping_growth = 0.05;
   double max_damping = 0.6;
   double friction = 0.4;               // Coulomb coefficient against the obstacle
@@ -148,7 +151,7 @@ class Drape {
   VecX clearance_;
   int calm_steps_ = 0;
   double damping_now_ = 0;      // the damping of the next step (adaptive: see damping_growth)
-  double last_kinetic_j_ = 0, peak_kinetic_j_ = 0;
+  double peak_kinetic_j_ = 0;
   DrapeReport report_;
 };
 
