@@ -36,6 +36,15 @@ constexpr double kClearanceQuery_m = 0.04;   // reach of a clearance query
 // Where a 3x2 deformation gradient F is projected (its singular values clamped), F^T returned.
 Eigen::Matrix<double, 2, 3> project_stretch(const Eigen::Matrix<double, 2, 3>& Ft) {
   const Eigen::Matrix2d C = Ft * Ft.transpose();   // F^T F
+  const double det = C.determinant(), trace = C.trace();
+  if (kMinStretch == 1 && kMaxStretch == 1 && det > 1e-12 * trace * trace) {
+    // Every singular value to 1: the nearest isometry, F (F^T F)^-1/2, in closed form (the
+    // square root of a 2x2 SPD matrix is (C + sqrt(det) I) / sqrt(trace + 2 sqrt(det))),
+    // without the eigen decomposition (a third of the local step's time).
+    const double sd = std::sqrt(det);
+    const Eigen::Matrix2d root = (C + sd * Eigen::Matrix2d::Identity()) / std::sqrt(trace + 2 * sd);
+    return root.inverse() * Ft;   // (F (C^-1/2))^T = C^-1/2 F^T (C symmetric)
+  }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es;
   es.computeDirect(C);
   const Eigen::Vector2d lam = es.eigenvalues().cwiseMax(0.0);
@@ -303,6 +312,12 @@ void Drape::contact(const MatX3& prev, MatX3& x) {
     if (len > cap) d *= cap / len;
     Vec3 q = p0 + d;
     if (obstacle_) {
+      // Clearance is a lower bound on the distance to the obstacle: where it stays above `near`
+      // after this move, the whole path and its end keep clear. (Queried again from there on,
+      // although the thickness would do: fresh clearances let the far cloth move further per
+      // step, see motion_allowance(); skipping down to the thickness slowed a free fall 135 ->
+      // 217 steps.)
+      const double before = clearance_[i];
       clearance_[i] -= d.norm();
       if (clearance_[i] >= near) {
         x.row(i) = q;
@@ -332,10 +347,12 @@ void Drape::contact(const MatX3& prev, MatX3& x) {
           clearance_[i] = 0;
         }
       }
-      // Continuous for the vertex: its straight path must not pass through the obstacle.
+      // Continuous for the vertex: its straight path must not pass through the obstacle. A path
+      // shorter than the clearances at its two ends lies within their balls, clear of it.
       const Vec3 path = q - p0;
       const double pl = path.norm();
-      if (pl > 1e-12 && obstacle_->bvh().raycast(p0, path, pl).triangle >= 0) {
+      if (pl > 1e-12 && pl >= std::max(before, 0.0) + clearance_[i] &&
+          obstacle_->bvh().raycast(p0, path, pl).triangle >= 0) {
         q = p0;
         clearance_[i] = 0;
       }
@@ -446,9 +463,10 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
         if (edge_crossing_[e]) continue;   // crossed before the step: being pushed out
         const int a = edges_[e][0], b = edges_[e][1];
         if (!moved[a] && !moved[b]) continue;
-        // Every point of the edge lies within half its length of one of its ends.
-        const double half = 0.5 * (x.row(a) - x.row(b)).norm();
-        if (std::min(clearance_[a], clearance_[b]) > half + 1e-4) continue;
+        // The point at t along the edge lies within t L of one end and (1 - t) L of the other:
+        // the balls of the ends' clearances cover the edge where they sum to more than L.
+        const double length = (x.row(a) - x.row(b)).norm();
+        if (clearance_[a] + clearance_[b] > length + 1e-4) continue;
         if (edge_crosses_obstacle(x.row(a), x.row(b))) {
           // One end taken back, where that clears the edge (the other end keeps its move: a
           // cloth stopped whole at every touch jams and crumples), else both.
