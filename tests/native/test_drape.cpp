@@ -369,5 +369,32 @@ TEST(Drape, AdaptiveDampingLeavesAFreeFallAlone) {
   EXPECT_LT((fall[0] - fall[1]).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+// A shallow cap (curved up at rest) started pressed in, as a dent: the mirror image, an isometry
+// of it with the same edge lengths and curvature lengths, so only the side of the curvature tells
+// them apart. Bending springs it back.
+TEST(Drape, DentedCapSpringsBackToItsRestSide) {
+  TriMesh cap = square_cloth(0.2, 12, 0.0);
+  const double sphere_radius = 0.5;
+  for (int i = 0; i < cap.V.rows(); ++i)
+    cap.V(i, 1) = -(cap.V(i, 0) * cap.V(i, 0) + cap.V(i, 2) * cap.V(i, 2)) / (2 * sphere_radius);
+  MatX3 dent = cap.V;
+  dent.col(1) *= -1;
+  DrapeOptions o;
+  o.gravity_m_s2 = 0;
+  o.bend_stiffness = 2e-3;
+  o.max_step_motion_m = 1;
+  Drape d;
+  d.precompute(cap, VecX(), nullptr, o);
+  d.start(dent);
+  for (int s = 0; s < 300; ++s) d.step();
+  const MatX3& X = d.positions();
+  const int k = 13, centre = (k / 2) * k + k / 2;
+  const double rim = (X(0, 1) + X(k - 1, 1) + X(k * (k - 1), 1) + X(k * k - 1, 1)) / 4;
+  // At rest the centre lies 2 * 0.1^2 / (2 * 0.5) = 20 mm above the corners (a dome).
+  EXPECT_GT(X(centre, 1) - rim, 0.015);
+  std::printf("dented cap: centre %.1f mm above the corners (plain projective bending leaves it at -20)\n",
+              (X(centre, 1) - rim) * 1000);
+}
+
 }  // namespace
 }  // namespace gf

@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "laplacian.h"
+#include "mesh_geometry.h"
 #include "self_crossing.h"
 
 namespace gf {
@@ -66,6 +67,18 @@ Eigen::Matrix<double, 2, 3> project_stretch(const Eigen::Matrix<double, 2, 3>& F
                           std::clamp(s1, kMinStretch, kMaxStretch));
   const Eigen::Matrix<double, 3, 2> T = U * s.asDiagonal() * V.transpose();
   return T.transpose();
+}
+
+// Where bending projects a vertex's curvature vector c (C x): to its rest length r along c, as
+// in projective dynamics' bending, unless c has turned to the other side of the cloth than it
+// lies at rest (side: +1 or -1 along the vertex normal n, 0 flat). That sign is what the plain
+// projection cannot see: a curved patch pressed into a dent (inverted curvature, same length)
+// costs it nothing, and the flipped faces that makes are what a drape must not leave. There the
+// target is the rest curvature on its own side.
+Vec3 bending_target(const Vec3& c, const Vec3& n, double r, double side) {
+  const double l = c.norm();
+  if (side != 0 && side * c.dot(n) < 0) return side * r * n;
+  return l > 1e-12 ? Vec3(r / l * c) : Vec3::Zero();
 }
 
 Vec3 face_normal(const MatX3& V, const MatX3i& F, int f) {
@@ -136,6 +149,13 @@ void Drape::precompute(const TriMesh& rest, const VecX& pin_weight, const Inside
   cot_ = cotangent_matrix(rest_, F_);
   const MatX3 CX = cot_ * rest_;
   bend_rest_ = CX.rowwise().norm();
+  const MatX3 rest_normals = vertex_normals(rest_, F_);
+  bend_side_ = VecX::Zero(n);
+  for (int i = 0; i < n; ++i) {
+    const double c = CX.row(i).dot(rest_normals.row(i));
+    // Curved enough at rest for a side (flat within 10 % of the length: no side).
+    if (std::abs(c) > 0.1 * bend_rest_[i] && bend_rest_[i] > 0) bend_side_[i] = c > 0 ? 1 : -1;
+  }
   bend_w_ = (options.bend_stiffness / area.array().max(1e-3 * mean_area)).matrix();
   Eigen::SparseMatrix<double> S(n, n);
   S.setFromTriplets(trip.begin(), trip.end());
@@ -260,11 +280,9 @@ void Drape::local_global(const MatX3& y, MatX3& x) {
     }
     if (bending_) {
       const MatX3 CX = cot_ * x;
-      for (int i = 0; i < n; ++i) {
-        const double l = CX.row(i).norm();
-        P.row(i) = l > 1e-12 ? Eigen::RowVector3d(bend_w_[i] * bend_rest_[i] / l * CX.row(i))
-                             : Eigen::RowVector3d::Zero();
-      }
+      const MatX3 normals = vertex_normals(x, F_);
+      for (int i = 0; i < n; ++i)
+        P.row(i) = bend_w_[i] * bending_target(CX.row(i), normals.row(i), bend_rest_[i], bend_side_[i]).transpose();
       // Out of the matrix, the term's lag: -C^T W C x at this iterate.
       if (!bending_in_matrix_) P -= bend_w_.asDiagonal() * CX;
       rhs += cot_.transpose() * P;
@@ -606,9 +624,10 @@ double Drape::energy() const {
   }
   if (!bending_) return e;
   const MatX3 CX = cot_ * x_;
+  const MatX3 normals = vertex_normals(x_, F_);
   for (int i = 0; i < n; ++i) {
-    const double l = CX.row(i).norm();
-    e += 0.5 * bend_w_[i] * (l - bend_rest_[i]) * (l - bend_rest_[i]);
+    const Vec3 c = CX.row(i);
+    e += 0.5 * bend_w_[i] * (c - bending_target(c, normals.row(i), bend_rest_[i], bend_side_[i])).squaredNorm();
   }
   return e;
 }

@@ -138,6 +138,7 @@ class Drape {
   // Bending: C (cotangent, rest), rest |C X0| per vertex, weights.
   Eigen::SparseMatrix<double> cot_;
   VecX bend_rest_, bend_w_;
+  VecX bend_side_;   // per vertex: the side of its rest curvature along its normal (+-1, 0 flat)
   bool bending_ = true;
   bool bending_in_matrix_ = false;   // else lagged on the right-hand side
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
