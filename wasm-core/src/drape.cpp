@@ -282,7 +282,8 @@ void Drape::local_global(const MatX3& y, MatX3& x) {
       const MatX3 CX = cot_ * x;
       const MatX3 normals = vertex_normals(x, F_);
       for (int i = 0; i < n; ++i)
-        P.row(i) = bend_w_[i] * bending_target(CX.row(i), normals.row(i), bend_rest_[i], bend_side_[i]).transpose();
+        P.row(i) = bend_w_[i] *
+                   bending_target(CX.row(i), normals.row(i), bend_rest_[i], bend_side_[i]).transpose();
       // Out of the matrix, the term's lag: -C^T W C x at this iterate.
       if (!bending_in_matrix_) P -= bend_w_.asDiagonal() * CX;
       rhs += cot_.transpose() * P;
@@ -627,7 +628,8 @@ double Drape::energy() const {
   const MatX3 normals = vertex_normals(x_, F_);
   for (int i = 0; i < n; ++i) {
     const Vec3 c = CX.row(i);
-    e += 0.5 * bend_w_[i] * (c - bending_target(c, normals.row(i), bend_rest_[i], bend_side_[i])).squaredNorm();
+    const Vec3 target = bending_target(c, normals.row(i), bend_rest_[i], bend_side_[i]);
+    e += 0.5 * bend_w_[i] * (c - target).squaredNorm();
   }
   return e;
 }

@@ -3,7 +3,8 @@
 // a few local/global iterations over one prefactorized sparse LDLT (the system matrix depends
 // only on the rest shape, the masses and the time step). Energies: stretch and shear of each
 // triangle against its rest shape (the garment as designed), bending (mean-curvature vector
-// keeps its rest length), soft pins (the loading regions carry the garment), gravity (-Y).
+// keeps its rest length and side), soft pins (the loading regions carry the garment),
+// gravity (-Y).
 // Contact with an obstacle (the body and its under layers) with Coulomb friction, after each
 // step, such that no cloth vertex or edge ever ends a step inside or across the obstacle:
 //   - each vertex's motion in a step is bounded (max_step_motion_m, below half the thinnest
