@@ -9,15 +9,15 @@
 #include <Eigen/Eigenvalues>
 
 #include "laplacian.h"
+#include "mesh_geometry.h"
 #include "self_crossing.h"
 
 namespace gf {
 
 namespace {
 
-// The kinetic energy "stops falling" when a step leaves at least this share of the last one's.
-constexpr double kStalledEnergyShare = 0.98;
-// ... and the cloth only creeps: no vertex faster than this many times the rest speed.
+// After the fall, the cloth only creeps when no vertex is faster than this many times the rest
+// speed.
 constexpr double kCreepFactor = 5;
 
 using Clock = std::chrono::steady_clock;
@@ -37,6 +37,15 @@ constexpr double kClearanceQuery_m = 0.04;   // reach of a clearance query
 // Where a 3x2 deformation gradient F is projected (its singular values clamped), F^T returned.
 Eigen::Matrix<double, 2, 3> project_stretch(const Eigen::Matrix<double, 2, 3>& Ft) {
   const Eigen::Matrix2d C = Ft * Ft.transpose();   // F^T F
+  const double det = C.determinant(), trace = C.trace();
+  if (kMinStretch == 1 && kMaxStretch == 1 && det > 1e-12 * trace * trace) {
+    // Every singular value to 1: the nearest isometry, F (F^T F)^-1/2, in closed form (the
+    // square root of a 2x2 SPD matrix is (C + sqrt(det) I) / sqrt(trace + 2 sqrt(det))),
+    // without the eigen decomposition (a third of the local step's time).
+    const double sd = std::sqrt(det);
+    const Eigen::Matrix2d root = (C + sd * Eigen::Matrix2d::Identity()) / std::sqrt(trace + 2 * sd);
+    return root.inverse() * Ft;   // (F (C^-1/2))^T = C^-1/2 F^T (C symmetric)
+  }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es;
   es.computeDirect(C);
   const Eigen::Vector2d lam = es.eigenvalues().cwiseMax(0.0);
@@ -58,6 +67,18 @@ Eigen::Matrix<double, 2, 3> project_stretch(const Eigen::Matrix<double, 2, 3>& F
                           std::clamp(s1, kMinStretch, kMaxStretch));
   const Eigen::Matrix<double, 3, 2> T = U * s.asDiagonal() * V.transpose();
   return T.transpose();
+}
+
+// Where bending projects a vertex's curvature vector c (C x): to its rest length r along c, as
+// in projective dynamics' bending, unless c has turned to the other side of the cloth than it
+// lies at rest (side: +1 or -1 along the vertex normal n, 0 flat). That sign is what the plain
+// projection cannot see: a curved patch pressed into a dent (inverted curvature, same length)
+// costs it nothing, and the flipped faces that makes are what a drape must not leave. There the
+// target is the rest curvature on its own side.
+Vec3 bending_target(const Vec3& c, const Vec3& n, double r, double side) {
+  const double l = c.norm();
+  if (side != 0 && side * c.dot(n) < 0) return side * r * n;
+  return l > 1e-12 ? Vec3(r / l * c) : Vec3::Zero();
 }
 
 Vec3 face_normal(const MatX3& V, const MatX3i& F, int f) {
@@ -128,6 +149,13 @@ void Drape::precompute(const TriMesh& rest, const VecX& pin_weight, const Inside
   cot_ = cotangent_matrix(rest_, F_);
   const MatX3 CX = cot_ * rest_;
   bend_rest_ = CX.rowwise().norm();
+  const MatX3 rest_normals = vertex_normals(rest_, F_);
+  bend_side_ = VecX::Zero(n);
+  for (int i = 0; i < n; ++i) {
+    const double c = CX.row(i).dot(rest_normals.row(i));
+    // Curved enough at rest for a side (flat within 10 % of the length: no side).
+    if (std::abs(c) > 0.1 * bend_rest_[i] && bend_rest_[i] > 0) bend_side_[i] = c > 0 ? 1 : -1;
+  }
   bend_w_ = (options.bend_stiffness / area.array().max(1e-3 * mean_area)).matrix();
   Eigen::SparseMatrix<double> S(n, n);
   S.setFromTriplets(trip.begin(), trip.end());
@@ -198,7 +226,7 @@ void Drape::start(const MatX3& x0, const MatX3& v0) {
   pin_target_ = x0;
   calm_steps_ = 0;
   damping_now_ = opt_.damping;
-  last_kinetic_j_ = peak_kinetic_j_ = 0;
+  peak_kinetic_j_ = 0;
   edge_crossing_.assign(edges_.size(), 0);
   clearance_ = VecX::Zero(n);   // unknown: queried at the first step
   report_.self_crossing_edges_before = new_self_crossing_edges(x_);
@@ -252,11 +280,10 @@ void Drape::local_global(const MatX3& y, MatX3& x) {
     }
     if (bending_) {
       const MatX3 CX = cot_ * x;
-      for (int i = 0; i < n; ++i) {
-        const double l = CX.row(i).norm();
-        P.row(i) = l > 1e-12 ? Eigen::RowVector3d(bend_w_[i] * bend_rest_[i] / l * CX.row(i))
-                             : Eigen::RowVector3d::Zero();
-      }
+      const MatX3 normals = vertex_normals(x, F_);
+      for (int i = 0; i < n; ++i)
+        P.row(i) = bend_w_[i] *
+                   bending_target(CX.row(i), normals.row(i), bend_rest_[i], bend_side_[i]).transpose();
       // Out of the matrix, the term's lag: -C^T W C x at this iterate.
       if (!bending_in_matrix_) P -= bend_w_.asDiagonal() * CX;
       rhs += cot_.transpose() * P;
@@ -304,6 +331,12 @@ void Drape::contact(const MatX3& prev, MatX3& x) {
     if (len > cap) d *= cap / len;
     Vec3 q = p0 + d;
     if (obstacle_) {
+      // Clearance is a lower bound on the distance to the obstacle: where it stays above `near`
+      // after this move, the whole path and its end keep clear. (Queried again from there on,
+      // although the thickness would do: fresh clearances let the far cloth move further per
+      // step, see motion_allowance(); skipping down to the thickness slowed a free fall 135 ->
+      // 217 steps.)
+      const double before = clearance_[i];
       clearance_[i] -= d.norm();
       if (clearance_[i] >= near) {
         x.row(i) = q;
@@ -333,10 +366,12 @@ void Drape::contact(const MatX3& prev, MatX3& x) {
           clearance_[i] = 0;
         }
       }
-      // Continuous for the vertex: its straight path must not pass through the obstacle.
+      // Continuous for the vertex: its straight path must not pass through the obstacle. A path
+      // shorter than the clearances at its two ends lies within their balls, clear of it.
       const Vec3 path = q - p0;
       const double pl = path.norm();
-      if (pl > 1e-12 && obstacle_->bvh().raycast(p0, path, pl).triangle >= 0) {
+      if (pl > 1e-12 && pl >= std::max(before, 0.0) + clearance_[i] &&
+          obstacle_->bvh().raycast(p0, path, pl).triangle >= 0) {
         q = p0;
         clearance_[i] = 0;
       }
@@ -447,9 +482,10 @@ int Drape::guard_crossings(const MatX3& prev, MatX3& x) {
         if (edge_crossing_[e]) continue;   // crossed before the step: being pushed out
         const int a = edges_[e][0], b = edges_[e][1];
         if (!moved[a] && !moved[b]) continue;
-        // Every point of the edge lies within half its length of one of its ends.
-        const double half = 0.5 * (x.row(a) - x.row(b)).norm();
-        if (std::min(clearance_[a], clearance_[b]) > half + 1e-4) continue;
+        // The point at t along the edge lies within t L of one end and (1 - t) L of the other:
+        // the balls of the ends' clearances cover the edge where they sum to more than L.
+        const double length = (x.row(a) - x.row(b)).norm();
+        if (clearance_[a] + clearance_[b] > length + 1e-4) continue;
         if (edge_crosses_obstacle(x.row(a), x.row(b))) {
           // One end taken back, where that clears the edge (the other end keeps its move: a
           // cloth stopped whole at every touch jams and crumples), else both.
@@ -546,14 +582,14 @@ bool Drape::step() {
   report_.ms += ms;
   report_.max_step_ms = std::max(report_.max_step_ms, ms);
   calm_steps_ = vmax < opt_.rest_speed_m_s && ke < opt_.rest_kinetic_j ? calm_steps_ + 1 : 0;
-  // Energy that stops falling once the fall is over is motion the steps make themselves (contact
-  // and guards against the solve), not the fall: damp it harder.
+  // Once the fall is over, what still creeps is free folds drifting along near-neutral modes
+  // (bending is weak) and the contact and guards against the solve, not the fall: damp it harder.
+  // (Measured on the bench's 4.4k garment: waiting for the energy to stall as well, the damping
+  // flipped up and down every other step and the creep went on for 120 more steps.)
   peak_kinetic_j_ = std::max(peak_kinetic_j_, ke);
-  const bool stalled = ke < 0.5 * peak_kinetic_j_ && ke >= kStalledEnergyShare * last_kinetic_j_ &&
-                       vmax < kCreepFactor * opt_.rest_speed_m_s;
+  const bool stalled = ke < 0.5 * peak_kinetic_j_ && vmax < kCreepFactor * opt_.rest_speed_m_s;
   damping_now_ = stalled ? std::min(opt_.max_damping, damping_now_ + opt_.damping_growth)
                          : std::max(opt_.damping, damping_now_ - opt_.damping_growth);
-  last_kinetic_j_ = ke;
   report_.at_rest = calm_steps_ >= opt_.rest_steps;
   return report_.at_rest;
 }
@@ -589,9 +625,11 @@ double Drape::energy() const {
   }
   if (!bending_) return e;
   const MatX3 CX = cot_ * x_;
+  const MatX3 normals = vertex_normals(x_, F_);
   for (int i = 0; i < n; ++i) {
-    const double l = CX.row(i).norm();
-    e += 0.5 * bend_w_[i] * (l - bend_rest_[i]) * (l - bend_rest_[i]);
+    const Vec3 c = CX.row(i);
+    const Vec3 target = bending_target(c, normals.row(i), bend_rest_[i], bend_side_[i]);
+    e += 0.5 * bend_w_[i] * (c - target).squaredNorm();
   }
   return e;
 }
