@@ -80,4 +80,35 @@ TEST(GarmentProportions, AnEmptyGarmentOrNoHipsChangesNothing) {
   EXPECT_DOUBLE_EQ(low.torso, 1.0);
 }
 
+// The body's skeleton: a spine from the hips up, and one bone down the legs.
+gf::Skeleton standing_skeleton() {
+  gf::Skeleton s;
+  s.parent = {-1, 0};
+  s.head.resize(2, 3);
+  s.tail.resize(2, 3);
+  s.head.row(0) = Vec3(0, kHips, 0).transpose();
+  s.tail.row(0) = Vec3(0, 1.5, 0).transpose();
+  s.head.row(1) = Vec3(0, kHips, 0).transpose();
+  s.tail.row(1) = Vec3(0, 0.01, 0).transpose();
+  return s;
+}
+
+TEST(GarmentProportions, ASeatedGarmentIsMeasuredOnTheBodySeated) {
+  // Made on a body 1.1 times as tall, seated: its legs point forwards from the hips.
+  const double h = 1.1, margin = 0.015;
+  const TriMesh seated = gf::test::concat(
+      ellipsoid(Vec3(0.18, 0.3, 0.12) * h + Vec3::Constant(margin), {0, h * (kHips + 0.3), 0}),
+      ellipsoid(Vec3(0.16, 0.1, 0.44) * h + Vec3::Constant(margin), {0, h * kHips, h * 0.45}));
+  gf::Skeleton sitting = standing_skeleton();
+  sitting.tail.row(1) = Vec3(0, kHips, kHips - 0.01).transpose();
+  const gf::Skeleton rest = standing_skeleton();
+  const gf::SkeletonPose pose(rest, sitting, true);
+  const gf::InsideTest inside(body());
+  const double posed = gf::fit_body_height(seated, inside, kFeet, kHips, {&rest, &pose});
+  EXPECT_NEAR(posed, h, 0.03);
+  // Measured standing, the same garment gives another height.
+  const double standing = gf::fit_body_height(seated, inside, kFeet, kHips, {});
+  EXPECT_GT(std::abs(standing - h), std::abs(posed - h));
+}
+
 }  // namespace

@@ -22,9 +22,11 @@ constexpr double kTopShare = 0.6;
 
 class ProportionCost {
  public:
-  ProportionCost(const TriMesh& garment, const InsideTest& body, const BodyProportions& base)
-      : garment_(garment), body_(body), base_(base) {
-    stride_ = std::max(1, int(garment.V.rows()) / kSamples);
+  ProportionCost(const TriMesh& garment, const InsideTest& body, const BodyProportions& base,
+                 const GarmentPose& pose)
+      : body_(body), base_(base), pose_(pose) {
+    const int stride = std::max(1, int(garment.V.rows()) / kSamples);
+    for (int i = 0; i < int(garment.V.rows()); i += stride) samples_.push_back(garment.V.row(i));
   }
 
   // Mean clamped distance of the garment to the body scaled by p (and `girth` across), inside
@@ -34,45 +36,79 @@ class ProportionCost {
     BodyProportions p = base_;
     p.legs = legs;
     p.torso = torso;
+    return cost(p, girth);
+  }
+
+  double cost(const BodyProportions& p, double girth) const {
     const double hips = p.apply(Vec3(p.feet.x(), p.hips_y, p.feet.z())).y();
     double sum = 0;
-    int count = 0;
-    for (int i = 0; i < int(garment_.V.rows()); i += stride_) {
-      const Vec3 g = garment_.V.row(i);
+    for (const Vec3& g : rest_points(p)) {
       Vec3 q = p.invert(g);
       q.x() = p.feet.x() + (g.x() - p.feet.x()) / girth;
       q.z() = p.feet.z() + (g.z() - p.feet.z()) / girth;
-      const double metric = std::min(girth, g.y() < hips ? legs : torso);
+      const double metric = std::min(girth, g.y() < hips ? p.legs : p.torso);
       const double d = metric * body_.signed_distance(q, nullptr, kReach_m / metric);
       sum += d < 0 ? kInsideCost * std::min(-d, kReach_m) : std::min(d, kReach_m);
-      ++count;
     }
-    return count ? sum / count : 0.0;
+    return samples_.empty() ? 0.0 : sum / double(samples_.size());
   }
 
   // The best girth for these scales, by descent from `girth` in steps of kGirthStep, then half a
   // step either way; returns its cost.
   double best_girth(double legs, double torso, double& girth) const {
-    double best = (*this)(legs, torso, girth);
+    BodyProportions p = base_;
+    p.legs = legs;
+    p.torso = torso;
+    return best_girth(p, girth);
+  }
+
+  double best_girth(const BodyProportions& p, double& girth) const {
+    double best = cost(p, girth);
     for (const double dir : {1.0, -1.0})
       for (double w = girth + dir * kGirthStep; w >= kMinGirth - 1e-9 && w <= kMaxGirth + 1e-9;
            w += dir * kGirthStep) {
-        const double c = (*this)(legs, torso, w);
+        const double c = cost(p, w);
         if (!(c < best)) break;
         best = c, girth = w;
       }
     for (const double w : {girth - kGirthStep / 2, girth + kGirthStep / 2}) {
-      const double c = (*this)(legs, torso, w);
+      const double c = cost(p, w);
       if (c < best) best = c, girth = w;
     }
     return best;
   }
 
+  // The best girth (from a coarse scan) for p; returns its cost.
+  double scan_girth(const BodyProportions& p, double& girth) const {
+    double scan = std::numeric_limits<double>::infinity();
+    girth = 1.0;
+    for (double w = kMinGirth; w <= kMaxGirth + 1e-9; w += 2 * kGirthStep) {
+      const double c = cost(p, w);
+      if (c < scan) scan = c, girth = w;
+    }
+    return best_girth(p, girth);
+  }
+
  private:
-  const TriMesh& garment_;
+  // The samples where the body scaled by p, posed as the garment is, has them at rest (the
+  // samples themselves for a garment on a body standing at rest); kept for the last p.
+  const std::vector<Vec3>& rest_points(const BodyProportions& p) const {
+    if (!pose_.pose || !pose_.rest) return samples_;
+    const Vec3 key(p.legs, p.torso, p.width);
+    if (mapped_.size() == samples_.size() && key == mapped_for_) return mapped_;
+    const SkeletonPose posed = pose_.pose->on(scale_skeleton(*pose_.rest, p));
+    mapped_.resize(samples_.size());
+    for (size_t i = 0; i < samples_.size(); ++i) mapped_[i] = posed.to_rest(samples_[i]);
+    mapped_for_ = key;
+    return mapped_;
+  }
+
   const InsideTest& body_;
   BodyProportions base_;
-  int stride_ = 1;
+  GarmentPose pose_;
+  std::vector<Vec3> samples_;
+  mutable std::vector<Vec3> mapped_;
+  mutable Vec3 mapped_for_ = Vec3::Zero();
 };
 
 }  // namespace
@@ -89,8 +125,58 @@ Vec3 BodyProportions::invert(const Vec3& p) const {
   return Vec3(feet.x() + (p.x() - feet.x()) / width, y, feet.z() + (p.z() - feet.z()) / width);
 }
 
+double posed_fill_cost(const TriMesh& garment, const InsideTest& body_inside, const Vec3& feet,
+                       double hips_y, const GarmentPose& pose) {
+  BodyProportions base;
+  base.feet = feet;
+  base.hips_y = hips_y;
+  double girth = 1.0;
+  return ProportionCost(garment, body_inside, base, pose).scan_girth(base, girth);
+}
+
+double fit_body_height(const TriMesh& garment, const InsideTest& body_inside, const Vec3& feet,
+                       double hips_y, const GarmentPose& pose) {
+  constexpr double kHeightStep = 0.05;
+  // Another height must fit clearly better, and differ by more than the spread measured on
+  // garments against the body they were made on (up to 2.5 %).
+  constexpr double kHeightGain = 0.9, kMinChange = 0.04;
+  if (garment.V.rows() == 0) return 1.0;
+  BodyProportions base;
+  base.feet = feet;
+  base.hips_y = hips_y;
+  const ProportionCost cost(garment, body_inside, base, pose);
+  auto at = [&](double h) {
+    BodyProportions p = base;
+    p.legs = p.torso = p.width = h;
+    return p;
+  };
+  double own_girth = 1.0;
+  const double own = cost.scan_girth(at(1.0), own_girth);
+  // Heights from the body's own outwards (each starts from its neighbour's girth), then
+  // halving steps around the best.
+  double best = own, best_height = 1.0, best_girth = own_girth;
+  for (const double dir : {1.0, -1.0}) {
+    double girth = own_girth;
+    for (double h = 1.0 + dir * kHeightStep; h >= kMinScale - 1e-9 && h <= kMaxScale + 1e-9;
+         h += dir * kHeightStep) {
+      const double c = cost.best_girth(at(h), girth);
+      if (c < best) best = c, best_height = h, best_girth = girth;
+    }
+  }
+  for (double step = kHeightStep / 2; step > 0.005; step /= 2) {
+    const double centre = best_height;
+    for (const double h : {centre - step, centre + step}) {
+      double girth = best_girth;
+      const double c = cost.best_girth(at(h), girth);
+      if (c < best) best = c, best_height = h, best_girth = girth;
+    }
+  }
+  return best < kHeightGain * own && std::abs(best_height - 1) > kMinChange ? best_height : 1.0;
+}
+
 BodyProportions fit_body_proportions(const TriMesh& garment, const InsideTest& body_inside,
-                                     const Vec3& feet, double hips_y, double start_scale) {
+                                     const Vec3& feet, double hips_y, double start_scale,
+                                     const GarmentPose& pose) {
   BodyProportions out;
   out.feet = feet;
   out.hips_y = hips_y;
@@ -98,14 +184,10 @@ BodyProportions fit_body_proportions(const TriMesh& garment, const InsideTest& b
   if (garment.V.rows() == 0 || !(hips_y > feet.y())) return out;
   const double hips = out.apply(Vec3(feet.x(), hips_y, feet.z())).y();
   if ((garment.V.col(1).array() > hips).cast<double>().mean() < kTopShare) return out;
-  const ProportionCost cost(garment, body_inside, out);
+  const ProportionCost cost(garment, body_inside, out, pose);
   // The girth of the one-scale body from a coarse scan, then descent.
-  double girth = 1.0, scan = std::numeric_limits<double>::infinity();
-  for (double w = kMinGirth; w <= kMaxGirth + 1e-9; w += 2 * kGirthStep) {
-    const double c = cost(start_scale, start_scale, w);
-    if (c < scan) scan = c, girth = w;
-  }
-  const double one_scale = cost.best_girth(start_scale, start_scale, girth);
+  double girth = 1.0;
+  const double one_scale = cost.scan_girth(out, girth);
   // Coordinate descent on the two scales, in halving steps; each keeps going while it gains.
   // A move is tried at the current girth (it changes slowly), which is refitted once taken.
   double best = one_scale, legs = start_scale, torso = start_scale;

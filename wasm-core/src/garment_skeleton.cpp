@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "garment_proportions.h"
+#include "skeleton_pose.h"
 #include "skeleton_tree.h"
 
 namespace gf {
@@ -35,6 +37,10 @@ constexpr double kInTube = 0.5;
 // a body like this one (tights, a loose jacket) fits best on the body's own joints, which need
 // not lie on a tube's geometric axis (an arm rests on the top of a loose sleeve).
 constexpr double kAlreadyIn = 0.75;
+// A garment whose thighs turn more than this from the body's rest pose was modelled seated:
+// the body is measured against it posed so. (Smaller turns, of walking legs or raised arms,
+// measured so fitted worse than standing on the reference garments.)
+constexpr double kPosed = 45 * kDeg;
 
 // Unit vectors u, w with (d, u, w) orthonormal.
 void perpendiculars(const Vec3& d, Vec3& u, Vec3& w) {
@@ -221,9 +227,22 @@ struct SegmentFit {
   Vec3 offset = Vec3::Zero();  // mean offset from the points to the tube's axis
 };
 
+// How far the limb fitter looks. The pose of a garment is first searched for on the body's
+// skeleton at its own height, whose hips or shoulders may sit well off the tubes' axes (a
+// seated garment made on a taller body): looser, it accepts points further off a tube's axis,
+// turns thighs past 90 degrees (to sit) and moves a root further onto the axis.
+struct LimbReach {
+  double off_axis = 0.5;        // of the tube's half width, for a point to be in the tube
+  double max_turn = 90 * kDeg;  // from the segment's direction
+  double max_shift_m = kMaxShift_m;
+};
+const LimbReach kLoose{0.85, 110 * kDeg, 0.1};
+
 class LimbFitter {
  public:
-  LimbFitter(const TriangleBvh& bvh, double mid_x) : bvh_(bvh), mid_x_(mid_x) {}
+  LimbFitter(const TriangleBvh& bvh, double mid_x, const LimbReach& reach = {})
+      : bvh_(bvh), mid_x_(mid_x), reach_(reach) {}
+  double max_shift() const { return reach_.max_shift_m; }
 
   SegmentFit measure(const Vec3& p, const Vec3& d, double len, bool leg) const {
     SegmentFit fit;
@@ -246,7 +265,7 @@ class LimbFitter {
       for (const Vec3& l : lines) {
         const Across a = across(bvh_, x, l, hits_);
         const double r = a.enclosed ? a.centre / a.half : 1.0;
-        tube = tube && a.enclosed && a.half <= kMaxTubeHalf_m && std::abs(r) <= 0.5;
+        tube = tube && a.enclosed && a.half <= kMaxTubeHalf_m && std::abs(r) <= reach_.off_axis;
         sample_cost += std::min(1.0, r * r) / lines.size();
         offset += (2.0 / lines.size()) * a.centre * l;
       }
@@ -287,7 +306,7 @@ class LimbFitter {
     };
     // Coarse: cones of 10..90 degrees around d0, then finer cones around the best.
     consider(d0);
-    sweep(d0, 10 * kDeg, 90 * kDeg, 10 * kDeg, 12, consider);
+    sweep(d0, 10 * kDeg, reach_.max_turn, 10 * kDeg, 12, consider);
     for (const double step : {5 * kDeg, 2.5 * kDeg, 1.25 * kDeg}) {
       const Vec3 centre = best;
       sweep(centre, step, step, step, 8, consider);
@@ -310,6 +329,7 @@ class LimbFitter {
 
   const TriangleBvh& bvh_;
   double mid_x_;
+  LimbReach reach_;
   mutable std::vector<RayHit> hits_;
 };
 
@@ -349,7 +369,7 @@ void fit_limb(Skeleton& s, const Limb& limb, const LimbFitter& fitter) {
     if (k == 0) {
       Vec3 shift = fitter.measure(from, d, len, limb.leg).offset;
       shift -= shift.dot(d) * d;
-      if (shift.norm() > kMaxShift_m) shift *= kMaxShift_m / shift.norm();
+      if (shift.norm() > fitter.max_shift()) shift *= fitter.max_shift() / shift.norm();
       move_subtree(s, bone, Eigen::Matrix3d::Identity(), from, shift);
     }
   }
@@ -419,33 +439,55 @@ void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const
 // (garment_proportions.h): its height, and its legs against its torso; `scaled` says whether it
 // was. Unchanged without the body's inside test or when the skeleton's arms and legs are not
 // found (a spine alone: auto_garment_skeleton scales it as before).
-Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside,
-                  bool& scaled) {
-  scaled = false;
-  if (!body_inside || s.size() == 0 || garment.V.rows() == 0) return s;
-  // A malformed skeleton is left to auto_garment_skeleton, which says what is wrong with it.
-  if (s.head.rows() != s.size() || s.tail.rows() != s.size() || !s.head.allFinite() ||
-      !s.tail.allFinite())
-    return s;
-  for (int b = 0; b < s.size(); ++b)
-    if (s.parent[size_t(b)] >= b || s.parent[size_t(b)] < -1) return s;
+// Where a skeleton stands: its feet (mean x and z of its joints, y of the lowest) and the
+// height of its hip joints; found false for a malformed skeleton or one whose arms and legs
+// are not found.
+struct Stance {
   Vec3 feet = Vec3::Zero();
+  double hips_y = 0;
+  bool found = false;
+};
+
+Stance stance_of(const Skeleton& s) {
+  Stance out;
+  // A malformed skeleton is left to auto_garment_skeleton, which says what is wrong with it.
+  if (s.size() == 0 || s.head.rows() != s.size() || s.tail.rows() != s.size() ||
+      !s.head.allFinite() || !s.tail.allFinite())
+    return out;
+  for (int b = 0; b < s.size(); ++b)
+    if (s.parent[size_t(b)] >= b || s.parent[size_t(b)] < -1) return out;
   double floor_y = std::numeric_limits<double>::infinity();
   for (int b = 0; b < s.size(); ++b) {
-    feet += 0.5 * (s.head.row(b) + s.tail.row(b)).transpose();
+    out.feet += 0.5 * (s.head.row(b) + s.tail.row(b)).transpose();
     floor_y = std::min({floor_y, s.head(b, 1), s.tail(b, 1)});
   }
-  feet /= double(s.size());
-  feet.y() = floor_y;
+  out.feet /= double(s.size());
+  out.feet.y() = floor_y;
   const Parts parts = find_parts(s);
-  if (!parts.found) return s;
-  const double height = garment_body_height(garment, *body_inside, feet);
-  double hips_y = 0;
+  if (!parts.found) return out;
   int legs = 0;
   for (const Limb& limb : parts.limbs)
-    if (limb.leg) hips_y += s.head(limb.chain.front(), 1), ++legs;
+    if (limb.leg) out.hips_y += s.head(limb.chain.front(), 1), ++legs;
+  out.hips_y /= legs;
+  out.found = true;
+  return out;
+}
+
+Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside,
+                  const SkeletonPose* pose, bool& scaled) {
+  scaled = false;
+  if (!body_inside || garment.V.rows() == 0) return s;
+  const Stance stance = stance_of(s);
+  if (!stance.found) return s;
+  const Parts parts = find_parts(s);
+  const Vec3 feet = stance.feet;
+  const double hips_y = stance.hips_y;
+  GarmentPose posed;
+  if (pose) posed.rest = &s, posed.pose = pose;
+  const double height = pose ? fit_body_height(garment, *body_inside, feet, hips_y, posed)
+                             : garment_body_height(garment, *body_inside, feet);
   const BodyProportions proportions =
-      fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height);
+      fit_body_proportions(garment, *body_inside, feet, hips_y, height, posed);
   Skeleton out = scale_skeleton(s, proportions);
   scaled = true;
   // The arms keep the one height scale's shape (a torso longer than this body's need not come
@@ -467,6 +509,66 @@ Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* b
     }
   }
   return out;
+}
+
+// Whether both thighs of `posed` point forwards (+Z, within 45 degrees), more than `radians`
+// away from where they point in `rest`: a seated garment. (One thigh turned alone is more
+// often a leg turned wrongly, in a skirt or on a body far from the garment's.)
+bool thighs_turned(const Skeleton& rest, const Skeleton& posed, double radians) {
+  const Parts parts = find_parts(rest);
+  int turned = 0;
+  for (const Limb& limb : parts.limbs) {
+    if (!limb.leg) continue;
+    const std::vector<Vec3> r = chain_points(rest, limb), p = chain_points(posed, limb);
+    const auto [a, e] = limb_segments(r).front();
+    const Vec3 dr = r[size_t(e)] - r[size_t(a)], dp = p[size_t(e)] - p[size_t(a)];
+    if (dr.norm() < 1e-6 || dp.norm() < 1e-6) return false;
+    const double angle = std::acos(std::clamp(dr.normalized().dot(dp.normalized()), -1.0, 1.0));
+    if (angle <= radians || dp.normalized().z() < std::cos(45 * kDeg)) return false;
+    ++turned;
+  }
+  return turned == 2;
+}
+
+// The posed skeleton leaned forwards or back (about the body's left-right axis) at the lumbar
+// joint, the first torso joint clearly above the hips (a seated body leans forwards): the lean
+// in [-24, 24] degrees at which the body so posed fills the garment best, kept only when it
+// fills it clearly better than upright.
+Skeleton fit_lean(const TriMesh& garment, const InsideTest& body_inside, const Skeleton& rest,
+                  const Skeleton& posed) {
+  constexpr double kMaxLean = 24 * kDeg, kClearGain = 0.9;
+  const Stance stance = stance_of(rest);
+  if (!stance.found) return posed;
+  const Parts parts = find_parts(posed);
+  int lumbar = -1;
+  for (int b = 0; b < posed.size() && lumbar < 0; ++b)
+    if (parts.torso[size_t(b)] && posed.head(b, 1) > stance.hips_y + 0.05) lumbar = b;
+  if (lumbar < 0) return posed;
+  auto leaned = [&](double angle) {
+    Skeleton s = posed;
+    move_subtree(s, lumbar, Eigen::AngleAxisd(angle, Vec3::UnitX()).toRotationMatrix(),
+                 posed.head.row(lumbar).transpose(), Vec3::Zero());
+    return s;
+  };
+  auto cost = [&](double angle) {
+    const SkeletonPose pose(rest, leaned(angle), true);
+    return posed_fill_cost(garment, body_inside, stance.feet, stance.hips_y, GarmentPose{&rest, &pose});
+  };
+  const double upright = cost(0);
+  double best = upright, best_angle = 0;
+  for (double a = -kMaxLean; a <= kMaxLean + 1e-9; a += 6 * kDeg) {
+    if (std::abs(a) < 1e-9) continue;
+    const double c = cost(a);
+    if (c < best) best = c, best_angle = a;
+  }
+  for (const double step : {3 * kDeg, 1.5 * kDeg}) {
+    const double centre = best_angle;
+    for (const double a : {centre - step, centre + step}) {
+      const double c = cost(a);
+      if (c < best) best = c, best_angle = a;
+    }
+  }
+  return best < kClearGain * upright ? leaned(best_angle) : posed;
 }
 
 }  // namespace
@@ -495,9 +597,10 @@ std::vector<double> joint_confidence(const TriangleBvh& bvh, const Skeleton& s) 
 
 // The torso placed by auto_garment_skeleton (with body_inside: scaled to one height first;
 // fit_scale: the centring may scale), then the limbs turned into their tubes and the
-// confidences measured; throws as find_garment_skeleton does.
+// confidences measured (legs fitted with leg_reach); throws as find_garment_skeleton does.
 static Embedding place_in(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                          const Skeleton& scaled, const InsideTest* body_inside, bool fit_scale) {
+                          const Skeleton& scaled, const InsideTest* body_inside, bool fit_scale,
+                          const LimbReach& leg_reach = {}) {
   Embedding out;
   try {
     out = auto_garment_skeleton(garment, garment_bvh, scaled, body_inside, fit_scale);
@@ -507,8 +610,8 @@ static Embedding place_in(const TriMesh& garment, const TriangleBvh& garment_bvh
     out.skeleton = scaled;
   }
   const Parts parts = find_parts(out.skeleton);
-  const LimbFitter fitter(garment_bvh, parts.mid_x);
-  for (const Limb& limb : parts.limbs) fit_limb(out.skeleton, limb, fitter);
+  const LimbFitter arm_fitter(garment_bvh, parts.mid_x), leg_fitter(garment_bvh, parts.mid_x, leg_reach);
+  for (const Limb& limb : parts.limbs) fit_limb(out.skeleton, limb, limb.leg ? leg_fitter : arm_fitter);
   out.confidence = joint_confidence(garment_bvh, out.skeleton);
   require_torso_or_legs(garment, garment_bvh, out.skeleton, parts, out.confidence);
   out.constrained.assign(size_t(out.skeleton.size()), false);
@@ -523,8 +626,21 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
     throw Error(Status::invalid_argument, "the body skeleton has no joints");
   if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
     throw Error(Status::degenerate_input, "the garment has no faces");
+  // The pose the garment was modelled in, found on the body's own skeleton first (legs fitted
+  // loosely: its hips may sit well off the tubes' axes): where both thighs point forwards (a
+  // seated garment), the body's height and lean are measured against the garment posed so
+  // (skeleton_pose.h), and the placement starts from that pose.
+  std::optional<SkeletonPose> pose;
+  if (body_inside) try {
+      const Embedding at_rest = place_in(garment, garment_bvh, body_skeleton, nullptr, false, kLoose);
+      if (thighs_turned(body_skeleton, at_rest.skeleton, kPosed))
+        pose = SkeletonPose(body_skeleton, fit_lean(garment, *body_inside, body_skeleton, at_rest.skeleton), true);
+    } catch (const Error& e) {
+      if (e.status != Status::no_overlap) throw;
+    }
   bool proportioned = false;
-  const Skeleton scaled = made_for(garment, body_skeleton, body_inside, proportioned);
+  Skeleton scaled = made_for(garment, body_skeleton, body_inside, pose ? &*pose : nullptr, proportioned);
+  if (pose && proportioned) scaled = pose->on(scaled).posed();
   if (!proportioned) return place_in(garment, garment_bvh, scaled, body_inside, true);
   // Scaled to the garment's body already: centred sideways only. Where that skeleton surrounds
   // no torso or leg bone (a body far from the garment's own, as a big-headed avatar's), the

@@ -9,6 +9,10 @@
 namespace gf {
 
 // Found from a garment and the target body's skeleton (and optionally its inside test):
+// 0. with the inside test, the pose first: the limbs fitted (step 2) on the body's own
+//    skeleton, legs loosely; where both thighs point forwards (a seated garment), the torso's
+//    lean and the body's height are fitted against the garment posed so (skeleton_pose.h),
+//    and steps 1-3 start from the scaled skeleton in that pose;
 // 1. the torso: auto_garment_skeleton (height of the body it was made on, centred in its
 //    horizontal sections, embedded from the front);
 // 2. the limbs: each arm and leg chain (found from the skeleton's shape: feet lowest, hands
