@@ -435,10 +435,6 @@ void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const
                   "a skeleton in; give its skeleton by hand");
 }
 
-// The body skeleton scaled to the proportions of the body the garment was made on
-// (garment_proportions.h): its height, and its legs against its torso; `scaled` says whether it
-// was. Unchanged without the body's inside test or when the skeleton's arms and legs are not
-// found (a spine alone: auto_garment_skeleton scales it as before).
 // Where a skeleton stands: its feet (mean x and z of its joints, y of the lowest) and the
 // height of its hip joints; found false for a malformed skeleton or one whose arms and legs
 // are not found.
@@ -473,6 +469,11 @@ Stance stance_of(const Skeleton& s) {
   return out;
 }
 
+// The body skeleton scaled to the proportions of the body the garment was made on
+// (garment_proportions.h): its height (fitted with the body posed as `pose`, or standing), and
+// its legs against its torso; `scaled` says whether it was. Unchanged
+// without the body's inside test or when the skeleton's arms and legs are not found (a spine
+// alone: auto_garment_skeleton scales it as before).
 Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside,
                   const SkeletonPose* pose, bool& scaled) {
   scaled = false;
@@ -509,6 +510,17 @@ Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* b
     }
   }
   return out;
+}
+
+// The skeleton with only its legs turned into the garment's leg tubes, loosely (kLoose): enough
+// to tell a seated garment, at a fraction of a full placement's cost.
+Skeleton legs_fitted(const TriangleBvh& garment_bvh, const Skeleton& rest) {
+  Skeleton s = rest;
+  const Parts parts = find_parts(s);
+  const LimbFitter fitter(garment_bvh, parts.mid_x, kLoose);
+  for (const Limb& limb : parts.limbs)
+    if (limb.leg) fit_limb(s, limb, fitter);
+  return s;
 }
 
 // Whether both thighs of `posed` point forwards (+Z, within 45 degrees), more than `radians`
@@ -597,10 +609,9 @@ std::vector<double> joint_confidence(const TriangleBvh& bvh, const Skeleton& s) 
 
 // The torso placed by auto_garment_skeleton (with body_inside: scaled to one height first;
 // fit_scale: the centring may scale), then the limbs turned into their tubes and the
-// confidences measured (legs fitted with leg_reach); throws as find_garment_skeleton does.
+// confidences measured; throws as find_garment_skeleton does.
 static Embedding place_in(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                          const Skeleton& scaled, const InsideTest* body_inside, bool fit_scale,
-                          const LimbReach& leg_reach = {}) {
+                          const Skeleton& scaled, const InsideTest* body_inside, bool fit_scale) {
   Embedding out;
   try {
     out = auto_garment_skeleton(garment, garment_bvh, scaled, body_inside, fit_scale);
@@ -610,8 +621,8 @@ static Embedding place_in(const TriMesh& garment, const TriangleBvh& garment_bvh
     out.skeleton = scaled;
   }
   const Parts parts = find_parts(out.skeleton);
-  const LimbFitter arm_fitter(garment_bvh, parts.mid_x), leg_fitter(garment_bvh, parts.mid_x, leg_reach);
-  for (const Limb& limb : parts.limbs) fit_limb(out.skeleton, limb, limb.leg ? leg_fitter : arm_fitter);
+  const LimbFitter fitter(garment_bvh, parts.mid_x);
+  for (const Limb& limb : parts.limbs) fit_limb(out.skeleton, limb, fitter);
   out.confidence = joint_confidence(garment_bvh, out.skeleton);
   require_torso_or_legs(garment, garment_bvh, out.skeleton, parts, out.confidence);
   out.constrained.assign(size_t(out.skeleton.size()), false);
@@ -620,26 +631,13 @@ static Embedding place_in(const TriMesh& garment, const TriangleBvh& garment_bvh
   return out;
 }
 
-Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                                const Skeleton& body_skeleton, const InsideTest* body_inside) {
-  if (body_skeleton.size() == 0)
-    throw Error(Status::invalid_argument, "the body skeleton has no joints");
-  if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
-    throw Error(Status::degenerate_input, "the garment has no faces");
-  // The pose the garment was modelled in, found on the body's own skeleton first (legs fitted
-  // loosely: its hips may sit well off the tubes' axes): where both thighs point forwards (a
-  // seated garment), the body's height and lean are measured against the garment posed so
-  // (skeleton_pose.h), and the placement starts from that pose.
-  std::optional<SkeletonPose> pose;
-  if (body_inside) try {
-      const Embedding at_rest = place_in(garment, garment_bvh, body_skeleton, nullptr, false, kLoose);
-      if (thighs_turned(body_skeleton, at_rest.skeleton, kPosed))
-        pose = SkeletonPose(body_skeleton, fit_lean(garment, *body_inside, body_skeleton, at_rest.skeleton), true);
-    } catch (const Error& e) {
-      if (e.status != Status::no_overlap) throw;
-    }
+// The skeleton scaled to the garment's body (made_for; posed as `pose` when given) and placed
+// in it; throws as find_garment_skeleton does.
+static Embedding place_for(const TriMesh& garment, const TriangleBvh& garment_bvh,
+                           const Skeleton& body_skeleton, const InsideTest* body_inside,
+                           const SkeletonPose* pose) {
   bool proportioned = false;
-  Skeleton scaled = made_for(garment, body_skeleton, body_inside, pose ? &*pose : nullptr, proportioned);
+  Skeleton scaled = made_for(garment, body_skeleton, body_inside, pose, proportioned);
   if (pose && proportioned) scaled = pose->on(scaled).posed();
   if (!proportioned) return place_in(garment, garment_bvh, scaled, body_inside, true);
   // Scaled to the garment's body already: centred sideways only. Where that skeleton surrounds
@@ -650,6 +648,36 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   } catch (const Error& e) {
     if (e.status != Status::no_overlap) throw;
     return place_in(garment, garment_bvh, body_skeleton, body_inside, true);
+  }
+}
+
+Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garment_bvh,
+                                const Skeleton& body_skeleton, const InsideTest* body_inside) {
+  if (body_skeleton.size() == 0)
+    throw Error(Status::invalid_argument, "the body skeleton has no joints");
+  if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
+    throw Error(Status::degenerate_input, "the garment has no faces");
+  // The pose the garment was modelled in, found on the body's own skeleton first (its legs fitted
+  // loosely: its hips may sit well off the tubes' axes): where both thighs point forwards (a
+  // seated garment), the body's height and lean are measured against the garment posed so
+  // (skeleton_pose.h), and the placement starts from that pose.
+  std::optional<SkeletonPose> pose;
+  if (body_inside && stance_of(body_skeleton).found) {
+    const Skeleton legs = legs_fitted(garment_bvh, body_skeleton);
+    if (thighs_turned(body_skeleton, legs, kPosed))
+      pose = SkeletonPose(body_skeleton, fit_lean(garment, *body_inside, body_skeleton, legs), true);
+  }
+  if (!pose) return place_for(garment, garment_bvh, body_skeleton, body_inside, nullptr);
+  // A seated placement that surrounds fewer joints than the standing one had its pose found
+  // wrongly (thighs turned out of trousers that hang straight).
+  const Embedding standing = place_for(garment, garment_bvh, body_skeleton, body_inside, nullptr);
+  try {
+    Embedding seated = place_for(garment, garment_bvh, body_skeleton, body_inside, &*pose);
+    const auto count = [](const Embedding& e) { return std::count(e.constrained.begin(), e.constrained.end(), true); };
+    return count(seated) >= count(standing) ? seated : standing;
+  } catch (const Error& e) {
+    if (e.status != Status::no_overlap) throw;
+    return standing;
   }
 }
 
