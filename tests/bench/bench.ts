@@ -243,7 +243,9 @@ function benchGarmentSkeleton(core: GarmentFitCore): void {
   const body = read('bodies/female_average.obj');
   const skeleton = parseSkeletonJson(readFileSync(join(DATA, 'bodies/female_average.skeleton.json'), 'utf8'), 'female_average');
   const garments = ['garments/outfit_worksuit.obj', 'reference/posed/outfit_worksuit__base_arms_up40.obj', 'garments/suit_jacket.obj',
-    'reference/suit_jacket__female_heavy.obj', 'garments/outfit_shirt_jeans_onepiece.obj'];
+    'reference/suit_jacket__female_heavy.obj', 'garments/outfit_shirt_jeans_onepiece.obj',
+    // Seated: the pose is fitted too (its lean and height measured on the body seated).
+    'reference/posed/jeans__base_sit.obj', 'reference/posed/overalls__base_sit.obj'];
   console.log(`\nautomatic garment skeleton onto female_average (WASM, ms, median of ${2 * RUNS + 1})\n`);
   console.log('| garment | vertices | ms | covered joints |\n|---|---|---|---|');
   const s = core.createSession();

@@ -126,12 +126,12 @@ Vec3 BodyProportions::invert(const Vec3& p) const {
 }
 
 double posed_fill_cost(const TriMesh& garment, const InsideTest& body_inside, const Vec3& feet,
-                       double hips_y, const GarmentPose& pose) {
+                       double hips_y, const GarmentPose& pose, double& girth) {
   BodyProportions base;
   base.feet = feet;
   base.hips_y = hips_y;
-  double girth = 1.0;
-  return ProportionCost(garment, body_inside, base, pose).scan_girth(base, girth);
+  const ProportionCost cost(garment, body_inside, base, pose);
+  return girth > 0 ? cost.best_girth(base, girth) : cost.scan_girth(base, girth);
 }
 
 double fit_body_height(const TriMesh& garment, const InsideTest& body_inside, const Vec3& feet,

@@ -38,8 +38,9 @@ double fit_body_height(const TriMesh& garment, const InsideTest& body_inside, co
 
 // How well the body, posed as `pose` at its own height (and at its best girth across), fills
 // the garment: the mean clamped distance of the garment to it, cloth inside counted 3 times.
+// `girth`: where the search for the best girth starts (a scan when <= 0); set to the best.
 double posed_fill_cost(const TriMesh& garment, const InsideTest& body_inside, const Vec3& feet,
-                       double hips_y, const GarmentPose& pose);
+                       double hips_y, const GarmentPose& pose, double& girth);
 
 // Fits BodyProportions (each scale in [0.75, 1.3]) to the garment: the scaled body (at its best
 // girth across, a nuisance: garments are loose or tight) with the garment's vertices close

@@ -542,10 +542,11 @@ bool thighs_turned(const Skeleton& rest, const Skeleton& posed, double radians) 
   return turned == 2;
 }
 
-// The posed skeleton leaned forwards or back (about the body's left-right axis) at the lumbar
-// joint, the first torso joint clearly above the hips (a seated body leans forwards): the lean
-// in [-24, 24] degrees at which the body so posed fills the garment best, kept only when it
-// fills it clearly better than upright.
+// The posed skeleton leaned forwards (about the body's left-right axis) at the lumbar joint,
+// the first torso joint clearly above the hips (a seated body leans forwards): the lean in
+// [0, 24] degrees at which the body so posed fills the garment best, kept only when it fills
+// it clearly better than upright. (Leaning back was found only wrongly, on bodies of another
+// shape than the garment's.)
 Skeleton fit_lean(const TriMesh& garment, const InsideTest& body_inside, const Skeleton& rest,
                   const Skeleton& posed) {
   constexpr double kMaxLean = 24 * kDeg, kClearGain = 0.9;
@@ -562,20 +563,24 @@ Skeleton fit_lean(const TriMesh& garment, const InsideTest& body_inside, const S
                  posed.head.row(lumbar).transpose(), Vec3::Zero());
     return s;
   };
+  double upright_girth = 0;  // scanned; each lean's is searched from it (it changes slowly)
+  const SkeletonPose upright_pose(rest, posed, true);
+  const double upright = posed_fill_cost(garment, body_inside, stance.feet, stance.hips_y,
+                                         GarmentPose{&rest, &upright_pose}, upright_girth);
   auto cost = [&](double angle) {
     const SkeletonPose pose(rest, leaned(angle), true);
-    return posed_fill_cost(garment, body_inside, stance.feet, stance.hips_y, GarmentPose{&rest, &pose});
+    double girth = upright_girth;
+    return posed_fill_cost(garment, body_inside, stance.feet, stance.hips_y, GarmentPose{&rest, &pose}, girth);
   };
-  const double upright = cost(0);
   double best = upright, best_angle = 0;
-  for (double a = -kMaxLean; a <= kMaxLean + 1e-9; a += 6 * kDeg) {
-    if (std::abs(a) < 1e-9) continue;
+  for (double a = 6 * kDeg; a <= kMaxLean + 1e-9; a += 6 * kDeg) {
     const double c = cost(a);
     if (c < best) best = c, best_angle = a;
   }
   for (const double step : {3 * kDeg, 1.5 * kDeg}) {
     const double centre = best_angle;
     for (const double a : {centre - step, centre + step}) {
+      if (a <= 0) continue;
       const double c = cost(a);
       if (c < best) best = c, best_angle = a;
     }
