@@ -667,10 +667,21 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   // seated garment), the body's height and lean are measured against the garment posed so
   // (skeleton_pose.h), and the placement starts from that pose.
   std::optional<SkeletonPose> pose;
-  if (body_inside && stance_of(body_skeleton).found) {
-    const Skeleton legs = legs_fitted(garment_bvh, body_skeleton);
-    if (thighs_turned(body_skeleton, legs, kPosed))
-      pose = SkeletonPose(body_skeleton, fit_lean(garment, *body_inside, body_skeleton, legs), true);
+  const Stance stance = stance_of(body_skeleton);
+  // The thighs are found where the hips sit near the tubes' axes: at the body's own height,
+  // then taller and shorter (a seated garment made on another body).
+  for (const double scale : {1.0, 1.12, 0.9}) {
+    if (!body_inside || !stance.found) break;
+    BodyProportions sizing;
+    sizing.feet = stance.feet;
+    sizing.hips_y = stance.hips_y;
+    sizing.legs = sizing.torso = sizing.width = scale;
+    const Skeleton sized = scale_skeleton(body_skeleton, sizing);
+    const Skeleton legs = legs_fitted(garment_bvh, sized);
+    if (!thighs_turned(sized, legs, kPosed)) continue;
+    const Skeleton seated = SkeletonPose(sized, legs, true).on(body_skeleton).posed();
+    pose = SkeletonPose(body_skeleton, fit_lean(garment, *body_inside, body_skeleton, seated), true);
+    break;
   }
   if (!pose) return place_for(garment, garment_bvh, body_skeleton, body_inside, nullptr);
   // A seated placement that surrounds fewer joints than the standing one had its pose found
