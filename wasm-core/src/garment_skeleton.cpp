@@ -6,6 +6,7 @@
 #include <limits>
 #include <string>
 
+#include "garment_legs.h"
 #include "garment_proportions.h"
 #include "skeleton_tree.h"
 
@@ -419,8 +420,8 @@ void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const
 // (garment_proportions.h): its height, and its legs against its torso; `scaled` says whether it
 // was. Unchanged without the body's inside test or when the skeleton's arms and legs are not
 // found (a spine alone: auto_garment_skeleton scales it as before).
-Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside,
-                  bool& scaled) {
+Skeleton made_for(const TriMesh& garment, const TriangleBvh& garment_bvh, const Skeleton& s,
+                  const InsideTest* body_inside, bool& scaled) {
   scaled = false;
   if (!body_inside || s.size() == 0 || garment.V.rows() == 0) return s;
   // A malformed skeleton is left to auto_garment_skeleton, which says what is wrong with it.
@@ -444,8 +445,10 @@ Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* b
   int legs = 0;
   for (const Limb& limb : parts.limbs)
     if (limb.leg) hips_y += s.head(limb.chain.front(), 1), ++legs;
-  const BodyProportions proportions =
-      fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height);
+  // Trousers tell their legs' length by their crotch, whatever the fill fit found.
+  const BodyProportions proportions = trouser_legs(
+      garment, garment_bvh, *body_inside, parts.mid_x, hips_y / legs,
+      fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height));
   Skeleton out = scale_skeleton(s, proportions);
   scaled = true;
   // The arms keep the one height scale's shape (a torso longer than this body's need not come
@@ -524,7 +527,7 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
   if (garment.V.rows() == 0 || garment.F.rows() == 0 || garment_bvh.empty())
     throw Error(Status::degenerate_input, "the garment has no faces");
   bool proportioned = false;
-  const Skeleton scaled = made_for(garment, body_skeleton, body_inside, proportioned);
+  const Skeleton scaled = made_for(garment, garment_bvh, body_skeleton, body_inside, proportioned);
   if (!proportioned) return place_in(garment, garment_bvh, scaled, body_inside, true);
   // Scaled to the garment's body already: centred sideways only. Where that skeleton surrounds
   // no torso or leg bone (a body far from the garment's own, as a big-headed avatar's), the

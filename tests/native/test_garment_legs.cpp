@@ -1,0 +1,122 @@
+// The legs of the body trousers were made for, from their crotch (garment_legs.h): trousers made
+// for long legs, on a short-legged body, give legs long enough that its hips land in the
+// trousers' seat, not in their legs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "garment_legs.h"
+#include "test_meshes.h"
+
+namespace {
+
+using gf::TriMesh;
+using gf::Vec3;
+
+// An open vertical tube of radii (rx, rz) around x = cx, from y0 up to y1.
+TriMesh vertical_tube(double cx, double rx, double rz, double y0, double y1) {
+  const int around = 32, rings = 24;
+  TriMesh m;
+  m.V.resize(around * rings, 3);
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < around; ++k) {
+      const double phi = 2 * M_PI * k / around;
+      m.V.row(r * around + k) << cx + rx * std::cos(phi), y0 + (y1 - y0) * r / (rings - 1),
+          rz * std::sin(phi);
+    }
+  m.F.resize(2 * around * (rings - 1), 3);
+  for (int r = 0, f = 0; r + 1 < rings; ++r)
+    for (int k = 0; k < around; ++k) {
+      const int i = r * around + k, j = r * around + (k + 1) % around;
+      m.F.row(f++) << i, i + around, j;
+      m.F.row(f++) << j, i + around, j + around;
+    }
+  return m;
+}
+
+TriMesh ellipsoid(const Vec3& r, const Vec3& c) {
+  TriMesh m = gf::test::uv_sphere(1.0, 24, 32);
+  for (int i = 0; i < m.V.rows(); ++i)
+    m.V.row(i) = (m.V.row(i).transpose().cwiseProduct(r) + c).transpose();
+  return m;
+}
+
+// Trousers made for legs up to `crotch`: a seat from there to the waist at crotch + 0.2, two
+// legs 0.09 either side of the midline from the ankles (5 cm) up into the seat.
+TriMesh trousers(double crotch) {
+  TriMesh t = vertical_tube(0, 0.17, 0.12, crotch, crotch + 0.2);
+  for (const double side : {1.0, -1.0})
+    t = gf::test::concat(t, vertical_tube(side * 0.09, 0.075, 0.075, 0.05, crotch + 0.02));
+  return t;
+}
+
+// A body whose torso starts at `crotch` (its hip joints 5 cm above): legs 0.08 either side of
+// the midline from the floor, a torso of 0.6 m, a head.
+TriMesh body(double crotch) {
+  TriMesh b = ellipsoid({0.16, 0.3, 0.11}, {0, crotch + 0.3, 0});
+  for (const double side : {1.0, -1.0})
+    b = gf::test::concat(b, ellipsoid({0.065, 0.5 * crotch + 0.03, 0.065}, {side * 0.08, 0.5 * crotch + 0.02, 0}));
+  return gf::test::concat(b, ellipsoid({0.15, 0.15, 0.15}, {0, crotch + 0.75, 0}));
+}
+
+gf::BodyProportions one_scale(double s, double hips_y) {
+  gf::BodyProportions p;
+  p.legs = p.torso = p.width = s;
+  p.hips_y = hips_y;
+  return p;
+}
+
+TEST(GarmentLegs, TheTrousersCrotchAndLegsAreFound) {
+  const TriMesh t = trousers(0.8);
+  const gf::Crotch c = gf::find_crotch(gf::TriangleBvh(t), 0.0, 1.0, 0.05);
+  ASSERT_TRUE(c.found);
+  EXPECT_NEAR(c.y, 0.8, 0.01);
+  EXPECT_NEAR(c.half_gap, 0.09, 0.01);
+}
+
+TEST(GarmentLegs, ASkirtHasNoCrotch) {
+  const TriMesh skirt = vertical_tube(0, 0.25, 0.18, 0.4, 1.0);
+  EXPECT_FALSE(gf::find_crotch(gf::TriangleBvh(skirt), 0.0, 1.0, 0.0).found);
+  // Nor does a surface the midline never meets.
+  EXPECT_FALSE(gf::find_crotch(gf::TriangleBvh(trousers(0.8)), 0.0, 0.5, 0.0).found);
+}
+
+TEST(GarmentLegs, AShortLeggedBodyGetsTheTrousersLegs) {
+  const double crotch = 0.4, hips = crotch + 0.05;
+  const gf::InsideTest inside(body(crotch));
+  const TriMesh t = trousers(0.8);
+  // The fill fit's widest range (1.3) still puts the hips (0.585 m) in the legs, below the seat.
+  const gf::BodyProportions fill = one_scale(1.3, hips);
+  ASSERT_LT(fill.apply(Vec3(0, hips, 0)).y(), 0.8);
+  const gf::BodyProportions p = gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, hips, fill);
+  EXPECT_NEAR(p.legs, 2.0, 0.05);
+  EXPECT_NEAR(p.width, 0.09 / 0.08, 0.05);
+  EXPECT_DOUBLE_EQ(p.torso, 1.3);
+  // The hips land in the seat, between the crotch and the waist; the ankles stay at the hems.
+  const double hips_y = p.apply(Vec3(0, hips, 0)).y();
+  EXPECT_GT(hips_y, 0.8);
+  EXPECT_LT(hips_y, 1.0);
+  EXPECT_NEAR(p.apply(Vec3(0, 0.05, 0)).y(), 0.1, 0.01);
+}
+
+TEST(GarmentLegs, TrousersMadeForSuchLegsKeepTheFillFit) {
+  const double crotch = 0.78, hips = crotch + 0.05;
+  const gf::InsideTest inside(body(crotch));
+  const TriMesh t = trousers(0.8);
+  const gf::BodyProportions fill = one_scale(1.02, hips);
+  const gf::BodyProportions p = gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, hips, fill);
+  EXPECT_DOUBLE_EQ(p.legs, 1.02);
+  EXPECT_DOUBLE_EQ(p.width, 1.02);
+}
+
+TEST(GarmentLegs, AGarmentWithoutLegsOrAnEmptyOneChangesNothing) {
+  const double hips = 0.45;
+  const gf::InsideTest inside(body(0.4));
+  const TriMesh skirt = vertical_tube(0, 0.25, 0.18, 0.4, 1.0);
+  const gf::BodyProportions fill = one_scale(1.1, hips);
+  EXPECT_DOUBLE_EQ(gf::trouser_legs(skirt, gf::TriangleBvh(skirt), inside, 0.0, hips, fill).legs, 1.1);
+  const TriMesh empty;
+  EXPECT_DOUBLE_EQ(gf::trouser_legs(empty, gf::TriangleBvh(empty), inside, 0.0, hips, fill).legs, 1.1);
+}
+
+}  // namespace

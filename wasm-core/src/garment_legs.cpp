@@ -1,0 +1,82 @@
+#include "garment_legs.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace gf {
+
+namespace {
+
+constexpr double kStep_m = 0.005;     // the scan's step down the midline
+constexpr double kBelow_m = 0.02;     // the legs are looked for this far below the crotch
+constexpr double kMinLegs_m = 0.05;   // a body crotch this close to its feet is no leg
+constexpr double kMinLegs = 0.5, kMaxLegs = 2.5;     // the deform compresses legs to 1/2
+constexpr double kMinWidth = 0.6, kMaxWidth = 1.6;
+// The fill fit's legs are kept unless the crotches say they are more than this far off.
+constexpr double kTrustFill = 0.1;
+
+// The centre of a leg crossed by a line: halfway between its nearest and farthest hit on one
+// side of the origin (`sign` > 0: ahead). False when that side has fewer than two hits.
+bool leg_centre(const std::vector<RayHit>& hits, double sign, double& centre) {
+  double nearest = INFINITY, farthest = -INFINITY;
+  int count = 0;
+  for (const RayHit& h : hits) {
+    const double t = sign * h.t;
+    if (t <= 0) continue;
+    nearest = std::min(nearest, t), farthest = std::max(farthest, t), ++count;
+  }
+  if (count < 2) return false;
+  centre = sign * 0.5 * (nearest + farthest);
+  return true;
+}
+
+}  // namespace
+
+Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double bottom) {
+  Crotch out;
+  std::vector<RayHit> hits;
+  bool met = false;
+  double last_y = top, z_centre = 0;
+  for (double y = top; y >= bottom; y -= kStep_m) {
+    surface.line_hits(Vec3(mid_x, y, 0), Vec3::UnitZ(), hits);
+    if (hits.size() >= 2) {
+      double lo = INFINITY, hi = -INFINITY;
+      for (const RayHit& h : hits) lo = std::min(lo, h.t), hi = std::max(hi, h.t);
+      met = true, last_y = y, z_centre = 0.5 * (lo + hi);
+      continue;
+    }
+    if (!met) continue;  // above the top, or in the waist's opening
+    // The midline leaves the surface here: a crotch when a leg lies on either side below.
+    const Vec3 below(mid_x, last_y - kBelow_m, z_centre);
+    surface.line_hits(below, Vec3::UnitX(), hits);
+    double left = 0, right = 0;
+    if (!leg_centre(hits, 1, left) || !leg_centre(hits, -1, right)) return out;
+    out.found = true;
+    out.y = last_y;
+    out.half_gap = 0.5 * (left - right);
+    return out;
+  }
+  return out;
+}
+
+BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_bvh,
+                             const InsideTest& body_inside, double mid_x, double hips_y,
+                             const BodyProportions& fitted) {
+  if (garment.V.rows() == 0 || garment_bvh.empty() || body_inside.bvh().empty()) return fitted;
+  const double garment_mid = 0.5 * (garment.V.col(0).minCoeff() + garment.V.col(0).maxCoeff());
+  const Crotch cloth = find_crotch(garment_bvh, garment_mid, garment.V.col(1).maxCoeff(),
+                                   garment.V.col(1).minCoeff());
+  if (!cloth.found) return fitted;
+  const double feet = fitted.feet.y();
+  const Crotch body = find_crotch(body_inside.bvh(), mid_x, hips_y, feet);
+  if (!body.found || body.y - feet < kMinLegs_m || !(body.half_gap > 0)) return fitted;
+  const double legs = std::clamp((cloth.y - feet) / (body.y - feet), kMinLegs, kMaxLegs);
+  if (std::abs(legs / fitted.legs - 1) <= kTrustFill) return fitted;
+  BodyProportions out = fitted;
+  out.legs = legs;
+  out.width = std::clamp(cloth.half_gap / body.half_gap, kMinWidth, kMaxWidth);
+  return out;
+}
+
+}  // namespace gf
