@@ -59,6 +59,8 @@ TriMesh body(double crotch) {
   return gf::test::concat(b, ellipsoid({0.15, 0.15, 0.15}, {0, crotch + 0.75, 0}));
 }
 
+constexpr double kAnkles = 0.05;  // the bodies' ankle joints
+
 gf::BodyProportions one_scale(double s, double hips_y) {
   gf::BodyProportions p;
   p.legs = p.torso = p.width = s;
@@ -88,15 +90,33 @@ TEST(GarmentLegs, AShortLeggedBodyGetsTheTrousersLegs) {
   // The fill fit's widest range (1.3) still puts the hips (0.585 m) in the legs, below the seat.
   const gf::BodyProportions fill = one_scale(1.3, hips);
   ASSERT_LT(fill.apply(Vec3(0, hips, 0)).y(), 0.8);
-  const gf::BodyProportions p = gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, hips, fill);
-  EXPECT_NEAR(p.legs, 2.0, 0.05);
+  const gf::BodyProportions p = gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, hips, kAnkles, fill);
+  // The crotch to the ankles (0.4 - 0.05) spans the trousers' crotch to their hems (0.8 - 0.05).
+  EXPECT_NEAR(p.legs, 0.75 / 0.35, 0.05);
   EXPECT_NEAR(p.width, 0.09 / 0.08, 0.05);
   EXPECT_DOUBLE_EQ(p.torso, 1.3);
-  // The hips land in the seat, between the crotch and the waist; the ankles stay at the hems.
+  // The hips land in the seat, between the crotch and the waist; the ankles at the hems.
   const double hips_y = p.apply(Vec3(0, hips, 0)).y();
   EXPECT_GT(hips_y, 0.8);
   EXPECT_LT(hips_y, 1.0);
-  EXPECT_NEAR(p.apply(Vec3(0, 0.05, 0)).y(), 0.1, 0.01);
+  // (Each crotch is found to the scan's 5 mm step; the body's counts twice as much here.)
+  EXPECT_NEAR(p.apply(Vec3(0, crotch, 0)).y(), 0.8, 0.02);
+  EXPECT_NEAR(p.apply(Vec3(0, kAnkles, 0)).y(), 0.05, 0.01);
+}
+
+TEST(GarmentLegs, ShortsTakeTheLegsFromTheCrotchAlone) {
+  // Shorts end above the knees: the ankles say nothing, the legs scale about the feet.
+  const double crotch = 0.4, hips = crotch + 0.05;
+  const gf::InsideTest inside(body(crotch));
+  TriMesh shorts = vertical_tube(0, 0.17, 0.12, 0.8, 1.0);
+  for (const double side : {1.0, -1.0})
+    shorts = gf::test::concat(shorts, vertical_tube(side * 0.09, 0.075, 0.075, 0.6, 0.82));
+  const gf::BodyProportions fill = one_scale(1.3, hips);
+  const gf::BodyProportions p =
+      gf::trouser_legs(shorts, gf::TriangleBvh(shorts), inside, 0.0, hips, kAnkles, fill);
+  EXPECT_NEAR(p.legs, 2.0, 0.05);
+  EXPECT_DOUBLE_EQ(p.feet.y(), 0.0);
+  EXPECT_GT(p.apply(Vec3(0, hips, 0)).y(), 0.8);
 }
 
 TEST(GarmentLegs, TrousersMadeForSuchLegsKeepTheFillFit) {
@@ -104,7 +124,7 @@ TEST(GarmentLegs, TrousersMadeForSuchLegsKeepTheFillFit) {
   const gf::InsideTest inside(body(crotch));
   const TriMesh t = trousers(0.8);
   const gf::BodyProportions fill = one_scale(1.02, hips);
-  const gf::BodyProportions p = gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, hips, fill);
+  const gf::BodyProportions p = gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, hips, kAnkles, fill);
   EXPECT_DOUBLE_EQ(p.legs, 1.02);
   EXPECT_DOUBLE_EQ(p.width, 1.02);
 }
@@ -114,9 +134,9 @@ TEST(GarmentLegs, AGarmentWithoutLegsOrAnEmptyOneChangesNothing) {
   const gf::InsideTest inside(body(0.4));
   const TriMesh skirt = vertical_tube(0, 0.25, 0.18, 0.4, 1.0);
   const gf::BodyProportions fill = one_scale(1.1, hips);
-  EXPECT_DOUBLE_EQ(gf::trouser_legs(skirt, gf::TriangleBvh(skirt), inside, 0.0, hips, fill).legs, 1.1);
+  EXPECT_DOUBLE_EQ(gf::trouser_legs(skirt, gf::TriangleBvh(skirt), inside, 0.0, hips, kAnkles, fill).legs, 1.1);
   const TriMesh empty;
-  EXPECT_DOUBLE_EQ(gf::trouser_legs(empty, gf::TriangleBvh(empty), inside, 0.0, hips, fill).legs, 1.1);
+  EXPECT_DOUBLE_EQ(gf::trouser_legs(empty, gf::TriangleBvh(empty), inside, 0.0, hips, kAnkles, fill).legs, 1.1);
 }
 
 }  // namespace

@@ -62,7 +62,7 @@ Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double 
 
 BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_bvh,
                              const InsideTest& body_inside, double mid_x, double hips_y,
-                             const BodyProportions& fitted) {
+                             double ankles_y, const BodyProportions& fitted) {
   if (garment.V.rows() == 0 || garment_bvh.empty() || body_inside.bvh().empty()) return fitted;
   const double garment_mid = 0.5 * (garment.V.col(0).minCoeff() + garment.V.col(0).maxCoeff());
   const Crotch cloth = find_crotch(garment_bvh, garment_mid, garment.V.col(1).maxCoeff(),
@@ -76,6 +76,13 @@ BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_
   BodyProportions out = fitted;
   out.legs = legs;
   out.width = std::clamp(cloth.half_gap / body.half_gap, kMinWidth, kMaxWidth);
+  // Hems below the ankles so scaled would cover the feet (this body's ankles sit higher up its
+  // legs than the garment's body's did): the crotch to the ankles spans the crotch to the hems.
+  const double hems = garment.V.col(1).minCoeff();
+  if (!(hems < out.apply(Vec3(0, ankles_y, 0)).y()) || !(ankles_y < body.y - kMinLegs_m)) return out;
+  out.legs = std::clamp((cloth.y - hems) / (body.y - ankles_y), kMinLegs, kMaxLegs);
+  // The legs then scale about the height that keeps the crotches together.
+  if (std::abs(out.legs - 1) > 1e-3) out.feet.y() = (cloth.y - out.legs * body.y) / (1 - out.legs);
   return out;
 }
 

@@ -27,11 +27,15 @@ Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double 
 // on a body with two legs: legs = garment crotch / body crotch heights above the feet (in
 // [0.5, 2.5]), width = the legs' spacing ratio (in [0.6, 1.6]). Unchanged unless the measured
 // legs differ from fitted.legs by more than 10 %: near the body's own proportions the fill fit
-// is the finer measure (the cloth's crotch hangs a little below the body's).
+// is the finer measure (the cloth's crotch hangs a little below the body's). Where the hems
+// would then lie below the body's ankles (over its feet), the legs take the span from the
+// crotch down to the ankles onto the one from the crotch down to the hems instead (feet.y
+// becomes the height they scale about).
 // @param[in] mid_x   the body's midline (the garment's is its bounding box's)
-// @param[in] hips_y  height of the body's hip joints at rest (its crotch is looked for below)
+// @param[in] hips_y    height of the body's hip joints at rest (its crotch is looked for below)
+// @param[in] ankles_y  height of its ankle joints
 BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_bvh,
                              const InsideTest& body_inside, double mid_x, double hips_y,
-                             const BodyProportions& fitted);
+                             double ankles_y, const BodyProportions& fitted);
 
 }  // namespace gf
