@@ -10,25 +10,34 @@ namespace {
 
 constexpr double kStep_m = 0.005;     // the scan's step down the midline
 constexpr double kBelow_m = 0.02;     // the legs are looked for this far below the crotch
+constexpr double kMaxInseam_m = 0.1;  // the legs' inner walls lie this close to the midline
 constexpr double kMinLegs_m = 0.05;   // a body crotch this close to its feet is no leg
 constexpr double kMinLegs = 0.5, kMaxLegs = 2.5;     // the deform compresses legs to 1/2
 constexpr double kMinWidth = 0.6, kMaxWidth = 1.6;
 // The fill fit's legs are kept unless the crotches say they are more than this far off.
 constexpr double kTrustFill = 0.1;
 
-// The centre of a leg crossed by a line: halfway between its nearest and farthest hit on one
-// side of the origin (`sign` > 0: ahead). False when that side has fewer than two hits.
-bool leg_centre(const std::vector<RayHit>& hits, double sign, double& centre) {
+// Where a line across the legs meets the leg on one side of its origin (`sign` > 0: ahead):
+// its inner wall (the nearest hit) and its centre (halfway to the farthest hit; the inner wall
+// where the line meets just one, as below the outer hem of shorts cut high at the side).
+struct LegCrossing {
+  bool met = false;
+  bool through = false;           // met twice: the centre is the leg's
+  double inner = 0, centre = 0;   // distances from the origin
+};
+
+LegCrossing leg_crossing(const std::vector<RayHit>& hits, double sign) {
+  LegCrossing out;
   double nearest = INFINITY, farthest = -INFINITY;
-  int count = 0;
   for (const RayHit& h : hits) {
     const double t = sign * h.t;
     if (t <= 0) continue;
-    nearest = std::min(nearest, t), farthest = std::max(farthest, t), ++count;
+    nearest = std::min(nearest, t), farthest = std::max(farthest, t), out.met = true;
   }
-  if (count < 2) return false;
-  centre = sign * 0.5 * (nearest + farthest);
-  return true;
+  out.through = farthest > nearest;
+  out.inner = nearest;
+  out.centre = 0.5 * (nearest + farthest);
+  return out;
 }
 
 }  // namespace
@@ -50,11 +59,14 @@ Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double 
     // The midline leaves the surface here: a crotch when a leg lies on either side below.
     const Vec3 below(mid_x, last_y - kBelow_m, z_centre);
     surface.line_hits(below, Vec3::UnitX(), hits);
-    double left = 0, right = 0;
-    if (!leg_centre(hits, 1, left) || !leg_centre(hits, -1, right)) return out;
+    const LegCrossing left = leg_crossing(hits, 1), right = leg_crossing(hits, -1);
+    // Legs close on either side; not the sleeves of a top reaching below its hem.
+    if (!left.met || !right.met || left.inner > kMaxInseam_m || right.inner > kMaxInseam_m)
+      return out;
     out.found = true;
     out.y = last_y;
-    out.half_gap = 0.5 * (left - right);
+    out.half_gap = 0.5 * (left.centre + right.centre);
+    out.centred = left.through && right.through;
     return out;
   }
   return out;
@@ -75,7 +87,11 @@ BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_
   if (std::abs(legs / fitted.legs - 1) <= kTrustFill) return fitted;
   BodyProportions out = fitted;
   out.legs = legs;
-  out.width = std::clamp(cloth.half_gap / body.half_gap, kMinWidth, kMaxWidth);
+  // The fill fit's width came with its height, which the crotches have just overruled: legs
+  // not crossed through (shorts cut high at the side) keep this body's own spacing instead.
+  out.width = cloth.centred && body.centred
+                  ? std::clamp(cloth.half_gap / body.half_gap, kMinWidth, kMaxWidth)
+                  : 1.0;
   // Hems below the ankles so scaled would cover the feet (this body's ankles sit higher up its
   // legs than the garment's body's did): the crotch to the ankles spans the crotch to the hems.
   const double hems = garment.V.col(1).minCoeff();

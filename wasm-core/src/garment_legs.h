@@ -15,17 +15,20 @@ struct Crotch {
   bool found = false;
   double y = 0;          // the lowest height at which the midline still meets the surface
   double half_gap = 0;   // half the distance between the two legs' centres just below it
+  bool centred = false;  // both legs crossed through there (else half_gap is to an inner wall)
 };
 
 // The crotch of a surface: scanning down from `top`, the first height at which a line along z
 // through the midline meets nothing, with a leg on either side of it just below (a skirt or a
-// dress has none: its midline meets cloth down to the hem, then nothing on either side).
+// dress has none: its midline meets cloth down to the hem, then nothing on either side; nor a
+// top, whose sleeves, if any, lie far out from the midline).
 // @param[in] bottom  the scan stops here (not found)
 Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double bottom);
 
 // `fitted` with its legs (and widths) measured from the crotches, for a garment with two legs
 // on a body with two legs: legs = garment crotch / body crotch heights above the feet (in
-// [0.5, 2.5]), width = the legs' spacing ratio (in [0.6, 1.6]). Unchanged unless the measured
+// [0.5, 2.5]), width = the legs' spacing ratio (in [0.6, 1.6]; 1 where a leg is not crossed
+// through). Unchanged unless the measured
 // legs differ from fitted.legs by more than 10 %: near the body's own proportions the fill fit
 // is the finer measure (the cloth's crotch hangs a little below the body's). Where the hems
 // would then lie below the body's ankles (over its feet), the legs take the span from the
