@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "garment_legs.h"
+#include "garment_skeleton.h"
 #include "test_meshes.h"
 
 namespace {
@@ -79,6 +80,17 @@ TEST(GarmentLegs, TheTrousersCrotchAndLegsAreFound) {
 TEST(GarmentLegs, ASkirtHasNoCrotch) {
   const TriMesh skirt = vertical_tube(0, 0.25, 0.18, 0.4, 1.0);
   EXPECT_FALSE(gf::find_crotch(gf::TriangleBvh(skirt), 0.0, 1.0, 0.0).found);
+  // Nor a top open at the front below its collar (its midline meets only the back there),
+  // whose front panels lie close either side of the midline.
+  const TriMesh tube = vertical_tube(0, 0.2, 0.12, 0.8, 1.4);
+  TriMesh open_top = tube;
+  int kept = 0;
+  for (int i = 0; i < tube.F.rows(); ++i) {
+    const Vec3 c = (tube.V.row(tube.F(i, 0)) + tube.V.row(tube.F(i, 1)) + tube.V.row(tube.F(i, 2))) / 3;
+    if (!(c.z() > 0 && std::abs(c.x()) < 0.03 && c.y() < 1.3)) open_top.F.row(kept++) = tube.F.row(i);
+  }
+  open_top.F.conservativeResize(kept, 3);
+  EXPECT_FALSE(gf::find_crotch(gf::TriangleBvh(open_top), 0.0, 1.4, 0.0).found);
   // Nor does a surface the midline never meets.
   EXPECT_FALSE(gf::find_crotch(gf::TriangleBvh(trousers(0.8)), 0.0, 0.5, 0.0).found);
 }
@@ -137,6 +149,66 @@ TEST(GarmentLegs, AGarmentWithoutLegsOrAnEmptyOneChangesNothing) {
   EXPECT_DOUBLE_EQ(gf::trouser_legs(skirt, gf::TriangleBvh(skirt), inside, 0.0, hips, kAnkles, fill).legs, 1.1);
   const TriMesh empty;
   EXPECT_DOUBLE_EQ(gf::trouser_legs(empty, gf::TriangleBvh(empty), inside, 0.0, hips, kAnkles, fill).legs, 1.1);
+}
+
+// A 15-joint rig (Mixamo-like) standing in body(crotch): hips, spine, neck, head, then per side
+// shoulder, elbow, wrist, hip, knee, ankle; arms hanging at 45 degrees.
+enum Bone { kHips, kSpine, kNeck, kHead, kShoulderL, kElbowL, kWristL, kShoulderR, kElbowR,
+            kWristR, kHipL, kKneeL, kAnkleL, kHipR, kKneeR, kAnkleR, kBones };
+
+gf::Skeleton short_legged_rig(double crotch) {
+  gf::Skeleton s;
+  s.parent = {-1, 0, 1, 2, 1, 4, 5, 1, 7, 8, 0, 10, 11, 0, 13, 14};
+  s.head.resize(kBones, 3);
+  s.tail.resize(kBones, 3);
+  auto set = [&](int b, const Vec3& p) { s.head.row(b) = p.transpose(); };
+  const double hips = crotch + 0.05;
+  set(kHips, Vec3(0, hips, 0));
+  set(kSpine, Vec3(0, hips + 0.15, 0));
+  set(kNeck, Vec3(0, crotch + 0.58, 0));
+  set(kHead, Vec3(0, crotch + 0.65, 0));
+  for (const double side : {1.0, -1.0}) {
+    const int o = side > 0 ? 0 : 3;
+    const Vec3 shoulder(side * 0.18, crotch + 0.54, 0), down(side * 0.7071, -0.7071, 0);
+    set(kShoulderL + o, shoulder);
+    set(kElbowL + o, shoulder + 0.2 * down);
+    set(kWristL + o, shoulder + 0.38 * down);
+    set(kHipL + o, Vec3(side * 0.08, hips, 0));
+    set(kKneeL + o, Vec3(side * 0.08, 0.5 * (hips + kAnkles), 0));
+    set(kAnkleL + o, Vec3(side * 0.08, kAnkles, 0));
+  }
+  for (int b = 0; b < kBones; ++b) {
+    s.tail.row(b) = s.head.row(b) + Vec3(0, 0.05, 0).transpose();
+    for (int c = kBones - 1; c > b; --c)
+      if (s.parent[size_t(c)] == b && c != kShoulderL && c != kShoulderR && c != kHipL && c != kHipR)
+        s.tail.row(b) = s.head.row(c);
+  }
+  for (const int w : {kWristL, kWristR})
+    s.tail.row(w) = s.head.row(w) + 0.08 * (s.head.row(w) - s.head.row(w - 1)).normalized();
+  for (const int a : {kAnkleL, kAnkleR}) s.tail.row(a) = s.head.row(a) + Vec3(0, -0.04, 0.1).transpose();
+  return s;
+}
+
+TEST(GarmentLegs, LongTrousersOnAShortLeggedRigPutItsHipsInTheSeat) {
+  // Trousers made for legs twice as long: the automatic garment skeleton's hips lie in the
+  // seat (crotch 0.8 to waist 1.0), not in the trouser legs, and its ankles at the hems, so
+  // the fit compresses the legs along their bones instead of pulling the waist up the torso.
+  const double crotch = 0.4;
+  const gf::InsideTest inside(body(crotch));
+  const TriMesh t = trousers(0.8);
+  const gf::TriangleBvh bvh(t);
+  const gf::Embedding e = gf::find_garment_skeleton(t, bvh, short_legged_rig(crotch), &inside);
+  for (const int hip : {kHipL, kHipR}) {
+    EXPECT_GT(e.skeleton.head(hip, 1), 0.8);
+    EXPECT_LT(e.skeleton.head(hip, 1), 1.0);
+  }
+  EXPECT_GT(e.skeleton.head(kHips, 1), 0.8);
+  for (const int ankle : {kAnkleL, kAnkleR}) EXPECT_NEAR(e.skeleton.head(ankle, 1), 0.05, 0.03);
+  for (const int knee : {kKneeL, kKneeR}) {
+    EXPECT_GT(e.skeleton.head(knee, 1), 0.3);
+    EXPECT_LT(e.skeleton.head(knee, 1), 0.6);
+    EXPECT_GE(e.confidence[size_t(knee)], 0.5);  // inside its trouser leg
+  }
 }
 
 }  // namespace

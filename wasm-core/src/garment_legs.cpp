@@ -14,6 +14,9 @@ constexpr double kMaxInseam_m = 0.1;  // the legs' inner walls lie this close to
 constexpr double kMinLegs_m = 0.05;   // a body crotch this close to its feet is no leg
 constexpr double kMinLegs = 0.5, kMaxLegs = 2.5;     // the deform compresses legs to 1/2
 constexpr double kMinWidth = 0.6, kMaxWidth = 1.6;
+// Trousers reach at most this far above their crotch (a waistband, a bib) with more than
+// kTorsoShare of their vertices.
+constexpr double kSeat_m = 0.3, kTorsoShare = 0.3;
 // The fill fit's legs are kept unless the crotches say they are more than this far off.
 constexpr double kTrustFill = 0.1;
 
@@ -49,14 +52,16 @@ Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double 
   double last_y = top, z_centre = 0;
   for (double y = top; y >= bottom; y -= kStep_m) {
     surface.line_hits(Vec3(mid_x, y, 0), Vec3::UnitZ(), hits);
-    if (hits.size() >= 2) {
+    // One hit is still the garment: the back of a shirt open at the front, or of a V neck.
+    if (!hits.empty()) {
       double lo = INFINITY, hi = -INFINITY;
       for (const RayHit& h : hits) lo = std::min(lo, h.t), hi = std::max(hi, h.t);
       met = true, last_y = y, z_centre = 0.5 * (lo + hi);
       continue;
     }
-    if (!met) continue;  // above the top, or in the waist's opening
-    // The midline leaves the surface here: a crotch when a leg lies on either side below.
+    if (!met) continue;  // above the top
+    // The midline leaves the surface here: a crotch when a leg lies on either side below
+    // (a body's thighs may touch there: the midline need not stay clear).
     const Vec3 below(mid_x, last_y - kBelow_m, z_centre);
     surface.line_hits(below, Vec3::UnitX(), hits);
     const LegCrossing left = leg_crossing(hits, 1), right = leg_crossing(hits, -1);
@@ -80,6 +85,9 @@ BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_
   const Crotch cloth = find_crotch(garment_bvh, garment_mid, garment.V.col(1).maxCoeff(),
                                    garment.V.col(1).minCoeff());
   if (!cloth.found) return fitted;
+  // A garment that also covers the torso well above its seat (a jumpsuit, an outfit with a
+  // shirt) showed the fill fit the torso too; moving its hips alone would lift its shoulders.
+  if ((garment.V.col(1).array() > cloth.y + kSeat_m).cast<double>().mean() > kTorsoShare) return fitted;
   const double feet = fitted.feet.y();
   const Crotch body = find_crotch(body_inside.bvh(), mid_x, hips_y, feet);
   if (!body.found || body.y - feet < kMinLegs_m || !(body.half_gap > 0)) return fitted;

@@ -19,14 +19,16 @@ struct Crotch {
 };
 
 // The crotch of a surface: scanning down from `top`, the first height at which a line along z
-// through the midline meets nothing, with a leg on either side of it just below (a skirt or a
+// through the midline meets nothing, with a leg on either side of it 2 cm lower (a shirt open
+// at the front still meets its back there; a skirt or a
 // dress has none: its midline meets cloth down to the hem, then nothing on either side; nor a
 // top, whose sleeves, if any, lie far out from the midline).
 // @param[in] bottom  the scan stops here (not found)
 Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double bottom);
 
 // `fitted` with its legs (and widths) measured from the crotches, for a garment with two legs
-// on a body with two legs: legs = garment crotch / body crotch heights above the feet (in
+// and little above its seat (at most 30 % of its vertices 0.3 m above the crotch: trousers,
+// shorts, overalls, not a jumpsuit, whose torso the fill fit saw) on a body with two legs: legs = garment crotch / body crotch heights above the feet (in
 // [0.5, 2.5]), width = the legs' spacing ratio (in [0.6, 1.6]; 1 where a leg is not crossed
 // through). Unchanged unless the measured
 // legs differ from fitted.legs by more than 10 %: near the body's own proportions the fill fit
