@@ -60,7 +60,8 @@ TriMesh body(double crotch) {
   return gf::test::concat(b, ellipsoid({0.15, 0.15, 0.15}, {0, crotch + 0.75, 0}));
 }
 
-constexpr double kAnkles = 0.05;  // the bodies' ankle joints
+constexpr double kAnkles = 0.05;     // the bodies' ankle joints
+constexpr double kShoulders = 1.35;  // and shoulders
 
 gf::BodyProportions one_scale(double s, double hips_y) {
   gf::BodyProportions p;
@@ -102,7 +103,8 @@ TEST(GarmentLegs, AShortLeggedBodyGetsTheTrousersLegs) {
   // The fill fit's widest range (1.3) still puts the hips (0.585 m) in the legs, below the seat.
   const gf::BodyProportions fill = one_scale(1.3, hips);
   ASSERT_LT(fill.apply(Vec3(0, hips, 0)).y(), 0.8);
-  const gf::BodyProportions p = gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, hips, kAnkles, fill);
+  const gf::BodyProportions p =
+      gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, {hips, kAnkles, kShoulders}, fill);
   // The crotch to the ankles (0.4 - 0.05) spans the trousers' crotch to their hems (0.8 - 0.05).
   EXPECT_NEAR(p.legs, 0.75 / 0.35, 0.05);
   EXPECT_NEAR(p.width, 0.09 / 0.08, 0.05);
@@ -125,10 +127,31 @@ TEST(GarmentLegs, ShortsTakeTheLegsFromTheCrotchAlone) {
     shorts = gf::test::concat(shorts, vertical_tube(side * 0.09, 0.075, 0.075, 0.6, 0.82));
   const gf::BodyProportions fill = one_scale(1.3, hips);
   const gf::BodyProportions p =
-      gf::trouser_legs(shorts, gf::TriangleBvh(shorts), inside, 0.0, hips, kAnkles, fill);
+      gf::trouser_legs(shorts, gf::TriangleBvh(shorts), inside, 0.0, {hips, kAnkles, kShoulders}, fill);
   EXPECT_NEAR(p.legs, 2.0, 0.05);
   EXPECT_DOUBLE_EQ(p.feet.y(), 0.0);
   EXPECT_GT(p.apply(Vec3(0, hips, 0)).y(), 0.8);
+}
+
+TEST(GarmentLegs, OverallsKeepTheirShouldersWhereTheFillFitPutThem) {
+  // A bib (three layers) up to 1.45 m: the garment covers the torso, whose shoulders the fill fit
+  // saw; the legs still come from the crotch, the torso spans the new hips to those shoulders.
+  const double crotch = 0.4, hips = crotch + 0.05, shoulders = crotch + 0.54;
+  const gf::InsideTest inside(body(crotch));
+  TriMesh overalls = trousers(0.8);
+  for (const double r : {0.17, 0.18, 0.19})
+    overalls = gf::test::concat(overalls, vertical_tube(0, r, r - 0.05, 1.0, 1.45));
+  const gf::BodyProportions fill = one_scale(1.3, hips);
+  const gf::BodyProportions p = gf::trouser_legs(overalls, gf::TriangleBvh(overalls), inside, 0.0,
+                                                 {hips, kAnkles, shoulders}, fill);
+  EXPECT_NEAR(p.legs, 0.75 / 0.35, 0.05);
+  EXPECT_GT(p.apply(Vec3(0, hips, 0)).y(), 0.8);
+  EXPECT_NEAR(p.apply(Vec3(0, shoulders, 0)).y(), fill.apply(Vec3(0, shoulders, 0)).y(), 1e-9);
+  EXPECT_LT(p.torso, 1.0);
+  // Shoulders the new hips would pass (a torso under 0.6): the fill fit is kept.
+  const gf::BodyProportions low = gf::trouser_legs(overalls, gf::TriangleBvh(overalls), inside, 0.0,
+                                                   {hips, kAnkles, shoulders}, one_scale(1.12, hips));
+  EXPECT_DOUBLE_EQ(low.legs, 1.12);
 }
 
 TEST(GarmentLegs, TrousersMadeForSuchLegsKeepTheFillFit) {
@@ -136,7 +159,8 @@ TEST(GarmentLegs, TrousersMadeForSuchLegsKeepTheFillFit) {
   const gf::InsideTest inside(body(crotch));
   const TriMesh t = trousers(0.8);
   const gf::BodyProportions fill = one_scale(1.02, hips);
-  const gf::BodyProportions p = gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, hips, kAnkles, fill);
+  const gf::BodyProportions p =
+      gf::trouser_legs(t, gf::TriangleBvh(t), inside, 0.0, {hips, kAnkles, kShoulders}, fill);
   EXPECT_DOUBLE_EQ(p.legs, 1.02);
   EXPECT_DOUBLE_EQ(p.width, 1.02);
 }
@@ -146,9 +170,10 @@ TEST(GarmentLegs, AGarmentWithoutLegsOrAnEmptyOneChangesNothing) {
   const gf::InsideTest inside(body(0.4));
   const TriMesh skirt = vertical_tube(0, 0.25, 0.18, 0.4, 1.0);
   const gf::BodyProportions fill = one_scale(1.1, hips);
-  EXPECT_DOUBLE_EQ(gf::trouser_legs(skirt, gf::TriangleBvh(skirt), inside, 0.0, hips, kAnkles, fill).legs, 1.1);
+  const gf::JointHeights joints{hips, kAnkles, kShoulders};
+  EXPECT_DOUBLE_EQ(gf::trouser_legs(skirt, gf::TriangleBvh(skirt), inside, 0.0, joints, fill).legs, 1.1);
   const TriMesh empty;
-  EXPECT_DOUBLE_EQ(gf::trouser_legs(empty, gf::TriangleBvh(empty), inside, 0.0, hips, kAnkles, fill).legs, 1.1);
+  EXPECT_DOUBLE_EQ(gf::trouser_legs(empty, gf::TriangleBvh(empty), inside, 0.0, joints, fill).legs, 1.1);
 }
 
 // A 15-joint rig (Mixamo-like) standing in body(crotch): hips, spine, neck, head, then per side

@@ -14,9 +14,12 @@ constexpr double kMaxInseam_m = 0.1;  // the legs' inner walls lie this close to
 constexpr double kMinLegs_m = 0.05;   // a body crotch this close to its feet is no leg
 constexpr double kMinLegs = 0.5, kMaxLegs = 2.5;     // the deform compresses legs to 1/2
 constexpr double kMinWidth = 0.6, kMaxWidth = 1.6;
-// Trousers reach at most this far above their crotch (a waistband, a bib) with more than
-// kTorsoShare of their vertices.
+// A garment with more than kTorsoShare of its vertices this far above its crotch covers the
+// torso, not just the seat.
 constexpr double kSeat_m = 0.3, kTorsoShare = 0.3;
+// The torso may shrink this far to keep the shoulders of such a garment where the fill fit put
+// them; a shorter one would not fit it (its hips went too high): the fill fit is kept.
+constexpr double kMinTorso = 0.6;
 // The fill fit's legs are kept unless the crotches say they are more than this far off.
 constexpr double kTrustFill = 0.1;
 
@@ -78,16 +81,17 @@ Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double 
 }
 
 BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                             const InsideTest& body_inside, double mid_x, double hips_y,
-                             double ankles_y, const BodyProportions& fitted) {
+                             const InsideTest& body_inside, double mid_x,
+                             const JointHeights& joints, const BodyProportions& fitted) {
+  const double hips_y = joints.hips, ankles_y = joints.ankles;
   if (garment.V.rows() == 0 || garment_bvh.empty() || body_inside.bvh().empty()) return fitted;
   const double garment_mid = 0.5 * (garment.V.col(0).minCoeff() + garment.V.col(0).maxCoeff());
   const Crotch cloth = find_crotch(garment_bvh, garment_mid, garment.V.col(1).maxCoeff(),
                                    garment.V.col(1).minCoeff());
   if (!cloth.found) return fitted;
-  // A garment that also covers the torso well above its seat (a jumpsuit, an outfit with a
-  // shirt) showed the fill fit the torso too; moving its hips alone would lift its shoulders.
-  if ((garment.V.col(1).array() > cloth.y + kSeat_m).cast<double>().mean() > kTorsoShare) return fitted;
+  // A garment that also covers the torso well above its seat (overalls, a jumpsuit) showed
+  // the fill fit its shoulders: they stay where it put them, the torso scaled to reach them.
+  const bool covers_torso = (garment.V.col(1).array() > cloth.y + kSeat_m).cast<double>().mean() > kTorsoShare;
   const double feet = fitted.feet.y();
   const Crotch body = find_crotch(body_inside.bvh(), mid_x, hips_y, feet);
   if (!body.found || body.y - feet < kMinLegs_m || !(body.half_gap > 0)) return fitted;
@@ -103,11 +107,17 @@ BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_
   // Hems below the ankles so scaled would cover the feet (this body's ankles sit higher up its
   // legs than the garment's body's did): the crotch to the ankles spans the crotch to the hems.
   const double hems = garment.V.col(1).minCoeff();
-  if (!(hems < out.apply(Vec3(0, ankles_y, 0)).y()) || !(ankles_y < body.y - kMinLegs_m)) return out;
-  out.legs = std::clamp((cloth.y - hems) / (body.y - ankles_y), kMinLegs, kMaxLegs);
-  // The legs then scale about the height that keeps the crotches together.
-  if (std::abs(out.legs - 1) > 1e-3) out.feet.y() = (cloth.y - out.legs * body.y) / (1 - out.legs);
-  return out;
+  if (hems < out.apply(Vec3(0, ankles_y, 0)).y() && ankles_y < body.y - kMinLegs_m) {
+    out.legs = std::clamp((cloth.y - hems) / (body.y - ankles_y), kMinLegs, kMaxLegs);
+    // The legs then scale about the height that keeps the crotches together.
+    if (std::abs(out.legs - 1) > 1e-3) out.feet.y() = (cloth.y - out.legs * body.y) / (1 - out.legs);
+  }
+  if (!covers_torso) return out;
+  const double shoulders = fitted.apply(Vec3(0, joints.shoulders, 0)).y();
+  const double hips = out.apply(Vec3(0, hips_y, 0)).y();
+  if (!(joints.shoulders - hips_y > kMinLegs_m)) return fitted;
+  out.torso = (shoulders - hips) / (joints.shoulders - hips_y);
+  return out.torso >= kMinTorso ? out : fitted;
 }
 
 }  // namespace gf

@@ -26,21 +26,27 @@ struct Crotch {
 // @param[in] bottom  the scan stops here (not found)
 Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double bottom);
 
+// Heights of a body's joints at rest (means over its two sides).
+struct JointHeights {
+  double hips = 0;       // the legs' roots (its crotch is looked for below)
+  double ankles = 0;
+  double shoulders = 0;  // the arms' roots
+};
+
 // `fitted` with its legs (and widths) measured from the crotches, for a garment with two legs
-// and little above its seat (at most 30 % of its vertices 0.3 m above the crotch: trousers,
-// shorts, overalls, not a jumpsuit, whose torso the fill fit saw) on a body with two legs: legs = garment crotch / body crotch heights above the feet (in
+// on a body with two legs: legs = garment crotch / body crotch heights above the feet (in
 // [0.5, 2.5]), width = the legs' spacing ratio (in [0.6, 1.6]; 1 where a leg is not crossed
-// through). Unchanged unless the measured
-// legs differ from fitted.legs by more than 10 %: near the body's own proportions the fill fit
-// is the finer measure (the cloth's crotch hangs a little below the body's). Where the hems
-// would then lie below the body's ankles (over its feet), the legs take the span from the
-// crotch down to the ankles onto the one from the crotch down to the hems instead (feet.y
-// becomes the height they scale about).
-// @param[in] mid_x   the body's midline (the garment's is its bounding box's)
-// @param[in] hips_y    height of the body's hip joints at rest (its crotch is looked for below)
-// @param[in] ankles_y  height of its ankle joints
+// through). Unchanged unless the measured legs differ from fitted.legs by more than 10 %: near
+// the body's own proportions the fill fit is the finer measure (the cloth's crotch hangs a
+// little below the body's). Where the hems would then lie below the body's ankles (over its
+// feet), the legs take the span from the crotch down to the ankles onto the one from the
+// crotch down to the hems instead (feet.y becomes the height they scale about). A garment that
+// covers the torso too (over 30 % of its vertices 0.3 m above its crotch: overalls, a
+// jumpsuit) keeps its shoulders where the fill fit put them: the torso shrinks (to 0.6 at
+// least, else `fitted` is kept) or grows to span the new hips to them.
+// @param[in] mid_x  the body's midline (the garment's is its bounding box's)
 BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_bvh,
-                             const InsideTest& body_inside, double mid_x, double hips_y,
-                             double ankles_y, const BodyProportions& fitted);
+                             const InsideTest& body_inside, double mid_x,
+                             const JointHeights& joints, const BodyProportions& fitted);
 
 }  // namespace gf

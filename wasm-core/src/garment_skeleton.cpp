@@ -441,16 +441,20 @@ Skeleton made_for(const TriMesh& garment, const TriangleBvh& garment_bvh, const 
   const Parts parts = find_parts(s);
   if (!parts.found) return s;
   const double height = garment_body_height(garment, *body_inside, feet);
-  double hips_y = 0, ankles_y = 0;
+  double hips_y = 0;
   int legs = 0;
+  JointHeights joints;
   for (const Limb& limb : parts.limbs)
     if (limb.leg) {
       hips_y += s.head(limb.chain.front(), 1), ++legs;
-      ankles_y += s.head(limb.chain[size_t(hand_or_foot(s, limb))], 1);
+      joints.ankles += 0.5 * s.head(limb.chain[size_t(hand_or_foot(s, limb))], 1);
+    } else {
+      joints.shoulders += 0.5 * s.head(limb.chain.front(), 1);
     }
+  joints.hips = hips_y / legs;
   // Trousers tell their legs' length by their crotch, whatever the fill fit found.
   const BodyProportions proportions = trouser_legs(
-      garment, garment_bvh, *body_inside, parts.mid_x, hips_y / legs, ankles_y / legs,
+      garment, garment_bvh, *body_inside, parts.mid_x, joints,
       fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height));
   Skeleton out = scale_skeleton(s, proportions);
   scaled = true;
