@@ -91,7 +91,8 @@ BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_
   if (!cloth.found) return fitted;
   // A garment that also covers the torso well above its seat (overalls, a jumpsuit) showed
   // the fill fit its shoulders: they stay where it put them, the torso scaled to reach them.
-  const bool covers_torso = (garment.V.col(1).array() > cloth.y + kSeat_m).cast<double>().mean() > kTorsoShare;
+  const bool covers_torso =
+      (garment.V.col(1).array() > cloth.y + kSeat_m).cast<double>().mean() > kTorsoShare;
   const double feet = fitted.feet.y();
   const Crotch body = find_crotch(body_inside.bvh(), mid_x, hips_y, feet);
   if (!body.found || body.y - feet < kMinLegs_m || !(body.half_gap > 0)) return fitted;
@@ -110,7 +111,8 @@ BodyProportions trouser_legs(const TriMesh& garment, const TriangleBvh& garment_
   if (hems < out.apply(Vec3(0, ankles_y, 0)).y() && ankles_y < body.y - kMinLegs_m) {
     out.legs = std::clamp((cloth.y - hems) / (body.y - ankles_y), kMinLegs, kMaxLegs);
     // The legs then scale about the height that keeps the crotches together.
-    if (std::abs(out.legs - 1) > 1e-3) out.feet.y() = (cloth.y - out.legs * body.y) / (1 - out.legs);
+    if (std::abs(out.legs - 1) > 1e-3)
+      out.feet.y() = (cloth.y - out.legs * body.y) / (1 - out.legs);
   }
   if (!covers_torso) return out;
   const double shoulders = fitted.apply(Vec3(0, joints.shoulders, 0)).y();

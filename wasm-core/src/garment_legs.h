@@ -20,9 +20,9 @@ struct Crotch {
 
 // The crotch of a surface: scanning down from `top`, the first height at which a line along z
 // through the midline meets nothing, with a leg on either side of it 2 cm lower (a shirt open
-// at the front still meets its back there; a skirt or a
-// dress has none: its midline meets cloth down to the hem, then nothing on either side; nor a
-// top, whose sleeves, if any, lie far out from the midline).
+// at the front still meets its back there; a skirt or a dress has none: its midline meets
+// cloth down to the hem, then nothing on either side; nor a top, whose sleeves, if any, lie
+// far out from the midline).
 // @param[in] bottom  the scan stops here (not found)
 Crotch find_crotch(const TriangleBvh& surface, double mid_x, double top, double bottom);
 
