@@ -416,6 +416,20 @@ void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const
                   "a skeleton in; give its skeleton by hand");
 }
 
+// Heights of the hips, ankles and shoulders of a skeleton whose parts were found (two arms,
+// two legs), for trouser_legs.
+JointHeights joint_heights(const Skeleton& s, const Parts& parts) {
+  JointHeights out;
+  for (const Limb& limb : parts.limbs)
+    if (limb.leg) {
+      out.hips += 0.5 * s.head(limb.chain.front(), 1);
+      out.ankles += 0.5 * s.head(limb.chain[size_t(hand_or_foot(s, limb))], 1);
+    } else {
+      out.shoulders += 0.5 * s.head(limb.chain.front(), 1);
+    }
+  return out;
+}
+
 // The body skeleton scaled to the proportions of the body the garment was made on
 // (garment_proportions.h): its height, and its legs against its torso; `scaled` says whether it
 // was. Unchanged without the body's inside test or when the skeleton's arms and legs are not
@@ -443,18 +457,11 @@ Skeleton made_for(const TriMesh& garment, const TriangleBvh& garment_bvh, const 
   const double height = garment_body_height(garment, *body_inside, feet);
   double hips_y = 0;
   int legs = 0;
-  JointHeights joints;
   for (const Limb& limb : parts.limbs)
-    if (limb.leg) {
-      hips_y += s.head(limb.chain.front(), 1), ++legs;
-      joints.ankles += 0.5 * s.head(limb.chain[size_t(hand_or_foot(s, limb))], 1);
-    } else {
-      joints.shoulders += 0.5 * s.head(limb.chain.front(), 1);
-    }
-  joints.hips = hips_y / legs;
+    if (limb.leg) hips_y += s.head(limb.chain.front(), 1), ++legs;
   // Trousers tell their legs' length by their crotch, whatever the fill fit found.
   const BodyProportions proportions = trouser_legs(
-      garment, garment_bvh, *body_inside, parts.mid_x, joints,
+      garment, garment_bvh, *body_inside, parts.mid_x, joint_heights(s, parts),
       fit_body_proportions(garment, *body_inside, feet, hips_y / legs, height));
   Skeleton out = scale_skeleton(s, proportions);
   scaled = true;
