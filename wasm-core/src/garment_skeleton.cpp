@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "garment_legs.h"
 #include "garment_proportions.h"
 #include "skeleton_pose.h"
 #include "skeleton_tree.h"
@@ -436,11 +437,11 @@ void require_torso_or_legs(const TriMesh& garment, const TriangleBvh& bvh, const
 }
 
 // Where a skeleton stands: its feet (mean x and z of its joints, y of the lowest) and the
-// height of its hip joints; found false for a malformed skeleton or one whose arms and legs
-// are not found.
+// heights of its hips, ankles and shoulders; found false for a malformed skeleton or one whose
+// arms and legs are not found.
 struct Stance {
   Vec3 feet = Vec3::Zero();
-  double hips_y = 0;
+  JointHeights joints;   // garment_legs.h
   bool found = false;
 };
 
@@ -461,34 +462,33 @@ Stance stance_of(const Skeleton& s) {
   out.feet.y() = floor_y;
   const Parts parts = find_parts(s);
   if (!parts.found) return out;
-  int legs = 0;
-  for (const Limb& limb : parts.limbs)
-    if (limb.leg) out.hips_y += s.head(limb.chain.front(), 1), ++legs;
-  out.hips_y /= legs;
+  for (const Limb& limb : parts.limbs)   // two arms and two legs: the means of the sides
+    if (!limb.leg) out.joints.shoulders += 0.5 * s.head(limb.chain.front(), 1);
+    else out.joints.hips += 0.5 * s.head(limb.chain.front(), 1),
+         out.joints.ankles += 0.5 * s.head(limb.chain[size_t(hand_or_foot(s, limb))], 1);
   out.found = true;
   return out;
 }
 
 // The body skeleton scaled to the proportions of the body the garment was made on
-// (garment_proportions.h): its height (fitted with the body posed as `pose`, or standing), and
-// its legs against its torso; `scaled` says whether it was. Unchanged
-// without the body's inside test or when the skeleton's arms and legs are not found (a spine
-// alone: auto_garment_skeleton scales it as before).
-Skeleton made_for(const TriMesh& garment, const Skeleton& s, const InsideTest* body_inside,
-                  const SkeletonPose* pose, bool& scaled) {
+// (garment_proportions.h; trousers: garment_legs.h): its height (fitted with the body posed as
+// `pose`, or standing), and its legs against its torso; `scaled` says whether it was. Unchanged
+// without the body's inside test or when its arms and legs are not found (a spine alone).
+Skeleton made_for(const TriMesh& garment, const TriangleBvh& garment_bvh, const Skeleton& s,
+                  const InsideTest* body_inside, const SkeletonPose* pose, bool& scaled) {
   scaled = false;
   if (!body_inside || garment.V.rows() == 0) return s;
   const Stance stance = stance_of(s);
   if (!stance.found) return s;
   const Parts parts = find_parts(s);
-  const Vec3 feet = stance.feet;
-  const double hips_y = stance.hips_y;
   GarmentPose posed;
   if (pose) posed.rest = &s, posed.pose = pose;
-  const double height = pose ? fit_body_height(garment, *body_inside, feet, hips_y, posed)
-                             : garment_body_height(garment, *body_inside, feet);
-  const BodyProportions proportions =
-      fit_body_proportions(garment, *body_inside, feet, hips_y, height, posed);
+  const double height = pose ? fit_body_height(garment, *body_inside, stance.feet, stance.joints.hips, posed)
+                             : garment_body_height(garment, *body_inside, stance.feet);
+  // Trousers tell their legs' length by their crotch, whatever the fill fit found.
+  const BodyProportions proportions = trouser_legs(
+      garment, garment_bvh, *body_inside, parts.mid_x, stance.joints,
+      fit_body_proportions(garment, *body_inside, stance.feet, stance.joints.hips, height, posed));
   Skeleton out = scale_skeleton(s, proportions);
   scaled = true;
   // The arms keep the one height scale's shape (a torso longer than this body's need not come
@@ -555,7 +555,7 @@ Skeleton fit_lean(const TriMesh& garment, const InsideTest& body_inside, const S
   const Parts parts = find_parts(posed);
   int lumbar = -1;
   for (int b = 0; b < posed.size() && lumbar < 0; ++b)
-    if (parts.torso[size_t(b)] && posed.head(b, 1) > stance.hips_y + 0.05) lumbar = b;
+    if (parts.torso[size_t(b)] && posed.head(b, 1) > stance.joints.hips + 0.05) lumbar = b;
   if (lumbar < 0) return posed;
   auto leaned = [&](double angle) {
     Skeleton s = posed;
@@ -565,12 +565,12 @@ Skeleton fit_lean(const TriMesh& garment, const InsideTest& body_inside, const S
   };
   double upright_girth = 0;  // scanned; each lean's is searched from it (it changes slowly)
   const SkeletonPose upright_pose(rest, posed, true);
-  const double upright = posed_fill_cost(garment, body_inside, stance.feet, stance.hips_y,
+  const double upright = posed_fill_cost(garment, body_inside, stance.feet, stance.joints.hips,
                                          GarmentPose{&rest, &upright_pose}, upright_girth);
   auto cost = [&](double angle) {
     const SkeletonPose pose(rest, leaned(angle), true);
     double girth = upright_girth;
-    return posed_fill_cost(garment, body_inside, stance.feet, stance.hips_y, GarmentPose{&rest, &pose}, girth);
+    return posed_fill_cost(garment, body_inside, stance.feet, stance.joints.hips, GarmentPose{&rest, &pose}, girth);
   };
   double best = upright, best_angle = 0;
   for (double a = 6 * kDeg; a <= kMaxLean + 1e-9; a += 6 * kDeg) {
@@ -642,7 +642,7 @@ static Embedding place_for(const TriMesh& garment, const TriangleBvh& garment_bv
                            const Skeleton& body_skeleton, const InsideTest* body_inside,
                            const SkeletonPose* pose) {
   bool proportioned = false;
-  Skeleton scaled = made_for(garment, body_skeleton, body_inside, pose, proportioned);
+  Skeleton scaled = made_for(garment, garment_bvh, body_skeleton, body_inside, pose, proportioned);
   if (pose && proportioned) scaled = pose->on(scaled).posed();
   if (!proportioned) return place_in(garment, garment_bvh, scaled, body_inside, true);
   // Scaled to the garment's body already: centred sideways only. Where that skeleton surrounds
@@ -674,7 +674,7 @@ Embedding find_garment_skeleton(const TriMesh& garment, const TriangleBvh& garme
     if (!body_inside || !stance.found) break;
     BodyProportions sizing;
     sizing.feet = stance.feet;
-    sizing.hips_y = stance.hips_y;
+    sizing.hips_y = stance.joints.hips;
     sizing.legs = sizing.torso = sizing.width = scale;
     const Skeleton sized = scale_skeleton(body_skeleton, sizing);
     const Skeleton legs = legs_fitted(garment_bvh, sized);
