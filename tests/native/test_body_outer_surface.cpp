@@ -95,13 +95,7 @@ gf::TriMesh tight_tube() {
       m.V.row(i * segments + j) << r * c, 0.3 + 0.4 * i / rings, -r * s;
     }
   m.F.resize(2 * rings * segments, 3);
-  int f = 0;
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const int a = i * segments + j, b = i * segments + (j + 1) % segments;
-      m.F.row(f++) << a, b, b + segments;
-      m.F.row(f++) << a, b + segments, a + segments;
-    }
+  gf::test::tube_faces(m.F, rings, segments);
   return m;
 }
 

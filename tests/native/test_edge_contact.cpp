@@ -10,6 +10,7 @@
 #include "local_adjust.h"
 #include "mesh_geometry.h"
 #include "metrics.h"
+#include "test_meshes.h"
 
 namespace {
 
@@ -29,13 +30,7 @@ gf::TriMesh cylinder_along_x(double r, double y, double half, int rings, int seg
   m.V.row(n) << -half, y, 0;
   m.V.row(n + 1) << half, y, 0;
   m.F.resize(2 * rings * segments + 2 * segments, 3);
-  int f = 0;
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const int a = i * segments + j, b = i * segments + (j + 1) % segments;
-      m.F.row(f++) << a, b, b + segments;
-      m.F.row(f++) << a, b + segments, a + segments;
-    }
+  int f = gf::test::tube_faces(m.F, rings, segments);
   for (int j = 0; j < segments; ++j) {
     const int a = j, b = (j + 1) % segments, top = rings * segments;
     m.F.row(f++) << n, b, a;

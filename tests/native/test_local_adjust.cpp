@@ -25,13 +25,7 @@ gf::TriMesh tube(double y0, double y1, int rings, int segments, Radius radius) {
       m.V.row(i * segments + j) << r * std::cos(th), y, -r * std::sin(th);
     }
   m.F.resize(2 * rings * segments, 3);
-  int f = 0;
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const int a = i * segments + j, b = i * segments + (j + 1) % segments;
-      m.F.row(f++) << a, b, b + segments;
-      m.F.row(f++) << a, b + segments, a + segments;
-    }
+  gf::test::tube_faces(m.F, rings, segments);
   return m;
 }
 

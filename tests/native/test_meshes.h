@@ -7,6 +7,18 @@
 
 namespace gf::test {
 
+// The side faces of a tube of rings x segments vertices (ring i's vertex j at i * segments + j),
+// two per quad, written into F from row f; returns the row after the last.
+inline int tube_faces(MatX3i& F, int rings, int segments, int f = 0) {
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const int a = i * segments + j, b = i * segments + (j + 1) % segments;
+      F.row(f++) << a, b, b + segments;
+      F.row(f++) << a, b + segments, a + segments;
+    }
+  return f;
+}
+
 // UV sphere: watertight, counter-clockwise seen from outside.
 inline TriMesh uv_sphere(double radius, int rings, int segments, const Vec3& centre = Vec3::Zero()) {
   TriMesh m;
