@@ -42,8 +42,8 @@ TEST(SkeletonPose, PointsGoBackToRestThroughTheirNearestBone) {
   EXPECT_LT((pose.to_rest(Vec3(0.1, 0.6, 0.44)) - Vec3(0.1, 0.2, 0.04)).norm(), 1e-9);
   // On the torso, which did not turn: unchanged.
   EXPECT_LT((pose.to_rest(Vec3(0, 1.2, 0.1)) - Vec3(0, 1.2, 0.1)).norm(), 1e-9);
-  EXPECT_TRUE(pose.turned(0.5));
-  EXPECT_FALSE(gf::SkeletonPose(standing(), standing()).turned(0.01));
+  // Unposed, every point stays where it is.
+  EXPECT_LT((gf::SkeletonPose(standing(), standing()).to_rest(Vec3(0.1, 0.6, 0.44)) - Vec3(0.1, 0.6, 0.44)).norm(), 1e-9);
 }
 
 TEST(SkeletonPose, ThePoseCarriesOverToAScaledSkeleton) {
@@ -65,7 +65,6 @@ TEST(SkeletonPose, ThePoseCarriesOverToAScaledSkeleton) {
 TEST(SkeletonPose, AnEmptySkeletonLeavesPointsWhereTheyAre) {
   const gf::SkeletonPose pose{Skeleton{}, Skeleton{}};
   EXPECT_EQ(pose.to_rest(Vec3(1, 2, 3)), Vec3(1, 2, 3));
-  EXPECT_FALSE(pose.turned(0.1));
 }
 
 }  // namespace

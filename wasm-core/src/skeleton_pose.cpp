@@ -75,12 +75,4 @@ Vec3 SkeletonPose::to_rest(const Vec3& p) const {
          rest_.head.row(nearest).transpose();
 }
 
-bool SkeletonPose::turned(double radians) const {
-  for (int b : long_bones_) {
-    const double c = std::clamp(0.5 * (turn_[size_t(b)].trace() - 1), -1.0, 1.0);
-    if (std::acos(c) > radians) return true;
-  }
-  return false;
-}
-
 }  // namespace gf

@@ -26,8 +26,6 @@ class SkeletonPose {
   Vec3 to_rest(const Vec3& p) const;
 
   const Skeleton& posed() const { return posed_; }
-  // Whether any bone turned by more than `radians` from rest.
-  bool turned(double radians) const;
 
  private:
   Skeleton rest_, posed_;
