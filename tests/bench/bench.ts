@@ -4,7 +4,7 @@
 // after an edit (a region, a first girth target, that target edited again), the skin weights of a
 // rigged export, the demo's joint drag (the app's slowest edit), and the drape after the fit
 // (BENCH_ONLY=drape for that table alone, with Blender's cloth beside it where Blender is
-// installed: BENCH_ONLY=blender for that comparison alone; BENCH_ONLY=body for the body from measurements;
+// installed; BENCH_ONLY=body for the body from measurements;
 // BENCH_ONLY=skeleton for the garment's own skeleton found automatically; BENCH_ONLY=fit for the
 // fit and edit tables alone).
 // BENCH_OPTIONS=name=value,... sets core options on every fit of the tables (e.g.
@@ -30,6 +30,8 @@ import { cylinderGarment, line, tube } from '../wasm/fixtures';
 import { blenderCloth, blenderVersion } from './blender_cloth';
 
 const RUNS = Number(process.env.BENCH_RUNS ?? 5);
+const BLENDER_FRAMES = Number(process.env.BENCH_BLENDER_FRAMES ?? 48);
+const DRAPE_STEP_S = 1 / 30;   // DrapeOptions::time_step_s (drape.h)
 const DATA = new URL('../../../shared/data/', import.meta.url).pathname;
 
 interface Case {
@@ -132,9 +134,7 @@ async function main() {
   ].filter((c) => only.length === 0 || only.includes(c.key));
   if (cases.length === 0) throw new Error(`BENCH_CASES: no case is named ${only.join(', ')}`);
   // BENCH_ONLY=drape: the drape table alone.
-  if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases), benchBlenderCloth(core, cases);
-  // BENCH_ONLY=blender: our drape beside Blender's cloth alone.
-  if (process.env.BENCH_ONLY === 'blender') return benchBlenderCloth(core, cases);
+  if (process.env.BENCH_ONLY === 'drape') return benchDrape(core, cases);
   // BENCH_ONLY=body: the body from measurements alone.
   if (process.env.BENCH_ONLY === 'body') return benchMakeBody();
   // BENCH_ONLY=skeleton: the automatic garment skeleton alone.
@@ -220,7 +220,6 @@ async function main() {
   // BENCH_ONLY=fit: the fit and edit tables alone (no drape, no body from measurements).
   if (process.env.BENCH_ONLY === 'fit') return;
   benchDrape(core, cases);
-  benchBlenderCloth(core, cases);
   benchMakeBody();
 }
 
@@ -230,6 +229,8 @@ async function main() {
 // is seconds, not milliseconds): steps to rest, time, the slowest step, crossings, and the frames
 // per second the app's live drape would get from the core (positions read after every 40 ms).
 function benchDrape(core: GarmentFitCore, cases: Case[]): void {
+  const version = blenderVersion();
+  const beside: string[] = [];
   console.log('\ndrape after the fit (one run each; ms)\n');
   console.log('| case | steps | at rest | drape ms | ms per step | precompute ms | slowest step ms | solve / contact / body edges / self guard ms | residual speed m/s | body crossings before → after | new self-crossings before → after | live frames/s |');
   console.log('|---|---|---|---|---|---|---|---|---|---|---|---|');
@@ -237,6 +238,8 @@ function benchDrape(core: GarmentFitCore, cases: Case[]): void {
     const s = fresh(core, c);
     if (c.name.startsWith('procedural')) s.setRegions(bandRegions(c.body));
     s.run('adjust');
+    // Blender's cloth on the same fitted garment, for the 4.4k case and tshirt on base.
+    const theirs = version && (c.name.startsWith('procedural') || c.key === 'tshirt@base') ? blenderCloth(s, c.body, c.garment, BLENDER_FRAMES) : null;
     // Stepped as the app's live drape does (worker/drape_stream.ts): slices of 40 ms, a frame
     // of positions read after each; then kept, as option `drape` would.
     s.drapeStart();
@@ -246,45 +249,25 @@ function benchDrape(core: GarmentFitCore, cases: Case[]): void {
     const fps = (1000 * frames) / (performance.now() - t0);
     s.drapeFinish();
     s.run('metrics');
-    const d = s.report().drape!;
+    const d = s.report().drape!, m = s.report().metrics!;
     s.dispose();
     const phases = [d.solve_ms, d.contact_ms, d.body_guard_ms, d.self_guard_ms].map((v) => (v ?? 0).toFixed(0)).join(' / ');
     console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${(d.ms / Math.max(1, d.steps)).toFixed(1)} | ${d.precompute_ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${phases} | ` +
       `${d.residual_speed_m_s.toFixed(4)} | ${d.body_crossing_edges_before} → ${d.body_crossing_edges_after} | ${d.self_crossing_edges_before} → ${d.self_crossing_edges_after} | ${fps.toFixed(1)} |`);
-  }
-}
-
-// Our drape beside Blender's cloth (blender_cloth.ts) on the same fitted garments: the 4.4k
-// procedural case (carried by the same band) and tshirt on base. One run each. Blender takes
-// seconds a frame here, so it simulates BENCH_BLENDER_FRAMES frames (default 48: 2 s of cloth
-// time; ours steps 1/30 s to rest or its caps).
-function benchBlenderCloth(core: GarmentFitCore, cases: Case[]): void {
-  const version = blenderVersion();
-  if (!version) return console.log('\nBlender beside the drape: `blender` is not installed (apt install blender) — skipped');
-  console.log(`\nour drape beside Blender ${version}'s cloth (quality 5, self-collision on, 24 frames/s), same fitted garment, one run each\n`);
-  const frames = Number(process.env.BENCH_BLENDER_FRAMES ?? 48);
-  const stepS = 1 / 30;   // DrapeOptions::time_step_s (drape.h)
-  console.log('| case | ours: steps (cloth s) | at rest | ms | max step ms | edges through body / new self | Blender: frames (cloth s) | at rest | ms | median / max frame ms | edges through body / new self | local flips ours / Blender |');
-  console.log('|---|---|---|---|---|---|---|---|---|---|---|---|');
-  for (const c of cases.filter((k) => k.name.startsWith('procedural G4.4k') || k.key === 'tshirt@base')) {
-    const s = fresh(core, c);
-    if (c.name.startsWith('procedural')) s.setRegions(bandRegions(c.body));
-    s.run('adjust');
-    const theirs = blenderCloth(s, c.body, c.garment, frames);
-    s.drapeStart();
-    for (let done = false; !done; ) done = s.drapeStep(1000, 1000).done;
-    s.drapeFinish();
-    s.run('metrics');
-    const d = s.report().drape!, m = s.report().metrics!;
-    s.dispose();
-    if (typeof theirs === 'string') {
-      console.log(`| ${c.name} | ${d.steps} | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${m.body_crossing_edges} / ${m.self_crossing_edges_new} | ${theirs} | | | | | |`);
-      continue;
-    }
-    console.log(`| ${c.name} | ${d.steps} (${(d.steps * stepS).toFixed(1)}) | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${m.body_crossing_edges} / ${m.self_crossing_edges_new} | ` +
+    if (!theirs) continue;
+    const ours = `| ${c.name} | ${d.steps} (${(d.steps * DRAPE_STEP_S).toFixed(1)}) | ${d.at_rest ? 'yes' : 'no'} | ${d.ms.toFixed(0)} | ${d.max_step_ms.toFixed(1)} | ${m.body_crossing_edges} / ${m.self_crossing_edges_new} | `;
+    beside.push(typeof theirs === 'string' ? `${ours}${theirs} | | | | | |` : ours +
       `${theirs.frames} (${theirs.simulated_s.toFixed(1)}) | ${theirs.at_rest ? 'yes' : 'no'} | ${theirs.ms.toFixed(0)} | ${theirs.median_frame_ms.toFixed(0)} / ${theirs.max_frame_ms.toFixed(0)} | ` +
       `${theirs.body_crossing_edges} / ${theirs.self_crossing_edges_new} | ${m.flipped_faces_local} / ${theirs.flipped_faces_local} |`);
   }
+  // Our drape beside Blender's cloth (blender_cloth.ts). Blender takes seconds a frame here, so
+  // it simulates BENCH_BLENDER_FRAMES frames (default 48: 2 s of cloth time; ours steps to rest
+  // or its caps).
+  if (!version) return console.log('\nBlender beside the drape: `blender` is not installed (apt install blender) — skipped');
+  console.log(`\nour drape beside Blender ${version}'s cloth (quality 5, self-collision on, 24 frames/s), same fitted garment, one run each\n`);
+  console.log('| case | ours: steps (cloth s) | at rest | ms | max step ms | edges through body / new self | Blender: frames (cloth s) | at rest | ms | median / max frame ms | edges through body / new self | local flips ours / Blender |');
+  console.log('|---|---|---|---|---|---|---|---|---|---|---|---|');
+  for (const line of beside) console.log(line);
 }
 
 // The automatic garment skeleton (FitSession.autoGarmentSkeleton) on garments of 3.8k-8.4k
